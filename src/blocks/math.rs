@@ -1,0 +1,6 @@
+//! Primitive blocks: math.
+
+use super::BlockType;
+
+/// The math block types.
+pub const TYPES: &[BlockType] = &[];

@@ -1,0 +1,389 @@
+//! The block abstraction and the library of primitive blocks.
+//!
+//! A block is a small, immutable value: it declares its ports, its continuous and discrete state
+//! sizes and which outputs read which inputs directly (feedthrough), and it provides pure
+//! functions for its outputs `y = g(t, x, xd, u)`, derivatives `ẋ = f(t, x, xd, u)` and discrete
+//! update `xd⁺ = h(t, x, xd, u)`. All state lives in the engine's vectors, never inside a block, so
+//! a compiled diagram is one pure function that any solver can drive and that sweeps can run on
+//! many threads at once (the split of Drake's System and Context).
+//!
+//! Ports carry SI units (angles in radians). A port's width is fixed by the block's parameters or
+//! inherited from what drives it ([`Width::Inherit`], for element-wise blocks).
+//!
+//! # The left-limit rule for discontinuities
+//!
+//! Sources that are piecewise in time (`step`, `pulse`, `from_table`, the lane-change driver)
+//! choose their piece from [`Context::t_step`], the start of the current solver step, and
+//! evaluate that piece at the stage time [`Context::t`]. Inside a step the input is therefore one
+//! smooth function (a step's value is held, a table's segment is extended), so RK4 keeps its
+//! fourth order on inputs whose breakpoints lie on the step grid; a breakpoint off the grid acts
+//! at the first step boundary after it. At a major time `t_n` the piece is the one that starts at
+//! or before `t_n` (right-continuous), so the logged value at a breakpoint is the new value.
+
+pub mod continuous;
+pub mod discrete;
+pub mod fuzzy;
+pub mod math;
+pub mod nonlinear;
+pub mod params;
+pub mod registry;
+pub mod routing;
+pub mod sinks;
+pub mod sources;
+pub mod vehicle;
+
+use std::fmt;
+
+pub use params::{ParamDefault, ParamKind, ParamSpec, ParamValue, Params};
+pub use registry::{BlockType, Family, find_block_type, registry};
+
+/// The width of a port: a fixed number of scalar elements, or inherited from the driving signal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Width {
+    /// Exactly this many elements (1 = scalar).
+    Fixed(usize),
+    /// Element-wise ports: an input takes the width of the signal connected to it; an output
+    /// takes the largest width among the block's inherited inputs (width-1 inputs broadcast).
+    Inherit,
+}
+
+impl fmt::Display for Width {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Width::Fixed(n) => write!(f, "{n}"),
+            Width::Inherit => f.write_str("inherited"),
+        }
+    }
+}
+
+/// One input or output port of a block.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PortSpec {
+    /// Port name as written in connections (`in`, `in2`, `alpha`, `fz`).
+    pub name: String,
+    /// Number of scalar elements.
+    pub width: Width,
+    /// SI unit of every element (`"m"`, `"N"`, `"rad"`, `"1"` for dimensionless, `"-"` for any).
+    pub unit: &'static str,
+    /// One line on what the port carries.
+    pub doc: &'static str,
+    /// For inputs only: the value an unconnected input takes. `None` = the input must be wired.
+    pub default: Option<f64>,
+}
+
+impl PortSpec {
+    /// A port of fixed width.
+    pub fn new(name: impl Into<String>, width: usize, unit: &'static str, doc: &'static str) -> Self {
+        Self {
+            name: name.into(),
+            width: Width::Fixed(width),
+            unit,
+            doc,
+            default: None,
+        }
+    }
+
+    /// A scalar port.
+    pub fn scalar(name: impl Into<String>, unit: &'static str, doc: &'static str) -> Self {
+        Self::new(name, 1, unit, doc)
+    }
+
+    /// A port whose width comes from the signal it carries (element-wise blocks).
+    pub fn inherit(name: impl Into<String>, unit: &'static str, doc: &'static str) -> Self {
+        Self {
+            width: Width::Inherit,
+            ..Self::new(name, 1, unit, doc)
+        }
+    }
+
+    /// Makes an input optional: unconnected, it reads `value` in every element.
+    pub fn optional(mut self, value: f64) -> Self {
+        self.default = Some(value);
+        self
+    }
+}
+
+/// Which outputs depend directly (within the same instant) on which inputs.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Feedthrough {
+    /// No output reads an input directly (integrators, memories, sources, state-only outputs).
+    None,
+    /// Every output may read every input.
+    All,
+    /// `deps[o]` lists the inputs that output `o` reads directly; the scheduler then orders the
+    /// state-only outputs before the input-dependent ones, so a block can expose both without a
+    /// false algebraic loop.
+    PerOutput(Vec<Vec<usize>>),
+}
+
+impl Feedthrough {
+    /// Whether output `output` reads input `input` directly.
+    pub fn depends(&self, output: usize, input: usize) -> bool {
+        match self {
+            Feedthrough::None => false,
+            Feedthrough::All => true,
+            Feedthrough::PerOutput(deps) => deps.get(output).is_some_and(|d| d.contains(&input)),
+        }
+    }
+
+    /// Whether output `output` reads any input directly.
+    pub fn output_has_feedthrough(&self, output: usize, n_inputs: usize) -> bool {
+        (0..n_inputs).any(|i| self.depends(output, i))
+    }
+}
+
+/// What a block declares about itself once its parameters are known.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BlockSpec {
+    /// Input ports, in order.
+    pub inputs: Vec<PortSpec>,
+    /// Output ports, in order.
+    pub outputs: Vec<PortSpec>,
+    /// Number of continuous states (integrated by the solver).
+    pub n_states: usize,
+    /// Number of discrete states (changed by [`Block::update`] at major steps only).
+    pub n_discrete: usize,
+    /// Direct input-to-output dependencies.
+    pub feedthrough: Feedthrough,
+}
+
+impl BlockSpec {
+    /// A stateless block whose every output reads every input (a math function).
+    pub fn function(inputs: Vec<PortSpec>, outputs: Vec<PortSpec>) -> Self {
+        Self {
+            inputs,
+            outputs,
+            n_states: 0,
+            n_discrete: 0,
+            feedthrough: Feedthrough::All,
+        }
+    }
+
+    /// A block with no inputs (a source).
+    pub fn source(outputs: Vec<PortSpec>) -> Self {
+        Self {
+            inputs: Vec::new(),
+            outputs,
+            n_states: 0,
+            n_discrete: 0,
+            feedthrough: Feedthrough::None,
+        }
+    }
+
+    /// Index of the input port called `name`.
+    pub fn input_index(&self, name: &str) -> Option<usize> {
+        self.inputs.iter().position(|p| p.name == name)
+    }
+
+    /// Index of the output port called `name`.
+    pub fn output_index(&self, name: &str) -> Option<usize> {
+        self.outputs.iter().position(|p| p.name == name)
+    }
+}
+
+/// A contiguous range of the engine's signal buffer: where one port's elements live.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Slot {
+    /// Index of the first element.
+    pub start: usize,
+    /// Number of elements.
+    pub len: usize,
+}
+
+impl Slot {
+    /// The range `start..start + len`.
+    pub fn range(self) -> std::ops::Range<usize> {
+        self.start..self.start + self.len
+    }
+}
+
+/// A block's view of its input signals, one slice per input port, read straight from the
+/// engine's signal buffer (no copy).
+#[derive(Debug, Clone, Copy)]
+pub struct Inputs<'a> {
+    signals: &'a [f64],
+    slots: &'a [Slot],
+}
+
+impl<'a> Inputs<'a> {
+    /// Inputs read from `signals` at the given per-port `slots`.
+    pub fn new(signals: &'a [f64], slots: &'a [Slot]) -> Self {
+        Self { signals, slots }
+    }
+
+    /// All elements of input port `port`.
+    #[inline]
+    pub fn port(&self, port: usize) -> &'a [f64] {
+        let slot = self.slots[port];
+        &self.signals[slot.start..slot.start + slot.len]
+    }
+
+    /// The first (for a scalar port, the only) element of input port `port`.
+    #[inline]
+    pub fn scalar(&self, port: usize) -> f64 {
+        self.signals[self.slots[port].start]
+    }
+
+    /// Element `k` of input `port`, a width-1 input broadcasting to every `k`.
+    #[inline]
+    pub fn elem(&self, port: usize, k: usize) -> f64 {
+        let slot = self.slots[port];
+        if slot.len == 1 {
+            self.signals[slot.start]
+        } else {
+            self.signals[slot.start + k]
+        }
+    }
+
+    /// Number of input ports.
+    pub fn len(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// Whether the block has no inputs.
+    pub fn is_empty(&self) -> bool {
+        self.slots.is_empty()
+    }
+}
+
+/// Where a block writes its outputs: one slice per output port. [`Outputs::wants`] tells which
+/// ports the engine needs in this call (a block may skip the others).
+#[derive(Debug)]
+pub struct Outputs<'a> {
+    buffer: &'a mut [f64],
+    slots: &'a [Slot],
+    wanted: Wanted,
+}
+
+/// Which of a block's outputs one evaluation needs (see [`Feedthrough::PerOutput`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Wanted {
+    /// Every output.
+    All,
+    /// Only the outputs that read no input directly (evaluated before the inputs are ready).
+    StateOnly,
+    /// Only the outputs that read an input directly.
+    InputDependent,
+}
+
+impl<'a> Outputs<'a> {
+    /// Outputs written into `buffer` (indexed from 0) at the given per-port `slots`.
+    pub fn new(buffer: &'a mut [f64], slots: &'a [Slot], wanted: Wanted) -> Self {
+        Self {
+            buffer,
+            slots,
+            wanted,
+        }
+    }
+
+    /// All elements of output port `port`, to be written.
+    #[inline]
+    pub fn port(&mut self, port: usize) -> &mut [f64] {
+        let slot = self.slots[port];
+        &mut self.buffer[slot.start..slot.start + slot.len]
+    }
+
+    /// Writes a scalar output (the first element of `port`).
+    #[inline]
+    pub fn set(&mut self, port: usize, value: f64) {
+        self.buffer[self.slots[port].start] = value;
+    }
+
+    /// Which outputs this evaluation needs; see [`Wanted`].
+    pub fn wanted(&self) -> Wanted {
+        self.wanted
+    }
+
+    /// Number of output ports.
+    pub fn len(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// Whether the block has no outputs.
+    pub fn is_empty(&self) -> bool {
+        self.slots.is_empty()
+    }
+}
+
+/// Everything a block may read in one evaluation: time, its own states, its inputs.
+#[derive(Debug, Clone, Copy)]
+pub struct Context<'a> {
+    /// Stage time (s): where the solver evaluates the model.
+    pub t: f64,
+    /// Start of the current solver step (s); equals `t` at major times. Piecewise sources pick
+    /// their piece from it (the left-limit rule, see the module docs).
+    pub t_step: f64,
+    /// The block's continuous states.
+    pub x: &'a [f64],
+    /// The block's discrete states.
+    pub xd: &'a [f64],
+    /// The block's inputs.
+    pub u: Inputs<'a>,
+}
+
+/// A block's refusal to go on: a value outside its domain (sqrt of a negative, atan2(0, 0),
+/// division by zero). The engine stops the run and names the block, the time and this message.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fault {
+    /// What went wrong, e.g. "input `in` is -0.3, sqrt needs a value ≥ 0".
+    pub message: String,
+}
+
+impl Fault {
+    /// A fault with the given message.
+    pub fn new(message: impl Into<String>) -> Self {
+        Self {
+            message: message.into(),
+        }
+    }
+}
+
+/// The recorded history of a reporting sink's inputs over a whole run, handed to
+/// [`Block::report`].
+#[derive(Debug, Clone, Default)]
+pub struct History {
+    /// Sample times (s).
+    pub t: Vec<f64>,
+    /// Per input port: its width and its samples, row after row (`t.len() × width`).
+    pub ports: Vec<(usize, Vec<f64>)>,
+}
+
+impl History {
+    /// Input `port` at sample `k`.
+    pub fn sample(&self, port: usize, k: usize) -> &[f64] {
+        let (w, data) = &self.ports[port];
+        &data[k * w..(k + 1) * w]
+    }
+}
+
+/// A primitive block. See the module docs for the contract.
+pub trait Block: Send + Sync + fmt::Debug {
+    /// Ports, state sizes and feedthrough.
+    fn spec(&self) -> BlockSpec;
+
+    /// Initial continuous (`x0`) and discrete (`xd0`) states; both are zeroed before the call.
+    fn initial_state(&self, _x0: &mut [f64], _xd0: &mut [f64]) {}
+
+    /// Computes the outputs `y = g(t, x, xd, u)`; called at every solver stage.
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault>;
+
+    /// Computes the state derivatives `dx = f(t, x, xd, u)`; called at every solver stage.
+    fn derivatives(&self, _ctx: &Context, _dx: &mut [f64]) -> Result<(), Fault> {
+        Ok(())
+    }
+
+    /// Computes the next discrete state from the current one (`xd` holds it on entry); called
+    /// once per major step, after the outputs at that step were logged.
+    fn update(&self, _ctx: &Context, _xd: &mut [f64]) {}
+
+    /// Whether the engine should record this block's inputs for [`Block::report`].
+    fn reports(&self) -> bool {
+        false
+    }
+
+    /// A summary computed from the block's input history at the end of a run (a track check, a
+    /// statistic), placed in `summary.json`. Called only when [`Block::reports`] is true.
+    fn report(&self, _history: &History) -> Option<serde_json::Value> {
+        None
+    }
+}

@@ -1,0 +1,573 @@
+//! Block parameters: what a block type declares (name, kind, unit, default, description, as the
+//! Modelica Standard Library does for every parameter) and the evaluated values a block is
+//! built from.
+
+use indexmap::IndexMap;
+
+/// The shape of value a parameter accepts. Numbers may be given as expressions over the
+/// diagram's parameters (`"1/m"`) wherever a number is expected.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ParamKind {
+    /// A real number.
+    Number,
+    /// A whole number (counts, indices, widths).
+    Integer,
+    /// `true` or `false`.
+    Bool,
+    /// Free text, taken literally.
+    Text,
+    /// One of the listed words.
+    Choice(&'static [&'static str]),
+    /// A list of numbers (a single number is a list of one).
+    Vector,
+    /// A list of rows of equal length (a number is 1×1, a flat list is one row).
+    Matrix,
+    /// Nested lists and maps of numbers and text, taken literally (fuzzy rule tables and the
+    /// like); the block checks the structure itself.
+    Tree,
+}
+
+impl ParamKind {
+    /// A short description of the kind, for error messages and the catalogue.
+    pub fn describe(&self) -> String {
+        match self {
+            ParamKind::Number => "number or expression".into(),
+            ParamKind::Integer => "whole number".into(),
+            ParamKind::Bool => "true or false".into(),
+            ParamKind::Text => "text".into(),
+            ParamKind::Choice(words) => format!("one of {}", words.join(", ")),
+            ParamKind::Vector => "list of numbers".into(),
+            ParamKind::Matrix => "matrix (list of rows)".into(),
+            ParamKind::Tree => "nested lists/maps".into(),
+        }
+    }
+}
+
+/// A parameter's default, written as YAML text (`"0.0"`, `"[1, 0]"`, `"prod"`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ParamDefault {
+    /// The parameter must be given; `example` is a valid value, used by the catalogue.
+    Required {
+        /// A valid value as YAML text.
+        example: &'static str,
+    },
+    /// Omitted, the parameter takes this value.
+    Value(&'static str),
+    /// Omitted, the parameter is absent and the block decides (an optional input layout).
+    Absent,
+}
+
+/// One parameter a block type declares.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParamSpec {
+    /// Name as written under `params:`.
+    pub name: &'static str,
+    /// Accepted shape.
+    pub kind: ParamKind,
+    /// SI unit (`"1"` for dimensionless, `""` for non-numeric).
+    pub unit: &'static str,
+    /// Default or example.
+    pub default: ParamDefault,
+    /// One line: what it is and, for the vehicle blocks, its source ([P] paper, [S] cited
+    /// source, [A] assumption).
+    pub doc: &'static str,
+}
+
+impl ParamSpec {
+    /// A parameter of the given kind that must be given; `example` shows a valid value.
+    pub const fn required(
+        name: &'static str,
+        kind: ParamKind,
+        unit: &'static str,
+        example: &'static str,
+        doc: &'static str,
+    ) -> Self {
+        Self {
+            name,
+            kind,
+            unit,
+            default: ParamDefault::Required { example },
+            doc,
+        }
+    }
+
+    /// A parameter with a default value (YAML text).
+    pub const fn with_default(
+        name: &'static str,
+        kind: ParamKind,
+        unit: &'static str,
+        default: &'static str,
+        doc: &'static str,
+    ) -> Self {
+        Self {
+            name,
+            kind,
+            unit,
+            default: ParamDefault::Value(default),
+            doc,
+        }
+    }
+
+    /// A number parameter with a default value.
+    pub const fn number(
+        name: &'static str,
+        unit: &'static str,
+        default: &'static str,
+        doc: &'static str,
+    ) -> Self {
+        Self::with_default(name, ParamKind::Number, unit, default, doc)
+    }
+
+    /// A parameter that may be left out altogether.
+    pub const fn optional(
+        name: &'static str,
+        kind: ParamKind,
+        unit: &'static str,
+        doc: &'static str,
+    ) -> Self {
+        Self {
+            name,
+            kind,
+            unit,
+            default: ParamDefault::Absent,
+            doc,
+        }
+    }
+}
+
+/// An evaluated parameter value.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ParamValue {
+    /// A number (expressions are already evaluated).
+    Number(f64),
+    /// `true`/`false`.
+    Bool(bool),
+    /// Text.
+    Text(String),
+    /// A list.
+    List(Vec<ParamValue>),
+    /// A map, in file order.
+    Map(IndexMap<String, ParamValue>),
+}
+
+impl ParamValue {
+    /// A short name of the value's shape, for messages.
+    pub fn shape(&self) -> &'static str {
+        match self {
+            ParamValue::Number(_) => "a number",
+            ParamValue::Bool(_) => "a boolean",
+            ParamValue::Text(_) => "text",
+            ParamValue::List(_) => "a list",
+            ParamValue::Map(_) => "a map",
+        }
+    }
+
+    /// The number, if this is one.
+    pub fn as_number(&self) -> Option<f64> {
+        match self {
+            ParamValue::Number(x) => Some(*x),
+            _ => None,
+        }
+    }
+
+    /// The text, if this is text.
+    pub fn as_text(&self) -> Option<&str> {
+        match self {
+            ParamValue::Text(s) => Some(s),
+            _ => None,
+        }
+    }
+}
+
+/// A block's refusal of its parameters, naming the parameter when one is to blame.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{message}")]
+pub struct BuildError {
+    /// The parameter at fault, if any (the error then points at its value in the file).
+    pub param: Option<String>,
+    /// What is wrong and what would be right.
+    pub message: String,
+}
+
+impl BuildError {
+    /// An error about parameter `param`.
+    pub fn param(param: &str, message: impl Into<String>) -> Self {
+        Self {
+            param: Some(param.to_string()),
+            message: message.into(),
+        }
+    }
+
+    /// An error about the block as a whole.
+    pub fn block(message: impl Into<String>) -> Self {
+        Self {
+            param: None,
+            message: message.into(),
+        }
+    }
+}
+
+/// The evaluated parameters of one block instance, defaults filled in; kinds were checked
+/// against the block type's [`ParamSpec`]s when the diagram was resolved.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Params {
+    values: IndexMap<String, ParamValue>,
+}
+
+impl Params {
+    /// Parameters from name–value pairs.
+    pub fn new(values: IndexMap<String, ParamValue>) -> Self {
+        Self { values }
+    }
+
+    /// Parameters from literal pairs, for tests and for building blocks in code.
+    pub fn from_pairs<'a>(pairs: impl IntoIterator<Item = (&'a str, ParamValue)>) -> Self {
+        Self {
+            values: pairs.into_iter().map(|(k, v)| (k.to_string(), v)).collect(),
+        }
+    }
+
+    /// The raw value, if present.
+    pub fn get(&self, name: &str) -> Option<&ParamValue> {
+        self.values.get(name)
+    }
+
+    /// All values, in declaration order.
+    pub fn iter(&self) -> impl Iterator<Item = (&str, &ParamValue)> {
+        self.values.iter().map(|(k, v)| (k.as_str(), v))
+    }
+
+    fn require(&self, name: &str) -> Result<&ParamValue, BuildError> {
+        self.values
+            .get(name)
+            .ok_or_else(|| BuildError::param(name, format!("parameter `{name}` is missing")))
+    }
+
+    /// A number parameter.
+    pub fn number(&self, name: &str) -> Result<f64, BuildError> {
+        match self.require(name)? {
+            ParamValue::Number(x) => Ok(*x),
+            other => Err(BuildError::param(
+                name,
+                format!("`{name}` must be a number, found {}", other.shape()),
+            )),
+        }
+    }
+
+    /// A number parameter that must be strictly positive (masses, stiffnesses, step sizes).
+    pub fn positive(&self, name: &str) -> Result<f64, BuildError> {
+        let x = self.number(name)?;
+        if x > 0.0 && x.is_finite() {
+            Ok(x)
+        } else {
+            Err(BuildError::param(
+                name,
+                format!("`{name}` must be a positive number, found {x}"),
+            ))
+        }
+    }
+
+    /// A number parameter that must not be negative.
+    pub fn non_negative(&self, name: &str) -> Result<f64, BuildError> {
+        let x = self.number(name)?;
+        if x >= 0.0 && x.is_finite() {
+            Ok(x)
+        } else {
+            Err(BuildError::param(
+                name,
+                format!("`{name}` must be zero or positive, found {x}"),
+            ))
+        }
+    }
+
+    /// A whole-number parameter at least `min`.
+    pub fn count(&self, name: &str, min: usize) -> Result<usize, BuildError> {
+        let x = self.number(name)?;
+        if x.fract() == 0.0 && x >= min as f64 && x <= 1e9 {
+            Ok(x as usize)
+        } else {
+            Err(BuildError::param(
+                name,
+                format!("`{name}` must be a whole number ≥ {min}, found {x}"),
+            ))
+        }
+    }
+
+    /// A boolean parameter.
+    pub fn flag(&self, name: &str) -> Result<bool, BuildError> {
+        match self.require(name)? {
+            ParamValue::Bool(b) => Ok(*b),
+            other => Err(BuildError::param(
+                name,
+                format!("`{name}` must be true or false, found {}", other.shape()),
+            )),
+        }
+    }
+
+    /// A text parameter.
+    pub fn text(&self, name: &str) -> Result<&str, BuildError> {
+        match self.require(name)? {
+            ParamValue::Text(s) => Ok(s),
+            other => Err(BuildError::param(
+                name,
+                format!("`{name}` must be text, found {}", other.shape()),
+            )),
+        }
+    }
+
+    /// A list-of-numbers parameter.
+    pub fn vector(&self, name: &str) -> Result<Vec<f64>, BuildError> {
+        match self.require(name)? {
+            ParamValue::Number(x) => Ok(vec![*x]),
+            ParamValue::List(items) => items
+                .iter()
+                .enumerate()
+                .map(|(i, v)| {
+                    v.as_number().ok_or_else(|| {
+                        BuildError::param(
+                            name,
+                            format!("`{name}[{i}]` must be a number, found {}", v.shape()),
+                        )
+                    })
+                })
+                .collect(),
+            other => Err(BuildError::param(
+                name,
+                format!("`{name}` must be a list of numbers, found {}", other.shape()),
+            )),
+        }
+    }
+
+    /// A matrix parameter as rows (all of equal length, at least one element).
+    pub fn matrix(&self, name: &str) -> Result<Vec<Vec<f64>>, BuildError> {
+        let value = self.require(name)?;
+        let rows: Vec<Vec<f64>> = match value {
+            ParamValue::Number(x) => vec![vec![*x]],
+            ParamValue::List(items) if items.iter().all(|v| matches!(v, ParamValue::Number(_))) => {
+                vec![items.iter().filter_map(ParamValue::as_number).collect()]
+            }
+            ParamValue::List(items) => items
+                .iter()
+                .enumerate()
+                .map(|(r, row)| match row {
+                    ParamValue::List(cells) => cells
+                        .iter()
+                        .enumerate()
+                        .map(|(c, v)| {
+                            v.as_number().ok_or_else(|| {
+                                BuildError::param(
+                                    name,
+                                    format!("`{name}[{r}][{c}]` must be a number, found {}", v.shape()),
+                                )
+                            })
+                        })
+                        .collect(),
+                    other => Err(BuildError::param(
+                        name,
+                        format!("row {r} of `{name}` must be a list, found {}", other.shape()),
+                    )),
+                })
+                .collect::<Result<_, _>>()?,
+            other => Err(BuildError::param(
+                name,
+                format!("`{name}` must be a matrix (list of rows), found {}", other.shape()),
+            ))?,
+        };
+        let cols = rows.first().map_or(0, Vec::len);
+        if cols == 0 {
+            return Err(BuildError::param(name, format!("`{name}` is empty")));
+        }
+        if let Some((r, row)) = rows.iter().enumerate().find(|(_, row)| row.len() != cols) {
+            return Err(BuildError::param(
+                name,
+                format!(
+                    "row {r} of `{name}` has {} elements, row 0 has {cols}; all rows must be equally long",
+                    row.len()
+                ),
+            ));
+        }
+        Ok(rows)
+    }
+}
+
+/// Brings a literal value into the shape `kind` asks for: numbers given as text are evaluated
+/// with `eval` (an expression over the diagram's parameters), lists of such are evaluated element
+/// by element, and anything of the wrong shape is refused with a message naming `name`.
+pub fn coerce(
+    name: &str,
+    kind: ParamKind,
+    value: ParamValue,
+    eval: &dyn Fn(&str) -> Result<f64, crate::expr::ExprError>,
+) -> Result<ParamValue, BuildError> {
+    let wrong = |v: &ParamValue| {
+        BuildError::param(
+            name,
+            format!("`{name}` must be {}, found {}", kind.describe(), v.shape()),
+        )
+    };
+    let number = |v: ParamValue| -> Result<f64, BuildError> {
+        match v {
+            ParamValue::Number(x) => Ok(x),
+            ParamValue::Text(src) => {
+                let x = eval(&src).map_err(|e| BuildError::param(name, format!("in `{name}`: {e}")))?;
+                if x.is_finite() {
+                    Ok(x)
+                } else {
+                    Err(BuildError::param(
+                        name,
+                        format!("`{name}` = `{src}` evaluates to {x} (division by zero or a value outside a function's domain?)"),
+                    ))
+                }
+            }
+            other => Err(wrong(&other)),
+        }
+    };
+    let numbers = |items: Vec<ParamValue>| -> Result<Vec<ParamValue>, BuildError> {
+        items.into_iter().map(|v| number(v).map(ParamValue::Number)).collect()
+    };
+    match kind {
+        ParamKind::Number => number(value).map(ParamValue::Number),
+        ParamKind::Integer => {
+            let x = number(value)?;
+            if x.fract() == 0.0 {
+                Ok(ParamValue::Number(x))
+            } else {
+                Err(BuildError::param(name, format!("`{name}` must be a whole number, found {x}")))
+            }
+        }
+        ParamKind::Bool => match value {
+            ParamValue::Bool(b) => Ok(ParamValue::Bool(b)),
+            other => Err(wrong(&other)),
+        },
+        ParamKind::Text => match value {
+            ParamValue::Text(s) => Ok(ParamValue::Text(s)),
+            other => Err(wrong(&other)),
+        },
+        ParamKind::Choice(words) => match value {
+            ParamValue::Text(s) if words.contains(&s.as_str()) => Ok(ParamValue::Text(s)),
+            ParamValue::Text(s) => Err(BuildError::param(
+                name,
+                format!(
+                    "`{name}` must be one of {}, found `{s}`{}",
+                    words.join(", "),
+                    crate::suggest::did_you_mean(&s, words.iter().copied())
+                ),
+            )),
+            other => Err(wrong(&other)),
+        },
+        ParamKind::Vector => match value {
+            ParamValue::List(items) => Ok(ParamValue::List(numbers(items)?)),
+            scalar => Ok(ParamValue::List(vec![ParamValue::Number(number(scalar)?)])),
+        },
+        ParamKind::Matrix => match value {
+            ParamValue::List(items) => items
+                .into_iter()
+                .map(|row| match row {
+                    ParamValue::List(cells) => Ok(ParamValue::List(numbers(cells)?)),
+                    cell => number(cell).map(ParamValue::Number),
+                })
+                .collect::<Result<_, _>>()
+                .map(ParamValue::List),
+            scalar => number(scalar).map(ParamValue::Number),
+        },
+        ParamKind::Tree => Ok(value),
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for ParamValue {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        deserializer.deserialize_any(ParamValueVisitor)
+    }
+}
+
+struct ParamValueVisitor;
+
+impl<'de> serde::de::Visitor<'de> for ParamValueVisitor {
+    type Value = ParamValue;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a number, text, true/false, a list or a map")
+    }
+    fn visit_bool<E>(self, v: bool) -> Result<ParamValue, E> {
+        Ok(ParamValue::Bool(v))
+    }
+    fn visit_i64<E>(self, v: i64) -> Result<ParamValue, E> {
+        Ok(ParamValue::Number(v as f64))
+    }
+    fn visit_u64<E>(self, v: u64) -> Result<ParamValue, E> {
+        Ok(ParamValue::Number(v as f64))
+    }
+    fn visit_f64<E>(self, v: f64) -> Result<ParamValue, E> {
+        Ok(ParamValue::Number(v))
+    }
+    fn visit_str<E>(self, v: &str) -> Result<ParamValue, E> {
+        Ok(ParamValue::Text(v.to_string()))
+    }
+    fn visit_string<E>(self, v: String) -> Result<ParamValue, E> {
+        Ok(ParamValue::Text(v))
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<ParamValue, A::Error> {
+        let mut items = Vec::new();
+        while let Some(item) = seq.next_element()? {
+            items.push(item);
+        }
+        Ok(ParamValue::List(items))
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<ParamValue, A::Error> {
+        let mut items = IndexMap::new();
+        while let Some((k, v)) = map.next_entry::<String, ParamValue>()? {
+            items.insert(k, v);
+        }
+        Ok(ParamValue::Map(items))
+    }
+}
+
+/// Parses a literal YAML value (a default in a [`ParamSpec`], say) into a [`ParamValue`].
+pub fn parse_literal(yaml: &str) -> Result<ParamValue, String> {
+    serde_saphyr::from_str::<ParamValue>(yaml).map_err(|e| e.without_snippet().to_string())
+}
+
+/// Shorthand for a [`ParamValue::Number`].
+pub fn num(x: f64) -> ParamValue {
+    ParamValue::Number(x)
+}
+
+/// Shorthand for a [`ParamValue::Text`].
+pub fn text(s: &str) -> ParamValue {
+    ParamValue::Text(s.to_string())
+}
+
+/// Shorthand for a list of numbers.
+pub fn list(xs: &[f64]) -> ParamValue {
+    ParamValue::List(xs.iter().copied().map(ParamValue::Number).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matrix_accepts_scalars_rows_and_lists_of_rows() {
+        let p = Params::from_pairs([
+            ("a", num(2.0)),
+            ("b", list(&[1.0, 2.0])),
+            (
+                "c",
+                ParamValue::List(vec![list(&[1.0, 2.0]), list(&[3.0, 4.0])]),
+            ),
+            ("d", ParamValue::List(vec![list(&[1.0, 2.0]), list(&[3.0])])),
+        ]);
+        assert_eq!(p.matrix("a").unwrap(), vec![vec![2.0]]);
+        assert_eq!(p.matrix("b").unwrap(), vec![vec![1.0, 2.0]]);
+        assert_eq!(p.matrix("c").unwrap(), vec![vec![1.0, 2.0], vec![3.0, 4.0]]);
+        let err = p.matrix("d").unwrap_err();
+        assert!(err.message.contains("row 1"), "{}", err.message);
+    }
+
+    #[test]
+    fn positive_refuses_zero_and_names_the_parameter() {
+        let p = Params::from_pairs([("m", num(0.0))]);
+        let err = p.positive("m").unwrap_err();
+        assert_eq!(err.param.as_deref(), Some("m"));
+    }
+}

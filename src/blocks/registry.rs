@@ -1,0 +1,206 @@
+//! The catalogue of primitive block types: what `type:` in a diagram may name.
+
+use std::fmt;
+use std::sync::OnceLock;
+
+use indexmap::IndexMap;
+
+use super::params::{BuildError, ParamDefault, ParamSpec, ParamValue, Params, coerce, parse_literal};
+use super::Block;
+
+/// The role of a block type, for the catalogue and the diagram picture's colours.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Family {
+    /// Signals from time alone (step, sine, tables).
+    Sources,
+    /// Stateless arithmetic.
+    Math,
+    /// Piecewise and saturating functions.
+    Nonlinear,
+    /// Vector plumbing (mux, demux, selector).
+    Routing,
+    /// Continuous-time dynamics (integrators, transfer functions).
+    Continuous,
+    /// Major-step dynamics (memory, zero-order hold).
+    Discrete,
+    /// Signal ends (scopes, terminators, checks).
+    Sinks,
+    /// Vehicle-dynamics components (tires, springs, dampers, chassis).
+    Vehicle,
+    /// Fuzzy inference.
+    Fuzzy,
+}
+
+impl Family {
+    /// Lower-case name, as printed by `blocksim blocks`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Family::Sources => "sources",
+            Family::Math => "math",
+            Family::Nonlinear => "nonlinear",
+            Family::Routing => "routing",
+            Family::Continuous => "continuous",
+            Family::Discrete => "discrete",
+            Family::Sinks => "sinks",
+            Family::Vehicle => "vehicle",
+            Family::Fuzzy => "fuzzy",
+        }
+    }
+}
+
+impl fmt::Display for Family {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Builds a block from its evaluated parameters, or says why the parameters don't make one.
+pub type BuildFn = fn(&Params) -> Result<Box<dyn Block>, BuildError>;
+
+/// One primitive block type.
+#[derive(Clone, Copy)]
+pub struct BlockType {
+    /// The name written after `type:`.
+    pub name: &'static str,
+    /// Its role.
+    pub family: Family,
+    /// One line: what it computes.
+    pub summary: &'static str,
+    /// The rest of its documentation: equations, port meanings, sources. May be empty.
+    pub doc: &'static str,
+    /// The parameters it takes.
+    pub params: &'static [ParamSpec],
+    /// Its constructor.
+    pub build: BuildFn,
+}
+
+impl fmt::Debug for BlockType {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("BlockType").field("name", &self.name).finish()
+    }
+}
+
+impl BlockType {
+    /// The declaration of parameter `name`, if the type has one.
+    pub fn param(&self, name: &str) -> Option<&'static ParamSpec> {
+        self.params.iter().find(|p| p.name == name)
+    }
+
+    /// The full parameter set when only `given` is written: every declared default filled in,
+    /// and, where `use_examples`, the example of each required parameter not given. Numbers
+    /// given as text are evaluated as constant expressions.
+    pub fn params_with(
+        &self,
+        given: Vec<(&str, ParamValue)>,
+        use_examples: bool,
+    ) -> Result<Params, BuildError> {
+        let mut given: IndexMap<&str, ParamValue> = given.into_iter().collect();
+        let constant = |src: &str| crate::expr::Expr::evaluate(src, &[], &[]);
+        let mut values = IndexMap::new();
+        for spec in self.params {
+            let raw = match (given.shift_remove(spec.name), spec.default) {
+                (Some(v), _) => v,
+                (None, ParamDefault::Value(text)) => parse_default(spec, text)?,
+                (None, ParamDefault::Required { example }) if use_examples => {
+                    parse_default(spec, example)?
+                }
+                (None, ParamDefault::Required { .. }) => {
+                    return Err(BuildError::param(
+                        spec.name,
+                        format!("`{}` needs parameter `{}`", self.name, spec.name),
+                    ));
+                }
+                (None, ParamDefault::Absent) => continue,
+            };
+            values.insert(spec.name.to_string(), coerce(spec.name, spec.kind, raw, &constant)?);
+        }
+        if let Some(unknown) = given.keys().next() {
+            return Err(BuildError::param(
+                unknown,
+                format!("`{}` has no parameter `{unknown}`", self.name),
+            ));
+        }
+        Ok(Params::new(values))
+    }
+
+    /// A block of this type with the `given` parameters and defaults for the rest.
+    pub fn instantiate(&self, given: Vec<(&str, ParamValue)>) -> Result<Box<dyn Block>, BuildError> {
+        (self.build)(&self.params_with(given, false)?)
+    }
+
+    /// A block built from the defaults and examples alone, as the catalogue shows it.
+    pub fn example(&self) -> Result<Box<dyn Block>, BuildError> {
+        (self.build)(&self.params_with(Vec::new(), true)?)
+    }
+}
+
+fn parse_default(spec: &ParamSpec, text: &str) -> Result<ParamValue, BuildError> {
+    parse_literal(text).map_err(|e| {
+        BuildError::param(spec.name, format!("the built-in default `{text}` does not parse: {e}"))
+    })
+}
+
+/// Every block type, grouped by family and sorted by name within it.
+pub fn registry() -> &'static [BlockType] {
+    static ALL: OnceLock<Vec<BlockType>> = OnceLock::new();
+    ALL.get_or_init(|| {
+        let mut all: Vec<BlockType> = [
+            super::sources::TYPES,
+            super::math::TYPES,
+            super::nonlinear::TYPES,
+            super::routing::TYPES,
+            super::continuous::TYPES,
+            super::discrete::TYPES,
+            super::sinks::TYPES,
+            super::vehicle::TYPES,
+            super::fuzzy::TYPES,
+        ]
+        .concat();
+        all.sort_by(|a, b| (a.family, a.name).cmp(&(b.family, b.name)));
+        all
+    })
+}
+
+/// The block type called `name`.
+pub fn find_block_type(name: &str) -> Option<&'static BlockType> {
+    registry().iter().find(|t| t.name == name)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_are_unique() {
+        let mut names: Vec<&str> = registry().iter().map(|t| t.name).collect();
+        names.sort_unstable();
+        let before = names.len();
+        names.dedup();
+        assert_eq!(before, names.len(), "a block type name is used twice");
+    }
+
+    #[test]
+    fn every_type_documents_every_parameter() {
+        for t in registry() {
+            assert!(!t.summary.is_empty(), "{} has no summary", t.name);
+            for p in t.params {
+                assert!(!p.doc.is_empty(), "{}.{} has no description", t.name, p.name);
+            }
+        }
+    }
+
+    #[test]
+    fn every_type_builds_from_its_defaults_and_examples() {
+        for t in registry() {
+            let block = t.example().unwrap_or_else(|e| panic!("{}: {e}", t.name));
+            let spec = block.spec();
+            for port in spec.inputs.iter().chain(&spec.outputs) {
+                assert!(!port.doc.is_empty(), "{}.{} has no description", t.name, port.name);
+            }
+            let mut names: Vec<&str> = spec.inputs.iter().map(|p| p.name.as_str()).collect();
+            names.sort_unstable();
+            names.dedup();
+            assert_eq!(names.len(), spec.inputs.len(), "{} repeats an input name", t.name);
+        }
+    }
+}

@@ -1,0 +1,6 @@
+//! Primitive blocks: sinks.
+
+use super::BlockType;
+
+/// The sinks block types.
+pub const TYPES: &[BlockType] = &[];

@@ -1,0 +1,505 @@
+//! Arithmetic expressions: parameter formulas (`"1/m"`, `"speed_kmh/3.6"`) and the `expr` block.
+//!
+//! Parsing is done by [`evalexpr`]; its operator tree is then compiled into a small postfix
+//! program over `f64` that evaluates without allocating, so the same expressions can run inside
+//! the step loop. Every literal is a float (`1/2` is 0.5, not integer division).
+//!
+//! Available: `+ - * / % ^`, comparisons and `&& || !` (true = 1, false = 0), the constants
+//! `pi` and `e`, and the functions listed in [`FUNCTIONS`].
+
+use std::fmt;
+
+use evalexpr::{DefaultNumericTypes, Node, Operator, Value};
+
+/// The most operands an expression may hold on its evaluation stack at once.
+const MAX_STACK: usize = 64;
+
+/// A problem with an expression, in words meant for the diagram's author.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{message}")]
+pub struct ExprError {
+    /// What is wrong and, where possible, what would be right.
+    pub message: String,
+}
+
+impl ExprError {
+    fn new(message: impl Into<String>) -> Self {
+        Self {
+            message: message.into(),
+        }
+    }
+}
+
+/// A built-in function: its name, its number of arguments (`None` = two or more) and a summary.
+pub const FUNCTIONS: &[(&str, Option<usize>, &str)] = &[
+    ("sin", Some(1), "sine (rad)"),
+    ("cos", Some(1), "cosine (rad)"),
+    ("tan", Some(1), "tangent (rad)"),
+    ("asin", Some(1), "arc sine (rad)"),
+    ("acos", Some(1), "arc cosine (rad)"),
+    ("atan", Some(1), "arc tangent (rad)"),
+    ("atan2", Some(2), "atan2(y, x), four-quadrant arc tangent (rad)"),
+    ("sinh", Some(1), "hyperbolic sine"),
+    ("cosh", Some(1), "hyperbolic cosine"),
+    ("tanh", Some(1), "hyperbolic tangent"),
+    ("exp", Some(1), "e^x"),
+    ("ln", Some(1), "natural logarithm"),
+    ("log10", Some(1), "base-10 logarithm"),
+    ("sqrt", Some(1), "square root"),
+    ("abs", Some(1), "absolute value"),
+    ("sign", Some(1), "-1, 0 or 1"),
+    ("floor", Some(1), "largest integer not above x"),
+    ("ceil", Some(1), "smallest integer not below x"),
+    ("round", Some(1), "nearest integer, halves away from zero"),
+    ("deg", Some(1), "radians to degrees"),
+    ("rad", Some(1), "degrees to radians"),
+    ("pow", Some(2), "pow(x, y) = x^y"),
+    ("hypot", Some(2), "hypot(x, y) = sqrt(x² + y²)"),
+    ("min", None, "smallest argument"),
+    ("max", None, "largest argument"),
+    ("if", Some(3), "if(c, a, b): a where c ≠ 0, else b"),
+    (
+        "clamp",
+        Some(3),
+        "clamp(x, lo, hi): x limited to [lo, hi]",
+    ),
+    (
+        "polyroot",
+        None,
+        "polyroot(y, lo, hi, c_n, …, c_0): the x in [lo, hi] where the polynomial \
+         c_n xⁿ + … + c_0 equals y (bisection to machine precision; NaN when [lo, hi] holds no sign change)",
+    ),
+];
+
+/// Named constants, looked up after the caller's own names.
+const CONSTANTS: &[(&str, f64)] = &[("pi", std::f64::consts::PI), ("e", std::f64::consts::E)];
+
+#[derive(Debug, Clone, Copy)]
+enum Func {
+    Unary(fn(f64) -> f64),
+    Binary(fn(f64, f64) -> f64),
+    Min,
+    Max,
+    If,
+    Clamp,
+    PolyRoot,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Op {
+    Const(f64),
+    Var(usize),
+    Neg,
+    Not,
+    Binary(fn(f64, f64) -> f64),
+    Call(Func, usize),
+}
+
+/// A compiled expression: evaluate it with [`Expr::eval`] against a slice of variable values.
+#[derive(Debug, Clone)]
+pub struct Expr {
+    ops: Vec<Op>,
+    source: String,
+}
+
+impl fmt::Display for Expr {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.source)
+    }
+}
+
+/// Every identifier that `source` reads as a variable (not functions), in order of appearance.
+pub fn variables(source: &str) -> Result<Vec<String>, ExprError> {
+    let tree = parse_tree(source)?;
+    let mut names: Vec<String> = Vec::new();
+    for name in tree.iter_variable_identifiers() {
+        if !names.iter().any(|n| n == name) {
+            names.push(name.to_string());
+        }
+    }
+    Ok(names)
+}
+
+fn parse_tree(source: &str) -> Result<Node<DefaultNumericTypes>, ExprError> {
+    if source.trim().is_empty() {
+        return Err(ExprError::new("empty expression"));
+    }
+    evalexpr::build_operator_tree::<DefaultNumericTypes>(source)
+        .map_err(|e| ExprError::new(format!("cannot parse expression `{source}`: {e}")))
+}
+
+impl Expr {
+    /// Compiles `source`; `lookup` maps a variable name to its index in the slice later given
+    /// to [`Expr::eval`], or `None` when the name is unknown (then the constants are tried).
+    /// `known` lists the names that exist, for the suggestion in an unknown-name error.
+    pub fn compile(
+        source: &str,
+        lookup: &dyn Fn(&str) -> Option<usize>,
+        known: &[&str],
+    ) -> Result<Expr, ExprError> {
+        let tree = parse_tree(source)?;
+        let mut ops = Vec::new();
+        compile_node(&tree, lookup, known, &mut ops)?;
+        if ops.is_empty() {
+            return Err(ExprError::new(format!(
+                "expression `{source}` computes no value"
+            )));
+        }
+        let depth = max_depth(&ops);
+        if depth > MAX_STACK {
+            return Err(ExprError::new(format!(
+                "expression `{source}` is nested too deeply ({depth} pending operands, at most {MAX_STACK})"
+            )));
+        }
+        Ok(Expr {
+            ops,
+            source: source.to_string(),
+        })
+    }
+
+    /// Compiles and evaluates an expression that reads no variables but the given names.
+    pub fn evaluate(source: &str, names: &[&str], values: &[f64]) -> Result<f64, ExprError> {
+        let lookup = |n: &str| names.iter().position(|k| *k == n);
+        let expr = Expr::compile(source, &lookup, names)?;
+        Ok(expr.eval(values))
+    }
+
+    /// The text the expression was compiled from.
+    pub fn source(&self) -> &str {
+        &self.source
+    }
+
+    /// The expression's value, `vars[i]` standing for the variable that `lookup` mapped to `i`.
+    /// Allocation-free. An index outside `vars` reads as NaN (the caller sized `vars` wrongly).
+    pub fn eval(&self, vars: &[f64]) -> f64 {
+        let mut stack = [0.0_f64; MAX_STACK];
+        let mut top = 0usize;
+        for op in &self.ops {
+            match *op {
+                Op::Const(c) => {
+                    stack[top] = c;
+                    top += 1;
+                }
+                Op::Var(i) => {
+                    stack[top] = vars.get(i).copied().unwrap_or(f64::NAN);
+                    top += 1;
+                }
+                Op::Neg => stack[top - 1] = -stack[top - 1],
+                Op::Not => stack[top - 1] = truth(stack[top - 1] == 0.0),
+                Op::Binary(f) => {
+                    top -= 1;
+                    stack[top - 1] = f(stack[top - 1], stack[top]);
+                }
+                Op::Call(func, n) => {
+                    let args = &stack[top - n..top];
+                    let value = call(func, args);
+                    top -= n;
+                    stack[top] = value;
+                    top += 1;
+                }
+            }
+        }
+        stack[0]
+    }
+}
+
+fn truth(b: bool) -> f64 {
+    if b { 1.0 } else { 0.0 }
+}
+
+fn call(func: Func, args: &[f64]) -> f64 {
+    match func {
+        Func::Unary(f) => f(args[0]),
+        Func::Binary(f) => f(args[0], args[1]),
+        Func::Min => args.iter().copied().fold(f64::INFINITY, f64::min),
+        Func::Max => args.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        Func::If => {
+            if args[0] != 0.0 {
+                args[1]
+            } else {
+                args[2]
+            }
+        }
+        Func::Clamp => args[0].max(args[1]).min(args[2]),
+        Func::PolyRoot => polyroot(args[0], args[1], args[2], &args[3..]),
+    }
+}
+
+/// The x in `[lo, hi]` where the polynomial `coeffs` (highest power first) equals `y`;
+/// NaN when the bracket holds no sign change of `p(x) − y`.
+pub fn polyroot(y: f64, lo: f64, hi: f64, coeffs: &[f64]) -> f64 {
+    let f = |x: f64| horner(coeffs, x) - y;
+    let (mut a, mut b) = (lo, hi);
+    let (mut fa, fb) = (f(a), f(b));
+    if fa == 0.0 {
+        return a;
+    }
+    if fb == 0.0 {
+        return b;
+    }
+    if !(fa.is_finite() && fb.is_finite()) || fa.signum() == fb.signum() {
+        return f64::NAN;
+    }
+    for _ in 0..200 {
+        let m = 0.5 * (a + b);
+        let fm = f(m);
+        if fm == 0.0 || (b - a).abs() <= 4.0 * f64::EPSILON * m.abs().max(1e-300) {
+            return m;
+        }
+        if fm.signum() == fa.signum() {
+            a = m;
+            fa = fm;
+        } else {
+            b = m;
+        }
+    }
+    0.5 * (a + b)
+}
+
+/// The polynomial `coeffs` (highest power first) at `x`, by Horner's rule.
+pub fn horner(coeffs: &[f64], x: f64) -> f64 {
+    coeffs.iter().fold(0.0, |acc, c| acc * x + c)
+}
+
+fn max_depth(ops: &[Op]) -> usize {
+    let (mut depth, mut max) = (0usize, 0usize);
+    for op in ops {
+        match op {
+            Op::Const(_) | Op::Var(_) => depth += 1,
+            Op::Neg | Op::Not => {}
+            Op::Binary(_) => depth -= 1,
+            Op::Call(_, n) => depth = depth + 1 - n,
+        }
+        max = max.max(depth);
+    }
+    max
+}
+
+fn compile_node(
+    node: &Node<DefaultNumericTypes>,
+    lookup: &dyn Fn(&str) -> Option<usize>,
+    known: &[&str],
+    ops: &mut Vec<Op>,
+) -> Result<(), ExprError> {
+    let children = node.children();
+    let binary = |f: fn(f64, f64) -> f64| Some(Op::Binary(f));
+    let op = match node.operator() {
+        Operator::RootNode => {
+            return match children {
+                [] => Ok(()),
+                [only] => compile_node(only, lookup, known, ops),
+                _ => Err(ExprError::new("unexpected list of values")),
+            };
+        }
+        Operator::Const { value } => {
+            ops.push(Op::Const(constant(value)?));
+            return Ok(());
+        }
+        Operator::VariableIdentifierRead { identifier } => {
+            ops.push(variable(identifier, lookup, known)?);
+            return Ok(());
+        }
+        Operator::FunctionIdentifier { identifier } => {
+            return compile_call(identifier, children, lookup, known, ops);
+        }
+        Operator::Neg => Some(Op::Neg),
+        Operator::Not => Some(Op::Not),
+        Operator::Add => binary(|a, b| a + b),
+        Operator::Sub => binary(|a, b| a - b),
+        Operator::Mul => binary(|a, b| a * b),
+        Operator::Div => binary(|a, b| a / b),
+        Operator::Mod => binary(|a, b| a % b),
+        Operator::Exp => binary(f64::powf),
+        Operator::Eq => binary(|a, b| truth(a == b)),
+        Operator::Neq => binary(|a, b| truth(a != b)),
+        Operator::Gt => binary(|a, b| truth(a > b)),
+        Operator::Lt => binary(|a, b| truth(a < b)),
+        Operator::Geq => binary(|a, b| truth(a >= b)),
+        Operator::Leq => binary(|a, b| truth(a <= b)),
+        Operator::And => binary(|a, b| truth(a != 0.0 && b != 0.0)),
+        Operator::Or => binary(|a, b| truth(a != 0.0 || b != 0.0)),
+        other => {
+            return Err(ExprError::new(format!(
+                "`{other}` is not allowed here: an expression computes one number \
+                 (arithmetic, comparisons, functions)"
+            )));
+        }
+    };
+    for child in children {
+        compile_node(child, lookup, known, ops)?;
+    }
+    ops.extend(op);
+    Ok(())
+}
+
+fn constant(value: &Value<DefaultNumericTypes>) -> Result<f64, ExprError> {
+    match value {
+        Value::Float(f) => Ok(*f),
+        Value::Int(i) => Ok(*i as f64),
+        Value::Boolean(b) => Ok(truth(*b)),
+        other => Err(ExprError::new(format!(
+            "`{other}` is not a number; expressions compute numbers only"
+        ))),
+    }
+}
+
+fn variable(
+    name: &str,
+    lookup: &dyn Fn(&str) -> Option<usize>,
+    known: &[&str],
+) -> Result<Op, ExprError> {
+    if let Some(i) = lookup(name) {
+        return Ok(Op::Var(i));
+    }
+    if let Some((_, c)) = CONSTANTS.iter().find(|(n, _)| *n == name) {
+        return Ok(Op::Const(*c));
+    }
+    let mut candidates: Vec<&str> = known.to_vec();
+    candidates.extend(CONSTANTS.iter().map(|(n, _)| *n));
+    Err(ExprError::new(format!(
+        "unknown name `{name}`{}",
+        crate::suggest::did_you_mean(name, candidates.iter().copied())
+    )))
+}
+
+fn flatten_args(node: &Node<DefaultNumericTypes>) -> Vec<&Node<DefaultNumericTypes>> {
+    match (node.operator(), node.children()) {
+        (Operator::RootNode, [only]) => flatten_args(only),
+        (Operator::Tuple, items) => items.iter().collect(),
+        _ => vec![node],
+    }
+}
+
+fn compile_call(
+    name: &str,
+    children: &[Node<DefaultNumericTypes>],
+    lookup: &dyn Fn(&str) -> Option<usize>,
+    known: &[&str],
+    ops: &mut Vec<Op>,
+) -> Result<(), ExprError> {
+    let Some(&(_, arity, _)) = FUNCTIONS.iter().find(|(n, _, _)| *n == name) else {
+        return Err(ExprError::new(format!(
+            "unknown function `{name}`{}",
+            crate::suggest::did_you_mean(name, FUNCTIONS.iter().map(|f| f.0))
+        )));
+    };
+    let args: Vec<_> = children.iter().flat_map(flatten_args).collect();
+    let n = args.len();
+    let arity_ok = match arity {
+        Some(k) => n == k,
+        None if name == "polyroot" => n >= 4,
+        None => n >= 2,
+    };
+    if !arity_ok {
+        let wanted = match arity {
+            Some(k) => format!("{k}"),
+            None if name == "polyroot" => "at least 4".to_string(),
+            None => "at least 2".to_string(),
+        };
+        return Err(ExprError::new(format!(
+            "function `{name}` takes {wanted} argument(s), got {n}"
+        )));
+    }
+    for arg in &args {
+        compile_node(arg, lookup, known, ops)?;
+    }
+    let func = match name {
+        "sin" => Func::Unary(f64::sin),
+        "cos" => Func::Unary(f64::cos),
+        "tan" => Func::Unary(f64::tan),
+        "asin" => Func::Unary(f64::asin),
+        "acos" => Func::Unary(f64::acos),
+        "atan" => Func::Unary(f64::atan),
+        "sinh" => Func::Unary(f64::sinh),
+        "cosh" => Func::Unary(f64::cosh),
+        "tanh" => Func::Unary(f64::tanh),
+        "exp" => Func::Unary(f64::exp),
+        "ln" => Func::Unary(f64::ln),
+        "log10" => Func::Unary(f64::log10),
+        "sqrt" => Func::Unary(f64::sqrt),
+        "abs" => Func::Unary(f64::abs),
+        "sign" => Func::Unary(sign),
+        "floor" => Func::Unary(f64::floor),
+        "ceil" => Func::Unary(f64::ceil),
+        "round" => Func::Unary(f64::round),
+        "deg" => Func::Unary(f64::to_degrees),
+        "rad" => Func::Unary(f64::to_radians),
+        "atan2" => Func::Binary(f64::atan2),
+        "pow" => Func::Binary(f64::powf),
+        "hypot" => Func::Binary(f64::hypot),
+        "min" => Func::Min,
+        "max" => Func::Max,
+        "if" => Func::If,
+        "clamp" => Func::Clamp,
+        _ => Func::PolyRoot,
+    };
+    ops.push(Op::Call(func, n));
+    Ok(())
+}
+
+/// −1, 0 or 1 by the sign of `x` (0 at ±0, NaN stays NaN), as Simulink's Sign block.
+pub fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        x
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn eval(src: &str, names: &[&str], values: &[f64]) -> f64 {
+        Expr::evaluate(src, names, values).unwrap()
+    }
+
+    #[test]
+    fn literals_are_floats() {
+        assert_eq!(eval("1/2", &[], &[]), 0.5);
+        assert_eq!(eval("36e5", &[], &[]), 3.6e6);
+    }
+
+    #[test]
+    fn precedence_and_functions() {
+        assert_eq!(eval("-x^2", &["x"], &[3.0]), -9.0);
+        assert_eq!(eval("2 + 3 * 4", &[], &[]), 14.0);
+        assert_eq!(eval("atan2(1, 1) * 4", &[], &[]), std::f64::consts::PI);
+        assert_eq!(eval("max(1, 5, 3) - min(4, 2)", &[], &[]), 3.0);
+        assert_eq!(eval("if(x > 1, 10, 20)", &["x"], &[2.0]), 10.0);
+        assert_eq!(eval("clamp(5, 0, 1)", &[], &[]), 1.0);
+        assert!((eval("deg(pi)", &[], &[]) - 180.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn polyroot_solves_a_cubic() {
+        // x³ − 2 = 0 on [0, 2]
+        let x = eval("polyroot(2, 0, 2, 1, 0, 0, 0)", &[], &[]);
+        assert!((x - 2f64.cbrt()).abs() < 1e-14);
+        assert!(eval("polyroot(100, 0, 1, 1, 0)", &[], &[]).is_nan());
+    }
+
+    #[test]
+    fn unknown_names_are_suggested() {
+        let err = Expr::evaluate("spead * 2", &["speed"], &[1.0]).unwrap_err();
+        assert!(err.message.contains("unknown name `spead`"), "{}", err.message);
+        assert!(err.message.contains("speed"), "{}", err.message);
+        let err = Expr::evaluate("sinn(1)", &[], &[]).unwrap_err();
+        assert!(err.message.contains("did you mean `sin`"), "{}", err.message);
+    }
+
+    #[test]
+    fn wrong_arity_and_assignment_are_refused() {
+        assert!(Expr::evaluate("atan2(1)", &[], &[]).is_err());
+        assert!(Expr::evaluate("a = 1", &["a"], &[0.0]).is_err());
+        assert!(Expr::evaluate("", &[], &[]).is_err());
+        assert!(Expr::evaluate("(1 +", &[], &[]).is_err());
+    }
+
+    #[test]
+    fn variables_are_listed_once() {
+        assert_eq!(variables("a + b * a + sin(c)").unwrap(), ["a", "b", "c"]);
+    }
+}
