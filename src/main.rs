@@ -1,1 +1,137 @@
-fn main() {}
+//! The `blocksim` command line: argument parsing only; the commands live in
+//! `blocksim::commands`.
+
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use blocksim::commands::{self, Exit, run::RunSpec};
+use blocksim::diagram::Overrides;
+use clap::{Args, Parser, Subcommand};
+
+/// blocksim: block-diagram dataflow simulation (YAML diagrams, typed blocks, fixed-step RK4).
+#[derive(Parser)]
+#[command(version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate a diagram; write DIR/signals.csv and DIR/summary.json.
+    Run(RunArgs),
+    /// Validate a diagram and print its evaluation schedule.
+    Check(DiagramArgs),
+    /// The block catalogue: every type, or one type's ports, parameters and docs.
+    Blocks {
+        /// A block type to document.
+        #[arg(value_name = "TYPE")]
+        name: Option<String>,
+    },
+    /// Every loggable signal of the flattened diagram.
+    Signals(DiagramArgs),
+    /// The diagram as Graphviz DOT (or SVG through Graphviz).
+    Graph {
+        #[command(flatten)]
+        diagram: DiagramArgs,
+        /// Output format: dot, or svg (needs Graphviz's `dot`).
+        #[arg(long, default_value = "dot")]
+        format: String,
+    },
+}
+
+#[derive(Args)]
+struct DiagramArgs {
+    /// The diagram file (YAML).
+    diagram: PathBuf,
+    /// Set a parameter: NAME=VALUE (diagram) or PATH.NAME=VALUE (block or subsystem).
+    #[arg(long = "set", value_name = "NAME=VALUE", value_parser = Overrides::parse_pair)]
+    sets: Vec<(String, String)>,
+    /// Choose a variant: SLOT=CHOICE (a diagram-level variant name or a variant block path).
+    #[arg(long = "variant", value_name = "SLOT=CHOICE", value_parser = Overrides::parse_pair)]
+    variants: Vec<(String, String)>,
+}
+
+#[derive(Args)]
+struct RunArgs {
+    #[command(flatten)]
+    diagram: DiagramArgs,
+    /// End time (s), instead of the diagram's.
+    #[arg(long, value_name = "S")]
+    t_end: Option<f64>,
+    /// Fixed step (s), instead of the diagram's.
+    #[arg(long, value_name = "S")]
+    dt: Option<f64>,
+    /// Solver method, instead of the diagram's.
+    #[arg(long, value_parser = ["rk4", "euler"])]
+    solver: Option<String>,
+    /// Record only these signals (repeatable or comma-separated); `none` records none.
+    #[arg(long = "log", value_name = "SIGNAL")]
+    log: Vec<String>,
+    /// Keep every N-th step in signals.csv (metrics still use every step).
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    log_every: u64,
+    /// Refuse to start a run whose recordings would need more memory than this (MiB).
+    #[arg(long, value_name = "MIB", default_value_t = commands::run::DEFAULT_MAX_LOG_MB)]
+    max_log_mb: f64,
+    /// Output folder (default out/<diagram name>).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+}
+
+impl DiagramArgs {
+    fn overrides(&self) -> Overrides {
+        Overrides {
+            sets: self.sets.clone(),
+            variants: self.variants.clone(),
+            ..Overrides::default()
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let color = std::io::stderr().is_terminal();
+    let _ = miette::set_hook(Box::new(move |_| {
+        Box::new(miette::MietteHandlerOpts::new().color(color).unicode(color).build())
+    }));
+    let cli = Cli::parse();
+    let exit = match cli.command {
+        Command::Run(args) => {
+            let mut overrides = args.diagram.overrides();
+            overrides.t_end = args.t_end;
+            overrides.dt = args.dt;
+            overrides.method = args.solver;
+            commands::run::command(&RunSpec {
+                diagram: args.diagram.diagram,
+                overrides,
+                log: args.log,
+                log_every: args.log_every,
+                max_log_mb: args.max_log_mb,
+                out: args.out,
+            })
+        }
+        Command::Check(d) => commands::check(&d.diagram, &d.overrides()),
+        Command::Blocks { name } => commands::catalogue::blocks(name.as_deref()),
+        Command::Signals(d) => commands::signals(&d.diagram, &d.overrides()),
+        Command::Graph { diagram, format } => commands::graph(&diagram.diagram, &diagram.overrides(), &format),
+    };
+    report(exit)
+}
+
+fn report(exit: Exit) -> ExitCode {
+    if let Some(text) = &exit.stdout {
+        let mut out = std::io::stdout().lock();
+        let _ = out.write_all(text.as_bytes());
+        if !text.ends_with('\n') {
+            let _ = out.write_all(b"\n");
+        }
+    }
+    if let Some(text) = &exit.stderr {
+        eprintln!("{text}");
+    }
+    if let Some(error) = exit.diagnostic {
+        eprintln!("{:?}", miette::Report::new(error));
+    }
+    ExitCode::from(exit.code)
+}

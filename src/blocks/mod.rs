@@ -361,6 +361,12 @@ pub trait Block: Send + Sync + fmt::Debug {
     /// Ports, state sizes and feedthrough.
     fn spec(&self) -> BlockSpec;
 
+    /// Checks the widths of the signals wired to the inputs, once widths are known (after
+    /// inheritance); `Err` says what would be right ("`in` has width 3, `k` is 2×4: needs 4").
+    fn check_widths(&self, _input_widths: &[usize]) -> Result<(), String> {
+        Ok(())
+    }
+
     /// Initial continuous (`x0`) and discrete (`xd0`) states; both are zeroed before the call.
     fn initial_state(&self, _x0: &mut [f64], _xd0: &mut [f64]) {}
 

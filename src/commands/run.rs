@@ -1,0 +1,211 @@
+//! `blocksim run`: simulate one diagram and write `signals.csv` and `summary.json`.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use crate::diagram::{DiagramInfo, Overrides};
+use crate::error::DiagramError;
+use crate::metrics::MetricSet;
+use crate::model::{Column, Model};
+use crate::output::summary::Summary;
+use crate::output::{OutDir, csv::write_signals, write_atomic};
+use crate::pipeline::build;
+use crate::sim::{Outcome, Recorder, Recording, Status, simulate};
+
+use super::Exit;
+
+/// The default cap on memory for recorded signals (MiB); `--max-log-mb` changes it.
+pub const DEFAULT_MAX_LOG_MB: f64 = 2048.0;
+
+/// What to run and how.
+#[derive(Debug, Clone)]
+pub struct RunSpec {
+    /// The diagram file.
+    pub diagram: PathBuf,
+    /// Command-line changes to it.
+    pub overrides: Overrides,
+    /// `--log` entries (each may hold comma-separated names; `none` records nothing).
+    pub log: Vec<String>,
+    /// Keep every N-th step in `signals.csv`.
+    pub log_every: u64,
+    /// Refuse runs whose recordings would need more memory than this (MiB).
+    pub max_log_mb: f64,
+    /// Output folder; default `out/<diagram name>`.
+    pub out: Option<PathBuf>,
+}
+
+/// What a run left behind.
+#[derive(Debug)]
+pub struct RunReport {
+    /// How it ended.
+    pub status: Status,
+    /// Its summary (as written).
+    pub summary: Summary,
+    /// Where the files are.
+    pub dir: PathBuf,
+}
+
+/// A run that could not start or could not write its results.
+#[derive(Debug)]
+pub enum RunError {
+    /// The diagram or the options are wrong (exit 1).
+    Diagram(DiagramError),
+    /// The results could not be written (exit 1).
+    Io(String),
+}
+
+impl From<DiagramError> for RunError {
+    fn from(e: DiagramError) -> Self {
+        RunError::Diagram(e)
+    }
+}
+
+/// Builds, runs and writes one case. `interrupt` stops it early when set.
+pub fn execute(spec: &RunSpec, interrupt: Option<Arc<AtomicBool>>) -> Result<RunReport, RunError> {
+    let (model, info) = build(&spec.diagram, &spec.overrides)?;
+    let metrics = MetricSet::new(&info, &model)?;
+    let log = log_columns(&model, &info, &spec.log)?;
+    check_memory(&info, &log, &metrics, spec)?;
+    let recording = Recording {
+        log,
+        log_every: spec.log_every.max(1),
+        probes: metrics.probes.clone(),
+    };
+    let outcome = simulate(&model, &info.solver, recording, interrupt);
+    let dir = spec
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("out").join(&info.name));
+    let summary = write_outputs(&dir, &info, &model, &metrics, &outcome)
+        .map_err(|e| RunError::Io(format!("cannot write results to `{}`: {e}", dir.display())))?;
+    Ok(RunReport {
+        status: outcome.status,
+        summary,
+        dir,
+    })
+}
+
+/// Writes the run's files into `dir` (replacing it whole) and returns the summary written.
+pub fn write_outputs(
+    dir: &Path,
+    info: &DiagramInfo,
+    model: &Model,
+    metrics: &MetricSet,
+    outcome: &Outcome,
+) -> std::io::Result<Summary> {
+    let started = Instant::now();
+    let out = OutDir::begin(dir)?;
+    write_signals(&out.file("signals.csv"), &outcome.log)?;
+    let mut summary = Summary::new(info, outcome, metrics.evaluate(outcome, model));
+    summary.write_s = started.elapsed().as_secs_f64();
+    write_atomic(&out.file("summary.json"), summary.to_json().as_bytes())?;
+    out.commit()?;
+    Ok(summary)
+}
+
+/// The columns to log: `--log` if given, else the diagram's `log:` plus its scopes' inputs,
+/// else every output.
+pub fn log_columns(model: &Model, info: &DiagramInfo, cli: &[String]) -> Result<Vec<Column>, DiagramError> {
+    let names: Vec<&str> = cli
+        .iter()
+        .flat_map(|l| l.split(','))
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .collect();
+    if names.contains(&"none") {
+        if names.len() > 1 {
+            return Err(DiagramError::general("--log none records nothing; it cannot be combined with signal names"));
+        }
+        return Ok(Vec::new());
+    }
+    let mut columns: Vec<Column> = Vec::new();
+    let push = |cols: Vec<Column>, columns: &mut Vec<Column>| {
+        for c in cols {
+            if !columns.iter().any(|k| k.index == c.index) {
+                columns.push(c);
+            }
+        }
+    };
+    if !names.is_empty() {
+        for name in names {
+            let cols = model
+                .columns(name)
+                .map_err(|m| DiagramError::general(format!("--log {name}: {m}")).with_help("`blocksim signals DIAGRAM` lists every signal"))?;
+            push(cols, &mut columns);
+        }
+        return Ok(columns);
+    }
+    let scopes: Vec<usize> = (0..model.blocks.len()).filter(|b| model.blocks[*b].type_name == "scope").collect();
+    if info.log.is_none() && scopes.is_empty() {
+        return Ok(model.all_columns());
+    }
+    for (name, loc) in info.log.iter().flatten() {
+        let cols = model
+            .columns(name)
+            .map_err(|m| DiagramError::at(loc.as_ref(), format!("log: {m}")))?;
+        push(cols, &mut columns);
+    }
+    for b in scopes {
+        for slot in model.input_slots(b) {
+            push(slot.range().filter_map(|i| model.column_at(i)).collect(), &mut columns);
+        }
+    }
+    Ok(columns)
+}
+
+fn check_memory(info: &DiagramInfo, log: &[Column], metrics: &MetricSet, spec: &RunSpec) -> Result<(), DiagramError> {
+    let steps = info.solver.steps();
+    let rows_log = Recorder::rows(spec.log_every.max(1), steps) as f64;
+    let rows_all = Recorder::rows(1, steps) as f64;
+    let bytes = 8.0 * (rows_log * (log.len() as f64 + 1.0) + rows_all * (metrics.probes.len() as f64 + 1.0));
+    let mib = bytes / (1024.0 * 1024.0);
+    if mib > spec.max_log_mb {
+        return Err(DiagramError::general(format!(
+            "recording this run would need {mib:.0} MiB ({} steps × {} logged columns), more than the limit of {} MiB",
+            steps,
+            log.len(),
+            spec.max_log_mb
+        ))
+        .with_help("log fewer signals (`--log chassis.euler,chassis.position`), keep every N-th step (`--log-every 10`), or raise the limit (`--max-log-mb`)"));
+    }
+    Ok(())
+}
+
+/// `blocksim run`: the exit status and what to print.
+pub fn command(spec: &RunSpec) -> Exit {
+    let interrupt = Arc::new(AtomicBool::new(false));
+    let flag = interrupt.clone();
+    let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::Relaxed));
+    match execute(spec, Some(interrupt)) {
+        Err(RunError::Diagram(e)) => Exit::diagram(e),
+        Err(RunError::Io(m)) => Exit::message(1, m),
+        Ok(report) => {
+            let s = &report.summary;
+            let files = format!("{}/signals.csv, summary.json", report.dir.display());
+            match report.status {
+                Status::Ok => Exit::stdout(
+                    0,
+                    format!(
+                        "ok: {} steps of {} s ({}) in {:.3} s; wrote {files}",
+                        s.steps, s.dt, s.solver, s.wall_s
+                    ),
+                ),
+                Status::Failed => Exit::message(
+                    3,
+                    format!(
+                        "{}\nkept {} steps up to t = {} s in {files}",
+                        s.error.clone().unwrap_or_default(),
+                        s.steps,
+                        s.t_reached
+                    ),
+                ),
+                Status::Interrupted => Exit::message(
+                    130,
+                    format!("interrupted at t = {} s; kept {} steps in {files}", s.t_reached, s.steps),
+                ),
+            }
+        }
+    }
+}

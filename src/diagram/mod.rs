@@ -1,0 +1,183 @@
+//! Diagrams: the YAML format ([`schema`]), reading files ([`load`]), parsing wires
+//! ([`endpoint`]) and resolving a diagram into a flat list of primitive blocks ([`resolve`]):
+//! parameters evaluated, `use:` subsystems and variants expanded, `--set`/`--variant` applied,
+//! names flattened (`susp_fl.damper.force`).
+
+pub mod endpoint;
+pub mod load;
+pub mod resolve;
+pub mod schema;
+
+use std::path::PathBuf;
+
+use indexmap::IndexMap;
+
+use crate::blocks::{Block, BlockType, ParamValue, Params};
+use crate::error::Loc;
+
+pub use resolve::{Overrides, resolve};
+
+/// The fixed-step integration method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// Classic fourth-order Runge–Kutta (Simulink's ode4).
+    Rk4,
+    /// Forward Euler (Simulink's ode1).
+    Euler,
+}
+
+impl Method {
+    /// The names accepted in `solver.method` and `--solver`.
+    pub const NAMES: &'static [&'static str] = &["rk4", "euler"];
+
+    /// The method called `name`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "rk4" => Some(Method::Rk4),
+            "euler" => Some(Method::Euler),
+            _ => None,
+        }
+    }
+
+    /// Its name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Rk4 => "rk4",
+            Method::Euler => "euler",
+        }
+    }
+}
+
+/// Evaluated solver settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolverSettings {
+    /// Integration method.
+    pub method: Method,
+    /// Step (s).
+    pub dt: f64,
+    /// Start time (s).
+    pub t0: f64,
+    /// End time (s).
+    pub t_end: f64,
+}
+
+impl SolverSettings {
+    /// The number of steps from `t0` to `t_end` (the last step ends at `t0 + steps·dt`, which is
+    /// `t_end` up to rounding when `t_end − t0` is a multiple of `dt`, else just past it).
+    pub fn steps(&self) -> u64 {
+        let ratio = (self.t_end - self.t0) / self.dt;
+        let nearest = ratio.round();
+        if (ratio - nearest).abs() <= 1e-9 * nearest.max(1.0) {
+            nearest as u64
+        } else {
+            ratio.ceil() as u64
+        }
+    }
+}
+
+/// A primitive block instance of the flattened diagram.
+#[derive(Debug)]
+pub struct FlatBlock {
+    /// Flattened path (`corner_rr.tire`).
+    pub path: String,
+    /// Its type.
+    pub block_type: &'static BlockType,
+    /// Its evaluated parameters.
+    pub params: Params,
+    /// The built block.
+    pub block: Box<dyn Block>,
+    /// Where its entry is written.
+    pub loc: Option<Loc>,
+}
+
+/// The driving end of a wire: an output port of a primitive block, maybe one element of it.
+#[derive(Debug, Clone)]
+pub struct OutRef {
+    /// Index into [`FlatDiagram::blocks`].
+    pub block: usize,
+    /// Output port name (checked when the graph is built).
+    pub port: String,
+    /// The element picked by `[i]`, if any.
+    pub index: Option<usize>,
+}
+
+/// The driven end of a wire: an input port of a primitive block.
+#[derive(Debug, Clone)]
+pub struct InRef {
+    /// Index into [`FlatDiagram::blocks`].
+    pub block: usize,
+    /// Input port name (checked when the graph is built).
+    pub port: String,
+}
+
+/// One wire between primitive blocks, after subsystem boundaries were looked through.
+#[derive(Debug, Clone)]
+pub struct FlatConnection {
+    /// Source.
+    pub from: OutRef,
+    /// Destination.
+    pub to: InRef,
+    /// The connection as written (or the boundary entry that implied it).
+    pub text: String,
+    /// Where it is written.
+    pub loc: Option<Loc>,
+}
+
+/// A subsystem instance of the flattened diagram, for pictures and alias names.
+#[derive(Debug, Clone)]
+pub struct SubsystemInfo {
+    /// Flattened path of the instance.
+    pub path: String,
+    /// The file it was expanded from.
+    pub file: PathBuf,
+    /// The variant choice it stands for, when it is one.
+    pub variant: Option<String>,
+}
+
+/// A raw section (metrics, plots) of the top-level file, kept for its own module to interpret.
+#[derive(Debug, Clone)]
+pub struct RawEntry {
+    /// The entry's value.
+    pub value: ParamValue,
+    /// Where it is written.
+    pub loc: Option<Loc>,
+}
+
+/// Everything about a resolved diagram except its blocks and wires: what the run, the outputs
+/// and the reports need after the model is compiled.
+#[derive(Debug, Clone)]
+pub struct DiagramInfo {
+    /// The diagram's name.
+    pub name: String,
+    /// Its description.
+    pub description: String,
+    /// The top-level file.
+    pub path: PathBuf,
+    /// Solver settings after command-line overrides.
+    pub solver: SolverSettings,
+    /// The top-level parameters, evaluated.
+    pub parameters: IndexMap<String, f64>,
+    /// `log:` entries of the top-level file, if it has the section.
+    pub log: Option<Vec<(String, Option<Loc>)>>,
+    /// Subsystem instances.
+    pub subsystems: Vec<SubsystemInfo>,
+    /// Variant choices made: (variant block path, choice).
+    pub variants: Vec<(String, String)>,
+    /// The `metrics:` section.
+    pub metrics: IndexMap<String, RawEntry>,
+    /// The `plots:` section.
+    pub plots: IndexMap<String, RawEntry>,
+}
+
+/// A diagram resolved into primitive blocks and wires between them.
+#[derive(Debug)]
+pub struct FlatDiagram {
+    /// Name, solver, parameters and the sections read after the run.
+    pub info: DiagramInfo,
+    /// Primitive blocks, in file order (depth first through subsystems).
+    pub blocks: Vec<FlatBlock>,
+    /// Wires.
+    pub connections: Vec<FlatConnection>,
+    /// Subsystem boundary outputs as signal names (`susp_fl.f`) and the output behind each.
+    pub aliases: Vec<(String, OutRef)>,
+}

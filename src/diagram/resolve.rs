@@ -1,0 +1,1149 @@
+//! Resolution: from a top-level [`LoadedFile`] to a [`FlatDiagram`] of primitive blocks.
+//!
+//! - Parameters are evaluated in dependency order within each file (a cycle is an error);
+//!   a subsystem sees only its own `parameters:`, overridden by the `params:` of its `use:`
+//!   entry (evaluated in the parent's scope) and by `--set path.name=value`.
+//! - `use:` paths are tried relative to the referring file, then relative to each folder above
+//!   it and to each `blocks/` folder above it; a file that includes itself (directly or not) is
+//!   an error.
+//! - A variant block takes the choice named by `--variant PATH=CHOICE`, else by the diagram-level
+//!   binding that lists it (`--variant NAME=CHOICE` or the binding's `default`), else its own
+//!   `variant:`. All choices of a variant must expose the same ports. The variant entry's own
+//!   `params:` apply to whichever choice is taken (the choice's `params:` win).
+//! - Wires into and out of subsystems are looked through, so every [`FlatConnection`] joins
+//!   two primitive blocks; subsystem outputs stay reachable as signal aliases.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use indexmap::IndexMap;
+
+use super::endpoint::{Endpoint, is_identifier, parse_connection, parse_local};
+use super::load::{LoadedFile, load_file};
+use super::schema::{BlockEntry, DiagramFile, Spanned};
+use super::{
+    DiagramInfo, FlatBlock, FlatConnection, FlatDiagram, InRef, Method, OutRef, RawEntry, SolverSettings,
+    SubsystemInfo,
+};
+use crate::blocks::params::{BuildError, coerce, parse_literal};
+use crate::blocks::{BlockType, ParamDefault, ParamKind, ParamValue, find_block_type, registry};
+use crate::error::{DiagramError, Loc, Result};
+use crate::expr::{Expr, variables};
+use crate::suggest::did_you_mean;
+
+/// The most steps a run may take; more is refused before the run starts.
+pub const MAX_STEPS: u64 = 100_000_000;
+
+/// How deeply subsystems may nest.
+const MAX_DEPTH: usize = 32;
+
+/// What the command line changes in a diagram.
+#[derive(Debug, Clone, Default)]
+pub struct Overrides {
+    /// `--set NAME=VALUE` pairs: a top-level parameter (`speed_kmh`), a subsystem instance's
+    /// parameter (`susp_fl.c`) or a primitive block's parameter (`cv.k`).
+    pub sets: Vec<(String, String)>,
+    /// `--variant SLOT=CHOICE` pairs: a diagram-level variant name or a variant block's path.
+    pub variants: Vec<(String, String)>,
+    /// `--t-end`.
+    pub t_end: Option<f64>,
+    /// `--dt`.
+    pub dt: Option<f64>,
+    /// `--solver`.
+    pub method: Option<String>,
+}
+
+impl Overrides {
+    /// Parses `NAME=VALUE` pairs, as given to `--set` and `--variant`.
+    pub fn parse_pair(text: &str) -> std::result::Result<(String, String), String> {
+        let (k, v) = text
+            .split_once('=')
+            .ok_or_else(|| format!("`{text}` is not NAME=VALUE"))?;
+        let (k, v) = (k.trim(), v.trim());
+        if k.is_empty() || v.is_empty() {
+            return Err(format!("`{text}` is not NAME=VALUE"));
+        }
+        Ok((k.to_string(), v.to_string()))
+    }
+}
+
+/// Resolves the diagram at `path` with the given overrides.
+pub fn resolve(path: &Path, overrides: &Overrides) -> Result<FlatDiagram> {
+    let top = Arc::new(load_file(path)?);
+    resolve_loaded(top, overrides)
+}
+
+/// Resolves an already loaded top-level file.
+pub fn resolve_loaded(top: Arc<LoadedFile>, overrides: &Overrides) -> Result<FlatDiagram> {
+    let mut r = Resolver::new(&top, overrides)?;
+    let canonical = canonical(&top.source.path);
+    r.cache.insert(canonical.clone(), top.clone());
+    r.stack.push(canonical);
+    let scope = r.expand_file(&top, "", IndexMap::new(), 0)?;
+    r.finish_checks()?;
+    let solver = solver_settings(&top, &scope.params, overrides)?;
+    let d = &top.diagram;
+    let log = d.log.as_ref().map(|entries| {
+        entries
+            .iter()
+            .map(|e| (e.value.clone(), top.loc(e)))
+            .collect()
+    });
+    let raw = |section: &IndexMap<String, Spanned<ParamValue>>| {
+        section
+            .iter()
+            .map(|(k, v)| {
+                (
+                    k.clone(),
+                    RawEntry {
+                        value: v.value.clone(),
+                        loc: top.loc(v),
+                    },
+                )
+            })
+            .collect()
+    };
+    let info = DiagramInfo {
+        name: d.name.as_ref().map_or_else(
+            || {
+                top.source
+                    .path
+                    .file_stem()
+                    .map_or("diagram".into(), |s| s.to_string_lossy().into_owned())
+            },
+            |n| n.value.clone(),
+        ),
+        description: d.description.clone().unwrap_or_default(),
+        path: top.source.path.clone(),
+        solver,
+        parameters: scope.params,
+        log,
+        subsystems: r.subsystems,
+        variants: r.variants_chosen,
+        metrics: raw(&d.metrics),
+        plots: raw(&d.plots),
+    };
+    Ok(FlatDiagram {
+        info,
+        blocks: r.blocks,
+        connections: r.connections,
+        aliases: r.aliases,
+    })
+}
+
+fn canonical(path: &Path) -> PathBuf {
+    std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
+}
+
+/// A `--set` or `--variant` pair, remembering whether anything used it.
+#[derive(Debug)]
+struct CliPair {
+    key: String,
+    value: String,
+    used: bool,
+}
+
+/// A diagram-level variant binding of the top-level file.
+#[derive(Debug)]
+struct Binding {
+    name: String,
+    default: Option<(String, Option<Loc>)>,
+    blocks: Vec<(String, Option<Loc>, bool)>,
+}
+
+/// What a name in a file's scope stands for.
+#[derive(Debug, Clone)]
+enum Member {
+    Primitive(usize),
+    Subsystem(Interface),
+}
+
+/// A subsystem instance as seen from outside: its boundary ports.
+#[derive(Debug, Clone, Default)]
+struct Interface {
+    file: PathBuf,
+    inputs: IndexMap<String, Vec<InRef>>,
+    outputs: IndexMap<String, OutRef>,
+}
+
+/// The evaluated scope of one file instance.
+#[derive(Debug)]
+struct Scope {
+    params: IndexMap<String, f64>,
+    interface: Interface,
+}
+
+struct Resolver {
+    blocks: Vec<FlatBlock>,
+    connections: Vec<FlatConnection>,
+    aliases: Vec<(String, OutRef)>,
+    subsystems: Vec<SubsystemInfo>,
+    variants_chosen: Vec<(String, String)>,
+    sets: Vec<CliPair>,
+    cli_variants: Vec<CliPair>,
+    bindings: Vec<Binding>,
+    variant_paths: Vec<String>,
+    stack: Vec<PathBuf>,
+    cache: HashMap<PathBuf, Arc<LoadedFile>>,
+}
+
+fn join(prefix: &str, name: &str) -> String {
+    if prefix.is_empty() {
+        name.to_string()
+    } else {
+        format!("{prefix}.{name}")
+    }
+}
+
+impl Resolver {
+    fn new(top: &LoadedFile, overrides: &Overrides) -> Result<Self> {
+        let pairs = |list: &[(String, String)]| {
+            list.iter()
+                .map(|(k, v)| CliPair {
+                    key: k.clone(),
+                    value: v.clone(),
+                    used: false,
+                })
+                .collect()
+        };
+        let bindings = top
+            .diagram
+            .variants
+            .iter()
+            .map(|(name, b)| Binding {
+                name: name.clone(),
+                default: b
+                    .value
+                    .default
+                    .as_ref()
+                    .map(|d| (d.value.clone(), top.loc(d))),
+                blocks: b
+                    .value
+                    .blocks
+                    .iter()
+                    .map(|p| (p.value.clone(), top.loc(p), false))
+                    .collect(),
+            })
+            .collect();
+        Ok(Self {
+            blocks: Vec::new(),
+            connections: Vec::new(),
+            aliases: Vec::new(),
+            subsystems: Vec::new(),
+            variants_chosen: Vec::new(),
+            sets: pairs(&overrides.sets),
+            cli_variants: pairs(&overrides.variants),
+            bindings,
+            variant_paths: Vec::new(),
+            stack: Vec::new(),
+            cache: HashMap::new(),
+        })
+    }
+
+    /// Expands one file instance at `prefix`, with parameter overrides already evaluated.
+    fn expand_file(
+        &mut self,
+        file: &Arc<LoadedFile>,
+        prefix: &str,
+        overrides: IndexMap<String, (f64, Option<Loc>)>,
+        depth: usize,
+    ) -> Result<Scope> {
+        let params = self.eval_parameters(file, prefix, overrides)?;
+        let d = &file.diagram;
+        let mut members: IndexMap<String, Member> = IndexMap::new();
+        for (name, entry) in &d.blocks {
+            let loc = file.loc(entry);
+            if !is_identifier(name) {
+                return Err(DiagramError::at(
+                    loc.as_ref(),
+                    format!(
+                        "`{name}` is not a valid block name: use letters, digits and `_`, not starting with a digit"
+                    ),
+                ));
+            }
+            let path = join(prefix, name);
+            let member = self.expand_entry(file, &params, &path, entry, None, depth)?;
+            members.insert(name.clone(), member);
+        }
+        for conn in &d.connections {
+            let loc = file.loc(conn);
+            let (from, to) = parse_connection(&conn.value)
+                .map_err(|m| DiagramError::at(loc.as_ref(), format!("bad connection: {m}")))?;
+            let source = source_of(&members, &from, loc.as_ref())?;
+            for dest in destinations_of(&members, &to, loc.as_ref())? {
+                self.connections.push(FlatConnection {
+                    from: source.clone(),
+                    to: dest,
+                    text: conn.value.clone(),
+                    loc: loc.clone(),
+                });
+            }
+        }
+        let mut interface = Interface {
+            file: file.source.path.clone(),
+            ..Default::default()
+        };
+        for input in &d.inputs {
+            let loc = file.loc(&input.value.name);
+            let name = &input.value.name.value;
+            let targets = text_list(&input.value.to.value).ok_or_else(|| {
+                DiagramError::at(
+                    file.loc(&input.value.to).as_ref(),
+                    format!("input `{name}`: `to` must be a port `block.port` or a list of them"),
+                )
+            })?;
+            let mut dests = Vec::new();
+            for target in targets {
+                let to_loc = file.loc(&input.value.to);
+                let endpoint = parse_local(&target).map_err(|m| {
+                    DiagramError::at(to_loc.as_ref(), format!("input `{name}`: {m}"))
+                })?;
+                dests.extend(destinations_of(&members, &endpoint, to_loc.as_ref())?);
+            }
+            if interface.inputs.insert(name.clone(), dests).is_some() {
+                return Err(DiagramError::at(
+                    loc.as_ref(),
+                    format!("input `{name}` is declared twice"),
+                ));
+            }
+        }
+        for output in &d.outputs {
+            let loc = file.loc(&output.value.from);
+            let name = &output.value.name.value;
+            let endpoint = parse_local(&output.value.from.value)
+                .map_err(|m| DiagramError::at(loc.as_ref(), format!("output `{name}`: {m}")))?;
+            let source = source_of(&members, &endpoint, loc.as_ref())?;
+            if !prefix.is_empty() {
+                self.aliases.push((join(prefix, name), source.clone()));
+            }
+            if interface.outputs.insert(name.clone(), source).is_some() {
+                return Err(DiagramError::at(
+                    file.loc(&output.value.name).as_ref(),
+                    format!("output `{name}` is declared twice"),
+                ));
+            }
+        }
+        Ok(Scope { params, interface })
+    }
+
+    /// Evaluates a file's `parameters:` in dependency order, applying overrides and `--set`.
+    fn eval_parameters(
+        &mut self,
+        file: &LoadedFile,
+        prefix: &str,
+        mut overrides: IndexMap<String, (f64, Option<Loc>)>,
+    ) -> Result<IndexMap<String, f64>> {
+        let declared = &file.diagram.parameters;
+        let names: Vec<&str> = declared.keys().map(String::as_str).collect();
+        // --set on this scope's parameters (top level: `NAME`, instance: `prefix.NAME`)
+        let mut cli: IndexMap<String, String> = IndexMap::new();
+        for pair in &mut self.sets {
+            let name = if prefix.is_empty() {
+                (!pair.key.contains('.')).then_some(pair.key.as_str())
+            } else {
+                pair.key
+                    .strip_prefix(prefix)
+                    .and_then(|r| r.strip_prefix('.'))
+                    .filter(|r| !r.contains('.'))
+            };
+            if let Some(name) = name.filter(|n| declared.contains_key(*n)) {
+                pair.used = true;
+                cli.insert(name.to_string(), pair.value.clone());
+                overrides.shift_remove(name);
+            }
+        }
+        for (name, value) in declared {
+            if !is_identifier(name) {
+                return Err(DiagramError::at(
+                    file.loc(value).as_ref(),
+                    format!("`{name}` is not a valid parameter name: use letters, digits and `_`"),
+                ));
+            }
+        }
+        let mut done: IndexMap<String, f64> = IndexMap::new();
+        let mut visiting: Vec<String> = Vec::new();
+        for name in &names {
+            self.eval_parameter(
+                file, prefix, name, &names, &overrides, &cli, &mut done, &mut visiting,
+            )?;
+        }
+        Ok(names
+            .iter()
+            .map(|n| (n.to_string(), done[*n]))
+            .collect())
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn eval_parameter(
+        &self,
+        file: &LoadedFile,
+        prefix: &str,
+        name: &str,
+        names: &[&str],
+        overrides: &IndexMap<String, (f64, Option<Loc>)>,
+        cli: &IndexMap<String, String>,
+        done: &mut IndexMap<String, f64>,
+        visiting: &mut Vec<String>,
+    ) -> Result<f64> {
+        if let Some(v) = done.get(name) {
+            return Ok(*v);
+        }
+        if let Some((v, _)) = overrides.get(name) {
+            done.insert(name.to_string(), *v);
+            return Ok(*v);
+        }
+        let spanned = &file.diagram.parameters[name];
+        let loc = file.loc(spanned);
+        let (source, from_cli) = match cli.get(name) {
+            Some(text) => (
+                parse_literal(text).unwrap_or_else(|_| ParamValue::Text(text.clone())),
+                true,
+            ),
+            None => (spanned.value.clone(), false),
+        };
+        let where_ = || {
+            if from_cli {
+                format!("--set {}={}", join(prefix, name), cli[name])
+            } else {
+                format!("parameter `{name}`")
+            }
+        };
+        let located = |message: String| {
+            if from_cli {
+                DiagramError::general(message)
+            } else {
+                DiagramError::at(loc.as_ref(), message)
+            }
+        };
+        let value = match source {
+            ParamValue::Number(x) => x,
+            ParamValue::Text(src) => {
+                if let Some(pos) = visiting.iter().position(|v| v == name) {
+                    let mut cycle: Vec<String> = visiting[pos..].to_vec();
+                    cycle.push(name.to_string());
+                    return Err(located(format!(
+                        "parameters depend on each other in a cycle: {}",
+                        cycle.join(" → ")
+                    )));
+                }
+                let deps = variables(&src).map_err(|e| located(format!("{}: {e}", where_())))?;
+                visiting.push(name.to_string());
+                let mut values = Vec::with_capacity(deps.len());
+                for dep in &deps {
+                    if names.contains(&dep.as_str()) {
+                        values.push(self.eval_parameter(
+                            file, prefix, dep, names, overrides, cli, done, visiting,
+                        )?);
+                    } else {
+                        values.push(f64::NAN);
+                    }
+                }
+                visiting.pop();
+                let dep_names: Vec<&str> = deps.iter().map(String::as_str).collect();
+                let lookup = |n: &str| {
+                    dep_names
+                        .iter()
+                        .position(|d| *d == n)
+                        .filter(|_| names.contains(&n))
+                };
+                let expr = Expr::compile(&src, &lookup, names).map_err(|e| {
+                    located(if from_cli {
+                        format!(
+                            "{}: `{src}` is not a number or an expression over the diagram's parameters: {e}",
+                            where_()
+                        )
+                    } else {
+                        format!("{}: {e}", where_())
+                    })
+                })?;
+                expr.eval(&values)
+            }
+            other => {
+                return Err(located(format!(
+                    "{} must be a number or an expression, found {}",
+                    where_(),
+                    other.shape()
+                )));
+            }
+        };
+        if !value.is_finite() {
+            return Err(located(format!(
+                "{} evaluates to {value} (division by zero, or a value outside a function's domain?)",
+                where_()
+            )));
+        }
+        done.insert(name.to_string(), value);
+        Ok(value)
+    }
+
+    /// Expands one `blocks:` entry at `path`.
+    fn expand_entry(
+        &mut self,
+        file: &Arc<LoadedFile>,
+        params: &IndexMap<String, f64>,
+        path: &str,
+        entry: &Spanned<BlockEntry>,
+        shared: Option<&IndexMap<String, Spanned<ParamValue>>>,
+        depth: usize,
+    ) -> Result<Member> {
+        let loc = file.loc(entry);
+        let e = &entry.value;
+        let kinds = [e.kind.is_some(), e.use_file.is_some(), e.variant.is_some()];
+        if kinds.iter().filter(|k| **k).count() != 1 {
+            return Err(DiagramError::at(
+                loc.as_ref(),
+                format!("block `{path}` needs exactly one of `type:`, `use:` or `variant:`"),
+            )
+            .with_help("e.g. `{type: gain, params: {k: 2}}` or `{use: blocks/suspension/passive.yaml}`"));
+        }
+        if e.choices.is_some() && e.variant.is_none() {
+            return Err(DiagramError::at(
+                loc.as_ref(),
+                format!("block `{path}` has `choices:` but no `variant:` naming the default choice"),
+            ));
+        }
+        let merged = merge_params(shared, &e.params);
+        if let Some(kind) = &e.kind {
+            let block = self.build_primitive(file, params, path, kind, &merged, loc)?;
+            self.blocks.push(block);
+            return Ok(Member::Primitive(self.blocks.len() - 1));
+        }
+        if let Some(use_file) = &e.use_file {
+            let iface = self.expand_use(file, params, path, use_file, &merged, None, depth)?;
+            return Ok(Member::Subsystem(iface));
+        }
+        self.expand_variant(file, params, path, entry, &merged, depth)
+    }
+
+    fn expand_variant(
+        &mut self,
+        file: &Arc<LoadedFile>,
+        params: &IndexMap<String, f64>,
+        path: &str,
+        entry: &Spanned<BlockEntry>,
+        merged: &IndexMap<String, Spanned<ParamValue>>,
+        depth: usize,
+    ) -> Result<Member> {
+        let e = &entry.value;
+        let loc = file.loc(entry);
+        let default = e.variant.as_ref().expect("checked by the caller");
+        let Some(choices) = &e.choices else {
+            return Err(DiagramError::at(
+                loc.as_ref(),
+                format!("variant block `{path}` has no `choices:`"),
+            ));
+        };
+        if choices.is_empty() {
+            return Err(DiagramError::at(loc.as_ref(), format!("variant block `{path}` has no choices")));
+        }
+        self.variant_paths.push(path.to_string());
+        let (choice, choice_loc, from_cli) = self.choose(path, &default.value, file.loc(default));
+        let names: Vec<&str> = choices.keys().map(String::as_str).collect();
+        let Some(chosen) = choices.get(&choice) else {
+            let message = format!(
+                "variant `{path}` has no choice `{choice}`; its choices are {}{}",
+                names.join(", "),
+                did_you_mean(&choice, names.iter().copied())
+            );
+            return Err(if from_cli {
+                DiagramError::general(format!("--variant: {message}"))
+            } else {
+                DiagramError::at(choice_loc.as_ref(), message)
+            });
+        };
+        self.check_choice_ports(file, params, path, choices)?;
+        self.variants_chosen.push((path.to_string(), choice.clone()));
+        let c = &chosen.value;
+        if c.variant.is_some() {
+            return Err(DiagramError::at(
+                file.loc(chosen).as_ref(),
+                format!("choice `{choice}` of `{path}` is itself a variant; nest variants through a `use:` file"),
+            ));
+        }
+        if let Some(use_file) = &c.use_file {
+            let inner = merge_params(Some(merged), &c.params);
+            let iface =
+                self.expand_use(file, params, path, use_file, &inner, Some(&choice), depth)?;
+            return Ok(Member::Subsystem(iface));
+        }
+        self.expand_entry(file, params, path, chosen, Some(merged), depth)
+    }
+
+    /// The choice for variant block `path`: (choice, where it was named, named on the command line).
+    fn choose(&mut self, path: &str, default: &str, default_loc: Option<Loc>) -> (String, Option<Loc>, bool) {
+        if let Some(pair) = self.cli_variants.iter_mut().find(|p| p.key == path) {
+            pair.used = true;
+            return (pair.value.clone(), None, true);
+        }
+        for binding in &mut self.bindings {
+            let Some(member) = binding.blocks.iter_mut().find(|(p, _, _)| p == path) else {
+                continue;
+            };
+            member.2 = true;
+            if let Some(pair) = self.cli_variants.iter_mut().find(|p| p.key == binding.name) {
+                pair.used = true;
+                return (pair.value.clone(), None, true);
+            }
+            if let Some((d, loc)) = &binding.default {
+                return (d.clone(), loc.clone(), false);
+            }
+        }
+        (default.to_string(), default_loc, false)
+    }
+
+    /// Refuses variant choices that expose different ports.
+    fn check_choice_ports(
+        &self,
+        file: &Arc<LoadedFile>,
+        params: &IndexMap<String, f64>,
+        path: &str,
+        choices: &IndexMap<String, Spanned<BlockEntry>>,
+    ) -> Result<()> {
+        let mut first: Option<(&str, Vec<String>, Vec<String>)> = None;
+        for (name, choice) in choices {
+            let (ins, outs) = self.choice_ports(file, params, path, choice)?;
+            match &first {
+                None => first = Some((name, ins, outs)),
+                Some((first_name, fi, fo)) => {
+                    if *fi != ins || *fo != outs {
+                        return Err(DiagramError::at(
+                            file.loc(choice).as_ref(),
+                            format!(
+                                "the choices of variant `{path}` expose different ports: `{first_name}` has inputs [{}] and outputs [{}], `{name}` has inputs [{}] and outputs [{}]",
+                                fi.join(", "), fo.join(", "), ins.join(", "), outs.join(", ")
+                            ),
+                        )
+                        .with_help("every choice must expose the same input and output names (an unused input may feed nothing: `to: []`)"));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The input and output names (sorted) a variant choice exposes.
+    fn choice_ports(
+        &self,
+        file: &Arc<LoadedFile>,
+        params: &IndexMap<String, f64>,
+        path: &str,
+        choice: &Spanned<BlockEntry>,
+    ) -> Result<(Vec<String>, Vec<String>)> {
+        let c = &choice.value;
+        let loc = file.loc(choice);
+        let mut ports = if let Some(use_file) = &c.use_file {
+            let (_, sub) = self.locate_and_load(file, use_file)?;
+            let d: &DiagramFile = &sub.diagram;
+            (
+                d.inputs.iter().map(|i| i.value.name.value.clone()).collect::<Vec<_>>(),
+                d.outputs.iter().map(|o| o.value.name.value.clone()).collect::<Vec<_>>(),
+            )
+        } else if let Some(kind) = &c.kind {
+            let block = self.dry_build(file, params, path, kind, &c.params, loc)?;
+            let spec = block.block.spec();
+            (
+                spec.inputs.into_iter().map(|p| p.name).collect(),
+                spec.outputs.into_iter().map(|p| p.name).collect(),
+            )
+        } else {
+            return Err(DiagramError::at(
+                loc.as_ref(),
+                format!("a choice of `{path}` needs `type:` or `use:`"),
+            ));
+        };
+        ports.0.sort();
+        ports.1.sort();
+        Ok(ports)
+    }
+
+    /// Finds and loads (once) the file a `use:` names.
+    fn locate_and_load(
+        &self,
+        file: &LoadedFile,
+        use_file: &Spanned<String>,
+    ) -> Result<(PathBuf, Arc<LoadedFile>)> {
+        let loc = file.loc(use_file);
+        let wanted = Path::new(&use_file.value);
+        let mut tried = Vec::new();
+        let mut candidates = vec![file.dir.join(wanted)];
+        for ancestor in file.dir.ancestors().skip(1) {
+            candidates.push(ancestor.join(wanted));
+        }
+        for ancestor in file.dir.ancestors() {
+            candidates.push(ancestor.join("blocks").join(wanted));
+        }
+        for candidate in candidates {
+            if candidate.is_file() {
+                let key = canonical(&candidate);
+                if let Some(hit) = self.cache.get(&key) {
+                    return Ok((key, hit.clone()));
+                }
+                let loaded = load_file(&candidate).map_err(|e| {
+                    if e.loc.is_some() {
+                        e
+                    } else {
+                        DiagramError::at(loc.as_ref(), e.message)
+                    }
+                })?;
+                return Ok((key, Arc::new(loaded)));
+            }
+            tried.push(candidate.display().to_string());
+        }
+        Err(DiagramError::at(
+            loc.as_ref(),
+            format!("subsystem file `{}` not found", use_file.value),
+        )
+        .with_help(format!("tried: {}", tried.join(", "))))
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn expand_use(
+        &mut self,
+        file: &Arc<LoadedFile>,
+        params: &IndexMap<String, f64>,
+        path: &str,
+        use_file: &Spanned<String>,
+        given: &IndexMap<String, Spanned<ParamValue>>,
+        variant: Option<&str>,
+        depth: usize,
+    ) -> Result<Interface> {
+        let loc = file.loc(use_file);
+        if depth >= MAX_DEPTH {
+            return Err(DiagramError::at(
+                loc.as_ref(),
+                format!("subsystems nest more than {MAX_DEPTH} deep at `{path}`"),
+            ));
+        }
+        let (key, sub) = self.locate_and_load(file, use_file)?;
+        if let Some(pos) = self.stack.iter().position(|p| *p == key) {
+            let chain: Vec<String> = self.stack[pos..]
+                .iter()
+                .chain(std::iter::once(&key))
+                .map(|p| p.file_name().map_or_else(|| p.display().to_string(), |f| f.to_string_lossy().into_owned()))
+                .collect();
+            return Err(DiagramError::at(
+                loc.as_ref(),
+                format!("subsystem include cycle: {}", chain.join(" → ")),
+            ));
+        }
+        self.cache.insert(key.clone(), sub.clone());
+        let declared: Vec<&str> = sub.diagram.parameters.keys().map(String::as_str).collect();
+        let mut overrides = IndexMap::new();
+        for (name, value) in given {
+            let vloc = file.loc(value);
+            if !sub.diagram.parameters.contains_key(name) {
+                return Err(DiagramError::at(
+                    vloc.as_ref(),
+                    format!(
+                        "subsystem `{path}` ({}) has no parameter `{name}`{}",
+                        use_file.value,
+                        did_you_mean(name, declared.iter().copied())
+                    ),
+                )
+                .with_help(format!("its parameters: {}", declared.join(", "))));
+            }
+            let x = eval_number(name, &value.value, params)
+                .map_err(|e| DiagramError::at(vloc.as_ref(), format!("block `{path}`: {}", e.message)))?;
+            overrides.insert(name.clone(), (x, vloc));
+        }
+        self.stack.push(key);
+        let scope = self.expand_file(&sub, path, overrides, depth + 1)?;
+        self.stack.pop();
+        self.subsystems.push(SubsystemInfo {
+            path: path.to_string(),
+            file: sub.source.path.clone(),
+            variant: variant.map(str::to_string),
+        });
+        Ok(scope.interface)
+    }
+
+    /// Builds a primitive block and consumes the `--set` pairs aimed at it.
+    fn build_primitive(
+        &mut self,
+        file: &LoadedFile,
+        params: &IndexMap<String, f64>,
+        path: &str,
+        kind: &Spanned<String>,
+        given: &IndexMap<String, Spanned<ParamValue>>,
+        loc: Option<Loc>,
+    ) -> Result<FlatBlock> {
+        let mut cli = Vec::new();
+        for pair in &mut self.sets {
+            if let Some(name) = pair.key.strip_prefix(path).and_then(|r| r.strip_prefix('.'))
+                && !name.contains('.')
+            {
+                pair.used = true;
+                cli.push((name.to_string(), pair.value.clone()));
+            }
+        }
+        build_block(file, params, path, kind, given, &cli, loc)
+    }
+
+    /// Builds a primitive without registering it or consuming `--set` (variant port checks).
+    fn dry_build(
+        &self,
+        file: &LoadedFile,
+        params: &IndexMap<String, f64>,
+        path: &str,
+        kind: &Spanned<String>,
+        given: &IndexMap<String, Spanned<ParamValue>>,
+        loc: Option<Loc>,
+    ) -> Result<FlatBlock> {
+        build_block(file, params, path, kind, given, &[], loc)
+    }
+
+    /// Refuses command-line names that matched nothing, and bindings naming no variant block.
+    fn finish_checks(&self) -> Result<()> {
+        if let Some(pair) = self.sets.iter().find(|p| !p.used) {
+            let mut known: Vec<String> = Vec::new();
+            for b in &self.blocks {
+                for (name, _) in b.params.iter() {
+                    known.push(format!("{}.{name}", b.path));
+                }
+            }
+            let message = format!(
+                "--set {}={}: `{}` is neither a diagram parameter nor a block or subsystem parameter{}",
+                pair.key,
+                pair.value,
+                pair.key,
+                did_you_mean(&pair.key, known.iter().map(String::as_str))
+            );
+            return Err(DiagramError::general(message).with_help(
+                "write NAME=VALUE for a parameter of the diagram, PATH.NAME=VALUE for one of a block (see `blocksim signals` for block paths)",
+            ));
+        }
+        if let Some(pair) = self.cli_variants.iter().find(|p| !p.used) {
+            let mut slots: Vec<&str> = self.bindings.iter().map(|b| b.name.as_str()).collect();
+            slots.extend(self.variant_paths.iter().map(String::as_str));
+            return Err(DiagramError::general(format!(
+                "--variant {}={}: there is no variant slot `{}`{}; slots: {}",
+                pair.key,
+                pair.value,
+                pair.key,
+                did_you_mean(&pair.key, slots.iter().copied()),
+                if slots.is_empty() { "none".to_string() } else { slots.join(", ") }
+            )));
+        }
+        for binding in &self.bindings {
+            if let Some((path, loc, _)) = binding.blocks.iter().find(|(_, _, seen)| !seen) {
+                return Err(DiagramError::at(
+                    loc.as_ref(),
+                    format!(
+                        "variant binding `{}` lists `{path}`, which is not a variant block{}",
+                        binding.name,
+                        did_you_mean(path, self.variant_paths.iter().map(String::as_str))
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn merge_params(
+    shared: Option<&IndexMap<String, Spanned<ParamValue>>>,
+    own: &IndexMap<String, Spanned<ParamValue>>,
+) -> IndexMap<String, Spanned<ParamValue>> {
+    let mut merged: IndexMap<String, Spanned<ParamValue>> = IndexMap::new();
+    for (k, v) in shared.into_iter().flatten().chain(own) {
+        merged.insert(
+            k.clone(),
+            Spanned::new(v.value.clone(), v.referenced, v.defined),
+        );
+    }
+    merged
+}
+
+/// Evaluates a value that must be a number (or an expression) in the scope `params`.
+fn eval_number(
+    name: &str,
+    value: &ParamValue,
+    params: &IndexMap<String, f64>,
+) -> std::result::Result<f64, BuildError> {
+    let evaluated = coerce(name, ParamKind::Number, value.clone(), &scope_eval(params))?;
+    Ok(evaluated.as_number().unwrap_or(f64::NAN))
+}
+
+/// An expression evaluator over a scope's parameters.
+fn scope_eval(
+    params: &IndexMap<String, f64>,
+) -> impl Fn(&str) -> std::result::Result<f64, crate::expr::ExprError> + '_ {
+    move |src: &str| {
+        let names: Vec<&str> = params.keys().map(String::as_str).collect();
+        let values: Vec<f64> = params.values().copied().collect();
+        Expr::evaluate(src, &names, &values)
+    }
+}
+
+fn text_list(value: &ParamValue) -> Option<Vec<String>> {
+    match value {
+        ParamValue::Text(s) => Some(vec![s.clone()]),
+        ParamValue::List(items) => items.iter().map(|v| v.as_text().map(str::to_string)).collect(),
+        _ => None,
+    }
+}
+
+/// Builds a primitive block: checks every given parameter against the type, evaluates it in
+/// the scope, applies the command line's values, fills defaults and calls the constructor.
+fn build_block(
+    file: &LoadedFile,
+    params: &IndexMap<String, f64>,
+    path: &str,
+    kind: &Spanned<String>,
+    given: &IndexMap<String, Spanned<ParamValue>>,
+    cli: &[(String, String)],
+    loc: Option<Loc>,
+) -> Result<FlatBlock> {
+    let type_loc = file.loc(kind);
+    let block_type: &'static BlockType = find_block_type(&kind.value).ok_or_else(|| {
+        DiagramError::at(
+            type_loc.as_ref(),
+            format!(
+                "unknown block type `{}`{}",
+                kind.value,
+                did_you_mean(&kind.value, registry().iter().map(|t| t.name))
+            ),
+        )
+        .with_help("`blocksim blocks` lists every block type")
+    })?;
+    let known: Vec<&str> = block_type.params.iter().map(|p| p.name).collect();
+    let eval = scope_eval(params);
+    let mut values: Vec<(&str, ParamValue)> = Vec::new();
+    let mut locs: HashMap<&str, Option<Loc>> = HashMap::new();
+    for (name, value) in given {
+        let vloc = file.loc(value);
+        let Some(spec) = block_type.param(name) else {
+            return Err(DiagramError::at(
+                vloc.as_ref(),
+                format!(
+                    "block `{path}` (type `{}`) has no parameter `{name}`{}",
+                    block_type.name,
+                    did_you_mean(name, known.iter().copied())
+                ),
+            )
+            .with_help(if known.is_empty() {
+                format!("`{}` takes no parameters", block_type.name)
+            } else {
+                format!("its parameters: {}", known.join(", "))
+            }));
+        };
+        let v = coerce(spec.name, spec.kind, value.value.clone(), &eval).map_err(|e| {
+            DiagramError::at(vloc.as_ref(), format!("block `{path}`: {}", e.message))
+        })?;
+        values.retain(|(n, _)| *n != spec.name);
+        values.push((spec.name, v));
+        locs.insert(spec.name, vloc);
+    }
+    for (name, text) in cli {
+        let Some(spec) = block_type.param(name) else {
+            return Err(DiagramError::general(format!(
+                "--set {path}.{name}={text}: block `{path}` (type `{}`) has no parameter `{name}`{}",
+                block_type.name,
+                did_you_mean(name, known.iter().copied())
+            )));
+        };
+        let raw = parse_literal(text).unwrap_or_else(|_| ParamValue::Text(text.clone()));
+        let v = coerce(spec.name, spec.kind, raw, &eval).map_err(|e| {
+            DiagramError::general(format!("--set {path}.{name}={text}: {}", e.message))
+        })?;
+        values.retain(|(n, _)| *n != spec.name);
+        values.push((spec.name, v));
+        locs.insert(spec.name, None);
+    }
+    if let Some(missing) = block_type.params.iter().find(|p| {
+        matches!(p.default, ParamDefault::Required { .. })
+            && !values.iter().any(|(n, _)| *n == p.name)
+    }) {
+        let ParamDefault::Required { example } = missing.default else {
+            unreachable!("filtered on Required")
+        };
+        return Err(DiagramError::at(
+            loc.as_ref(),
+            format!(
+                "block `{path}` (type `{}`) needs parameter `{}` ({}{})",
+                block_type.name,
+                missing.name,
+                missing.kind.describe(),
+                if missing.unit.is_empty() || missing.unit == "1" { String::new() } else { format!(", {}", missing.unit) }
+            ),
+        )
+        .with_help(format!("e.g. `params: {{{}: {example}}}`", missing.name)));
+    }
+    let blame = |e: BuildError| {
+        let at = e
+            .param
+            .as_deref()
+            .and_then(|p| locs.get(p).cloned())
+            .unwrap_or_else(|| loc.clone());
+        DiagramError::at(at.as_ref(), format!("block `{path}` (type `{}`): {}", block_type.name, e.message))
+    };
+    let full = block_type.params_with(values, false).map_err(blame)?;
+    let block = (block_type.build)(&full).map_err(blame)?;
+    Ok(FlatBlock {
+        path: path.to_string(),
+        block_type,
+        params: full,
+        block,
+        loc,
+    })
+}
+
+/// The primitive output behind `endpoint` in a file's scope.
+fn source_of(
+    members: &IndexMap<String, Member>,
+    endpoint: &Endpoint,
+    loc: Option<&Loc>,
+) -> Result<OutRef> {
+    match member(members, &endpoint.block, loc)? {
+        Member::Primitive(block) => Ok(OutRef {
+            block: *block,
+            port: endpoint.port.clone(),
+            index: endpoint.index,
+        }),
+        Member::Subsystem(iface) => {
+            let Some(inner) = iface.outputs.get(&endpoint.port) else {
+                return Err(not_exposed(iface, &endpoint.block, &endpoint.port, "output", loc));
+            };
+            let index = match (inner.index, endpoint.index) {
+                (i, None) => i,
+                (None, i) => i,
+                (Some(i), Some(0)) => Some(i),
+                (Some(_), Some(j)) => {
+                    return Err(DiagramError::at(
+                        loc,
+                        format!(
+                            "`{endpoint}`: output `{}` of `{}` is a single element; index [{j}] is out of range",
+                            endpoint.port, endpoint.block
+                        ),
+                    ));
+                }
+            };
+            Ok(OutRef {
+                block: inner.block,
+                port: inner.port.clone(),
+                index,
+            })
+        }
+    }
+}
+
+/// The primitive inputs behind `endpoint` in a file's scope (a subsystem input may feed many).
+fn destinations_of(
+    members: &IndexMap<String, Member>,
+    endpoint: &Endpoint,
+    loc: Option<&Loc>,
+) -> Result<Vec<InRef>> {
+    match member(members, &endpoint.block, loc)? {
+        Member::Primitive(block) => Ok(vec![InRef {
+            block: *block,
+            port: endpoint.port.clone(),
+        }]),
+        Member::Subsystem(iface) => iface
+            .inputs
+            .get(&endpoint.port)
+            .cloned()
+            .ok_or_else(|| not_exposed(iface, &endpoint.block, &endpoint.port, "input", loc)),
+    }
+}
+
+fn member<'a>(members: &'a IndexMap<String, Member>, name: &str, loc: Option<&Loc>) -> Result<&'a Member> {
+    members.get(name).ok_or_else(|| {
+        DiagramError::at(
+            loc,
+            format!(
+                "unknown block `{name}`{}",
+                did_you_mean(name, members.keys().map(String::as_str))
+            ),
+        )
+    })
+}
+
+fn not_exposed(iface: &Interface, block: &str, port: &str, what: &str, loc: Option<&Loc>) -> DiagramError {
+    let names: Vec<&str> = if what == "input" {
+        iface.inputs.keys().map(String::as_str).collect()
+    } else {
+        iface.outputs.keys().map(String::as_str).collect()
+    };
+    DiagramError::at(
+        loc,
+        format!(
+            "subsystem `{block}` ({}) exposes no {what} `{port}`{}",
+            iface.file.display(),
+            did_you_mean(port, names.iter().copied())
+        ),
+    )
+    .with_help(format!(
+        "its {what}s: {}",
+        if names.is_empty() { "none".to_string() } else { names.join(", ") }
+    ))
+}
+
+/// The solver settings of the top-level file after command-line overrides.
+fn solver_settings(
+    top: &LoadedFile,
+    params: &IndexMap<String, f64>,
+    overrides: &Overrides,
+) -> Result<SolverSettings> {
+    let section = top.diagram.solver.as_ref().map(|s| &s.value);
+    let number = |field: Option<&Spanned<ParamValue>>, name: &str, default: f64| -> Result<(f64, Option<Loc>)> {
+        match field {
+            None => Ok((default, None)),
+            Some(v) => {
+                let loc = top.loc(v);
+                let x = eval_number(name, &v.value, params)
+                    .map_err(|e| DiagramError::at(loc.as_ref(), format!("solver: {}", e.message)))?;
+                Ok((x, loc))
+            }
+        }
+    };
+    let (mut dt, mut dt_loc) = number(section.and_then(|s| s.dt.as_ref()), "dt", 0.01)?;
+    let (mut t_end, mut t_end_loc) = number(section.and_then(|s| s.t_end.as_ref()), "t_end", 10.0)?;
+    let (t0, _) = number(section.and_then(|s| s.t0.as_ref()), "t0", 0.0)?;
+    if let Some(v) = overrides.dt {
+        (dt, dt_loc) = (v, None);
+    }
+    if let Some(v) = overrides.t_end {
+        (t_end, t_end_loc) = (v, None);
+    }
+    let (method_name, method_loc) = match (&overrides.method, section.and_then(|s| s.method.as_ref())) {
+        (Some(m), _) => (m.clone(), None),
+        (None, Some(m)) => (m.value.clone(), top.loc(m)),
+        (None, None) => ("rk4".to_string(), None),
+    };
+    let method = Method::from_name(&method_name).ok_or_else(|| {
+        DiagramError::at(
+            method_loc.as_ref(),
+            format!(
+                "unknown solver method `{method_name}`; choose one of {}{}",
+                Method::NAMES.join(", "),
+                did_you_mean(&method_name, Method::NAMES.iter().copied())
+            ),
+        )
+    })?;
+    if !(dt > 0.0 && dt.is_finite()) {
+        return Err(DiagramError::at(
+            dt_loc.as_ref(),
+            format!("solver step dt = {dt} s; it must be a positive number of seconds"),
+        ));
+    }
+    if !(t_end.is_finite() && t_end >= t0) {
+        return Err(DiagramError::at(
+            t_end_loc.as_ref(),
+            format!("end time t_end = {t_end} s is before the start time t0 = {t0} s"),
+        ));
+    }
+    let settings = SolverSettings { method, dt, t0, t_end };
+    let ratio = (t_end - t0) / dt;
+    if ratio > MAX_STEPS as f64 {
+        return Err(DiagramError::at(
+            dt_loc.as_ref().or(t_end_loc.as_ref()),
+            format!(
+                "the run would take {ratio:.3e} steps (t_end − t0 = {} s at dt = {dt} s); at most {MAX_STEPS} are allowed",
+                t_end - t0
+            ),
+        )
+        .with_help("raise dt or lower t_end"));
+    }
+    Ok(settings)
+}

@@ -1,0 +1,279 @@
+//! The simulation loop: evaluate, record, update discrete states, step, repeat.
+//!
+//! At every major time `t_n = t0 + n·h` the outputs are evaluated and recorded, then the
+//! discrete states advance (memory blocks latch their input), then the solver integrates to
+//! `t_{n+1}`. A block fault or a non-finite signal or state stops the run at that step, naming
+//! the block, the signal and the time; everything recorded up to then is kept. An interrupt
+//! (Ctrl-C) stops the run at the current step in the same way. All buffers are allocated before
+//! the loop starts: the loop itself allocates nothing.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use crate::blocks::History;
+use crate::diagram::SolverSettings;
+use crate::model::{Column, Model, ModelFault, Workspace};
+use crate::solver::{System, new_solver};
+
+/// Time series of chosen signal columns, in a buffer allocated once for the whole run.
+#[derive(Debug, Clone, Default)]
+pub struct Recorder {
+    /// The recorded columns.
+    pub columns: Vec<Column>,
+    /// Sample times (s).
+    pub t: Vec<f64>,
+    /// Samples, row after row (`t.len() × columns.len()`).
+    pub data: Vec<f64>,
+    every: u64,
+}
+
+impl Recorder {
+    /// A recorder of `columns` that keeps every `every`-th step of a run of `steps` steps (plus
+    /// the first and the last), with its whole buffer allocated now.
+    pub fn new(columns: Vec<Column>, every: u64, steps: u64) -> Self {
+        let rows = Self::rows(every, steps);
+        Self {
+            data: Vec::with_capacity(rows * columns.len()),
+            t: Vec::with_capacity(rows),
+            columns,
+            every: every.max(1),
+        }
+    }
+
+    /// How many rows a run of `steps` steps records when keeping every `every`-th.
+    pub fn rows(every: u64, steps: u64) -> usize {
+        (steps / every.max(1)) as usize + 2
+    }
+
+    fn record(&mut self, step: u64, last: bool, t: f64, signals: &[f64]) {
+        if !(step.is_multiple_of(self.every) || last) || self.t.len() == self.t.capacity() {
+            return;
+        }
+        self.t.push(t);
+        self.data.extend(self.columns.iter().map(|c| signals[c.index]));
+    }
+
+    /// Number of recorded rows.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// Whether nothing was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    /// Row `k`.
+    pub fn row(&self, k: usize) -> &[f64] {
+        let n = self.columns.len();
+        &self.data[k * n..(k + 1) * n]
+    }
+
+    /// The series of column `c`.
+    pub fn series(&self, c: usize) -> impl Iterator<Item = f64> + '_ {
+        let n = self.columns.len();
+        self.data.iter().skip(c).step_by(n.max(1)).copied()
+    }
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    /// It reached `t_end`.
+    Ok,
+    /// A block fault or a non-finite value stopped it.
+    Failed,
+    /// It was interrupted.
+    Interrupted,
+}
+
+impl Status {
+    /// The word written to `summary.json`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::Failed => "failed",
+            Status::Interrupted => "interrupted",
+        }
+    }
+}
+
+/// Why a run failed: the block, the signal and the time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Failure {
+    /// Path of the block at fault.
+    pub block: String,
+    /// Its type.
+    pub block_type: String,
+    /// The signal or state that went bad, if one did.
+    pub signal: Option<String>,
+    /// Stage time (s) of the fault.
+    pub t: f64,
+    /// What happened.
+    pub message: String,
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "simulation failed at t = {} s in block `{}` (type `{}`): {}",
+            self.t, self.block, self.block_type, self.message
+        )?;
+        if let Some(s) = &self.signal
+            && !self.message.contains(s.as_str())
+        {
+            write!(f, " (signal `{s}`)")?;
+        }
+        Ok(())
+    }
+}
+
+/// Everything a run produced.
+#[derive(Debug)]
+pub struct Outcome {
+    /// How it ended.
+    pub status: Status,
+    /// Why it failed, when it did.
+    pub failure: Option<Failure>,
+    /// Steps completed.
+    pub steps: u64,
+    /// Seconds spent in the loop (recording into memory included).
+    pub wall_s: f64,
+    /// The logged columns (possibly decimated).
+    pub log: Recorder,
+    /// The columns metrics need, at every step.
+    pub probes: Recorder,
+    /// Per reporting block (index): the history of its inputs.
+    pub histories: Vec<(usize, History)>,
+    /// The final continuous state.
+    pub x: Vec<f64>,
+}
+
+/// What to record.
+#[derive(Debug, Clone, Default)]
+pub struct Recording {
+    /// Columns for `signals.csv`.
+    pub log: Vec<Column>,
+    /// Keep every N-th step in the log (1 = all).
+    pub log_every: u64,
+    /// Columns the metrics read, kept at every step.
+    pub probes: Vec<Column>,
+}
+
+struct ModelSystem<'a> {
+    model: &'a Model,
+    ws: &'a mut Workspace,
+    xd: &'a [f64],
+}
+
+impl System for ModelSystem<'_> {
+    fn rhs(&mut self, t: f64, t_step: f64, x: &[f64], dx: &mut [f64], fresh: bool) -> Result<(), ModelFault> {
+        if !fresh {
+            self.model.outputs(t, t_step, x, self.xd, self.ws)?;
+        }
+        self.model.derivatives(t, t_step, x, self.xd, self.ws, dx)
+    }
+}
+
+/// Runs `model` with `settings`, recording as asked, until `t_end`, a fault or `interrupt`.
+pub fn simulate(
+    model: &Model,
+    settings: &SolverSettings,
+    recording: Recording,
+    interrupt: Option<Arc<AtomicBool>>,
+) -> Outcome {
+    let steps = settings.steps();
+    let (h, t0) = (settings.dt, settings.t0);
+    let (mut x, mut xd) = model.initial_state();
+    let mut ws = model.workspace();
+    let mut solver = new_solver(settings.method, x.len());
+    let mut log = Recorder::new(recording.log, recording.log_every, steps);
+    let mut probes = Recorder::new(recording.probes, 1, steps);
+    let rows = Recorder::rows(1, steps);
+    let mut histories: Vec<(usize, History)> = model
+        .reporters()
+        .into_iter()
+        .map(|b| {
+            let ports = model
+                .input_slots(b)
+                .iter()
+                .map(|s| (s.len, Vec::with_capacity(rows * s.len)))
+                .collect();
+            (b, History { t: Vec::with_capacity(rows), ports })
+        })
+        .collect();
+    let has_discrete = model.n_discrete() > 0;
+    let start = Instant::now();
+    let mut record = |step: u64, t: f64, ws: &Workspace, log: &mut Recorder, probes: &mut Recorder| {
+        let last = step == steps;
+        log.record(step, last, t, &ws.signals);
+        probes.record(step, last, t, &ws.signals);
+        for (b, history) in &mut histories {
+            if history.t.len() == history.t.capacity() {
+                continue;
+            }
+            history.t.push(t);
+            for (slot, (_, data)) in model.input_slots(*b).iter().zip(&mut history.ports) {
+                data.extend_from_slice(&ws.signals[slot.range()]);
+            }
+        }
+    };
+    let mut status = Status::Ok;
+    let mut failure = None;
+    let mut done = 0u64;
+    match model.outputs(t0, t0, &x, &xd, &mut ws) {
+        Err(fault) => {
+            status = Status::Failed;
+            failure = Some(describe(model, fault));
+        }
+        Ok(()) => {
+            record(0, t0, &ws, &mut log, &mut probes);
+            for n in 0..steps {
+                if interrupt.as_ref().is_some_and(|i| i.load(Ordering::Relaxed)) {
+                    status = Status::Interrupted;
+                    break;
+                }
+                let t = t0 + n as f64 * h;
+                if has_discrete {
+                    model.update(t, &x, &mut xd, &mut ws);
+                }
+                let t_next = t0 + (n + 1) as f64 * h;
+                let mut system = ModelSystem { model, ws: &mut ws, xd: &xd };
+                let stepped = solver
+                    .step(&mut system, t, h, &mut x, !has_discrete)
+                    .and_then(|()| model.check_states(&x, t_next))
+                    .and_then(|()| model.outputs(t_next, t_next, &x, &xd, &mut ws));
+                if let Err(fault) = stepped {
+                    status = Status::Failed;
+                    failure = Some(describe(model, fault));
+                    break;
+                }
+                done = n + 1;
+                record(done, t_next, &ws, &mut log, &mut probes);
+            }
+        }
+    }
+    Outcome {
+        status,
+        failure,
+        steps: done,
+        wall_s: start.elapsed().as_secs_f64(),
+        log,
+        probes,
+        histories,
+        x,
+    }
+}
+
+fn describe(model: &Model, fault: ModelFault) -> Failure {
+    let block = &model.blocks[fault.block];
+    Failure {
+        block: block.path.clone(),
+        block_type: block.type_name.to_string(),
+        signal: fault.signal,
+        t: fault.t,
+        message: fault.message,
+    }
+}
