@@ -14,7 +14,7 @@ use std::time::Instant;
 use crate::blocks::History;
 use crate::diagram::SolverSettings;
 use crate::model::{Column, Model, ModelFault, Workspace};
-use crate::solver::{System, new_solver};
+use crate::solver::{Solver, System, new_solver};
 
 /// Time series of chosen signal columns, in a buffer allocated once for the whole run.
 #[derive(Debug, Clone, Default)]
@@ -177,6 +177,167 @@ impl System for ModelSystem<'_> {
     }
 }
 
+/// A run in progress: states, workspace, solver and recorders, all allocated by [`Run::new`]
+/// so that [`Run::advance`] allocates nothing.
+pub struct Run<'m> {
+    model: &'m Model,
+    settings: SolverSettings,
+    steps: u64,
+    done: u64,
+    x: Vec<f64>,
+    xd: Vec<f64>,
+    ws: Workspace,
+    solver: Box<dyn Solver>,
+    log: Recorder,
+    probes: Recorder,
+    histories: Vec<(usize, History)>,
+    status: Option<Status>,
+    failure: Option<Failure>,
+    wall_s: f64,
+}
+
+impl<'m> Run<'m> {
+    /// Prepares a run of `model`: initial states, buffers for every step, and the outputs at
+    /// `t0` evaluated and recorded.
+    pub fn new(model: &'m Model, settings: &SolverSettings, recording: Recording) -> Self {
+        let steps = settings.steps();
+        let (x, xd) = model.initial_state();
+        let rows = Recorder::rows(1, steps);
+        let histories = model
+            .reporters()
+            .into_iter()
+            .map(|b| {
+                let ports = model
+                    .input_slots(b)
+                    .iter()
+                    .map(|s| (s.len, Vec::with_capacity(rows * s.len)))
+                    .collect();
+                (b, History { t: Vec::with_capacity(rows), ports })
+            })
+            .collect();
+        let mut run = Self {
+            model,
+            settings: settings.clone(),
+            steps,
+            done: 0,
+            solver: new_solver(settings.method, x.len()),
+            x,
+            xd,
+            ws: model.workspace(),
+            log: Recorder::new(recording.log, recording.log_every, steps),
+            probes: Recorder::new(recording.probes, 1, steps),
+            histories,
+            status: None,
+            failure: None,
+            wall_s: 0.0,
+        };
+        let t0 = settings.t0;
+        match model.outputs(t0, t0, &run.x, &run.xd, &mut run.ws) {
+            Ok(()) => run.record(),
+            Err(fault) => run.fail(fault),
+        }
+        run
+    }
+
+    /// Steps completed so far.
+    pub fn steps_done(&self) -> u64 {
+        self.done
+    }
+
+    /// Whether the run has ended (reached `t_end`, failed or was interrupted).
+    pub fn finished(&self) -> bool {
+        self.status.is_some() || self.done == self.steps
+    }
+
+    /// The current continuous state.
+    pub fn state(&self) -> &[f64] {
+        &self.x
+    }
+
+    /// The current signal buffer (outputs at the last major time).
+    pub fn signals(&self) -> &[f64] {
+        &self.ws.signals
+    }
+
+    /// Takes up to `n` steps, stopping early at the end, at a fault or when `interrupt` is set.
+    pub fn advance(&mut self, n: u64, interrupt: Option<&AtomicBool>) {
+        let started = Instant::now();
+        let (h, t0) = (self.settings.dt, self.settings.t0);
+        let model = self.model;
+        let has_discrete = model.n_discrete() > 0;
+        let stop = (self.done + n).min(self.steps);
+        while self.status.is_none() && self.done < stop {
+            if interrupt.is_some_and(|i| i.load(Ordering::Relaxed)) {
+                self.status = Some(Status::Interrupted);
+                break;
+            }
+            let k = self.done;
+            let t = t0 + k as f64 * h;
+            if has_discrete {
+                model.update(t, &self.x, &mut self.xd, &mut self.ws);
+            }
+            let t_next = t0 + (k + 1) as f64 * h;
+            let mut system = ModelSystem { model, ws: &mut self.ws, xd: &self.xd };
+            let stepped = self
+                .solver
+                .step(&mut system, t, h, &mut self.x, !has_discrete)
+                .and_then(|()| model.check_states(&self.x, t_next))
+                .and_then(|()| model.outputs(t_next, t_next, &self.x, &self.xd, &mut self.ws));
+            match stepped {
+                Ok(()) => {
+                    self.done = k + 1;
+                    self.record();
+                }
+                Err(fault) => self.fail(fault),
+            }
+        }
+        self.wall_s += started.elapsed().as_secs_f64();
+    }
+
+    fn record(&mut self) {
+        let (step, last) = (self.done, self.done == self.steps);
+        let t = self.settings.t0 + step as f64 * self.settings.dt;
+        let signals = &self.ws.signals;
+        self.log.record(step, last, t, signals);
+        self.probes.record(step, last, t, signals);
+        for (b, history) in &mut self.histories {
+            if history.t.len() == history.t.capacity() {
+                continue;
+            }
+            history.t.push(t);
+            for (slot, (_, data)) in self.model.input_slots(*b).iter().zip(&mut history.ports) {
+                data.extend_from_slice(&signals[slot.range()]);
+            }
+        }
+    }
+
+    fn fail(&mut self, fault: ModelFault) {
+        let block = &self.model.blocks[fault.block];
+        self.failure = Some(Failure {
+            block: block.path.clone(),
+            block_type: block.type_name.to_string(),
+            signal: fault.signal,
+            t: fault.t,
+            message: fault.message,
+        });
+        self.status = Some(Status::Failed);
+    }
+
+    /// Ends the run and hands over what it produced.
+    pub fn finish(self) -> Outcome {
+        Outcome {
+            status: self.status.unwrap_or(Status::Ok),
+            failure: self.failure,
+            steps: self.done,
+            wall_s: self.wall_s,
+            log: self.log,
+            probes: self.probes,
+            histories: self.histories,
+            x: self.x,
+        }
+    }
+}
+
 /// Runs `model` with `settings`, recording as asked, until `t_end`, a fault or `interrupt`.
 pub fn simulate(
     model: &Model,
@@ -184,96 +345,10 @@ pub fn simulate(
     recording: Recording,
     interrupt: Option<Arc<AtomicBool>>,
 ) -> Outcome {
-    let steps = settings.steps();
-    let (h, t0) = (settings.dt, settings.t0);
-    let (mut x, mut xd) = model.initial_state();
-    let mut ws = model.workspace();
-    let mut solver = new_solver(settings.method, x.len());
-    let mut log = Recorder::new(recording.log, recording.log_every, steps);
-    let mut probes = Recorder::new(recording.probes, 1, steps);
-    let rows = Recorder::rows(1, steps);
-    let mut histories: Vec<(usize, History)> = model
-        .reporters()
-        .into_iter()
-        .map(|b| {
-            let ports = model
-                .input_slots(b)
-                .iter()
-                .map(|s| (s.len, Vec::with_capacity(rows * s.len)))
-                .collect();
-            (b, History { t: Vec::with_capacity(rows), ports })
-        })
-        .collect();
-    let has_discrete = model.n_discrete() > 0;
-    let start = Instant::now();
-    let mut record = |step: u64, t: f64, ws: &Workspace, log: &mut Recorder, probes: &mut Recorder| {
-        let last = step == steps;
-        log.record(step, last, t, &ws.signals);
-        probes.record(step, last, t, &ws.signals);
-        for (b, history) in &mut histories {
-            if history.t.len() == history.t.capacity() {
-                continue;
-            }
-            history.t.push(t);
-            for (slot, (_, data)) in model.input_slots(*b).iter().zip(&mut history.ports) {
-                data.extend_from_slice(&ws.signals[slot.range()]);
-            }
-        }
-    };
-    let mut status = Status::Ok;
-    let mut failure = None;
-    let mut done = 0u64;
-    match model.outputs(t0, t0, &x, &xd, &mut ws) {
-        Err(fault) => {
-            status = Status::Failed;
-            failure = Some(describe(model, fault));
-        }
-        Ok(()) => {
-            record(0, t0, &ws, &mut log, &mut probes);
-            for n in 0..steps {
-                if interrupt.as_ref().is_some_and(|i| i.load(Ordering::Relaxed)) {
-                    status = Status::Interrupted;
-                    break;
-                }
-                let t = t0 + n as f64 * h;
-                if has_discrete {
-                    model.update(t, &x, &mut xd, &mut ws);
-                }
-                let t_next = t0 + (n + 1) as f64 * h;
-                let mut system = ModelSystem { model, ws: &mut ws, xd: &xd };
-                let stepped = solver
-                    .step(&mut system, t, h, &mut x, !has_discrete)
-                    .and_then(|()| model.check_states(&x, t_next))
-                    .and_then(|()| model.outputs(t_next, t_next, &x, &xd, &mut ws));
-                if let Err(fault) = stepped {
-                    status = Status::Failed;
-                    failure = Some(describe(model, fault));
-                    break;
-                }
-                done = n + 1;
-                record(done, t_next, &ws, &mut log, &mut probes);
-            }
-        }
-    }
-    Outcome {
-        status,
-        failure,
-        steps: done,
-        wall_s: start.elapsed().as_secs_f64(),
-        log,
-        probes,
-        histories,
-        x,
-    }
-}
-
-fn describe(model: &Model, fault: ModelFault) -> Failure {
-    let block = &model.blocks[fault.block];
-    Failure {
-        block: block.path.clone(),
-        block_type: block.type_name.to_string(),
-        signal: fault.signal,
-        t: fault.t,
-        message: fault.message,
-    }
+    let started = Instant::now();
+    let mut run = Run::new(model, settings, recording);
+    run.advance(u64::MAX, interrupt.as_deref());
+    let mut outcome = run.finish();
+    outcome.wall_s = started.elapsed().as_secs_f64();
+    outcome
 }

@@ -1,6 +1,731 @@
-//! Primitive blocks: continuous.
+//! Primitive blocks: continuous-time dynamics, whose states the solver integrates.
+//!
+//! `state_space` and `transfer_fn` share one linear time-invariant system,
+//! ẋ = A x + B u, y = C x + D u; a transfer function is realised in controllable canonical
+//! form (MATLAB's `tf2ss`). A block whose output does not read its input (D = 0, an integrator)
+//! declares no feedthrough, so it breaks algebraic loops.
 
-use super::BlockType;
+use super::nonlinear::ordered;
+use super::params::{BuildError, ParamKind, ParamSpec};
+use super::{Block, BlockSpec, BlockType, Context, Family, Fault, Feedthrough, Outputs, PortSpec};
 
 /// The continuous block types.
-pub const TYPES: &[BlockType] = &[];
+pub const TYPES: &[BlockType] = &[INTEGRATOR, STATE_SPACE, TRANSFER_FN, DERIVATIVE];
+
+/// `integrator`: x' = in, optionally limited.
+pub const INTEGRATOR: BlockType = BlockType {
+    name: "integrator",
+    family: Family::Continuous,
+    summary: "Integrates its input, optionally between limits",
+    doc: "ẋ = in, out = x, x(0) = x0; the width is the length of x0. With `lower` and/or \
+          `upper`, the derivative is zeroed while the state is at a limit and the input pushes \
+          outward, and the output is clamped to the limits.\n\
+          Ports: in (-/s) rate of change, out (-) the state.\n\
+          Simulink: Integrator (Limit output); bdsim: Integrator(min, max).",
+    params: &[
+        ParamSpec::with_default(
+            "x0",
+            ParamKind::Vector,
+            "-",
+            "0.0",
+            "initial state (a list for a vector)",
+        ),
+        ParamSpec::optional(
+            "lower",
+            ParamKind::Number,
+            "-",
+            "lower state limit (none when absent)",
+        ),
+        ParamSpec::optional(
+            "upper",
+            ParamKind::Number,
+            "-",
+            "upper state limit (none when absent)",
+        ),
+    ],
+    build: |p| {
+        let x0 = p.vector("x0")?;
+        if x0.is_empty() {
+            return Err(BuildError::param(
+                "x0",
+                "`x0` is empty; give one initial value per state",
+            ));
+        }
+        let limit = |name: &str, absent: f64| p.get(name).map_or(Ok(absent), |_| p.number(name));
+        let (lower, upper) = (
+            limit("lower", f64::NEG_INFINITY)?,
+            limit("upper", f64::INFINITY)?,
+        );
+        ordered(lower, upper)?;
+        if let Some((i, v)) = x0
+            .iter()
+            .enumerate()
+            .find(|(_, v)| !(lower..=upper).contains(*v))
+        {
+            return Err(BuildError::param(
+                "x0",
+                format!("`x0[{i}]` = {v} lies outside the limits [{lower}, {upper}]"),
+            ));
+        }
+        Ok(Box::new(Integrator { x0, lower, upper }))
+    },
+};
+
+#[derive(Debug)]
+struct Integrator {
+    x0: Vec<f64>,
+    lower: f64,
+    upper: f64,
+}
+
+impl Block for Integrator {
+    fn spec(&self) -> BlockSpec {
+        let n = self.x0.len();
+        BlockSpec {
+            inputs: vec![PortSpec::new("in", n, "-/s", "rate of change of the state")],
+            outputs: vec![PortSpec::new("out", n, "-", "the state, within the limits")],
+            n_states: n,
+            n_discrete: 0,
+            feedthrough: Feedthrough::None,
+        }
+    }
+
+    fn initial_state(&self, x0: &mut [f64], _xd0: &mut [f64]) {
+        x0.copy_from_slice(&self.x0);
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        for (out, &x) in y.port(0).iter_mut().zip(ctx.x) {
+            *out = x.max(self.lower).min(self.upper);
+        }
+        Ok(())
+    }
+
+    fn derivatives(&self, ctx: &Context, dx: &mut [f64]) -> Result<(), Fault> {
+        for ((d, &x), &u) in dx.iter_mut().zip(ctx.x).zip(ctx.u.port(0)) {
+            let held = (x >= self.upper && u > 0.0) || (x <= self.lower && u < 0.0);
+            *d = if held { 0.0 } else { u };
+        }
+        Ok(())
+    }
+}
+
+/// A linear time-invariant system ẋ = A x + B u, y = C x + D u, matrices as rows.
+#[derive(Debug)]
+struct Lti {
+    a: Vec<Vec<f64>>,
+    b: Vec<Vec<f64>>,
+    c: Vec<Vec<f64>>,
+    /// `None` when D is zero: then the output reads no input (no feedthrough).
+    d: Option<Vec<Vec<f64>>>,
+    x0: Vec<f64>,
+    /// Input width (B may have no rows when there is no state).
+    m: usize,
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(a, b)| a * b).sum()
+}
+
+impl Lti {
+    /// The controllable canonical realisation of num(s)/den(s) (highest power first,
+    /// `den[0] ≠ 0`, `num.len() ≤ den.len()`).
+    fn controllable(num: &[f64], den: &[f64]) -> Self {
+        let n = den.len() - 1;
+        // a₁ … aₙ and b₀ … bₙ (num padded with leading zeros), both divided by a₀.
+        let a_coef: Vec<f64> = den[1..].iter().map(|c| c / den[0]).collect();
+        let mut b_coef = vec![0.0; n + 1];
+        for (b, c) in b_coef[n + 1 - num.len()..].iter_mut().zip(num) {
+            *b = c / den[0];
+        }
+        let d0 = b_coef[0];
+        // Row 0 is −a₁ … −aₙ; row i shifts state i − 1 into state i.
+        let row = |i: usize| -> Vec<f64> {
+            match i {
+                0 => a_coef.iter().map(|c| -c).collect(),
+                _ => (0..n).map(|j| if j + 1 == i { 1.0 } else { 0.0 }).collect(),
+            }
+        };
+        Lti {
+            a: (0..n).map(row).collect(),
+            b: (0..n)
+                .map(|i| vec![if i == 0 { 1.0 } else { 0.0 }])
+                .collect(),
+            c: vec![(0..n).map(|i| b_coef[i + 1] - a_coef[i] * d0).collect()],
+            d: (d0 != 0.0).then(|| vec![vec![d0]]),
+            x0: vec![0.0; n],
+            m: 1,
+        }
+    }
+}
+
+impl Block for Lti {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec {
+            inputs: vec![PortSpec::new("in", self.m, "-", "input vector u")],
+            outputs: vec![PortSpec::new(
+                "out",
+                self.c.len(),
+                "-",
+                "output vector y = C x + D u",
+            )],
+            n_states: self.a.len(),
+            n_discrete: 0,
+            feedthrough: if self.d.is_some() {
+                Feedthrough::All
+            } else {
+                Feedthrough::None
+            },
+        }
+    }
+
+    fn initial_state(&self, x0: &mut [f64], _xd0: &mut [f64]) {
+        x0.copy_from_slice(&self.x0);
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        let y = y.port(0);
+        for (yi, ci) in y.iter_mut().zip(&self.c) {
+            *yi = dot(ci, ctx.x);
+        }
+        if let Some(d) = &self.d {
+            let u = ctx.u.port(0);
+            for (yi, di) in y.iter_mut().zip(d) {
+                *yi += dot(di, u);
+            }
+        }
+        Ok(())
+    }
+
+    fn derivatives(&self, ctx: &Context, dx: &mut [f64]) -> Result<(), Fault> {
+        let u = ctx.u.port(0);
+        for ((d, ai), bi) in dx.iter_mut().zip(&self.a).zip(&self.b) {
+            *d = dot(ai, ctx.x) + dot(bi, u);
+        }
+        Ok(())
+    }
+}
+
+/// `rows×cols` of a matrix.
+fn size(m: &[Vec<f64>]) -> String {
+    format!("{}×{}", m.len(), m.first().map_or(0, Vec::len))
+}
+
+/// `state_space`: ẋ = A x + B u, y = C x + D u.
+pub const STATE_SPACE: BlockType = BlockType {
+    name: "state_space",
+    family: Family::Continuous,
+    summary: "A linear state-space system ẋ = A x + B u, y = C x + D u",
+    doc: "n states, m inputs, p outputs: A is n×n, B n×m, C p×n, D p×m (zero when absent), \
+          x(0) = x0 (b_coef when absent). Direct feedthrough only when D has a nonzero entry.\n\
+          Ports: in (-, width m), out (-, width p).\n\
+          Simulink: State-Space; bdsim: LTI_SS.",
+    params: &[
+        ParamSpec::required(
+            "A",
+            ParamKind::Matrix,
+            "-",
+            "[[0, 1], [-4, -0.4]]",
+            "state matrix, n×n",
+        ),
+        ParamSpec::required(
+            "B",
+            ParamKind::Matrix,
+            "-",
+            "[[0], [1]]",
+            "input matrix, n×m",
+        ),
+        ParamSpec::required(
+            "C",
+            ParamKind::Matrix,
+            "-",
+            "[[1, 0]]",
+            "output matrix, p×n",
+        ),
+        ParamSpec::optional(
+            "D",
+            ParamKind::Matrix,
+            "-",
+            "feedthrough matrix, p×m (zero when absent)",
+        ),
+        ParamSpec::optional(
+            "x0",
+            ParamKind::Vector,
+            "-",
+            "initial state, n values (b_coef when absent)",
+        ),
+    ],
+    build: |p| {
+        let a = p.matrix("A")?;
+        let n = a.len();
+        if a[0].len() != n {
+            return Err(BuildError::param(
+                "A",
+                format!(
+                    "`A` is {}; it must be square (n×n, one row and column per state)",
+                    size(&a)
+                ),
+            ));
+        }
+        let b = p.matrix("B")?;
+        if b.len() != n {
+            return Err(BuildError::param(
+                "B",
+                format!(
+                    "`B` is {}, but `A` is {n}×{n}: B needs {n} rows, one per state (a column is written [[b1], [b2]])",
+                    size(&b)
+                ),
+            ));
+        }
+        let c = p.matrix("C")?;
+        if c[0].len() != n {
+            return Err(BuildError::param(
+                "C",
+                format!(
+                    "`C` is {}, but `A` is {n}×{n}: C needs {n} columns, one per state",
+                    size(&c)
+                ),
+            ));
+        }
+        let (m, rows) = (b[0].len(), c.len());
+        let d = p.get("D").map(|_| p.matrix("D")).transpose()?;
+        if let Some(d) = &d
+            && (d.len() != rows || d[0].len() != m)
+        {
+            return Err(BuildError::param(
+                "D",
+                format!(
+                    "`D` is {}, but it must be {rows}×{m} (rows of C × columns of B)",
+                    size(d)
+                ),
+            ));
+        }
+        let x0 = p
+            .get("x0")
+            .map(|_| p.vector("x0"))
+            .transpose()?
+            .unwrap_or_else(|| vec![0.0; n]);
+        if x0.len() != n {
+            return Err(BuildError::param(
+                "x0",
+                format!(
+                    "`x0` has {} values, but `A` is {n}×{n}: give one per state",
+                    x0.len()
+                ),
+            ));
+        }
+        Ok(Box::new(Lti {
+            a,
+            b,
+            c,
+            d: d.filter(|d| d.iter().flatten().any(|v| *v != 0.0)),
+            x0,
+            m,
+        }))
+    },
+};
+
+/// `transfer_fn`: num(s)/den(s).
+pub const TRANSFER_FN: BlockType = BlockType {
+    name: "transfer_fn",
+    family: Family::Continuous,
+    summary: "A single-input single-output transfer function num(s)/den(s)",
+    doc: "Y(s)/U(s) = (b₀sᵐ + … + bₘ)/(a₀sⁿ + … + aₙ), coefficients highest power first, \
+          a₀ ≠ 0, m ≤ n; realised in controllable canonical form with n zero initial states. \
+          Direct feedthrough only when m = n (then y has the term b₀/a₀·u).\n\
+          Ports: in (-), out (-).\n\
+          Simulink: Transfer Fcn; bdsim: LTI_SISO.",
+    params: &[
+        ParamSpec::required(
+            "num",
+            ParamKind::Vector,
+            "-",
+            "[4]",
+            "numerator coefficients, highest power first",
+        ),
+        ParamSpec::required(
+            "den",
+            ParamKind::Vector,
+            "-",
+            "[1, 0.4, 4]",
+            "denominator coefficients, highest power first (den[0] ≠ 0)",
+        ),
+    ],
+    build: |p| {
+        let (num, den) = (p.vector("num")?, p.vector("den")?);
+        if den.first().is_none_or(|c| *c == 0.0) {
+            return Err(BuildError::param(
+                "den",
+                "`den` needs a nonzero leading coefficient `den[0]` (coefficients are highest power first)",
+            ));
+        }
+        if num.is_empty() {
+            return Err(BuildError::param(
+                "num",
+                "`num` is empty; give at least one coefficient",
+            ));
+        }
+        let lead = num.iter().position(|c| *c != 0.0).unwrap_or(num.len() - 1);
+        let num = &num[lead..];
+        if num.len() > den.len() {
+            return Err(BuildError::param(
+                "num",
+                format!(
+                    "`num` has degree {} but `den` has degree {}: the transfer function must be proper (deg num ≤ deg den)",
+                    num.len() - 1,
+                    den.len() - 1
+                ),
+            ));
+        }
+        Ok(Box::new(Lti::controllable(num, &den)))
+    },
+};
+
+/// `derivative`: filtered derivative s/(τs + 1).
+pub const DERIVATIVE: BlockType = BlockType {
+    name: "derivative",
+    family: Family::Continuous,
+    summary: "A filtered derivative s/(τ s + 1) of its input",
+    doc: "ẋ = (in − x)/τ, out = (in − x)/τ with x(0) = 0: the derivative of the input seen \
+          through a first-order low-pass of time constant τ (exact for τ → 0). An input that is \
+          nonzero at t = 0 gives an initial spike of in(0)/τ.\n\
+          Ports: in (-), out (-/s).\n\
+          Simulink: Derivative (with its filter coefficient 1/τ) or Transfer Fcn s/(τs+1); \
+          bdsim: —.",
+    params: &[
+        ParamSpec::number("tau", "s", "0.01", "filter time constant τ (> 0)"),
+        ParamSpec::with_default("width", ParamKind::Integer, "1", "1", "number of elements"),
+    ],
+    build: |p| {
+        Ok(Box::new(Derivative {
+            tau: p.positive("tau")?,
+            width: p.count("width", 1)?,
+        }))
+    },
+};
+
+#[derive(Debug)]
+struct Derivative {
+    tau: f64,
+    width: usize,
+}
+
+impl Derivative {
+    /// (in − x)/τ, both the output and the state derivative.
+    fn rate(&self, ctx: &Context, out: &mut [f64]) {
+        for ((o, &x), &u) in out.iter_mut().zip(ctx.x).zip(ctx.u.port(0)) {
+            *o = (u - x) / self.tau;
+        }
+    }
+}
+
+impl Block for Derivative {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec {
+            inputs: vec![PortSpec::new(
+                "in",
+                self.width,
+                "-",
+                "signal to differentiate",
+            )],
+            outputs: vec![PortSpec::new(
+                "out",
+                self.width,
+                "-/s",
+                "filtered rate of change",
+            )],
+            n_states: self.width,
+            n_discrete: 0,
+            feedthrough: Feedthrough::All,
+        }
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        self.rate(ctx, y.port(0));
+        Ok(())
+    }
+
+    fn derivatives(&self, ctx: &Context, dx: &mut [f64]) -> Result<(), Fault> {
+        self.rate(ctx, dx);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::blocks::Width;
+    use crate::blocks::params::{ParamValue, list, num};
+    use crate::blocks::sources::testing::{
+        assert_near, build, derivatives, initial, outputs_at, refuses, rows,
+    };
+
+    #[test]
+    fn integrator_starts_at_x0_and_integrates_its_input() {
+        let b = build(&INTEGRATOR, vec![("x0", list(&[1.0, -2.0]))]);
+        let (x, xd) = initial(&*b);
+        assert_eq!(x, [1.0, -2.0]);
+        assert_eq!(b.spec().feedthrough, Feedthrough::None);
+        let y = outputs_at(&*b, &[&[0.0, 0.0]], (0.0, 0.0), &[3.0, 4.0], &xd).unwrap();
+        assert_eq!(y, [vec![3.0, 4.0]]);
+        assert_eq!(
+            derivatives(&*b, &[&[0.5, -7.0]], 0.0, &x, &xd).unwrap(),
+            [0.5, -7.0]
+        );
+    }
+
+    #[test]
+    fn integrator_holds_at_its_limits() {
+        let b = build(&INTEGRATOR, vec![("lower", num(0.0)), ("upper", num(1.0))]);
+        let dx = |x: f64, u: f64| derivatives(&*b, &[&[u]], 0.0, &[x], &[]).unwrap()[0];
+        assert_eq!(dx(0.5, 2.0), 2.0);
+        assert_eq!(dx(1.0, 2.0), 0.0);
+        assert_eq!(dx(1.0, -2.0), -2.0);
+        assert_eq!(dx(0.0, -2.0), 0.0);
+        assert_eq!(dx(0.0, 2.0), 2.0);
+        // A solver stage may overshoot the limit: held, and the output is clamped.
+        assert_eq!(dx(1.01, 2.0), 0.0);
+        let y = |x: f64| outputs_at(&*b, &[&[0.0]], (0.0, 0.0), &[x], &[]).unwrap()[0][0];
+        assert_eq!((y(1.01), y(-0.2), y(0.3)), (1.0, 0.0, 0.3));
+        // One limit alone.
+        let upper_only = build(&INTEGRATOR, vec![("upper", num(1.0))]);
+        assert_eq!(
+            derivatives(&*upper_only, &[&[-5.0]], 0.0, &[-100.0], &[]).unwrap(),
+            [-5.0]
+        );
+    }
+
+    #[test]
+    fn integrator_refuses_bad_limits() {
+        refuses(
+            &INTEGRATOR,
+            vec![("lower", num(1.0)), ("upper", num(0.0))],
+            "lower",
+            "must not exceed",
+        );
+        refuses(
+            &INTEGRATOR,
+            vec![("x0", num(2.0)), ("upper", num(1.0))],
+            "x0",
+            "outside the limits",
+        );
+        refuses(&INTEGRATOR, vec![("x0", list(&[]))], "x0", "empty");
+    }
+
+    fn oscillator(d: Option<ParamValue>) -> Box<dyn Block> {
+        let mut params = vec![
+            ("A", rows(&[&[0.0, 1.0], &[-2.0, -3.0]])),
+            ("B", rows(&[&[0.0], &[1.0]])),
+            ("C", rows(&[&[1.0, 0.0]])),
+            ("x0", list(&[0.5, 0.25])),
+        ];
+        params.extend(d.map(|d| ("D", d)));
+        build(&STATE_SPACE, params)
+    }
+
+    #[test]
+    fn state_space_computes_outputs_and_derivatives() {
+        let b = oscillator(None);
+        assert_eq!(b.spec().feedthrough, Feedthrough::None);
+        assert_eq!(initial(&*b).0, [0.5, 0.25]);
+        let y = outputs_at(&*b, &[&[3.0]], (0.0, 0.0), &[1.0, 2.0], &[]).unwrap();
+        assert_eq!(y, [vec![1.0]]);
+        assert_eq!(
+            derivatives(&*b, &[&[3.0]], 0.0, &[1.0, 2.0], &[]).unwrap(),
+            [2.0, -5.0]
+        );
+
+        let with_d = oscillator(Some(num(0.5)));
+        assert_eq!(with_d.spec().feedthrough, Feedthrough::All);
+        let y = outputs_at(&*with_d, &[&[3.0]], (0.0, 0.0), &[1.0, 2.0], &[]).unwrap();
+        assert_eq!(y, [vec![2.5]]);
+        assert_eq!(
+            oscillator(Some(num(0.0))).spec().feedthrough,
+            Feedthrough::None
+        );
+    }
+
+    #[test]
+    fn state_space_handles_several_inputs_and_outputs() {
+        let b = build(
+            &STATE_SPACE,
+            vec![
+                ("A", num(-1.0)),
+                ("B", rows(&[&[1.0, 2.0]])),
+                ("C", rows(&[&[3.0], &[4.0]])),
+                ("D", rows(&[&[0.0, 1.0], &[1.0, 0.0]])),
+            ],
+        );
+        let spec = b.spec();
+        assert_eq!(
+            (spec.inputs[0].width, spec.outputs[0].width),
+            (Width::Fixed(2), Width::Fixed(2))
+        );
+        let u: [&[f64]; 1] = [&[10.0, 20.0]];
+        assert_eq!(
+            outputs_at(&*b, &u, (0.0, 0.0), &[2.0], &[]).unwrap(),
+            [vec![26.0, 18.0]]
+        );
+        assert_eq!(derivatives(&*b, &u, 0.0, &[2.0], &[]).unwrap(), [48.0]);
+    }
+
+    #[test]
+    fn state_space_refuses_mismatched_sizes() {
+        let a = rows(&[&[0.0, 1.0], &[-2.0, -3.0]]);
+        let b = rows(&[&[0.0], &[1.0]]);
+        let c = rows(&[&[1.0, 0.0]]);
+        let with = |name: &'static str, value: ParamValue| {
+            let mut params = vec![("A", a.clone()), ("B", b.clone()), ("C", c.clone())];
+            params.retain(|(n, _)| *n != name);
+            params.push((name, value));
+            params
+        };
+        refuses(
+            &STATE_SPACE,
+            with("A", rows(&[&[0.0, 1.0]])),
+            "A",
+            "`A` is 1×2; it must be square",
+        );
+        refuses(
+            &STATE_SPACE,
+            with("B", list(&[0.0, 1.0])),
+            "B",
+            "`B` is 1×2, but `A` is 2×2: B needs 2 rows",
+        );
+        refuses(
+            &STATE_SPACE,
+            with("C", num(1.0)),
+            "C",
+            "`C` is 1×1, but `A` is 2×2: C needs 2 columns",
+        );
+        refuses(
+            &STATE_SPACE,
+            with("D", list(&[1.0, 0.0])),
+            "D",
+            "`D` is 1×2, but it must be 1×1",
+        );
+        refuses(
+            &STATE_SPACE,
+            with("x0", num(1.0)),
+            "x0",
+            "`x0` has 1 values",
+        );
+    }
+
+    /// Deterministic pseudo-random numbers in [−1, 1).
+    fn noise(seed: &mut u64) -> f64 {
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (*seed >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+
+    #[test]
+    fn transfer_fn_equals_its_controllable_state_space() {
+        // (2s² + 3s + 4)/(2s² + 4s + 10) = (s² + 1.5s + 2)/(s² + 2s + 5):
+        // A = [[-2, -5], [1, 0]], B = [1, 0]ᵀ, C = [1.5 − 2·1, 2 − 5·1], D = 1.
+        let tf = build(
+            &TRANSFER_FN,
+            vec![
+                ("num", list(&[2.0, 3.0, 4.0])),
+                ("den", list(&[2.0, 4.0, 10.0])),
+            ],
+        );
+        let ss = build(
+            &STATE_SPACE,
+            vec![
+                ("A", rows(&[&[-2.0, -5.0], &[1.0, 0.0]])),
+                ("B", rows(&[&[1.0], &[0.0]])),
+                ("C", rows(&[&[-0.5, -3.0]])),
+                ("D", num(1.0)),
+            ],
+        );
+        assert_eq!(tf.spec(), ss.spec());
+        let mut seed = 7;
+        for _ in 0..20 {
+            let x = [noise(&mut seed), noise(&mut seed)];
+            let u = [noise(&mut seed)];
+            let y_tf = outputs_at(&*tf, &[&u], (0.0, 0.0), &x, &[]).unwrap();
+            let y_ss = outputs_at(&*ss, &[&u], (0.0, 0.0), &x, &[]).unwrap();
+            assert_near(&y_tf[0], &y_ss[0]);
+            let dx_tf = derivatives(&*tf, &[&u], 0.0, &x, &[]).unwrap();
+            assert_near(&dx_tf, &derivatives(&*ss, &[&u], 0.0, &x, &[]).unwrap());
+        }
+    }
+
+    #[test]
+    fn strictly_proper_transfer_fn_has_no_feedthrough_and_the_right_dc_gain() {
+        // (s + 3)/(s² + 2s + 5): H(0) = 0.6. At the steady state of a constant input the
+        // derivatives vanish and the output is H(0)·u.
+        let b = build(
+            &TRANSFER_FN,
+            vec![
+                ("num", list(&[0.0, 1.0, 3.0])),
+                ("den", list(&[1.0, 2.0, 5.0])),
+            ],
+        );
+        assert_eq!(b.spec().feedthrough, Feedthrough::None);
+        assert_eq!(initial(&*b).0, [0.0, 0.0]);
+        let x_ss = [0.0, 2.0 / 5.0];
+        assert_near(
+            &derivatives(&*b, &[&[2.0]], 0.0, &x_ss, &[]).unwrap(),
+            &[0.0, 0.0],
+        );
+        assert_near(
+            &outputs_at(&*b, &[&[2.0]], (0.0, 0.0), &x_ss, &[]).unwrap()[0],
+            &[1.2],
+        );
+        // A pure gain has no state.
+        let gain = build(
+            &TRANSFER_FN,
+            vec![("num", list(&[3.0])), ("den", list(&[2.0]))],
+        );
+        assert_eq!(
+            (gain.spec().n_states, gain.spec().feedthrough),
+            (0, Feedthrough::All)
+        );
+        assert_eq!(
+            outputs_at(&*gain, &[&[4.0]], (0.0, 0.0), &[], &[]).unwrap(),
+            [vec![6.0]]
+        );
+    }
+
+    #[test]
+    fn transfer_fn_refuses_improper_or_degenerate_polynomials() {
+        let tf = |n: &[f64], d: &[f64]| vec![("num", list(n)), ("den", list(d))];
+        refuses(
+            &TRANSFER_FN,
+            tf(&[1.0, 0.0, 0.0], &[1.0, 1.0]),
+            "num",
+            "must be proper",
+        );
+        refuses(
+            &TRANSFER_FN,
+            tf(&[1.0], &[0.0, 1.0]),
+            "den",
+            "nonzero leading coefficient",
+        );
+        refuses(
+            &TRANSFER_FN,
+            tf(&[1.0], &[]),
+            "den",
+            "nonzero leading coefficient",
+        );
+        refuses(&TRANSFER_FN, tf(&[], &[1.0]), "num", "empty");
+    }
+
+    #[test]
+    fn derivative_filters_the_rate() {
+        let b = build(&DERIVATIVE, vec![("tau", num(0.5)), ("width", num(2.0))]);
+        assert_eq!(b.spec().feedthrough, Feedthrough::All);
+        let u: [&[f64]; 1] = [&[3.0, -1.0]];
+        let x = [1.0, 1.0];
+        assert_eq!(
+            outputs_at(&*b, &u, (0.0, 0.0), &x, &[]).unwrap(),
+            [vec![4.0, -4.0]]
+        );
+        assert_eq!(derivatives(&*b, &u, 0.0, &x, &[]).unwrap(), [4.0, -4.0]);
+        refuses(&DERIVATIVE, vec![("tau", num(0.0))], "tau", "positive");
+        refuses(&DERIVATIVE, vec![("width", num(0.0))], "width", "≥ 1");
+    }
+}

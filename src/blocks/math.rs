@@ -1,6 +1,1205 @@
-//! Primitive blocks: math.
+//! Primitive blocks: math, stateless arithmetic with direct feedthrough.
+//!
+//! Element-wise blocks have inherited port widths: every input takes the width of its signal,
+//! width-1 inputs broadcast, and the output is as wide as the widest input. Two building blocks
+//! carry most of the family: `ElementWise` applies a `ScalarFn` to every element of one
+//! input (abs, sign, sqrt, trig, polynomial, lookup, scalar gain, and the nonlinear family's
+//! saturation and dead zone), and `Fold` combines in1..inN element by element (sum, product,
+//! divide, min, max). Domain errors (sqrt of a negative, division by zero, log of a value ≤ 0)
+//! stop the run with a [`Fault`] naming the input element and its value.
 
-use super::BlockType;
+use std::cmp::Ordering;
+use std::fmt;
+
+use super::params::{BuildError, ParamKind, ParamSpec, ParamValue, Params};
+use super::routing::numbered;
+use super::sources::reached;
+use super::{Block, BlockSpec, BlockType, Context, Family, Fault, Outputs, PortSpec};
+use crate::expr::{Expr, horner, sign};
 
 /// The math block types.
-pub const TYPES: &[BlockType] = &[];
+pub const TYPES: &[BlockType] = &[
+    GAIN, SUM, PRODUCT, DIVIDE, ABS, SIGN, SQRT, TRIG, ATAN2, MIN, MAX, POLYNOMIAL, LOOKUP_1D, EXPR,
+];
+
+/// How a fault names element `k` of input `port` of width `width`: `` `in` `` or `` `in[2]` ``.
+pub(crate) fn element(port: &str, k: usize, width: usize) -> String {
+    if width == 1 {
+        format!("`{port}`")
+    } else {
+        format!("`{port}[{k}]`")
+    }
+}
+
+/// A function of one number, applied to every element by [`ElementWise`].
+pub(crate) trait ScalarFn: fmt::Debug + Send + Sync + 'static {
+    /// The value at `u`, or, when `u` is outside the domain, what the function needs
+    /// ("sqrt needs a value ≥ 0").
+    fn apply(&self, u: f64) -> Result<f64, &'static str>;
+}
+
+/// Unit and one-line doc of a port.
+pub(crate) type PortDoc = (&'static str, &'static str);
+
+/// A block `out[k] = f(in[k])` with inherited widths.
+#[derive(Debug)]
+pub(crate) struct ElementWise<F> {
+    f: F,
+    input: PortDoc,
+    output: PortDoc,
+}
+
+impl<F: ScalarFn> ElementWise<F> {
+    /// The block applying `f`, its ports documented by `input` and `output`.
+    pub(crate) fn boxed(
+        f: F,
+        input: PortDoc,
+        output: PortDoc,
+    ) -> Result<Box<dyn Block>, BuildError> {
+        Ok(Box::new(Self { f, input, output }))
+    }
+}
+
+impl<F: ScalarFn> Block for ElementWise<F> {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec::function(
+            vec![PortSpec::inherit("in", self.input.0, self.input.1)],
+            vec![PortSpec::inherit("out", self.output.0, self.output.1)],
+        )
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        let width = ctx.u.port(0).len();
+        for (k, out) in y.port(0).iter_mut().enumerate() {
+            let u = ctx.u.elem(0, k);
+            *out = self.f.apply(u).map_err(|need| {
+                Fault::new(format!("input {} is {u}: {need}", element("in", k, width)))
+            })?;
+        }
+        Ok(())
+    }
+}
+
+/// `gain`: scalar or matrix gain.
+pub const GAIN: BlockType = BlockType {
+    name: "gain",
+    family: Family::Math,
+    summary: "Multiplies by a scalar (element-wise) or a matrix",
+    doc: "A scalar k: out = k·in element-wise (inherited width). An n×m matrix k: out = k·in, \
+          mapping an input of width m to an output of width n.\n\
+          Ports: in (-), out (-).\n\
+          Simulink: Gain (Element-wise / Matrix(K*u)); bdsim: Gain.",
+    params: &[ParamSpec::with_default(
+        "k",
+        ParamKind::Matrix,
+        "-",
+        "1.0",
+        "gain: a number, or a matrix (list of rows) for out = k·in",
+    )],
+    build: |p| {
+        let k = p.matrix("k")?;
+        if let [row] = k.as_slice()
+            && let [k] = row.as_slice()
+        {
+            return ElementWise::boxed(Scale(*k), ("-", "signal to scale"), ("-", "k·in"));
+        }
+        Ok(Box::new(MatrixGain { k }))
+    },
+};
+
+#[derive(Debug)]
+struct Scale(f64);
+
+impl ScalarFn for Scale {
+    fn apply(&self, u: f64) -> Result<f64, &'static str> {
+        Ok(self.0 * u)
+    }
+}
+
+#[derive(Debug)]
+struct MatrixGain {
+    /// Rows of k, each as long as the input.
+    k: Vec<Vec<f64>>,
+}
+
+impl Block for MatrixGain {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec::function(
+            vec![PortSpec::inherit(
+                "in",
+                "-",
+                "vector of the width of k's rows",
+            )],
+            vec![PortSpec::new(
+                "out",
+                self.k.len(),
+                "-",
+                "k·in, one element per row of k",
+            )],
+        )
+    }
+
+    fn check_widths(&self, input_widths: &[usize]) -> Result<(), String> {
+        let (n, m) = (self.k.len(), self.k[0].len());
+        match input_widths {
+            [w] if *w != m => Err(format!("`in` has width {w}, `k` is {n}×{m}: needs {m}")),
+            _ => Ok(()),
+        }
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        let u = ctx.u.port(0);
+        for (out, row) in y.port(0).iter_mut().zip(&self.k) {
+            *out = row.iter().zip(u).map(|(k, u)| k * u).sum();
+        }
+        Ok(())
+    }
+}
+
+/// How one input enters a fold.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum FoldOp {
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Min,
+    Max,
+}
+
+impl FoldOp {
+    /// The accumulator after taking in `u`, or what the operation needs.
+    fn apply(self, acc: f64, u: f64) -> Result<f64, &'static str> {
+        Ok(match self {
+            FoldOp::Add => acc + u,
+            FoldOp::Sub => acc - u,
+            FoldOp::Mul => acc * u,
+            FoldOp::Div if u == 0.0 => return Err("division by zero"),
+            FoldOp::Div => acc / u,
+            FoldOp::Min => acc.min(u),
+            FoldOp::Max => acc.max(u),
+        })
+    }
+}
+
+/// `out[k] = init ∘₁ in1[k] ∘₂ in2[k] …`, with inherited widths and broadcast.
+#[derive(Debug)]
+struct Fold {
+    init: f64,
+    ops: Vec<FoldOp>,
+    input_doc: &'static str,
+    output_doc: &'static str,
+}
+
+impl Block for Fold {
+    fn spec(&self) -> BlockSpec {
+        let inputs = (0..self.ops.len())
+            .map(|i| PortSpec::inherit(numbered("in", i), "-", self.input_doc))
+            .collect();
+        BlockSpec::function(inputs, vec![PortSpec::inherit("out", "-", self.output_doc)])
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        for (k, out) in y.port(0).iter_mut().enumerate() {
+            let mut acc = self.init;
+            for (i, op) in self.ops.iter().enumerate() {
+                let u = ctx.u.elem(i, k);
+                acc = op.apply(acc, u).map_err(|need| {
+                    let name = element(&numbered("in", i), k, ctx.u.port(i).len());
+                    Fault::new(format!("input {name} is {u}: {need}"))
+                })?;
+            }
+            *out = acc;
+        }
+        Ok(())
+    }
+}
+
+fn fold(
+    init: f64,
+    ops: Vec<FoldOp>,
+    input_doc: &'static str,
+    output_doc: &'static str,
+) -> Result<Box<dyn Block>, BuildError> {
+    Ok(Box::new(Fold {
+        init,
+        ops,
+        input_doc,
+        output_doc,
+    }))
+}
+
+/// The `inputs` parameter of the n-ary folds.
+const INPUTS: ParamSpec = ParamSpec::with_default(
+    "inputs",
+    ParamKind::Integer,
+    "1",
+    "2",
+    "number of inputs in1..inN (≥ 2)",
+);
+
+/// A fold of `op` over the `inputs` inputs.
+fn repeated(
+    p: &Params,
+    init: f64,
+    op: FoldOp,
+    input_doc: &'static str,
+    output_doc: &'static str,
+) -> Result<Box<dyn Block>, BuildError> {
+    let n = p.count("inputs", 2)?;
+    fold(init, vec![op; n], input_doc, output_doc)
+}
+
+/// `sum`: signed sum of in1..inN.
+pub const SUM: BlockType = BlockType {
+    name: "sum",
+    family: Family::Math,
+    summary: "Adds and subtracts its inputs element-wise",
+    doc: "out = ±in1 ± in2 … element-wise, one input per `+` or `-` of `signs` (`|` is \
+          ignored, as spacing); width-1 inputs broadcast.\n\
+          Ports: in1..inN (-), out (-).\n\
+          Simulink: Sum (List of signs); bdsim: Sum.",
+    params: &[ParamSpec::with_default(
+        "signs",
+        ParamKind::Text,
+        "",
+        "\"++\"",
+        "one `+` or `-` per input, in order (`|` ignored)",
+    )],
+    build: |p| {
+        let signs = p.text("signs")?;
+        let ops = signs
+            .chars()
+            .filter(|c| *c != '|')
+            .map(|c| match c {
+                '+' => Ok(FoldOp::Add),
+                '-' => Ok(FoldOp::Sub),
+                other => Err(BuildError::param(
+                    "signs",
+                    format!(
+                        "`signs` may hold only `+`, `-` and `|`, found `{other}` in \"{signs}\""
+                    ),
+                )),
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        if ops.is_empty() {
+            return Err(BuildError::param(
+                "signs",
+                "`signs` names no input; write one `+` or `-` per input, e.g. \"+-\"",
+            ));
+        }
+        fold(
+            0.0,
+            ops,
+            "term, added or subtracted per `signs`",
+            "the signed sum",
+        )
+    },
+};
+
+/// `product`: element-wise product of in1..inN.
+pub const PRODUCT: BlockType = BlockType {
+    name: "product",
+    family: Family::Math,
+    summary: "Multiplies its inputs element-wise",
+    doc: "out = in1·in2·…·inN element-wise; width-1 inputs broadcast.\n\
+          Ports: in1..inN (-), out (-).\n\
+          Simulink: Product (Element-wise); bdsim: Prod.",
+    params: &[INPUTS],
+    build: |p| repeated(p, 1.0, FoldOp::Mul, "factor", "the product"),
+};
+
+/// `divide`: in1 / in2.
+pub const DIVIDE: BlockType = BlockType {
+    name: "divide",
+    family: Family::Math,
+    summary: "Divides in1 by in2 element-wise",
+    doc: "out = in1 / in2 element-wise; width-1 inputs broadcast. A zero divisor stops the run.\n\
+          Ports: in1 (-) dividend, in2 (-) divisor, out (-).\n\
+          Simulink: Divide (Product with `*/`); bdsim: Prod('*/').",
+    params: &[],
+    build: |_| {
+        fold(
+            1.0,
+            vec![FoldOp::Mul, FoldOp::Div],
+            "in1 the dividend, in2 the divisor (≠ 0)",
+            "in1 / in2",
+        )
+    },
+};
+
+/// `min`: element-wise minimum of in1..inN.
+pub const MIN: BlockType = BlockType {
+    name: "min",
+    family: Family::Math,
+    summary: "Element-wise minimum of its inputs",
+    doc: "out = min(in1, …, inN) element-wise; width-1 inputs broadcast.\n\
+          Ports: in1..inN (-), out (-).\n\
+          Simulink: MinMax (min); bdsim: —.",
+    params: &[INPUTS],
+    build: |p| {
+        repeated(
+            p,
+            f64::INFINITY,
+            FoldOp::Min,
+            "candidate",
+            "the smallest input",
+        )
+    },
+};
+
+/// `max`: element-wise maximum of in1..inN.
+pub const MAX: BlockType = BlockType {
+    name: "max",
+    family: Family::Math,
+    summary: "Element-wise maximum of its inputs",
+    doc: "out = max(in1, …, inN) element-wise; width-1 inputs broadcast.\n\
+          Ports: in1..inN (-), out (-).\n\
+          Simulink: MinMax (max); bdsim: —.",
+    params: &[INPUTS],
+    build: |p| {
+        repeated(
+            p,
+            f64::NEG_INFINITY,
+            FoldOp::Max,
+            "candidate",
+            "the largest input",
+        )
+    },
+};
+
+/// A library function with its domain.
+#[derive(Debug, Clone, Copy)]
+struct Unary {
+    f: fn(f64) -> f64,
+    valid: fn(f64) -> bool,
+    /// What the function needs when `valid` fails.
+    need: &'static str,
+}
+
+impl ScalarFn for Unary {
+    fn apply(&self, u: f64) -> Result<f64, &'static str> {
+        if (self.valid)(u) {
+            Ok((self.f)(u))
+        } else {
+            Err(self.need)
+        }
+    }
+}
+
+fn anything(_: f64) -> bool {
+    true
+}
+
+fn unit_interval(u: f64) -> bool {
+    (-1.0..=1.0).contains(&u)
+}
+
+fn positive(u: f64) -> bool {
+    u > 0.0
+}
+
+/// An element-wise function defined everywhere.
+fn total(f: fn(f64) -> f64) -> Unary {
+    Unary {
+        f,
+        valid: anything,
+        need: "",
+    }
+}
+
+/// `abs`: |in|.
+pub const ABS: BlockType = BlockType {
+    name: "abs",
+    family: Family::Math,
+    summary: "Absolute value, element-wise",
+    doc: "out = |in| element-wise.\nPorts: in (-), out (-).\nSimulink: Abs; bdsim: Function(abs).",
+    params: &[],
+    build: |_| ElementWise::boxed(total(f64::abs), ("-", "signal"), ("-", "|in|")),
+};
+
+/// `sign`: −1, 0 or 1.
+pub const SIGN: BlockType = BlockType {
+    name: "sign",
+    family: Family::Math,
+    summary: "Sign (−1, 0 or 1), element-wise",
+    doc: "out = −1 where in < 0, 0 where in = 0, 1 where in > 0.\n\
+          Ports: in (-), out (1).\nSimulink: Sign; bdsim: Function(sign).",
+    params: &[],
+    build: |_| ElementWise::boxed(total(sign), ("-", "signal"), ("1", "−1, 0 or 1")),
+};
+
+/// `sqrt`: √in, faulting below 0.
+pub const SQRT: BlockType = BlockType {
+    name: "sqrt",
+    family: Family::Math,
+    summary: "Square root, element-wise",
+    doc: "out = √in element-wise; an input below 0 stops the run.\n\
+          Ports: in (-), out (-).\nSimulink: Sqrt; bdsim: Function(sqrt).",
+    params: &[],
+    build: |_| {
+        ElementWise::boxed(
+            Unary {
+                f: f64::sqrt,
+                valid: |u| u >= 0.0,
+                need: "sqrt needs a value ≥ 0",
+            },
+            ("-", "radicand (≥ 0)"),
+            ("-", "√in"),
+        )
+    },
+};
+
+/// The functions `trig` offers.
+const TRIG_FNS: &[&str] = &[
+    "sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh", "exp", "ln", "log10",
+];
+
+/// `trig`: an elementary function chosen by name.
+pub const TRIG: BlockType = BlockType {
+    name: "trig",
+    family: Family::Math,
+    summary: "A trigonometric, hyperbolic, exponential or logarithmic function, element-wise",
+    doc: "out = fn(in) element-wise, fn one of sin, cos, tan (in in rad), asin, acos, atan (out \
+          in rad), sinh, cosh, tanh, exp, ln, log10. asin/acos outside [−1, 1] and ln/log10 of \
+          a value ≤ 0 stop the run.\n\
+          Ports: in, out (units by function).\n\
+          Simulink: Trigonometric Function / Math Function; bdsim: Function.",
+    params: &[ParamSpec::with_default(
+        "fn",
+        ParamKind::Choice(TRIG_FNS),
+        "",
+        "sin",
+        "the function applied to every element",
+    )],
+    build: |p| {
+        let angle_in = ("rad", "angle");
+        let angle_out = ("rad", "angle");
+        let number_in = ("1", "argument");
+        let number_out = ("1", "fn(in)");
+        let arc = Unary {
+            f: f64::asin,
+            valid: unit_interval,
+            need: "asin needs a value in [−1, 1]",
+        };
+        let log = Unary {
+            f: f64::ln,
+            valid: positive,
+            need: "ln needs a value > 0",
+        };
+        let (f, input, output) = match p.text("fn")? {
+            "sin" => (total(f64::sin), angle_in, number_out),
+            "cos" => (total(f64::cos), angle_in, number_out),
+            "tan" => (total(f64::tan), angle_in, number_out),
+            "asin" => (arc, number_in, angle_out),
+            "acos" => (
+                Unary {
+                    f: f64::acos,
+                    need: "acos needs a value in [−1, 1]",
+                    ..arc
+                },
+                number_in,
+                angle_out,
+            ),
+            "atan" => (total(f64::atan), number_in, angle_out),
+            "sinh" => (total(f64::sinh), number_in, number_out),
+            "cosh" => (total(f64::cosh), number_in, number_out),
+            "tanh" => (total(f64::tanh), number_in, number_out),
+            "exp" => (total(f64::exp), number_in, number_out),
+            "ln" => (log, number_in, number_out),
+            "log10" => (
+                Unary {
+                    f: f64::log10,
+                    need: "log10 needs a value > 0",
+                    ..log
+                },
+                number_in,
+                number_out,
+            ),
+            other => {
+                return Err(BuildError::param(
+                    "fn",
+                    format!(
+                        "`fn` must be one of {}, found `{other}`",
+                        TRIG_FNS.join(", ")
+                    ),
+                ));
+            }
+        };
+        ElementWise::boxed(f, input, output)
+    },
+};
+
+/// `atan2`: four-quadrant arc tangent.
+pub const ATAN2: BlockType = BlockType {
+    name: "atan2",
+    family: Family::Math,
+    summary: "Four-quadrant arc tangent atan2(y, x), element-wise",
+    doc: "out = atan2(y, x) ∈ (−π, π] element-wise; width-1 inputs broadcast. y = x = 0 stops \
+          the run (the angle is undefined).\n\
+          Ports: y (-), x (-, same unit as y), out (rad).\n\
+          Simulink: Trigonometric Function (atan2); bdsim: Function(atan2).",
+    params: &[],
+    build: |_| Ok(Box::new(Atan2)),
+};
+
+#[derive(Debug)]
+struct Atan2;
+
+impl Block for Atan2 {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec::function(
+            vec![
+                PortSpec::inherit("y", "-", "ordinate (the sine side)"),
+                PortSpec::inherit("x", "-", "abscissa (the cosine side), same unit as y"),
+            ],
+            vec![PortSpec::inherit(
+                "out",
+                "rad",
+                "angle of (x, y) in (−π, π]",
+            )],
+        )
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        for (k, out) in y.port(0).iter_mut().enumerate() {
+            let (yk, xk) = (ctx.u.elem(0, k), ctx.u.elem(1, k));
+            if yk == 0.0 && xk == 0.0 {
+                return Err(Fault::new(format!(
+                    "inputs {} and {} are both 0: atan2(0, 0) is undefined",
+                    element("y", k, ctx.u.port(0).len()),
+                    element("x", k, ctx.u.port(1).len())
+                )));
+            }
+            *out = yk.atan2(xk);
+        }
+        Ok(())
+    }
+}
+
+/// `polynomial`: p(in) by Horner's rule.
+pub const POLYNOMIAL: BlockType = BlockType {
+    name: "polynomial",
+    family: Family::Math,
+    summary: "A polynomial of the input, element-wise",
+    doc: "out = c₀·inⁿ + c₁·inⁿ⁻¹ + … + cₙ element-wise (coefficients highest power first, \
+          evaluated by Horner's rule).\n\
+          Ports: in (-), out (-).\n\
+          Simulink: Polynomial; bdsim: Function(numpy.polyval).",
+    params: &[ParamSpec::required(
+        "coeffs",
+        ParamKind::Vector,
+        "-",
+        "[1, 0, 0]",
+        "coefficients, highest power first",
+    )],
+    build: |p| {
+        let coeffs = p.vector("coeffs")?;
+        if coeffs.is_empty() {
+            return Err(BuildError::param(
+                "coeffs",
+                "`coeffs` is empty; give at least one coefficient",
+            ));
+        }
+        ElementWise::boxed(Polynomial(coeffs), ("-", "argument"), ("-", "p(in)"))
+    },
+};
+
+#[derive(Debug)]
+struct Polynomial(Vec<f64>);
+
+impl ScalarFn for Polynomial {
+    fn apply(&self, u: f64) -> Result<f64, &'static str> {
+        Ok(horner(&self.0, u))
+    }
+}
+
+/// The `extrapolation` parameter of the tables (`lookup_1d`, `from_table`).
+pub(crate) const EXTRAPOLATION: ParamSpec = ParamSpec::with_default(
+    "extrapolation",
+    ParamKind::Choice(&["hold", "linear"]),
+    "",
+    "hold",
+    "beyond the ends: hold the end values, or extend the end segments",
+);
+
+/// A piecewise-linear table: strictly increasing breakpoints, one row of values per breakpoint.
+#[derive(Debug)]
+pub(crate) struct Table {
+    x: Vec<f64>,
+    /// Rows of `width` values, one per breakpoint, concatenated.
+    y: Vec<f64>,
+    width: usize,
+    linear: bool,
+}
+
+impl Table {
+    /// The table of breakpoints `p[x_name]` and `rows` (from `p[y_name]`), extrapolated per
+    /// `p["extrapolation"]`.
+    pub(crate) fn new(
+        p: &Params,
+        x_name: &str,
+        y_name: &str,
+        rows: Vec<Vec<f64>>,
+    ) -> Result<Self, BuildError> {
+        let x = p.vector(x_name)?;
+        if x.len() < 2 {
+            return Err(BuildError::param(
+                x_name,
+                format!(
+                    "`{x_name}` has {} point(s); a table needs at least two",
+                    x.len()
+                ),
+            ));
+        }
+        if let Some(i) = x
+            .windows(2)
+            .position(|w| w[0].partial_cmp(&w[1]) != Some(Ordering::Less))
+        {
+            return Err(BuildError::param(
+                x_name,
+                format!(
+                    "`{x_name}` must be strictly increasing, but `{x_name}[{}]` = {} follows {}",
+                    i + 1,
+                    x[i + 1],
+                    x[i]
+                ),
+            ));
+        }
+        if rows.len() != x.len() {
+            return Err(BuildError::param(
+                y_name,
+                format!(
+                    "`{y_name}` has {} entries, `{x_name}` has {} points: give one per point",
+                    rows.len(),
+                    x.len()
+                ),
+            ));
+        }
+        Ok(Table {
+            width: rows[0].len(),
+            y: rows.concat(),
+            linear: p.text("extrapolation")? == "linear",
+            x,
+        })
+    }
+
+    /// Number of values per breakpoint.
+    pub(crate) fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Column `col` of the segment that contains `select`, evaluated at `at` (held or extended
+    /// beyond the ends).
+    pub(crate) fn value(&self, select: f64, at: f64, col: usize) -> f64 {
+        let n = self.x.len();
+        let y = |i: usize| self.y[i * self.width + col];
+        let passed = self.x.partition_point(|&b| reached(select, b));
+        if !self.linear {
+            if passed == 0 {
+                return y(0);
+            }
+            if passed == n {
+                return y(n - 1);
+            }
+        }
+        let i = passed.saturating_sub(1).min(n - 2);
+        let (x0, x1) = (self.x[i], self.x[i + 1]);
+        y(i) + (y(i + 1) - y(i)) * (at - x0) / (x1 - x0)
+    }
+}
+
+/// `lookup_1d`: a piecewise-linear function of the input.
+pub const LOOKUP_1D: BlockType = BlockType {
+    name: "lookup_1d",
+    family: Family::Math,
+    summary: "A piecewise-linear table of the input, element-wise",
+    doc: "out = linear interpolation of `y` over the breakpoints `x`, at each element of in; \
+          beyond the ends the end value is held or, with `extrapolation: linear`, the end \
+          segment is extended.\n\
+          Ports: in (-), out (-).\n\
+          Simulink: 1-D Lookup Table (linear interpolation); bdsim: Interpolate.",
+    params: &[
+        ParamSpec::required(
+            "x",
+            ParamKind::Vector,
+            "-",
+            "[0, 1, 2]",
+            "breakpoints, strictly increasing (at least two)",
+        ),
+        ParamSpec::required(
+            "y",
+            ParamKind::Vector,
+            "-",
+            "[0, 1, 4]",
+            "value at each breakpoint",
+        ),
+        EXTRAPOLATION,
+    ],
+    build: |p| {
+        let rows = p.vector("y")?.into_iter().map(|v| vec![v]).collect();
+        let table = Table::new(p, "x", "y", rows)?;
+        ElementWise::boxed(Lookup(table), ("-", "table argument"), ("-", "table value"))
+    },
+};
+
+#[derive(Debug)]
+struct Lookup(Table);
+
+impl ScalarFn for Lookup {
+    fn apply(&self, u: f64) -> Result<f64, &'static str> {
+        Ok(self.0.value(u, u, 0))
+    }
+}
+
+/// Most inputs an `expr` block may have (its variables, with `t`, live on the stack).
+const MAX_EXPR_INPUTS: usize = 63;
+
+/// `expr`: formulas over named scalar inputs and t.
+pub const EXPR: BlockType = BlockType {
+    name: "expr",
+    family: Family::Math,
+    summary: "Formulas of named scalar inputs and time",
+    doc: "out[i] = expr[i](inputs…, t): each name of `inputs` is a scalar input port, and the \
+          expressions may read those names and the time t. Operators + − * / % ^, comparisons, \
+          && || ! and the functions of `blocksim blocks` (sin, atan2, min, if, clamp, …). A \
+          result that is not finite (NaN, ±∞) stops the run.\n\
+          Ports: one per input name (-), out (-, width = number of expressions).\n\
+          Simulink: MATLAB Fcn / Fcn; bdsim: Function.",
+    params: &[
+        ParamSpec::with_default(
+            "inputs",
+            ParamKind::Tree,
+            "",
+            "[u]",
+            "names of the scalar inputs (identifiers, not `t`)",
+        ),
+        ParamSpec::required(
+            "expr",
+            ParamKind::Tree,
+            "",
+            "\"2*u + 1\"",
+            "an expression, or a list of them (one output element each)",
+        ),
+    ],
+    build: |p| {
+        let names = expr_inputs(p.get("inputs"))?;
+        let lookup = |n: &str| {
+            if n == "t" {
+                Some(names.len())
+            } else {
+                names.iter().position(|k| k == n)
+            }
+        };
+        let known: Vec<&str> = names.iter().map(String::as_str).chain(["t"]).collect();
+        let exprs = expr_sources(p.get("expr"))?
+            .iter()
+            .map(|src| {
+                Expr::compile(src, &lookup, &known)
+                    .map_err(|e| BuildError::param("expr", format!("in `expr`: {e}")))
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(Box::new(ExprBlock { names, exprs }))
+    },
+};
+
+/// The input names of an `expr` block: a list of identifiers (or one).
+fn expr_inputs(value: Option<&ParamValue>) -> Result<Vec<String>, BuildError> {
+    let bad = |msg: String| BuildError::param("inputs", msg);
+    let items = match value {
+        Some(ParamValue::List(items)) => items.as_slice(),
+        Some(one @ ParamValue::Text(_)) => std::slice::from_ref(one),
+        Some(other) => {
+            return Err(bad(format!(
+                "`inputs` must be a list of names, found {}",
+                other.shape()
+            )));
+        }
+        None => &[],
+    };
+    let mut names: Vec<String> = Vec::with_capacity(items.len());
+    for item in items {
+        let Some(name) = item.as_text() else {
+            return Err(bad(format!(
+                "`inputs` must list names, found {}",
+                item.shape()
+            )));
+        };
+        let mut chars = name.chars();
+        let identifier = chars
+            .next()
+            .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+            && chars.all(|c| c.is_ascii_alphanumeric() || c == '_');
+        if !identifier {
+            return Err(bad(format!(
+                "input name `{name}` is not an identifier (a letter or `_`, then letters, digits, `_`)"
+            )));
+        }
+        if name == "t" {
+            return Err(bad("`t` is the time; give the input another name".into()));
+        }
+        if names.iter().any(|n| n == name) {
+            return Err(bad(format!("input name `{name}` is listed twice")));
+        }
+        names.push(name.to_string());
+    }
+    if names.len() > MAX_EXPR_INPUTS {
+        return Err(bad(format!(
+            "`inputs` lists {} names; at most {MAX_EXPR_INPUTS} are supported",
+            names.len()
+        )));
+    }
+    Ok(names)
+}
+
+/// The expression texts of an `expr` block: one, or a non-empty list (numbers are constants).
+fn expr_sources(value: Option<&ParamValue>) -> Result<Vec<String>, BuildError> {
+    let one = |v: &ParamValue| match v {
+        ParamValue::Text(s) => Ok(s.clone()),
+        ParamValue::Number(x) => Ok(x.to_string()),
+        other => Err(BuildError::param(
+            "expr",
+            format!(
+                "`expr` must be an expression or a list of them, found {}",
+                other.shape()
+            ),
+        )),
+    };
+    match value {
+        Some(ParamValue::List(items)) if items.is_empty() => Err(BuildError::param(
+            "expr",
+            "`expr` is an empty list; give at least one expression",
+        )),
+        Some(ParamValue::List(items)) => items.iter().map(one).collect(),
+        Some(v) => Ok(vec![one(v)?]),
+        None => Err(BuildError::param("expr", "`expr` is missing")),
+    }
+}
+
+#[derive(Debug)]
+struct ExprBlock {
+    names: Vec<String>,
+    exprs: Vec<Expr>,
+}
+
+impl Block for ExprBlock {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec::function(
+            self.names
+                .iter()
+                .map(|n| PortSpec::scalar(n.clone(), "-", "named variable of the expressions"))
+                .collect(),
+            vec![PortSpec::new(
+                "out",
+                self.exprs.len(),
+                "-",
+                "the expressions' values, in order",
+            )],
+        )
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        let n = self.names.len();
+        let mut vars = [0.0; MAX_EXPR_INPUTS + 1];
+        for (i, v) in vars[..n].iter_mut().enumerate() {
+            *v = ctx.u.scalar(i);
+        }
+        vars[n] = ctx.t;
+        for (out, expr) in y.port(0).iter_mut().zip(&self.exprs) {
+            let v = expr.eval(&vars[..=n]);
+            if !v.is_finite() {
+                return Err(Fault::new(format!(
+                    "`{expr}` evaluates to {v} (a value outside a function's domain, or a division by zero?)"
+                )));
+            }
+            *out = v;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::blocks::params::{list, num, text};
+    use crate::blocks::sources::testing::{build, fault, out, outputs_at, refuses, rows};
+
+    #[test]
+    fn scalar_gain_is_element_wise() {
+        let b = build(&GAIN, vec![("k", num(2.5))]);
+        assert_eq!(out(&*b, &[&[1.0, -2.0, 4.0]]), [2.5, -5.0, 10.0]);
+        assert_eq!(out(&*build(&GAIN, vec![]), &[&[3.0]]), [3.0]);
+    }
+
+    #[test]
+    fn matrix_gain_maps_widths_and_checks_them() {
+        let b = build(
+            &GAIN,
+            vec![("k", rows(&[&[1.0, 2.0, 3.0], &[0.0, -1.0, 0.5]]))],
+        );
+        assert_eq!(out(&*b, &[&[1.0, 1.0, 2.0]]), [9.0, 0.0]);
+        assert!(b.check_widths(&[3]).is_ok());
+        let err = b.check_widths(&[4]).unwrap_err();
+        assert!(
+            err.contains("`in` has width 4") && err.contains("2×3") && err.contains("needs 3"),
+            "{err}"
+        );
+        // A flat list is one row: a dot product.
+        let row = build(&GAIN, vec![("k", list(&[1.0, 2.0]))]);
+        assert_eq!(out(&*row, &[&[3.0, 4.0]]), [11.0]);
+    }
+
+    #[test]
+    fn sum_follows_signs_with_broadcast() {
+        let b = build(&SUM, vec![("signs", text("+-|+"))]);
+        assert_eq!(b.spec().inputs.len(), 3);
+        assert_eq!(b.spec().inputs[2].name, "in3");
+        assert_eq!(
+            out(&*b, &[&[1.0, 2.0], &[0.5], &[10.0, 20.0]]),
+            [10.5, 21.5]
+        );
+        let neg = build(&SUM, vec![("signs", text("-"))]);
+        assert_eq!(out(&*neg, &[&[2.0]]), [-2.0]);
+        assert_eq!(out(&*build(&SUM, vec![]), &[&[1.0], &[2.0]]), [3.0]);
+    }
+
+    #[test]
+    fn sum_refuses_bad_signs() {
+        refuses(&SUM, vec![("signs", text("+*"))], "signs", "found `*`");
+        refuses(&SUM, vec![("signs", text(""))], "signs", "names no input");
+        refuses(&SUM, vec![("signs", text("||"))], "signs", "names no input");
+    }
+
+    #[test]
+    fn product_min_max_fold_their_inputs() {
+        let u: [&[f64]; 3] = [&[2.0, -1.0], &[3.0], &[0.5, 4.0]];
+        let b = build(&PRODUCT, vec![("inputs", num(3.0))]);
+        assert_eq!(out(&*b, &u), [3.0, -12.0]);
+        assert_eq!(
+            out(&*build(&MIN, vec![("inputs", num(3.0))]), &u),
+            [0.5, -1.0]
+        );
+        assert_eq!(
+            out(&*build(&MAX, vec![("inputs", num(3.0))]), &u),
+            [3.0, 4.0]
+        );
+        assert_eq!(out(&*build(&MAX, vec![]), &[&[1.0], &[-1.0]]), [1.0]);
+        refuses(&PRODUCT, vec![("inputs", num(1.0))], "inputs", "≥ 2");
+        refuses(&MIN, vec![("inputs", num(0.0))], "inputs", "≥ 2");
+    }
+
+    #[test]
+    fn divide_faults_on_a_zero_divisor() {
+        let b = build(&DIVIDE, vec![]);
+        assert_eq!(out(&*b, &[&[3.0, 1.0], &[2.0]]), [1.5, 0.5]);
+        assert_eq!(
+            fault(&*b, &[&[1.0], &[0.0]]),
+            "input `in2` is 0: division by zero"
+        );
+        assert_eq!(
+            fault(&*b, &[&[1.0], &[1.0, 0.0]]),
+            "input `in2[1]` is 0: division by zero"
+        );
+    }
+
+    #[test]
+    fn abs_sign_sqrt_are_element_wise() {
+        let u: [&[f64]; 1] = [&[-2.0, 0.0, 9.0]];
+        assert_eq!(out(&*build(&ABS, vec![]), &u), [2.0, 0.0, 9.0]);
+        assert_eq!(out(&*build(&SIGN, vec![]), &u), [-1.0, 0.0, 1.0]);
+        let sqrt = build(&SQRT, vec![]);
+        assert_eq!(out(&*sqrt, &[&[0.0, 9.0, 2.25]]), [0.0, 3.0, 1.5]);
+        assert_eq!(
+            fault(&*sqrt, &[&[4.0, -0.5]]),
+            "input `in[1]` is -0.5: sqrt needs a value ≥ 0"
+        );
+        assert_eq!(
+            fault(&*sqrt, &[&[-1.0]]),
+            "input `in` is -1: sqrt needs a value ≥ 0"
+        );
+    }
+
+    #[test]
+    fn trig_evaluates_every_function() {
+        let cases: &[(&str, f64, f64)] = &[
+            ("sin", std::f64::consts::FRAC_PI_2, 1.0),
+            ("cos", std::f64::consts::PI, -1.0),
+            ("tan", std::f64::consts::FRAC_PI_4, 1.0),
+            ("asin", 1.0, std::f64::consts::FRAC_PI_2),
+            ("acos", -1.0, std::f64::consts::PI),
+            ("atan", 1.0, std::f64::consts::FRAC_PI_4),
+            (
+                "sinh",
+                1.0,
+                (std::f64::consts::E - 1.0 / std::f64::consts::E) / 2.0,
+            ),
+            (
+                "cosh",
+                1.0,
+                (std::f64::consts::E + 1.0 / std::f64::consts::E) / 2.0,
+            ),
+            ("tanh", 0.0, 0.0),
+            ("exp", 2.0, std::f64::consts::E * std::f64::consts::E),
+            ("ln", std::f64::consts::E, 1.0),
+            ("log10", 1000.0, 3.0),
+        ];
+        for &(name, u, expected) in cases {
+            let b = build(&TRIG, vec![("fn", text(name))]);
+            let y = out(&*b, &[&[u]])[0];
+            assert!(
+                (y - expected).abs() < 1e-12,
+                "{name}({u}) = {y}, expected {expected}"
+            );
+        }
+        assert_eq!(out(&*build(&TRIG, vec![]), &[&[0.0, 0.0]]), [0.0, 0.0]);
+        refuses(&TRIG, vec![("fn", text("sine"))], "fn", "sin");
+    }
+
+    #[test]
+    fn trig_faults_outside_the_domain() {
+        let f = |name: &str, u: f64| fault(&*build(&TRIG, vec![("fn", text(name))]), &[&[u]]);
+        assert_eq!(
+            f("asin", 1.5),
+            "input `in` is 1.5: asin needs a value in [−1, 1]"
+        );
+        assert_eq!(
+            f("acos", -2.0),
+            "input `in` is -2: acos needs a value in [−1, 1]"
+        );
+        assert_eq!(f("ln", 0.0), "input `in` is 0: ln needs a value > 0");
+        assert_eq!(
+            f("log10", -1.0),
+            "input `in` is -1: log10 needs a value > 0"
+        );
+    }
+
+    #[test]
+    fn atan2_covers_the_quadrants_and_faults_at_the_origin() {
+        let b = build(&ATAN2, vec![]);
+        let y = out(&*b, &[&[1.0, 1.0, -1.0], &[1.0, -1.0, 0.0]]);
+        let pi = std::f64::consts::PI;
+        crate::blocks::sources::testing::assert_near(&y, &[pi / 4.0, 3.0 * pi / 4.0, -pi / 2.0]);
+        assert_eq!(
+            fault(&*b, &[&[0.0], &[0.0]]),
+            "inputs `y` and `x` are both 0: atan2(0, 0) is undefined"
+        );
+        assert_eq!(
+            fault(&*b, &[&[0.0], &[1.0, 0.0]]),
+            "inputs `y` and `x[1]` are both 0: atan2(0, 0) is undefined"
+        );
+    }
+
+    #[test]
+    fn polynomial_uses_highest_power_first() {
+        let b = build(&POLYNOMIAL, vec![("coeffs", list(&[2.0, -3.0, 1.0]))]);
+        // 2u² − 3u + 1
+        assert_eq!(out(&*b, &[&[0.0, 1.0, 2.0, -1.0]]), [1.0, 0.0, 3.0, 6.0]);
+        refuses(&POLYNOMIAL, vec![("coeffs", list(&[]))], "coeffs", "empty");
+    }
+
+    #[test]
+    fn lookup_interpolates_holds_and_extrapolates() {
+        let params = |extra: &str| {
+            vec![
+                ("x", list(&[0.0, 1.0, 3.0])),
+                ("y", list(&[0.0, 2.0, 3.0])),
+                ("extrapolation", text(extra)),
+            ]
+        };
+        let u: [&[f64]; 1] = [&[0.5, 1.0, 2.0, 5.0, -1.0]];
+        assert_eq!(
+            out(&*build(&LOOKUP_1D, params("hold")), &u),
+            [1.0, 2.0, 2.5, 3.0, 0.0]
+        );
+        assert_eq!(
+            out(&*build(&LOOKUP_1D, params("linear")), &u),
+            [1.0, 2.0, 2.5, 4.0, -2.0]
+        );
+    }
+
+    #[test]
+    fn lookup_refuses_bad_tables() {
+        let bad = |x: &[f64], y: &[f64], param: &str, words: &str| {
+            refuses(
+                &LOOKUP_1D,
+                vec![("x", list(x)), ("y", list(y))],
+                param,
+                words,
+            );
+        };
+        bad(
+            &[0.0, 2.0, 1.0],
+            &[0.0, 1.0, 2.0],
+            "x",
+            "`x[2]` = 1 follows 2",
+        );
+        bad(&[0.0, 1.0], &[0.0], "y", "`y` has 1 entries");
+        bad(&[1.0], &[1.0], "x", "at least two");
+    }
+
+    #[test]
+    fn expr_reads_named_inputs_and_time() {
+        let b = build(
+            &EXPR,
+            vec![
+                ("inputs", ParamValue::List(vec![text("a"), text("b")])),
+                (
+                    "expr",
+                    ParamValue::List(vec![text("a*b + t"), text("max(a, b)"), num(4.0)]),
+                ),
+            ],
+        );
+        let names: Vec<String> = b.spec().inputs.into_iter().map(|p| p.name).collect();
+        assert_eq!(names, ["a", "b"]);
+        let y = outputs_at(&*b, &[&[2.0], &[3.0]], (0.5, 0.25), &[], &[]).unwrap();
+        assert_eq!(y, [vec![6.5, 3.0, 4.0]]);
+        let default = build(&EXPR, vec![("expr", text("2*u + 1"))]);
+        assert_eq!(out(&*default, &[&[1.5]]), [4.0]);
+    }
+
+    #[test]
+    fn expr_faults_on_a_non_finite_value() {
+        let b = build(&EXPR, vec![("expr", text("1/u"))]);
+        let msg = fault(&*b, &[&[0.0]]);
+        assert!(msg.contains("`1/u` evaluates to inf"), "{msg}");
+    }
+
+    #[test]
+    fn expr_refuses_bad_names_and_expressions() {
+        let with_inputs = |names: ParamValue| vec![("inputs", names), ("expr", text("1"))];
+        let names = |ns: &[&str]| ParamValue::List(ns.iter().map(|n| text(n)).collect());
+        refuses(
+            &EXPR,
+            with_inputs(names(&["t"])),
+            "inputs",
+            "`t` is the time",
+        );
+        refuses(
+            &EXPR,
+            with_inputs(names(&["2x"])),
+            "inputs",
+            "not an identifier",
+        );
+        refuses(&EXPR, with_inputs(names(&["a", "a"])), "inputs", "twice");
+        refuses(
+            &EXPR,
+            with_inputs(ParamValue::List(vec![num(1.0)])),
+            "inputs",
+            "must list names",
+        );
+        refuses(
+            &EXPR,
+            vec![("expr", text("2*v"))],
+            "expr",
+            "unknown name `v`",
+        );
+        refuses(&EXPR, vec![("expr", text("(u +"))], "expr", "cannot parse");
+        refuses(
+            &EXPR,
+            vec![("expr", ParamValue::List(vec![]))],
+            "expr",
+            "empty list",
+        );
+        refuses(&EXPR, vec![], "expr", "needs parameter `expr`");
+    }
+}

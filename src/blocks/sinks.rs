@@ -1,6 +1,103 @@
-//! Primitive blocks: sinks.
+//! Primitive blocks: sinks, signal ends with no outputs. The engine logs what is wired to a
+//! `scope` (it recognises the type name); the blocks themselves compute nothing.
 
-use super::BlockType;
+use super::params::{ParamKind, ParamSpec};
+use super::routing::numbered;
+use super::{Block, BlockSpec, BlockType, Context, Family, Fault, Outputs, PortSpec};
 
 /// The sinks block types.
-pub const TYPES: &[BlockType] = &[];
+pub const TYPES: &[BlockType] = &[SCOPE, TERMINATOR];
+
+/// `scope`: logs in1..inN.
+pub const SCOPE: BlockType = BlockType {
+    name: "scope",
+    family: Family::Sinks,
+    summary: "Logs the signals wired to it",
+    doc: "The engine records in1..inN (any widths) in the run's signals; nothing is computed.\n\
+          Ports: in1..inN (-).\n\
+          Simulink: Scope; bdsim: Scope.",
+    params: &[ParamSpec::with_default(
+        "inputs",
+        ParamKind::Integer,
+        "1",
+        "1",
+        "number of inputs in1..inN (≥ 1)",
+    )],
+    build: |p| {
+        let n = p.count("inputs", 1)?;
+        Ok(Box::new(Sink {
+            inputs: (0..n).map(|i| numbered("in", i)).collect(),
+            doc: "signal to log",
+        }))
+    },
+};
+
+/// `terminator`: swallows an unused output.
+pub const TERMINATOR: BlockType = BlockType {
+    name: "terminator",
+    family: Family::Sinks,
+    summary: "Ends an unused signal",
+    doc: "Accepts a signal of any width and does nothing with it, marking the output that \
+          drives it as deliberately unused.\n\
+          Port: in (-).\n\
+          Simulink: Terminator; bdsim: Null.",
+    params: &[],
+    build: |_| {
+        Ok(Box::new(Sink {
+            inputs: vec!["in".to_string()],
+            doc: "signal to discard",
+        }))
+    },
+};
+
+/// A block with inherited-width inputs and no outputs.
+#[derive(Debug)]
+struct Sink {
+    inputs: Vec<String>,
+    doc: &'static str,
+}
+
+impl Block for Sink {
+    fn spec(&self) -> BlockSpec {
+        let inputs = self
+            .inputs
+            .iter()
+            .map(|name| PortSpec::inherit(name.clone(), "-", self.doc))
+            .collect();
+        BlockSpec::function(inputs, Vec::new())
+    }
+
+    fn outputs(&self, _ctx: &Context, _y: &mut Outputs) -> Result<(), Fault> {
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::blocks::Width;
+    use crate::blocks::params::num;
+    use crate::blocks::sources::testing::{build, outputs_at, refuses};
+
+    #[test]
+    fn scope_takes_numbered_inputs_of_any_width() {
+        let b = build(&SCOPE, vec![("inputs", num(3.0))]);
+        let spec = b.spec();
+        let names: Vec<&str> = spec.inputs.iter().map(|p| p.name.as_str()).collect();
+        assert_eq!(names, ["in1", "in2", "in3"]);
+        assert!(spec.inputs.iter().all(|p| p.width == Width::Inherit));
+        assert!(spec.outputs.is_empty());
+        let y = outputs_at(&*b, &[&[1.0], &[2.0, 3.0], &[4.0]], (0.0, 0.0), &[], &[]).unwrap();
+        assert!(y.is_empty());
+        assert_eq!(build(&SCOPE, vec![]).spec().inputs[0].name, "in1");
+        refuses(&SCOPE, vec![("inputs", num(0.0))], "inputs", "≥ 1");
+    }
+
+    #[test]
+    fn terminator_has_one_input_and_no_outputs() {
+        let spec = build(&TERMINATOR, vec![]).spec();
+        assert_eq!((spec.inputs.len(), spec.inputs[0].name.as_str()), (1, "in"));
+        assert_eq!(spec.inputs[0].width, Width::Inherit);
+        assert!(spec.outputs.is_empty());
+    }
+}

@@ -1,6 +1,756 @@
-//! Primitive blocks: sources.
+//! Primitive blocks: sources, signals computed from time alone (no inputs, no feedthrough).
+//!
+//! Piecewise sources (`step`, `ramp`, `pulse`, `from_table`) follow the left-limit rule of the
+//! [module docs](super): the piece is chosen from the step start [`Context::t_step`] and
+//! evaluated at the stage time [`Context::t`]. A breakpoint counts as reached when `t_step` is
+//! within [`TIME_TOL`] (relative) of it, so a step grid that lands on a breakpoint up to rounding
+//! (`7 × 0.1` is not exactly `0.7`) still switches at that step. Smooth sources (`sine`, `clock`)
+//! are evaluated at `t`.
 
-use super::BlockType;
+use std::f64::consts::TAU;
+
+use super::math::{EXTRAPOLATION, Table};
+use super::params::{BuildError, ParamKind, ParamSpec, ParamValue, Params};
+use super::{Block, BlockSpec, BlockType, Context, Family, Fault, Outputs, PortSpec};
 
 /// The sources block types.
-pub const TYPES: &[BlockType] = &[];
+pub const TYPES: &[BlockType] = &[CONSTANT, STEP, RAMP, SINE, PULSE, CLOCK, FROM_TABLE];
+
+/// Relative tolerance (of `max(1, |breakpoint|)`) within which a time counts as having reached
+/// a breakpoint.
+pub const TIME_TOL: f64 = 1e-9;
+
+/// Whether `t` is at or past `breakpoint`, within [`TIME_TOL`]. Monotone in `breakpoint`, so it
+/// can drive a binary search over increasing breakpoints.
+pub(crate) fn reached(t: f64, breakpoint: f64) -> bool {
+    t >= breakpoint - TIME_TOL * breakpoint.abs().max(1.0)
+}
+
+/// A scalar signal of time, turned into a source block by [`Source`].
+trait Signal: std::fmt::Debug + Send + Sync + 'static {
+    /// Unit of the output.
+    const UNIT: &'static str;
+    /// Doc of the output.
+    const DOC: &'static str;
+    /// The value at stage time `t` of the piece chosen at step start `t_step`.
+    fn value(&self, t: f64, t_step: f64) -> f64;
+}
+
+/// A block with one scalar output `out` = the signal's value.
+#[derive(Debug)]
+struct Source<S>(S);
+
+impl<S: Signal> Block for Source<S> {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec::source(vec![PortSpec::scalar("out", S::UNIT, S::DOC)])
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        y.set(0, self.0.value(ctx.t, ctx.t_step));
+        Ok(())
+    }
+}
+
+fn source<S: Signal>(signal: S) -> Result<Box<dyn Block>, BuildError> {
+    Ok(Box::new(Source(signal)))
+}
+
+/// `constant`: a fixed scalar or vector.
+pub const CONSTANT: BlockType = BlockType {
+    name: "constant",
+    family: Family::Sources,
+    summary: "A constant scalar or vector signal",
+    doc: "out = value; the output width is the length of `value`.\n\
+          Port: out (-, width len(value)).\n\
+          Simulink: Constant; bdsim: Constant.",
+    params: &[ParamSpec::with_default(
+        "value",
+        ParamKind::Vector,
+        "-",
+        "1.0",
+        "the value output at all times (a list for a vector signal)",
+    )],
+    build: |p| {
+        let value = p.vector("value")?;
+        if value.is_empty() {
+            return Err(BuildError::param(
+                "value",
+                "`value` is empty; give at least one number",
+            ));
+        }
+        Ok(Box::new(Constant { value }))
+    },
+};
+
+#[derive(Debug)]
+struct Constant {
+    value: Vec<f64>,
+}
+
+impl Block for Constant {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec::source(vec![PortSpec::new(
+            "out",
+            self.value.len(),
+            "-",
+            "the constant value",
+        )])
+    }
+
+    fn outputs(&self, _ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        y.port(0).copy_from_slice(&self.value);
+        Ok(())
+    }
+}
+
+/// `step`: jumps from `before` to `after` at `time`.
+pub const STEP: BlockType = BlockType {
+    name: "step",
+    family: Family::Sources,
+    summary: "A step from `before` to `after` at `time`",
+    doc: "out = before while t_step < time, after from the step that starts at or after `time` \
+          (left-limit rule: the value is held through a solver step).\n\
+          Port: out (-).\n\
+          Simulink: Step (Step time, Initial value, Final value); bdsim: Step.",
+    params: &[
+        ParamSpec::number("time", "s", "1.0", "time of the step"),
+        ParamSpec::number("before", "-", "0.0", "value before the step"),
+        ParamSpec::number("after", "-", "1.0", "value from the step on"),
+    ],
+    build: |p| {
+        source(Step {
+            time: p.number("time")?,
+            before: p.number("before")?,
+            after: p.number("after")?,
+        })
+    },
+};
+
+#[derive(Debug)]
+struct Step {
+    time: f64,
+    before: f64,
+    after: f64,
+}
+
+impl Signal for Step {
+    const UNIT: &'static str = "-";
+    const DOC: &'static str = "`before`, then `after` from `time` on";
+
+    fn value(&self, _t: f64, t_step: f64) -> f64 {
+        if reached(t_step, self.time) {
+            self.after
+        } else {
+            self.before
+        }
+    }
+}
+
+/// `ramp`: constant, then rising with `slope` from `start`.
+pub const RAMP: BlockType = BlockType {
+    name: "ramp",
+    family: Family::Sources,
+    summary: "A ramp of `slope` starting at `start` from `initial`",
+    doc: "out = initial + slope·max(0, t − start); the piece (flat or rising) is chosen from \
+          t_step and evaluated at t, so a step that begins before `start` stays flat.\n\
+          Port: out (-).\n\
+          Simulink: Ramp (Slope, Start time, Initial output); bdsim: Ramp.",
+    params: &[
+        ParamSpec::number("slope", "-/s", "1.0", "rate of rise after `start`"),
+        ParamSpec::number("start", "s", "0.0", "time the ramp begins"),
+        ParamSpec::number("initial", "-", "0.0", "value before and at `start`"),
+    ],
+    build: |p| {
+        source(Ramp {
+            slope: p.number("slope")?,
+            start: p.number("start")?,
+            initial: p.number("initial")?,
+        })
+    },
+};
+
+#[derive(Debug)]
+struct Ramp {
+    slope: f64,
+    start: f64,
+    initial: f64,
+}
+
+impl Signal for Ramp {
+    const UNIT: &'static str = "-";
+    const DOC: &'static str = "`initial`, then rising with `slope` from `start`";
+
+    fn value(&self, t: f64, t_step: f64) -> f64 {
+        if reached(t_step, self.start) {
+            self.initial + self.slope * (t - self.start)
+        } else {
+            self.initial
+        }
+    }
+}
+
+/// `sine`: a sinusoid.
+pub const SINE: BlockType = BlockType {
+    name: "sine",
+    family: Family::Sources,
+    summary: "A sine wave: bias + amplitude·sin(2π·frequency·t + phase)",
+    doc: "out = bias + amplitude·sin(2π f t + phase), evaluated at the stage time (smooth).\n\
+          Port: out (-).\n\
+          Simulink: Sine Wave (time based); bdsim: WaveForm(wave='sine').",
+    params: &[
+        ParamSpec::number("amplitude", "-", "1.0", "peak deviation from `bias`"),
+        ParamSpec::number("frequency", "Hz", "1.0", "frequency f"),
+        ParamSpec::number("phase", "rad", "0.0", "phase at t = 0"),
+        ParamSpec::number("bias", "-", "0.0", "offset added to the sinusoid"),
+    ],
+    build: |p| {
+        source(Sine {
+            amplitude: p.number("amplitude")?,
+            omega: TAU * p.number("frequency")?,
+            phase: p.number("phase")?,
+            bias: p.number("bias")?,
+        })
+    },
+};
+
+#[derive(Debug)]
+struct Sine {
+    amplitude: f64,
+    /// Angular frequency (rad/s).
+    omega: f64,
+    phase: f64,
+    bias: f64,
+}
+
+impl Signal for Sine {
+    const UNIT: &'static str = "-";
+    const DOC: &'static str = "bias + amplitude·sin(2π f t + phase)";
+
+    fn value(&self, t: f64, _t_step: f64) -> f64 {
+        self.bias + self.amplitude * (self.omega * t + self.phase).sin()
+    }
+}
+
+/// `pulse`: a rectangular pulse train.
+pub const PULSE: BlockType = BlockType {
+    name: "pulse",
+    family: Family::Sources,
+    summary: "A rectangular pulse train of `amplitude`, `period` and `duty`",
+    doc: "out = amplitude during the first duty·period of every period after `delay`, 0 \
+          otherwise (and 0 before `delay`); the level is chosen from t_step and held through a \
+          solver step.\n\
+          Port: out (-).\n\
+          Simulink: Pulse Generator (time based; Amplitude, Period, Pulse width in %, Phase \
+          delay); bdsim: WaveForm(wave='square').",
+    params: &[
+        ParamSpec::number("amplitude", "-", "1.0", "value while high"),
+        ParamSpec::number("period", "s", "1.0", "length of one cycle (> 0)"),
+        ParamSpec::number(
+            "duty",
+            "1",
+            "0.5",
+            "fraction of the period that is high (0 < duty < 1)",
+        ),
+        ParamSpec::number("delay", "s", "0.0", "time of the first rising edge (≥ 0)"),
+    ],
+    build: |p| {
+        let duty = p.number("duty")?;
+        if !(duty > 0.0 && duty < 1.0) {
+            return Err(BuildError::param(
+                "duty",
+                format!(
+                    "`duty` must lie strictly between 0 and 1 (a fraction of the period), found {duty}"
+                ),
+            ));
+        }
+        source(Pulse {
+            amplitude: p.number("amplitude")?,
+            period: p.positive("period")?,
+            duty,
+            delay: p.non_negative("delay")?,
+        })
+    },
+};
+
+#[derive(Debug)]
+struct Pulse {
+    amplitude: f64,
+    period: f64,
+    duty: f64,
+    delay: f64,
+}
+
+impl Signal for Pulse {
+    const UNIT: &'static str = "-";
+    const DOC: &'static str = "`amplitude` while high, 0 while low";
+
+    fn value(&self, _t: f64, t_step: f64) -> f64 {
+        if !reached(t_step, self.delay) {
+            return 0.0;
+        }
+        let cycles = (t_step - self.delay) / self.period;
+        let phase = cycles - (cycles + TIME_TOL).floor();
+        if phase + TIME_TOL < self.duty {
+            self.amplitude
+        } else {
+            0.0
+        }
+    }
+}
+
+/// `clock`: the simulation time.
+pub const CLOCK: BlockType = BlockType {
+    name: "clock",
+    family: Family::Sources,
+    summary: "The simulation time t",
+    doc: "out = t (the stage time).\n\
+          Port: out (s).\n\
+          Simulink: Clock; bdsim: Time.",
+    params: &[],
+    build: |_| source(Clock),
+};
+
+#[derive(Debug)]
+struct Clock;
+
+impl Signal for Clock {
+    const UNIT: &'static str = "s";
+    const DOC: &'static str = "the simulation time";
+
+    fn value(&self, t: f64, _t_step: f64) -> f64 {
+        t
+    }
+}
+
+/// `from_table`: a piecewise-linear signal through (time, value) points.
+pub const FROM_TABLE: BlockType = BlockType {
+    name: "from_table",
+    family: Family::Sources,
+    summary: "A piecewise-linear signal through (time, value) points",
+    doc: "out = linear interpolation of `values` over `time`. The segment is chosen from \
+          t_step and evaluated at t, so inside a solver step the segment containing the step's \
+          start is extended (left-limit rule). Before the first and after the last point the \
+          end value is held, or with `extrapolation: linear` the end segment is extended.\n\
+          `values` is a list (scalar output, one value per time point) or a list of rows, one \
+          row per time point (vector output of the row length).\n\
+          Port: out (-, width 1 or the row length).\n\
+          Simulink: From Workspace / 1-D Lookup Table of time; bdsim: Piecewise.",
+    params: &[
+        ParamSpec::required(
+            "time",
+            ParamKind::Vector,
+            "s",
+            "[0, 1, 2]",
+            "time points, strictly increasing (at least two)",
+        ),
+        ParamSpec::required(
+            "values",
+            ParamKind::Matrix,
+            "-",
+            "[0, 1, 0]",
+            "value at each time point: a list, or one row per time point for a vector output",
+        ),
+        EXTRAPOLATION,
+    ],
+    build: |p| {
+        let rows = table_rows(p, "values")?;
+        let table = Table::new(p, "time", "values", rows)?;
+        Ok(Box::new(FromTable { table }))
+    },
+};
+
+/// The rows of a table parameter: a flat list (or number) is one value per point, a list of
+/// lists one row per point.
+fn table_rows(p: &Params, name: &str) -> Result<Vec<Vec<f64>>, BuildError> {
+    match p.get(name) {
+        Some(ParamValue::List(items)) if items.iter().any(|v| matches!(v, ParamValue::List(_))) => {
+            p.matrix(name)
+        }
+        _ => Ok(p.vector(name)?.into_iter().map(|v| vec![v]).collect()),
+    }
+}
+
+#[derive(Debug)]
+struct FromTable {
+    table: Table,
+}
+
+impl Block for FromTable {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec::source(vec![PortSpec::new(
+            "out",
+            self.table.width(),
+            "-",
+            "the table interpolated at t",
+        )])
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        for (col, out) in y.port(0).iter_mut().enumerate() {
+            *out = self.table.value(ctx.t_step, ctx.t, col);
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod testing {
+    //! Evaluating one block by hand, as the engine does, over local buffers.
+
+    use crate::blocks::params::{BuildError, ParamValue, list};
+    use crate::blocks::{Block, BlockType, Context, Fault, Inputs, Outputs, Slot, Wanted, Width};
+
+    /// A block of type `ty` with the `given` parameters; panics if they are refused.
+    pub(crate) fn build(ty: &BlockType, given: Vec<(&str, ParamValue)>) -> Box<dyn Block> {
+        ty.instantiate(given)
+            .unwrap_or_else(|e| panic!("{}: {e}", ty.name))
+    }
+
+    /// Asserts that `ty` refuses `given`, blaming `param`, with a message containing `words`.
+    pub(crate) fn refuses(
+        ty: &BlockType,
+        given: Vec<(&str, ParamValue)>,
+        param: &str,
+        words: &str,
+    ) {
+        let err: BuildError = ty
+            .instantiate(given)
+            .expect_err("the parameters should be refused");
+        assert_eq!(err.param.as_deref(), Some(param), "{}", err.message);
+        assert!(
+            err.message.contains(words),
+            "`{words}` not in: {}",
+            err.message
+        );
+    }
+
+    /// A matrix parameter from rows.
+    pub(crate) fn rows(rows: &[&[f64]]) -> ParamValue {
+        ParamValue::List(rows.iter().map(|r| list(r)).collect())
+    }
+
+    fn slots(widths: impl IntoIterator<Item = usize>) -> Vec<Slot> {
+        let mut start = 0;
+        widths
+            .into_iter()
+            .map(|len| {
+                let slot = Slot { start, len };
+                start += len;
+                slot
+            })
+            .collect()
+    }
+
+    /// The block's initial continuous and discrete states.
+    pub(crate) fn initial(block: &dyn Block) -> (Vec<f64>, Vec<f64>) {
+        let spec = block.spec();
+        let (mut x, mut xd) = (vec![0.0; spec.n_states], vec![0.0; spec.n_discrete]);
+        block.initial_state(&mut x, &mut xd);
+        (x, xd)
+    }
+
+    /// Runs `f` on a context over the given inputs and states.
+    fn with_context<R>(
+        u: &[&[f64]],
+        (t, t_step): (f64, f64),
+        x: &[f64],
+        xd: &[f64],
+        f: impl FnOnce(&Context) -> R,
+    ) -> R {
+        let signals = u.concat();
+        let in_slots = slots(u.iter().map(|p| p.len()));
+        let ctx = Context {
+            t,
+            t_step,
+            x,
+            xd,
+            u: Inputs::new(&signals, &in_slots),
+        };
+        f(&ctx)
+    }
+
+    /// All outputs at stage time `t` of the step starting at `t_step`, with inputs `u` (one
+    /// slice per port) and states `x`, `xd`.
+    pub(crate) fn outputs_at(
+        block: &dyn Block,
+        u: &[&[f64]],
+        (t, t_step): (f64, f64),
+        x: &[f64],
+        xd: &[f64],
+    ) -> Result<Vec<Vec<f64>>, Fault> {
+        let spec = block.spec();
+        assert_eq!(u.len(), spec.inputs.len(), "number of inputs");
+        assert_eq!(
+            (x.len(), xd.len()),
+            (spec.n_states, spec.n_discrete),
+            "state sizes"
+        );
+        for (port, given) in spec.inputs.iter().zip(u) {
+            if let Width::Fixed(n) = port.width {
+                assert_eq!(given.len(), n, "width of input `{}`", port.name);
+            }
+        }
+        let inherited = spec
+            .inputs
+            .iter()
+            .zip(u)
+            .filter(|(p, _)| p.width == Width::Inherit)
+            .map(|(_, given)| given.len())
+            .max()
+            .unwrap_or(1);
+        let widths = spec.outputs.iter().map(|p| match p.width {
+            Width::Fixed(n) => n,
+            Width::Inherit => inherited,
+        });
+        let out_slots = slots(widths);
+        let mut buffer = vec![f64::NAN; out_slots.iter().map(|s| s.len).sum()];
+        with_context(u, (t, t_step), x, xd, |ctx| {
+            block.outputs(ctx, &mut Outputs::new(&mut buffer, &out_slots, Wanted::All))
+        })?;
+        Ok(out_slots
+            .iter()
+            .map(|s| buffer[s.range()].to_vec())
+            .collect())
+    }
+
+    /// Output port 0 at t = t_step = 0 from the initial states.
+    pub(crate) fn out(block: &dyn Block, u: &[&[f64]]) -> Vec<f64> {
+        let (x, xd) = initial(block);
+        outputs_at(block, u, (0.0, 0.0), &x, &xd)
+            .unwrap()
+            .swap_remove(0)
+    }
+
+    /// Output port 0 of an input-less block at (t, t_step) from the initial states.
+    pub(crate) fn out_at(block: &dyn Block, t: f64, t_step: f64) -> Vec<f64> {
+        let (x, xd) = initial(block);
+        outputs_at(block, &[], (t, t_step), &x, &xd)
+            .unwrap()
+            .swap_remove(0)
+    }
+
+    /// The fault message of evaluating the outputs at t = 0 from the initial states.
+    pub(crate) fn fault(block: &dyn Block, u: &[&[f64]]) -> String {
+        let (x, xd) = initial(block);
+        outputs_at(block, u, (0.0, 0.0), &x, &xd)
+            .expect_err("should fault")
+            .message
+    }
+
+    /// The state derivatives at (t, t_step = t).
+    pub(crate) fn derivatives(
+        block: &dyn Block,
+        u: &[&[f64]],
+        t: f64,
+        x: &[f64],
+        xd: &[f64],
+    ) -> Result<Vec<f64>, Fault> {
+        let mut dx = vec![f64::NAN; x.len()];
+        with_context(u, (t, t), x, xd, |ctx| block.derivatives(ctx, &mut dx))?;
+        Ok(dx)
+    }
+
+    /// The discrete state after the update at major time `t`.
+    pub(crate) fn update(
+        block: &dyn Block,
+        u: &[&[f64]],
+        t: f64,
+        x: &[f64],
+        xd: &[f64],
+    ) -> Vec<f64> {
+        let mut next = xd.to_vec();
+        with_context(u, (t, t), x, xd, |ctx| block.update(ctx, &mut next));
+        next
+    }
+
+    /// Asserts element-wise closeness (absolute and relative 1e-12).
+    pub(crate) fn assert_near(actual: &[f64], expected: &[f64]) {
+        assert_eq!(actual.len(), expected.len(), "{actual:?} vs {expected:?}");
+        for (a, e) in actual.iter().zip(expected) {
+            assert!(
+                (a - e).abs() <= 1e-12 * (1.0 + e.abs()),
+                "{actual:?} vs {expected:?}"
+            );
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::testing::{build, out_at, refuses, rows};
+    use super::*;
+    use crate::blocks::params::{list, num, text};
+
+    #[test]
+    fn constant_outputs_its_value_and_width() {
+        let b = build(&CONSTANT, vec![("value", list(&[1.5, -2.0, 3.0]))]);
+        assert_eq!(out_at(&*b, 7.0, 7.0), [1.5, -2.0, 3.0]);
+        assert_eq!(out_at(&*build(&CONSTANT, vec![]), 0.0, 0.0), [1.0]);
+        refuses(&CONSTANT, vec![("value", list(&[]))], "value", "empty");
+    }
+
+    #[test]
+    fn step_switches_by_the_step_start() {
+        let b = build(
+            &STEP,
+            vec![
+                ("time", num(1.0)),
+                ("before", num(2.0)),
+                ("after", num(5.0)),
+            ],
+        );
+        assert_eq!(out_at(&*b, 0.5, 0.5), [2.0]);
+        // A stage past the breakpoint in a step that began before it: the earlier piece.
+        assert_eq!(out_at(&*b, 1.005, 0.99), [2.0]);
+        // The step that starts at the breakpoint, or after it: the new piece.
+        assert_eq!(out_at(&*b, 1.0, 1.0), [5.0]);
+        assert_eq!(out_at(&*b, 1.01, 1.0), [5.0]);
+        // A grid that lands on the breakpoint up to rounding still switches there.
+        assert_eq!(out_at(&*b, 1.0, 1.0 - 1e-14), [5.0]);
+    }
+
+    #[test]
+    fn ramp_chooses_its_piece_from_the_step_start() {
+        let b = build(
+            &RAMP,
+            vec![
+                ("slope", num(2.0)),
+                ("start", num(1.0)),
+                ("initial", num(3.0)),
+            ],
+        );
+        assert_eq!(out_at(&*b, 0.5, 0.5), [3.0]);
+        assert_eq!(out_at(&*b, 1.05, 0.95), [3.0]);
+        assert_eq!(out_at(&*b, 1.0, 1.0), [3.0]);
+        let y = out_at(&*b, 1.25, 1.0)[0];
+        assert!((y - 3.5).abs() < 1e-12, "{y}");
+        let y = out_at(&*b, 2.5, 2.5)[0];
+        assert!((y - 6.0).abs() < 1e-12, "{y}");
+    }
+
+    #[test]
+    fn sine_is_evaluated_at_the_stage_time() {
+        let b = build(
+            &SINE,
+            vec![
+                ("amplitude", num(2.0)),
+                ("frequency", num(0.5)),
+                ("phase", num(0.25)),
+                ("bias", num(1.0)),
+            ],
+        );
+        // 1 + 2 sin(π·0.3 + 0.25), whatever t_step is.
+        let expected = 1.0 + 2.0 * (std::f64::consts::PI * 0.3 + 0.25).sin();
+        assert!((out_at(&*b, 0.3, 0.2)[0] - expected).abs() < 1e-12);
+        assert!((out_at(&*b, 0.0, 0.0)[0] - (1.0 + 2.0 * 0.25f64.sin())).abs() < 1e-12);
+    }
+
+    #[test]
+    fn pulse_is_held_by_the_step_start() {
+        let b = build(
+            &PULSE,
+            vec![
+                ("amplitude", num(3.0)),
+                ("period", num(2.0)),
+                ("duty", num(0.25)),
+                ("delay", num(1.0)),
+            ],
+        );
+        // High on [1, 1.5), [3, 3.5), …; 0 before the delay.
+        assert_eq!(out_at(&*b, 0.5, 0.5), [0.0]);
+        assert_eq!(out_at(&*b, 1.02, 0.98), [0.0]);
+        assert_eq!(out_at(&*b, 1.0, 1.0), [3.0]);
+        assert_eq!(out_at(&*b, 1.3, 1.2), [3.0]);
+        assert_eq!(out_at(&*b, 1.55, 1.45), [3.0]);
+        assert_eq!(out_at(&*b, 1.5, 1.5), [0.0]);
+        assert_eq!(out_at(&*b, 2.9, 2.9), [0.0]);
+        assert_eq!(out_at(&*b, 3.05, 2.95), [0.0]);
+        assert_eq!(out_at(&*b, 3.0, 3.0), [3.0]);
+        assert_eq!(out_at(&*b, 3.5, 3.5 - 1e-13), [0.0]);
+    }
+
+    #[test]
+    fn pulse_refuses_bad_duty_period_and_delay() {
+        refuses(&PULSE, vec![("duty", num(1.0))], "duty", "between 0 and 1");
+        refuses(&PULSE, vec![("duty", num(0.0))], "duty", "between 0 and 1");
+        refuses(&PULSE, vec![("period", num(0.0))], "period", "positive");
+        refuses(
+            &PULSE,
+            vec![("delay", num(-1.0))],
+            "delay",
+            "zero or positive",
+        );
+    }
+
+    #[test]
+    fn clock_is_the_stage_time() {
+        assert_eq!(out_at(&*build(&CLOCK, vec![]), 0.375, 0.25), [0.375]);
+    }
+
+    #[test]
+    fn from_table_extends_the_segment_of_the_step_start() {
+        let b = build(
+            &FROM_TABLE,
+            vec![
+                ("time", list(&[0.0, 1.0, 3.0])),
+                ("values", list(&[0.0, 2.0, 1.0])),
+            ],
+        );
+        assert_eq!(out_at(&*b, 0.5, 0.5), [1.0]);
+        // Past the breakpoint at 1 in a step that began before it: segment 0 extended.
+        assert!((out_at(&*b, 1.1, 0.9)[0] - 2.2).abs() < 1e-12);
+        // From the breakpoint on: segment 1.
+        assert!((out_at(&*b, 1.1, 1.0)[0] - 1.95).abs() < 1e-12);
+        assert_eq!(out_at(&*b, 2.0, 2.0), [1.5]);
+        // Held beyond the ends.
+        assert_eq!(out_at(&*b, 5.0, 5.0), [1.0]);
+        assert_eq!(out_at(&*b, -1.0, -1.0), [0.0]);
+        // The last segment, extended past the end within its step.
+        assert!((out_at(&*b, 3.2, 2.9)[0] - 0.9).abs() < 1e-12);
+    }
+
+    #[test]
+    fn from_table_extrapolates_linearly_and_outputs_rows() {
+        let b = build(
+            &FROM_TABLE,
+            vec![
+                ("time", list(&[0.0, 2.0])),
+                ("values", rows(&[&[0.0, 10.0], &[4.0, 6.0]])),
+                ("extrapolation", text("linear")),
+            ],
+        );
+        assert_eq!(out_at(&*b, 1.0, 1.0), [2.0, 8.0]);
+        assert_eq!(out_at(&*b, 3.0, 3.0), [6.0, 4.0]);
+        assert_eq!(out_at(&*b, -1.0, -1.0), [-2.0, 12.0]);
+    }
+
+    #[test]
+    fn from_table_refuses_bad_tables() {
+        let bad = |time: &[f64], values: ParamValue, param: &str, words: &str| {
+            refuses(
+                &FROM_TABLE,
+                vec![("time", list(time)), ("values", values)],
+                param,
+                words,
+            );
+        };
+        bad(
+            &[0.0, 1.0, 1.0],
+            list(&[0.0, 1.0, 2.0]),
+            "time",
+            "strictly increasing",
+        );
+        bad(&[0.0, 1.0], list(&[0.0, 1.0, 2.0]), "values", "3 ");
+        bad(&[0.0], list(&[0.0]), "time", "at least two");
+        refuses(
+            &FROM_TABLE,
+            vec![
+                ("time", list(&[0.0, 1.0])),
+                ("values", list(&[0.0, 1.0])),
+                ("extrapolation", text("hld")),
+            ],
+            "extrapolation",
+            "hold",
+        );
+    }
+}

@@ -103,12 +103,20 @@ fn yaml_error(source: &Arc<SourceFile>, error: &serde_saphyr::Error) -> DiagramE
     let message = message
         .split(", set DuplicateKeyPolicy")
         .next()
-        .unwrap_or(message)
-        .trim();
+        .unwrap_or(message);
+    let message = strip_location_suffix(message).trim();
     let loc = error
         .location()
         .and_then(|l| Loc::from_saphyr(source, l));
     DiagramError::at(loc.as_ref(), format!("invalid diagram: {message}"))
+}
+
+/// Drops a trailing ` at line N, column M` (the location is shown separately).
+fn strip_location_suffix(text: &str) -> &str {
+    match text.rfind(" at line ") {
+        Some(i) if text[i..].contains(", column ") => &text[..i],
+        _ => text,
+    }
 }
 
 fn strip_location_prefix(raw: &str) -> &str {
