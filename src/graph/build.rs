@@ -178,41 +178,25 @@ fn infer_widths(
         .iter()
         .map(|s| s.inputs.iter().map(|p| fixed(p.width)).collect())
         .collect();
-    let driven_width = |outs: &Vec<Vec<Option<usize>>>, d: &Driver| match *d {
+    let driven_width = |outs: &[Vec<Option<usize>>], d: &Driver| match *d {
         Driver::Output { index: Some(_), .. } => Some(1),
         Driver::Output { block, port, .. } => outs[block][port],
         Driver::Default(_) => Some(1),
     };
+    // Strict passes settle what is determined; when they stall (a loop of element-wise
+    // blocks), one block whose inherited inputs are partly known takes the largest known width,
+    // and strict passes resume. Inconsistent guesses are caught by the width checks.
     loop {
         let mut changed = false;
         for (b, spec) in specs.iter().enumerate() {
-            for (i, port) in spec.inputs.iter().enumerate() {
-                if port.width == Width::Inherit
-                    && ins[b][i].is_none()
-                    && let Some(w) = driven_width(&outs, &drivers[b][i])
-                {
-                    ins[b][i] = Some(w);
-                    changed = true;
-                }
-            }
-            let inherited: Vec<Option<usize>> = spec
-                .inputs
-                .iter()
-                .enumerate()
-                .filter(|(_, p)| p.width == Width::Inherit)
-                .map(|(i, _)| ins[b][i])
-                .collect();
-            if inherited.iter().all(Option::is_some) {
-                let w = inherited.iter().flatten().copied().max().unwrap_or(1);
-                for (o, port) in spec.outputs.iter().enumerate() {
-                    if port.width == Width::Inherit && outs[b][o].is_none() {
-                        outs[b][o] = Some(w);
-                        changed = true;
-                    }
-                }
-            }
+            changed |= settle_inputs(spec, &drivers[b], &outs, &mut ins[b], driven_width);
+            changed |= settle_outputs(spec, &ins[b], &mut outs[b], false);
         }
-        if !changed {
+        if changed {
+            continue;
+        }
+        let relaxed = (0..specs.len()).find(|&b| settle_outputs(&specs[b], &ins[b], &mut outs[b], true));
+        if relaxed.is_none() {
             break;
         }
     }
@@ -237,6 +221,53 @@ fn infer_widths(
             .collect()
     };
     Ok((unwrap(ins), unwrap(outs)))
+}
+
+/// Gives each inherited input of a block the width of its driver, where known.
+fn settle_inputs(
+    spec: &BlockSpec,
+    drivers: &[Driver],
+    outs: &[Vec<Option<usize>>],
+    ins: &mut [Option<usize>],
+    driven_width: impl Fn(&[Vec<Option<usize>>], &Driver) -> Option<usize>,
+) -> bool {
+    let mut changed = false;
+    for (i, port) in spec.inputs.iter().enumerate() {
+        if port.width == Width::Inherit
+            && ins[i].is_none()
+            && let Some(w) = driven_width(outs, &drivers[i])
+        {
+            ins[i] = Some(w);
+            changed = true;
+        }
+    }
+    changed
+}
+
+/// Gives a block's inherited outputs the largest width of its inherited inputs: once all are
+/// known, or (`relaxed`) once any is.
+fn settle_outputs(spec: &BlockSpec, ins: &[Option<usize>], outs: &mut [Option<usize>], relaxed: bool) -> bool {
+    let inherited: Vec<Option<usize>> = spec
+        .inputs
+        .iter()
+        .zip(ins)
+        .filter(|(p, _)| p.width == Width::Inherit)
+        .map(|(_, w)| *w)
+        .collect();
+    let known = inherited.iter().flatten().count();
+    let ready = if relaxed { known > 0 } else { known == inherited.len() };
+    if !ready {
+        return false;
+    }
+    let w = inherited.iter().flatten().copied().max().unwrap_or(1);
+    let mut changed = false;
+    for (port, out) in spec.outputs.iter().zip(outs.iter_mut()) {
+        if port.width == Width::Inherit && out.is_none() {
+            *out = Some(w);
+            changed = true;
+        }
+    }
+    changed
 }
 
 /// Element indices in range, fixed widths matched, element-wise inputs broadcastable, and each

@@ -1,6 +1,47 @@
 //! Vehicle-dynamics blocks of the seed paper's 10-DOF model (see `docs/model.md`).
+//!
+//! Every port is SI (m, m/s, N, rad, A); only the Pacejka tire formula works internally in kN and
+//! degrees, as the paper's coefficients expect. Each parameter's description carries its source
+//! tag: [P] the paper, [S] a cited public source, [A] our assumption.
+
+pub mod chassis;
+pub mod steering;
+pub mod suspension;
+pub mod tire;
+pub mod track;
+pub mod wheel;
+
+#[cfg(test)]
+pub(crate) mod testing;
 
 use super::BlockType;
+use super::params::{BuildError, Params};
 
 /// The vehicle block types.
-pub const TYPES: &[BlockType] = &[];
+pub const TYPES: &[BlockType] = &[
+    tire::PACEJKA89,
+    tire::TIRE_VERTICAL,
+    tire::SLIP_ANGLE,
+    suspension::SPRING_POLY,
+    suspension::DAMPER_LINEAR,
+    suspension::DAMPER_MR_TANH,
+    suspension::ANTI_ROLL_BAR,
+    wheel::WHEEL_VERTICAL,
+    chassis::CHASSIS_6DOF,
+    steering::ACKERMANN,
+    steering::STEER_LANE_CHANGE,
+    track::ISO3888_TRACK,
+];
+
+/// A number parameter that must be finite (positions, offsets, coefficients of any sign).
+pub(crate) fn finite(p: &Params, name: &str) -> Result<f64, BuildError> {
+    let x = p.number(name)?;
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(BuildError::param(
+            name,
+            format!("`{name}` must be a finite number, found {x}"),
+        ))
+    }
+}

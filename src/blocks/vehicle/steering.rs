@@ -1,0 +1,402 @@
+//! Steering: the Ackermann linkage and the paper's double-lane-change driver.
+
+use std::f64::consts::{FRAC_PI_2, PI};
+
+use crate::blocks::params::{BuildError, ParamKind, ParamSpec, Params};
+use crate::blocks::registry::{BlockType, Family};
+use crate::blocks::{Block, BlockSpec, Context, Fault, Outputs, PortSpec};
+
+use super::finite;
+
+/// `ackermann`: left and right road-wheel angles from the average steer angle.
+pub const ACKERMANN: BlockType = BlockType {
+    name: "ackermann",
+    family: Family::Vehicle,
+    summary: "Ackermann steering: left and right road-wheel angles (rad) from the average steer angle",
+    doc: "Paper Eqs. 17–18 (the paper swaps inner and outer and the sign of Eq. 18). With \
+k = track/(2 wheelbase):\n\
+  cot δ_left  = cot δ − k     (the inner wheel of a left turn, δ > 0)\n\
+  cot δ_right = cot δ + k\n\
+so cot δ_right − cot δ_left = track/wheelbase and cot δ = (cot δ_left + cot δ_right)/2; the \
+same formulas hold for δ < 0 (the right wheel is then the inner one). Computed through \
+t = tan δ, so δ = 0 gives exactly 0:\n\
+  δ_left = atan(t/(1 − k t)),  δ_right = atan(t/(1 + k t))\n\
+The block faults when |δ| ≥ 90° or the inner wheel would pass 90° (1 ∓ k t ≤ 0).",
+    params: &[
+        ParamSpec::number(
+            "track",
+            "m",
+            "1.4",
+            "distance between the left and right steered wheels [P]",
+        ),
+        ParamSpec::number(
+            "wheelbase",
+            "m",
+            "3.537",
+            "distance between the axles, a1 + a2 [P]",
+        ),
+    ],
+    build: build_ackermann,
+};
+
+/// Ackermann linkage with `k = track/(2 wheelbase)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ackermann {
+    k: f64,
+}
+
+impl Ackermann {
+    /// The (left, right) road-wheel angles (rad) for the average steer angle `delta` (rad).
+    pub fn wheel_angles(&self, delta: f64) -> Result<(f64, f64), Fault> {
+        if delta.is_nan() || delta.abs() >= FRAC_PI_2 {
+            return Err(Fault::new(format!(
+                "steer angle {delta} rad is not within ±90°: the Ackermann linkage has no solution"
+            )));
+        }
+        let t = delta.tan();
+        let (left, right) = (1.0 - self.k * t, 1.0 + self.k * t);
+        if left <= 0.0 || right <= 0.0 {
+            return Err(Fault::new(format!(
+                "steer angle {delta} rad turns the inner wheel past 90° (cot δ = {} ≤ track/(2·wheelbase) = {})",
+                1.0 / t.abs(),
+                self.k
+            )));
+        }
+        Ok(((t / left).atan(), (t / right).atan()))
+    }
+}
+
+impl Block for Ackermann {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec::function(
+            vec![PortSpec::scalar(
+                "delta",
+                "rad",
+                "average road-wheel steer angle, positive = left",
+            )],
+            vec![
+                PortSpec::scalar("delta_left", "rad", "left front road-wheel angle"),
+                PortSpec::scalar("delta_right", "rad", "right front road-wheel angle"),
+            ],
+        )
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        let (left, right) = self.wheel_angles(ctx.u.scalar(0))?;
+        y.set(0, left);
+        y.set(1, right);
+        Ok(())
+    }
+}
+
+fn build_ackermann(p: &Params) -> Result<Box<dyn Block>, BuildError> {
+    Ok(Box::new(Ackermann {
+        k: p.positive("track")? / (2.0 * p.positive("wheelbase")?),
+    }))
+}
+
+/// `steer_lane_change`: the paper's open-loop double-lane-change steering input.
+pub const STEER_LANE_CHANGE: BlockType = BlockType {
+    name: "steer_lane_change",
+    family: Family::Vehicle,
+    summary: "double-lane-change steer angle delta (rad): four raised-cosine lobes",
+    doc: "Paper Eqs. 32–38, reconstructed (the printed −π/2 belongs inside the sine; the \
+intervals are mistyped). One lobe L(t; s, Δ) = ½ [1 − cos(2π (t − s)/Δ)] for s ≤ t < s + Δ, \
+else 0:\n\
+  δ(t) = A [L(t; t0, Δt) − L(t; t1, Δt)] − A2 [L(t; t3, Δt2) − L(t; t4, Δt2)]\n\
+  t1 = t0 + Δt, t2 = t1 + Δt, t3 = t2 + dwell, t4 = t3 + Δt2\n\
+with A = amplitude, Δt = period, A2 = amplitude2, Δt2 = period2. The steering ends at \
+t_end = t4 + Δt2 = t0 + 2 period + dwell + 2 period2. δ and its slope are continuous. \
+Left-limit rule: the piece is chosen from the start of the solver step and evaluated at the \
+stage time, so each RK4 step sees one smooth function.",
+    params: &[
+        ParamSpec::number("t0", "s", "6", "start of the first lobe [P]"),
+        ParamSpec::number(
+            "amplitude",
+            "rad",
+            "0.0874409955249159",
+            "peak road-wheel angle A of the first lane change (5.01°) [A, fitted at 40 km/h]",
+        ),
+        ParamSpec::number(
+            "period",
+            "s",
+            "1.543",
+            "duration Δt of each lobe of the first lane change [A, fitted at 40 km/h]",
+        ),
+        ParamSpec::number(
+            "dwell",
+            "s",
+            "1.668",
+            "straight-ahead time T_dwell between the two lane changes [A, fitted at 40 km/h]",
+        ),
+        ParamSpec::optional(
+            "amplitude2",
+            ParamKind::Number,
+            "rad",
+            "peak A2 of the second lane change; absent = amplitude [A]",
+        ),
+        ParamSpec::optional(
+            "period2",
+            ParamKind::Number,
+            "s",
+            "lobe duration Δt2 of the second lane change; absent = period [A]",
+        ),
+    ],
+    build: build_steer_lane_change,
+};
+
+/// The double-lane-change steering schedule (see [`STEER_LANE_CHANGE`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LaneChange {
+    t0: f64,
+    amplitude: f64,
+    period: f64,
+    dwell: f64,
+    amplitude2: f64,
+    period2: f64,
+}
+
+/// One raised-cosine lobe starting at `start` of length `period`, evaluated at `t` without
+/// looking at whether `t` lies inside it (the left-limit rule extends a piece past its end).
+fn lobe(t: f64, start: f64, period: f64) -> f64 {
+    0.5 * (1.0 - (2.0 * PI * (t - start) / period).cos())
+}
+
+impl LaneChange {
+    /// The schedule from the block's parameters (the same ones `steer_lane_change` takes), so
+    /// metrics can ask for [`LaneChange::end_time`] of the steering a diagram uses.
+    pub fn from_params(p: &Params) -> Result<Self, BuildError> {
+        let amplitude = finite(p, "amplitude")?;
+        let period = p.positive("period")?;
+        Ok(Self {
+            t0: finite(p, "t0")?,
+            amplitude,
+            period,
+            dwell: p.non_negative("dwell")?,
+            amplitude2: match p.get("amplitude2") {
+                Some(_) => finite(p, "amplitude2")?,
+                None => amplitude,
+            },
+            period2: match p.get("period2") {
+                Some(_) => p.positive("period2")?,
+                None => period,
+            },
+        })
+    }
+
+    /// The breakpoints t0, t1, t2, t3, t4 and t_end (s), in increasing order.
+    pub fn breakpoints(&self) -> [f64; 6] {
+        let t1 = self.t0 + self.period;
+        let t2 = t1 + self.period;
+        let t3 = t2 + self.dwell;
+        let t4 = t3 + self.period2;
+        [self.t0, t1, t2, t3, t4, t4 + self.period2]
+    }
+
+    /// The time (s) of the last steering input, t_end = t4 + Δt2: δ is zero from then on.
+    pub fn end_time(&self) -> f64 {
+        self.breakpoints()[5]
+    }
+
+    /// δ (rad) at time `t` on the piece that holds `t_piece` (right-continuous: a breakpoint
+    /// belongs to the piece that starts there). With `t_piece = t` this is δ(t) itself.
+    pub fn steer(&self, t_piece: f64, t: f64) -> f64 {
+        let breakpoints = self.breakpoints();
+        let piece = breakpoints.iter().filter(|&&b| b <= t_piece).count();
+        let [t0, t1, _, t3, t4, _] = breakpoints;
+        match piece {
+            1 => self.amplitude * lobe(t, t0, self.period),
+            2 => -self.amplitude * lobe(t, t1, self.period),
+            4 => -self.amplitude2 * lobe(t, t3, self.period2),
+            5 => self.amplitude2 * lobe(t, t4, self.period2),
+            _ => 0.0,
+        }
+    }
+}
+
+impl Block for LaneChange {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec::source(vec![PortSpec::scalar(
+            "delta",
+            "rad",
+            "average road-wheel steer angle, positive = left",
+        )])
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        y.set(0, self.steer(ctx.t_step, ctx.t));
+        Ok(())
+    }
+}
+
+fn build_steer_lane_change(p: &Params) -> Result<Box<dyn Block>, BuildError> {
+    Ok(Box::new(LaneChange::from_params(p)?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::blocks::Wanted;
+    use crate::blocks::params::num;
+    use crate::blocks::vehicle::testing::{build, build_error, outputs, outputs_at};
+
+    fn angles(block: &dyn Block, delta: f64) -> (f64, f64) {
+        let y = outputs(block, &[&[delta]]);
+        (y[0][0], y[1][0])
+    }
+
+    fn cot(x: f64) -> f64 {
+        1.0 / x.tan()
+    }
+
+    #[test]
+    fn ackermann_satisfies_the_cotangent_relations() {
+        let block = build(&ACKERMANN, vec![]);
+        let w_over_l = 1.4 / 3.537;
+        for n in 1..=100 {
+            for sign in [1.0, -1.0] {
+                let delta = sign * 0.01 * n as f64;
+                let (left, right) = angles(&*block, delta);
+                assert!(
+                    (cot(right) - cot(left) - w_over_l).abs() < 1e-12,
+                    "δ = {delta}"
+                );
+                assert!(
+                    ((cot(left) + cot(right)) / 2.0 - cot(delta)).abs() < 1e-12,
+                    "δ = {delta}"
+                );
+                // The inner wheel (left for δ > 0) turns more, the outer's |cot| is larger by w/l.
+                let (inner, outer) = if delta > 0.0 {
+                    (left, right)
+                } else {
+                    (right, left)
+                };
+                assert!(
+                    inner.abs() > delta.abs() && outer.abs() < delta.abs(),
+                    "δ = {delta}"
+                );
+                assert!((cot(outer).abs() - cot(inner).abs() - w_over_l).abs() < 1e-12);
+                assert_eq!(angles(&*block, -delta), (-right, -left));
+            }
+        }
+        assert_eq!(angles(&*block, 0.0), (0.0, 0.0));
+    }
+
+    #[test]
+    fn ackermann_faults_past_the_linkage_limit() {
+        let block = build(&ACKERMANN, vec![]);
+        let at = |delta: f64| outputs_at(&*block, 0.0, 0.0, &[], &[&[delta]], Wanted::All);
+        // cot δ = k = 1.4/7.074 at δ ≈ 78.8°: the inner wheel reaches 90°.
+        assert!(at(80f64.to_radians()).is_err());
+        assert!(at(-80f64.to_radians()).is_err());
+        assert!(at(2.0).is_err());
+        assert!(at(f64::NAN).is_err());
+        assert!(at(75f64.to_radians()).is_ok());
+        assert_eq!(
+            build_error(&ACKERMANN, vec![("track", num(0.0))])
+                .param
+                .as_deref(),
+            Some("track")
+        );
+    }
+
+    fn driver(given: Vec<(&str, crate::blocks::ParamValue)>) -> LaneChange {
+        let params = STEER_LANE_CHANGE.params_with(given, false).unwrap();
+        LaneChange::from_params(&params).unwrap()
+    }
+
+    #[test]
+    fn lane_change_is_smooth_across_every_breakpoint() {
+        for lc in [
+            driver(vec![]),
+            driver(vec![("amplitude2", num(0.1)), ("period2", num(0.9))]),
+        ] {
+            let h = 1e-4;
+            for b in lc.breakpoints() {
+                let before = b - 0.5 * h;
+                let (left, right) = (|t: f64| lc.steer(before, t), |t: f64| lc.steer(b, t));
+                assert!(
+                    left(b).abs() < 1e-15 && right(b).abs() < 1e-15,
+                    "value at {b}"
+                );
+                // Slopes of the two pieces at b (each piece extends smoothly past b).
+                let slope_left = (left(b + h) - left(b - h)) / (2.0 * h);
+                let slope_right = (right(b + h) - right(b - h)) / (2.0 * h);
+                assert!(
+                    (slope_left - slope_right).abs() < 1e-6,
+                    "slope at {b}: {slope_left} vs {slope_right}"
+                );
+                // And the sampled function is continuous: tiny steps across b change it tinily.
+                assert!((lc.steer(b + 1e-9, b + 1e-9) - lc.steer(b - 1e-9, b - 1e-9)).abs() < 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn lane_change_shape_integral_and_end() {
+        let lc = driver(vec![]);
+        let a = 0.0874409955249159;
+        let [t0, t1, t2, t3, t4, end] = lc.breakpoints();
+        assert!((end - (6.0 + 2.0 * 1.543 + 1.668 + 2.0 * 1.543)).abs() < 1e-12);
+        assert_eq!(lc.end_time(), end);
+        let at = |t: f64| lc.steer(t, t);
+        assert!((at(t0 + 0.5 * 1.543) - a).abs() < 1e-15 * a);
+        assert!((at(t1 + 0.5 * 1.543) + a).abs() < 1e-15 * a);
+        assert!((at(t3 + 0.5 * 1.543) + a).abs() < 1e-15 * a);
+        assert!((at(t4 + 0.5 * 1.543) - a).abs() < 1e-15 * a);
+        // Simpson's rule on each piece (exact to rounding for a raised cosine on 2000 panels).
+        let mut integral = 0.0;
+        let mut peak: f64 = 0.0;
+        for (s, e) in [(t0, t1), (t1, t2), (t2, t3), (t3, t4), (t4, end)] {
+            let n = 2000;
+            let dt = (e - s) / n as f64;
+            for k in 0..=n {
+                let t = s + k as f64 * dt;
+                let v = lc.steer(s, t);
+                peak = peak.max(v.abs());
+                let w = if k == 0 || k == n {
+                    1.0
+                } else if k % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
+                integral += w * v * dt / 3.0;
+            }
+        }
+        assert!(integral.abs() < 1e-14, "∫δ dt = {integral}");
+        assert!(
+            peak <= a * (1.0 + 1e-15) && peak > a * (1.0 - 1e-6),
+            "peak {peak}"
+        );
+        for t in [-1.0, 0.0, 5.999, end, end + 0.001, end + 100.0] {
+            assert_eq!(at(t), 0.0, "t = {t}");
+        }
+        // The dwell is straight ahead.
+        assert_eq!(at(0.5 * (t2 + t3)), 0.0);
+    }
+
+    #[test]
+    fn lane_change_picks_its_piece_from_the_step_start() {
+        let block = build(&STEER_LANE_CHANGE, vec![]);
+        let delta = |t: f64, t_step: f64| {
+            outputs_at(&*block, t, t_step, &[], &[], Wanted::All).unwrap()[0][0]
+        };
+        let lc = driver(vec![]);
+        let [t0, t1, ..] = lc.breakpoints();
+        // Past t1 inside a step that started before it: the first lobe, extended (positive).
+        let t = t1 + 0.002;
+        assert_eq!(
+            delta(t, t1 - 0.008),
+            0.0874409955249159 * lobe(t, t0, 1.543)
+        );
+        assert!(delta(t, t1 - 0.008) > 0.0);
+        // The same time in a step that started at or after t1: the second lobe (negative).
+        assert!(delta(t, t1) < 0.0);
+        assert_eq!(delta(t, t), lc.steer(t, t));
+        // Before t0 nothing, even at stage times past t0.
+        assert_eq!(delta(t0 + 0.005, t0 - 0.005), 0.0);
+        let err = build_error(&STEER_LANE_CHANGE, vec![("period2", num(0.0))]);
+        assert_eq!(err.param.as_deref(), Some("period2"));
+    }
+}

@@ -1,0 +1,549 @@
+//! Suspension force elements: the paper's polynomial spring, the passive and the MR
+//! (hyperbolic-tangent) dampers and the anti-roll bar. Forces are on the chassis, up positive,
+//! for compression (x, v > 0 = wheel and chassis closing).
+
+use crate::blocks::params::{BuildError, ParamKind, ParamSpec, Params};
+use crate::blocks::registry::{BlockType, Family};
+use crate::blocks::{Block, BlockSpec, Context, Fault, Outputs, PortSpec};
+use crate::expr::{horner, sign};
+
+use super::finite;
+
+/// `spring_poly`: a polynomial spring with linear extension outside its fitted range.
+pub const SPRING_POLY: BlockType = BlockType {
+    name: "spring_poly",
+    family: Family::Vehicle,
+    summary: "polynomial spring force f (N) from compression x (m), extended linearly outside [x_min, x_max]",
+    doc: "f = unit_scale · P(x), P(x) = coeffs[0] x^n + … + coeffs[n] (highest power first), for \
+x_min ≤ x ≤ x_max. Outside, P continues along its tangent at the nearer end, so force and \
+stiffness are continuous and the polynomial's divergence is never reached:\n\
+  P(x) = P(x_min) + P'(x_min) (x − x_min)   for x < x_min\n\
+  P(x) = P(x_max) + P'(x_max) (x − x_max)   for x > x_max\n\
+The default is the paper's Eq. 11 (F in kN, x in m): \
+F = 36e5 x⁶ − 9e5 x⁵ − 60207.3 x⁴ + 46138 x³ − 5171.9 x² + 219.3 x + 0.6695, \
+implemented as given (its slope is slightly negative between 0.042 and 0.057 m).",
+    params: &[
+        ParamSpec::with_default(
+            "coeffs",
+            ParamKind::Vector,
+            "1",
+            "[36e5, -9e5, -60207.3, 46138, -5171.9, 219.3, 0.6695]",
+            "polynomial coefficients, highest power first, force in units of unit_scale N, x in m [P, Eq. 11]",
+        ),
+        ParamSpec::number(
+            "unit_scale",
+            "N",
+            "1000",
+            "newtons per unit of the polynomial's value (the paper's kN) [P]",
+        ),
+        ParamSpec::number(
+            "x_min",
+            "m",
+            "-0.10",
+            "lower end of the polynomial's range, linear below [A]",
+        ),
+        ParamSpec::number(
+            "x_max",
+            "m",
+            "0.25",
+            "upper end of the polynomial's range, linear above [A]",
+        ),
+    ],
+    build: build_spring_poly,
+};
+
+/// One end of the polynomial's range: where it is, the value and the slope there (unscaled).
+#[derive(Debug, Clone, PartialEq)]
+struct Tangent {
+    x: f64,
+    value: f64,
+    slope: f64,
+}
+
+impl Tangent {
+    fn at(x: f64, coeffs: &[f64], slope: &[f64]) -> Self {
+        Self {
+            x,
+            value: horner(coeffs, x),
+            slope: horner(slope, x),
+        }
+    }
+
+    fn extend(&self, x: f64) -> f64 {
+        self.value + self.slope * (x - self.x)
+    }
+}
+
+/// Spring force `unit_scale · P(x)` (N) with tangent extension outside `[x_min, x_max]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpringPoly {
+    coeffs: Vec<f64>,
+    unit_scale: f64,
+    low: Tangent,
+    high: Tangent,
+}
+
+impl SpringPoly {
+    /// The force (N) at compression `x` (m).
+    pub fn force(&self, x: f64) -> f64 {
+        let p = if x < self.low.x {
+            self.low.extend(x)
+        } else if x > self.high.x {
+            self.high.extend(x)
+        } else {
+            horner(&self.coeffs, x)
+        };
+        self.unit_scale * p
+    }
+}
+
+impl Block for SpringPoly {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec::function(
+            vec![PortSpec::scalar(
+                "x",
+                "m",
+                "spring compression, positive = compressed",
+            )],
+            vec![PortSpec::scalar(
+                "f",
+                "N",
+                "spring force on the chassis, up positive",
+            )],
+        )
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        y.set(0, self.force(ctx.u.scalar(0)));
+        Ok(())
+    }
+}
+
+fn build_spring_poly(p: &Params) -> Result<Box<dyn Block>, BuildError> {
+    let coeffs = p.vector("coeffs")?;
+    if coeffs.is_empty() || coeffs.iter().any(|c| !c.is_finite()) {
+        return Err(BuildError::param(
+            "coeffs",
+            "`coeffs` must be a non-empty list of finite numbers (highest power first)",
+        ));
+    }
+    let (x_min, x_max) = (finite(p, "x_min")?, finite(p, "x_max")?);
+    if x_min >= x_max {
+        return Err(BuildError::param(
+            "x_max",
+            format!("`x_max` ({x_max}) must be greater than `x_min` ({x_min})"),
+        ));
+    }
+    let n = coeffs.len();
+    let slope: Vec<f64> = coeffs[..n - 1]
+        .iter()
+        .enumerate()
+        .map(|(i, c)| c * (n - 1 - i) as f64)
+        .collect();
+    Ok(Box::new(SpringPoly {
+        low: Tangent::at(x_min, &coeffs, &slope),
+        high: Tangent::at(x_max, &coeffs, &slope),
+        unit_scale: p.positive("unit_scale")?,
+        coeffs,
+    }))
+}
+
+/// `damper_linear`: the paper's passive damper.
+pub const DAMPER_LINEAR: BlockType = BlockType {
+    name: "damper_linear",
+    family: Family::Vehicle,
+    summary: "linear viscous damper f = c v (N)",
+    doc: "f = c v, v the compression rate (m/s, positive = compressing); the force acts on the \
+chassis, up positive.",
+    params: &[ParamSpec::number(
+        "c",
+        "N*s/m",
+        "3200",
+        "damping coefficient [P]",
+    )],
+    build: build_damper_linear,
+};
+
+/// Viscous damper `f = c v` (N).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DamperLinear {
+    c: f64,
+}
+
+impl Block for DamperLinear {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec::function(
+            vec![PortSpec::scalar(
+                "v",
+                "m/s",
+                "compression rate, positive = compressing",
+            )],
+            vec![PortSpec::scalar(
+                "f",
+                "N",
+                "damper force on the chassis, up positive",
+            )],
+        )
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        y.set(0, self.c * ctx.u.scalar(0));
+        Ok(())
+    }
+}
+
+fn build_damper_linear(p: &Params) -> Result<Box<dyn Block>, BuildError> {
+    Ok(Box::new(DamperLinear {
+        c: p.non_negative("c")?,
+    }))
+}
+
+/// `damper_mr_tanh`: the magnetorheological damper, Kwok's hyperbolic-tangent model.
+pub const DAMPER_MR_TANH: BlockType = BlockType {
+    name: "damper_mr_tanh",
+    family: Family::Vehicle,
+    summary: "MR damper force f (N), hyperbolic-tangent model, from rate, stroke and coil current",
+    doc: "Kwok et al. 2006, paper Eqs. 12–15. The commanded current is clipped to the coil's \
+range, i = clamp(current, 0, i_max), and output as `i`; then\n\
+  c(i) = c1 i + c0\n\
+  α(i) = alpha2 i² + alpha1 i + alpha0\n\
+  f    = c(i) v + k x + α(i) tanh(beta_mr v + delta_mr sign(x)) + f0\n\
+with v the compression rate and x the compression (sign(0) = 0). The tanh slope at v = 0 is \
+beta_mr·α(i) (43 kN·s/m at 0.5 A): stiff for explicit solvers near zero velocity.",
+    params: &[
+        ParamSpec::number(
+            "c0",
+            "N*s/m",
+            "3200",
+            "viscous coefficient at zero current [P]",
+        ),
+        ParamSpec::number(
+            "c1",
+            "N*s/(m*A)",
+            "1929",
+            "viscous coefficient per ampere [P]",
+        ),
+        ParamSpec::number(
+            "alpha0",
+            "N",
+            "32",
+            "hysteretic force amplitude at zero current [P]",
+        ),
+        ParamSpec::number(
+            "alpha1",
+            "N/A",
+            "918",
+            "hysteretic force amplitude, linear current term [P]",
+        ),
+        ParamSpec::number(
+            "alpha2",
+            "N/A^2",
+            "-244",
+            "hysteretic force amplitude, quadratic current term [P]",
+        ),
+        ParamSpec::number("beta_mr", "s/m", "100", "velocity scale of the tanh [P]"),
+        ParamSpec::number("k", "N/m", "0", "stiffness of the damper's accumulator [P]"),
+        ParamSpec::number(
+            "delta_mr",
+            "1",
+            "0",
+            "stroke-sign offset inside the tanh [P]",
+        ),
+        ParamSpec::number("f0", "N", "0", "force offset [P]"),
+        ParamSpec::number(
+            "i_max",
+            "A",
+            "1.0",
+            "largest coil current; commands are clipped to [0, i_max] [P, the paper's safety limit]",
+        ),
+    ],
+    build: build_damper_mr_tanh,
+};
+
+/// MR damper, hyperbolic-tangent model (see [`DAMPER_MR_TANH`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DamperMrTanh {
+    c0: f64,
+    c1: f64,
+    alpha: [f64; 3],
+    beta: f64,
+    k: f64,
+    delta: f64,
+    f0: f64,
+    i_max: f64,
+}
+
+impl DamperMrTanh {
+    /// The current (A) the coil actually carries for the command `current`: clipped to
+    /// `[0, i_max]`.
+    pub fn applied_current(&self, current: f64) -> f64 {
+        current.clamp(0.0, self.i_max)
+    }
+
+    /// The force (N) at compression rate `v` (m/s), compression `x` (m) and applied current
+    /// `i` (A, already clipped).
+    pub fn force(&self, v: f64, x: f64, i: f64) -> f64 {
+        let [a0, a1, a2] = self.alpha;
+        let c = self.c1 * i + self.c0;
+        let alpha = (a2 * i + a1) * i + a0;
+        c * v + self.k * x + alpha * (self.beta * v + self.delta * sign(x)).tanh() + self.f0
+    }
+}
+
+impl Block for DamperMrTanh {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec::function(
+            vec![
+                PortSpec::scalar("v", "m/s", "compression rate, positive = compressing"),
+                PortSpec::scalar("x", "m", "compression (stroke), positive = compressed")
+                    .optional(0.0),
+                PortSpec::scalar("current", "A", "commanded coil current"),
+            ],
+            vec![
+                PortSpec::scalar("f", "N", "damper force on the chassis, up positive"),
+                PortSpec::scalar(
+                    "i",
+                    "A",
+                    "coil current applied, the command clipped to [0, i_max]",
+                ),
+            ],
+        )
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        let u = &ctx.u;
+        let i = self.applied_current(u.scalar(2));
+        y.set(0, self.force(u.scalar(0), u.scalar(1), i));
+        y.set(1, i);
+        Ok(())
+    }
+}
+
+fn build_damper_mr_tanh(p: &Params) -> Result<Box<dyn Block>, BuildError> {
+    Ok(Box::new(DamperMrTanh {
+        c0: finite(p, "c0")?,
+        c1: finite(p, "c1")?,
+        alpha: [
+            finite(p, "alpha0")?,
+            finite(p, "alpha1")?,
+            finite(p, "alpha2")?,
+        ],
+        beta: finite(p, "beta_mr")?,
+        k: finite(p, "k")?,
+        delta: finite(p, "delta_mr")?,
+        f0: finite(p, "f0")?,
+        i_max: p.positive("i_max")?,
+    }))
+}
+
+/// `anti_roll_bar`: the torsion bar linking the two corners of one axle.
+pub const ANTI_ROLL_BAR: BlockType = BlockType {
+    name: "anti_roll_bar",
+    family: Family::Vehicle,
+    summary: "anti-roll bar forces f_left = k (x_left − x_right), f_right = −f_left (N)",
+    doc: "Per axle: f_left = k (x_left − x_right), f_right = −f_left, added to the suspension \
+forces on the chassis (up positive). k = 20 000 N/m is 39.2 kN·m/rad of roll stiffness at \
+a 1.4 m track.",
+    params: &[ParamSpec::number(
+        "k",
+        "N/m",
+        "20000",
+        "bar stiffness per unit of compression difference [A, parameter file matching Table 3]",
+    )],
+    build: build_anti_roll_bar,
+};
+
+/// Anti-roll bar of stiffness `k` (N/m).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AntiRollBar {
+    k: f64,
+}
+
+impl Block for AntiRollBar {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec::function(
+            vec![
+                PortSpec::scalar("x_left", "m", "left suspension compression"),
+                PortSpec::scalar("x_right", "m", "right suspension compression"),
+            ],
+            vec![
+                PortSpec::scalar(
+                    "f_left",
+                    "N",
+                    "bar force on the chassis at the left corner, up",
+                ),
+                PortSpec::scalar(
+                    "f_right",
+                    "N",
+                    "bar force on the chassis at the right corner, up",
+                ),
+            ],
+        )
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        let f = self.k * (ctx.u.scalar(0) - ctx.u.scalar(1));
+        y.set(0, f);
+        y.set(1, -f);
+        Ok(())
+    }
+}
+
+fn build_anti_roll_bar(p: &Params) -> Result<Box<dyn Block>, BuildError> {
+    Ok(Box::new(AntiRollBar {
+        k: p.non_negative("k")?,
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::blocks::params::{list, num};
+    use crate::blocks::vehicle::testing::{build, build_error, outputs};
+    use crate::expr::polyroot;
+
+    const M: f64 = 1715.0;
+    const G: f64 = 9.81;
+    const A1: f64 = 1.652;
+    const A2: f64 = 1.885;
+
+    #[test]
+    fn spring_holds_the_static_corner_loads() {
+        let spring = build(&SPRING_POLY, vec![]);
+        let f = |x: f64| outputs(&*spring, &[&[x]])[0][0];
+        let l = A1 + A2;
+        let coeffs = [36e5, -9e5, -60207.3, 46138.0, -5171.9, 219.3, 0.6695];
+        for (load, deflection) in [
+            (M * G * A2 / (2.0 * l), 0.0847),
+            (M * G * A1 / (2.0 * l), 0.0676),
+        ] {
+            // MODEL.md's rounded deflections give the rounded loads within 1 N.
+            assert!(
+                (f(deflection) - load).abs() < 1.0,
+                "F({deflection}) = {}",
+                f(deflection)
+            );
+            // The exact root (above the flat spot, where F rises monotonically) holds the load.
+            let root = polyroot(load / 1000.0, 0.057, 0.25, &coeffs);
+            assert!((root - deflection).abs() < 1e-4, "root {root}");
+            assert!(
+                (f(root) - load).abs() < 1e-6,
+                "F({root}) = {} vs {load}",
+                f(root)
+            );
+        }
+        assert!((f(0.0) - 669.5).abs() < 1e-9);
+    }
+
+    #[test]
+    fn spring_extends_linearly_with_continuous_value_and_slope() {
+        let spring = build(&SPRING_POLY, vec![]);
+        let f = |x: f64| outputs(&*spring, &[&[x]])[0][0];
+        for end in [-0.10, 0.25] {
+            let inward = if end < 0.0 { 1.0 } else { -1.0 };
+            let h = 1e-7;
+            let (inside, outside) = (end + inward * h, end - inward * h);
+            // Slope just outside (exactly linear there) against the polynomial's slope inside.
+            let slope_out = (f(outside) - f(end)) / (outside - end);
+            let slope_in = (f(inside) - f(end)) / (inside - end);
+            assert!(
+                (slope_out - slope_in).abs() < 1e-4 * slope_in.abs(),
+                "slope at {end}: {slope_out} vs {slope_in}"
+            );
+            // No jump: the change across the end shrinks with the step like the slope predicts.
+            for h in [1e-5, 1e-7, 1e-9] {
+                let jump = f(end + h) - f(end - h);
+                assert!(
+                    (jump - 2.0 * h * slope_in).abs() < 1e-3 * h * slope_in.abs() + 1e-9,
+                    "value jumps at {end}"
+                );
+            }
+            // Far outside the force is the tangent line, not the polynomial.
+            let far = if end < 0.0 { end - 0.5 } else { end + 0.5 };
+            let tangent = f(end) + slope_out * (far - end);
+            assert!(
+                (f(far) - tangent).abs() < 1e-6 * tangent.abs(),
+                "{} vs {tangent}",
+                f(far)
+            );
+        }
+        let linear = build(
+            &SPRING_POLY,
+            vec![("coeffs", list(&[2.0, 1.0])), ("unit_scale", num(1.0))],
+        );
+        assert_eq!(outputs(&*linear, &[&[3.0]])[0][0], 7.0);
+        let err = build_error(&SPRING_POLY, vec![("x_min", num(0.3))]);
+        assert_eq!(err.param.as_deref(), Some("x_max"));
+    }
+
+    fn mr(block: &dyn Block, v: f64, i: f64) -> (f64, f64) {
+        let y = outputs(block, &[&[v], &[0.0], &[i]]);
+        (y[0][0], y[1][0])
+    }
+
+    #[test]
+    fn mr_damper_matches_the_check_values() {
+        let damper = build(&DAMPER_MR_TANH, vec![]);
+        for (i, v, expected) in [(0.5, 0.1, 846.4), (1.0, 0.5, 3270.5), (0.0, 1.0, 3232.0)] {
+            let (f, applied) = mr(&*damper, v, i);
+            assert!((f - expected).abs() < 0.05, "i = {i}, v = {v}: {f} N");
+            assert_eq!(applied, i);
+        }
+    }
+
+    #[test]
+    fn mr_damper_at_zero_current_is_passive_plus_tanh() {
+        let damper = build(&DAMPER_MR_TANH, vec![]);
+        let passive = build(&DAMPER_LINEAR, vec![]);
+        for v in [-1.0, -0.2, -0.01, 0.0, 0.003, 0.05, 0.7] {
+            let f_passive = outputs(&*passive, &[&[v]])[0][0];
+            let expected = f_passive + 32.0 * (100.0 * v).tanh();
+            assert!((mr(&*damper, v, 0.0).0 - expected).abs() < 1e-9, "v = {v}");
+        }
+    }
+
+    #[test]
+    fn mr_damper_clips_the_current() {
+        let damper = build(&DAMPER_MR_TANH, vec![]);
+        assert_eq!(mr(&*damper, 0.3, 1.8), mr(&*damper, 0.3, 1.0));
+        assert_eq!(mr(&*damper, 0.3, 1.8).1, 1.0);
+        assert_eq!(mr(&*damper, 0.3, -0.5), mr(&*damper, 0.3, 0.0));
+        assert_eq!(mr(&*damper, 0.3, -0.5).1, 0.0);
+        // The stroke terms: k x and δ sign(x), with sign(0) = 0.
+        let stroked = build(
+            &DAMPER_MR_TANH,
+            vec![("k", num(1000.0)), ("delta_mr", num(0.5))],
+        );
+        let f = |x: f64| outputs(&*stroked, &[&[0.0], &[x], &[0.0]])[0][0];
+        assert!((f(0.02) - (20.0 + 32.0 * 0.5f64.tanh())).abs() < 1e-12);
+        assert!((f(-0.02) + (20.0 + 32.0 * 0.5f64.tanh())).abs() < 1e-12);
+        assert_eq!(f(0.0), 0.0);
+        assert_eq!(
+            build_error(&DAMPER_MR_TANH, vec![("i_max", num(0.0))])
+                .param
+                .as_deref(),
+            Some("i_max")
+        );
+    }
+
+    #[test]
+    fn anti_roll_bar_and_linear_damper_by_hand() {
+        let bar = build(&ANTI_ROLL_BAR, vec![]);
+        assert_eq!(
+            outputs(&*bar, &[&[0.75], &[0.25]]),
+            vec![vec![10000.0], vec![-10000.0]]
+        );
+        assert_eq!(
+            outputs(&*bar, &[&[-0.125], &[0.125]]),
+            vec![vec![-5000.0], vec![5000.0]]
+        );
+        let damper = build(&DAMPER_LINEAR, vec![]);
+        assert_eq!(outputs(&*damper, &[&[-0.25]])[0][0], -800.0);
+        assert_eq!(
+            build_error(&DAMPER_LINEAR, vec![("c", num(-1.0))])
+                .param
+                .as_deref(),
+            Some("c")
+        );
+    }
+}

@@ -1,0 +1,418 @@
+//! Tire blocks: the Pacejka '89 lateral force, the trilinear vertical spring and the slip angle.
+
+use crate::blocks::params::{BuildError, ParamSpec, Params};
+use crate::blocks::registry::{BlockType, Family};
+use crate::blocks::{Block, BlockSpec, Context, Fault, Outputs, PortSpec};
+
+use super::finite;
+
+/// `pacejka89`: lateral tire force from the Bakker–Nyborg–Pacejka 1989 formula.
+pub const PACEJKA89: BlockType = BlockType {
+    name: "pacejka89",
+    family: Family::Vehicle,
+    summary: "Pacejka '89 lateral tire force fy (N) from slip angle, load and camber",
+    doc: "Bakker–Nyborg–Pacejka 1989 lateral force as in the paper (Eqs. 1–9, corrected as in \
+Chrono's ChPac89Tire). Internally Fz is in kN and α, γ in degrees; the ports are SI.\n\
+  C   = a0\n\
+  D   = (a1 Fz + a2) Fz\n\
+  BCD = a3 sin(2 atan(Fz / a4)) (1 − a5 |γ|)\n\
+  B   = BCD / (C D)\n\
+  E   = a6 Fz + a7\n\
+  Sh  = a8 γ + a9 Fz + a10\n\
+  Sv  = a11 Fz γ + a12 Fz + a13\n\
+  x   = α + Sh\n\
+  Fy  = D sin(C atan(B x − E (B x − atan(B x)))) + Sv\n\
+Output fy = −Fy: the force on the tire along the wheel's lateral axis opposes the slip \
+(a positive slip angle gives a negative force). Fz ≤ 0 (lift-off) gives fy = 0. \
+Corrections to the paper: its Eq. 1 omits E, Eq. 4 has a1 for a3, Eq. 6 means BCD/(C·D).",
+    params: &[
+        ParamSpec::number("a0", "1", "1.3", "shape factor C [P, Table 3]"),
+        ParamSpec::number(
+            "a1",
+            "N/kN^2",
+            "2.117302",
+            "peak factor D, load-squared term [P, Table 3]",
+        ),
+        ParamSpec::number(
+            "a2",
+            "N/kN",
+            "1107.127089",
+            "peak factor D, linear term [P, Table 3]",
+        ),
+        ParamSpec::number(
+            "a3",
+            "N/deg",
+            "1815.614546",
+            "maximum cornering stiffness BCD [P, Table 3]",
+        ),
+        ParamSpec::number(
+            "a4",
+            "kN",
+            "9.049286",
+            "load at which BCD peaks [P, Table 3]",
+        ),
+        ParamSpec::number("a5", "1/deg", "0", "camber sensitivity of BCD [P, Table 3]"),
+        ParamSpec::number(
+            "a6",
+            "1/kN",
+            "0.379372",
+            "curvature factor E, load term [P, Table 3]",
+        ),
+        ParamSpec::number(
+            "a7",
+            "1",
+            "-4.060309",
+            "curvature factor E, constant [P, Table 3]",
+        ),
+        ParamSpec::number(
+            "a8",
+            "1",
+            "0",
+            "horizontal shift Sh, camber term (deg/deg) [P, Table 3]",
+        ),
+        ParamSpec::number(
+            "a9",
+            "deg/kN",
+            "0",
+            "horizontal shift Sh, load term [P, Table 3]",
+        ),
+        ParamSpec::number(
+            "a10",
+            "deg",
+            "0",
+            "horizontal shift Sh, constant [P, Table 3]",
+        ),
+        ParamSpec::number(
+            "a11",
+            "N/(kN*deg)",
+            "0",
+            "vertical shift Sv, load·camber term [P, Table 3]",
+        ),
+        ParamSpec::number(
+            "a12",
+            "N/kN",
+            "0",
+            "vertical shift Sv, load term [P, Table 3]",
+        ),
+        ParamSpec::number("a13", "N", "0", "vertical shift Sv, constant [P, Table 3]"),
+    ],
+    build: build_pacejka89,
+};
+
+/// The Pacejka '89 lateral-force formula with its fourteen coefficients `a0`…`a13`
+/// (Fz in kN, angles in degrees, force in N, as Table 3 of the paper gives them).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pacejka89 {
+    a: [f64; 14],
+}
+
+impl Pacejka89 {
+    /// The formula with coefficients `a[0]`…`a[13]`; `a0` (the shape factor C) must not be zero.
+    pub fn new(a: [f64; 14]) -> Result<Self, BuildError> {
+        if a[0] == 0.0 {
+            return Err(BuildError::param(
+                "a0",
+                "`a0` (the shape factor C) must not be zero: B = BCD/(C·D) divides by it",
+            ));
+        }
+        Ok(Self { a })
+    }
+
+    /// The formula's own force Fy (N) at slip angle `alpha` (rad), load `fz` (N) and camber
+    /// `gamma` (rad), in the paper's sign (positive for a positive slip angle); 0 for `fz` ≤ 0.
+    pub fn lateral_force(&self, alpha: f64, fz: f64, gamma: f64) -> f64 {
+        if fz <= 0.0 {
+            return 0.0;
+        }
+        let a = &self.a;
+        let fz = fz / 1000.0;
+        let (alpha, gamma) = (alpha.to_degrees(), gamma.to_degrees());
+        let c = a[0];
+        let d = (a[1] * fz + a[2]) * fz;
+        let bcd = a[3] * (2.0 * (fz / a[4]).atan()).sin() * (1.0 - a[5] * gamma.abs());
+        let e = a[6] * fz + a[7];
+        let sh = a[8] * gamma + a[9] * fz + a[10];
+        let sv = a[11] * fz * gamma + a[12] * fz + a[13];
+        // D = 0 (a load where the peak factor vanishes): the curve is flat, only Sv remains.
+        let shaped = if d == 0.0 {
+            0.0
+        } else {
+            let bx = bcd / (c * d) * (alpha + sh);
+            d * (c * (bx - e * (bx - bx.atan())).atan()).sin()
+        };
+        shaped + sv
+    }
+}
+
+impl Block for Pacejka89 {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec::function(
+            vec![
+                PortSpec::scalar("alpha", "rad", "slip angle α of the tire"),
+                PortSpec::scalar("fz", "N", "vertical load on the tire (≤ 0 = lift-off)"),
+                PortSpec::scalar("gamma", "rad", "camber angle γ").optional(0.0),
+            ],
+            vec![PortSpec::scalar(
+                "fy",
+                "N",
+                "lateral force on the tire, −Fy(α): opposes the slip",
+            )],
+        )
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        let u = &ctx.u;
+        y.set(
+            0,
+            -self.lateral_force(u.scalar(0), u.scalar(1), u.scalar(2)),
+        );
+        Ok(())
+    }
+}
+
+fn build_pacejka89(p: &Params) -> Result<Box<dyn Block>, BuildError> {
+    const NAMES: [&str; 14] = [
+        "a0", "a1", "a2", "a3", "a4", "a5", "a6", "a7", "a8", "a9", "a10", "a11", "a12", "a13",
+    ];
+    let mut a = [0.0; 14];
+    for (value, name) in a.iter_mut().zip(NAMES) {
+        *value = finite(p, name)?;
+    }
+    Ok(Box::new(Pacejka89::new(a)?))
+}
+
+/// `tire_vertical`: the trilinear radial tire spring of the paper (§2).
+pub const TIRE_VERTICAL: BlockType = BlockType {
+    name: "tire_vertical",
+    family: Family::Vehicle,
+    summary: "trilinear tire vertical force fz (N) from deflection, zero in lift-off",
+    doc: "Vertical tire force from the tire's radial deflection d (m, positive = compressed):\n\
+  fz = 0                                 d ≤ 0 (lift-off, contact = 0)\n\
+  fz = kp d                              0 < d ≤ d_break\n\
+  fz = kp d_break + ka (d − d_break)     d > d_break (bottoming, very stiff)\n\
+contact is 1 while d > 0, else 0.",
+    params: &[
+        ParamSpec::number(
+            "kp",
+            "N/m",
+            "200e3",
+            "radial stiffness in normal use [A, parameter file matching Table 3]",
+        ),
+        ParamSpec::number(
+            "ka",
+            "N/m",
+            "3e7",
+            "stiffness past d_break (rim contact) [A, same file]",
+        ),
+        ParamSpec::number(
+            "d_break",
+            "m",
+            "0.1",
+            "deflection where the stiffness changes from kp to ka [A, same file]",
+        ),
+    ],
+    build: build_tire_vertical,
+};
+
+/// Trilinear tire spring: stiffness `kp` (N/m) up to `d_break` (m), `ka` beyond, no pull.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TireVertical {
+    kp: f64,
+    ka: f64,
+    d_break: f64,
+}
+
+impl TireVertical {
+    /// The vertical force (N) at deflection `d` (m, compression positive).
+    pub fn force(&self, d: f64) -> f64 {
+        if d <= 0.0 {
+            0.0
+        } else if d <= self.d_break {
+            self.kp * d
+        } else {
+            self.kp * self.d_break + self.ka * (d - self.d_break)
+        }
+    }
+}
+
+impl Block for TireVertical {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec::function(
+            vec![PortSpec::scalar(
+                "deflection",
+                "m",
+                "radial tire deflection, positive = compressed",
+            )],
+            vec![
+                PortSpec::scalar("fz", "N", "vertical force of the ground on the tire, up"),
+                PortSpec::scalar(
+                    "contact",
+                    "1",
+                    "1 while the tire touches the ground, else 0",
+                ),
+            ],
+        )
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        let d = ctx.u.scalar(0);
+        y.set(0, self.force(d));
+        y.set(1, if d > 0.0 { 1.0 } else { 0.0 });
+        Ok(())
+    }
+}
+
+fn build_tire_vertical(p: &Params) -> Result<Box<dyn Block>, BuildError> {
+    Ok(Box::new(TireVertical {
+        kp: p.positive("kp")?,
+        ka: p.positive("ka")?,
+        d_break: p.positive("d_break")?,
+    }))
+}
+
+/// `slip_angle`: the tire slip angle from the contact-point velocity and the steer angle.
+pub const SLIP_ANGLE: BlockType = BlockType {
+    name: "slip_angle",
+    family: Family::Vehicle,
+    summary: "tire slip angle alpha (rad) from the contact velocity in the yaw frame and the steer angle",
+    doc: "Paper Eq. 10: with u = (u_x, u_y) the velocity of the tire's contact point in the yaw \
+frame (x along the heading, y to the left),\n\
+  β = atan2(u_y, u_x)      (sideslip of the contact point)\n\
+  α = β − δ\n\
+A tire at rest (u_x = u_y = 0) has no slip angle: the block faults.",
+    params: &[],
+    build: build_slip_angle,
+};
+
+/// Slip angle α = atan2(u_y, u_x) − δ (rad).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SlipAngle;
+
+impl Block for SlipAngle {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec::function(
+            vec![
+                PortSpec::new(
+                    "contact_velocity",
+                    2,
+                    "m/s",
+                    "(u_x, u_y): contact-point velocity in the yaw frame",
+                ),
+                PortSpec::scalar("delta", "rad", "road-wheel steer angle δ of this tire"),
+            ],
+            vec![PortSpec::scalar(
+                "alpha",
+                "rad",
+                "slip angle α = atan2(u_y, u_x) − δ",
+            )],
+        )
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        let u = ctx.u.port(0);
+        let (ux, uy) = (u[0], u[1]);
+        if ux == 0.0 && uy == 0.0 {
+            return Err(Fault::new(
+                "the contact velocity is (0, 0): a tire at rest has no slip angle (atan2(0, 0))",
+            ));
+        }
+        y.set(0, uy.atan2(ux) - ctx.u.scalar(1));
+        Ok(())
+    }
+}
+
+fn build_slip_angle(_: &Params) -> Result<Box<dyn Block>, BuildError> {
+    Ok(Box::new(SlipAngle))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::blocks::Wanted;
+    use crate::blocks::params::num;
+    use crate::blocks::vehicle::testing::{build, build_error, outputs, outputs_at};
+
+    fn fy(block: &dyn Block, alpha_deg: f64, fz: f64) -> f64 {
+        outputs(block, &[&[alpha_deg.to_radians()], &[fz], &[0.0]])[0][0]
+    }
+
+    #[test]
+    fn pacejka_matches_the_check_values() {
+        let tire = build(&PACEJKA89, vec![]);
+        // MODEL.md §3 at Fz = 4 kN, rounded there to 0.1 N; the output is −Fy.
+        for (alpha, expected) in [(1.0, 1353.8), (2.0, 2669.5), (5.0, 4409.9), (10.0, 4348.7)] {
+            let f = -fy(&*tire, alpha, 4000.0);
+            assert!(
+                (f - expected).abs() < 0.05,
+                "α = {alpha}°: {f} N, expected {expected}"
+            );
+        }
+        // Cornering stiffness: the slope at α = 0 is BCD (N/deg).
+        let h = 1e-6;
+        let bcd = -(fy(&*tire, h, 4000.0) - fy(&*tire, -h, 4000.0)) / (2.0 * h);
+        assert!((bcd - 1342.7).abs() < 0.05, "BCD = {bcd}");
+    }
+
+    #[test]
+    fn pacejka_is_antisymmetric_and_opposes_slip() {
+        let tire = build(&PACEJKA89, vec![]);
+        for alpha in [0.1, 0.5, 1.0, 3.0, 7.0, 15.0, 40.0] {
+            for fz in [500.0, 4000.0, 9000.0] {
+                let (pos, neg) = (fy(&*tire, alpha, fz), fy(&*tire, -alpha, fz));
+                assert!(
+                    pos < 0.0,
+                    "α = {alpha}°, Fz = {fz}: fy = {pos} must be negative"
+                );
+                assert_eq!(pos, -neg, "α = {alpha}°, Fz = {fz}");
+            }
+        }
+        assert_eq!(fy(&*tire, 0.0, 4000.0), 0.0);
+    }
+
+    #[test]
+    fn pacejka_gives_no_force_without_load() {
+        let tire = build(&PACEJKA89, vec![("a13", num(50.0))]);
+        for fz in [0.0, -1.0, -5000.0] {
+            assert_eq!(fy(&*tire, 5.0, fz), 0.0, "Fz = {fz}");
+        }
+        let err = build_error(&PACEJKA89, vec![("a0", num(0.0))]);
+        assert_eq!(err.param.as_deref(), Some("a0"));
+    }
+
+    #[test]
+    fn tire_vertical_is_trilinear_with_lift_off() {
+        let tire = build(&TIRE_VERTICAL, vec![]);
+        let at = |d: f64| outputs(&*tire, &[&[d]]);
+        assert_eq!(at(-0.01), vec![vec![0.0], vec![0.0]]);
+        assert_eq!(at(0.0), vec![vec![0.0], vec![0.0]]);
+        let mid = at(0.05);
+        assert!(
+            (mid[0][0] - 10e3).abs() < 1e-9 && mid[1][0] == 1.0,
+            "{mid:?}"
+        );
+        let deep = at(0.12);
+        assert!((deep[0][0] - (20e3 + 3e7 * 0.02)).abs() < 1e-6, "{deep:?}");
+        assert!((at(0.1)[0][0] - 20e3).abs() < 1e-9);
+        assert_eq!(
+            build_error(&TIRE_VERTICAL, vec![("kp", num(-1.0))])
+                .param
+                .as_deref(),
+            Some("kp")
+        );
+    }
+
+    #[test]
+    fn slip_angle_by_hand_and_at_rest() {
+        let block = build(&SLIP_ANGLE, vec![]);
+        let alpha = |ux: f64, uy: f64, delta: f64| {
+            outputs_at(&*block, 0.0, 0.0, &[], &[&[ux, uy], &[delta]], Wanted::All).map(|y| y[0][0])
+        };
+        assert!((alpha(10.0, 1.0, 0.0).unwrap() - 0.1f64.atan()).abs() < 1e-15);
+        assert!(
+            (alpha(10.0, 10.0, 0.1).unwrap() - (std::f64::consts::FRAC_PI_4 - 0.1)).abs() < 1e-15
+        );
+        assert!((alpha(10.0, -1.0, -0.05).unwrap() - (-(0.1f64.atan()) + 0.05)).abs() < 1e-15);
+        let fault = alpha(0.0, 0.0, 0.1).unwrap_err();
+        assert!(fault.message.contains("atan2(0, 0)"), "{}", fault.message);
+    }
+}

@@ -1,0 +1,160 @@
+//! The unsprung mass: one wheel's vertical motion between its tire and its suspension.
+
+use crate::blocks::params::{BuildError, ParamKind, ParamSpec, Params};
+use crate::blocks::registry::{BlockType, Family};
+use crate::blocks::{Block, BlockSpec, Context, Fault, Feedthrough, Outputs, PortSpec};
+
+use super::finite;
+
+/// `wheel_vertical`: a point mass moving vertically under tire, suspension and gravity.
+pub const WHEEL_VERTICAL: BlockType = BlockType {
+    name: "wheel_vertical",
+    family: Family::Vehicle,
+    summary: "wheel (unsprung mass) vertical motion z, vz under tire and suspension forces",
+    doc: "States z (m, inertial, up) and vz (m/s):\n\
+  ż = vz\n\
+  m v̇z = f_tire − f_susp − m g\n\
+f_susp is the suspension force on the chassis (up positive), so the wheel receives −f_susp; \
+f_tire is the ground's vertical force on the tire. Outputs are the states (no feedthrough).",
+    params: &[
+        ParamSpec::required(
+            "mass",
+            ParamKind::Number,
+            "kg",
+            "60",
+            "unsprung mass of the corner: 60 front, 75 rear [P]",
+        ),
+        ParamSpec::number("z0", "m", "0", "initial height [A]"),
+        ParamSpec::number("vz0", "m/s", "0", "initial vertical velocity [A]"),
+        ParamSpec::number(
+            "g",
+            "m/s^2",
+            "9.81",
+            "gravitational acceleration along −z [S, ISO 8855]",
+        ),
+    ],
+    build: build_wheel_vertical,
+};
+
+/// One wheel's vertical dynamics (see [`WHEEL_VERTICAL`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WheelVertical {
+    mass: f64,
+    z0: f64,
+    vz0: f64,
+    g: f64,
+}
+
+impl Block for WheelVertical {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec {
+            inputs: vec![
+                PortSpec::scalar(
+                    "f_susp",
+                    "N",
+                    "suspension force on the chassis, up (the wheel gets −f_susp)",
+                ),
+                PortSpec::scalar("f_tire", "N", "tire vertical force on the wheel, up"),
+            ],
+            outputs: vec![
+                PortSpec::scalar("z", "m", "wheel height, inertial"),
+                PortSpec::scalar("vz", "m/s", "wheel vertical velocity"),
+            ],
+            n_states: 2,
+            n_discrete: 0,
+            feedthrough: Feedthrough::None,
+        }
+    }
+
+    fn initial_state(&self, x0: &mut [f64], _xd0: &mut [f64]) {
+        x0[0] = self.z0;
+        x0[1] = self.vz0;
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        y.set(0, ctx.x[0]);
+        y.set(1, ctx.x[1]);
+        Ok(())
+    }
+
+    fn derivatives(&self, ctx: &Context, dx: &mut [f64]) -> Result<(), Fault> {
+        dx[0] = ctx.x[1];
+        dx[1] = (ctx.u.scalar(1) - ctx.u.scalar(0)) / self.mass - self.g;
+        Ok(())
+    }
+}
+
+fn build_wheel_vertical(p: &Params) -> Result<Box<dyn Block>, BuildError> {
+    Ok(Box::new(WheelVertical {
+        mass: p.positive("mass")?,
+        z0: finite(p, "z0")?,
+        vz0: finite(p, "vz0")?,
+        g: p.non_negative("g")?,
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::blocks::Wanted;
+    use crate::blocks::params::num;
+    use crate::blocks::vehicle::testing::{
+        build, build_error, derivatives, initial_state, outputs_at, rk4_step,
+    };
+
+    fn wheel(mass: f64) -> Box<dyn Block> {
+        build(
+            &WHEEL_VERTICAL,
+            vec![("mass", num(mass)), ("z0", num(0.3)), ("vz0", num(0.5))],
+        )
+    }
+
+    #[test]
+    fn free_fall_is_a_parabola() {
+        let block = wheel(60.0);
+        let mut x = initial_state(&*block);
+        assert_eq!(x, vec![0.3, 0.5]);
+        let h = 0.01;
+        for n in 0..100 {
+            rk4_step(&*block, n as f64 * h, &mut x, &[&[0.0], &[0.0]], h).unwrap();
+        }
+        let t = 1.0;
+        assert!(
+            (x[0] - (0.3 + 0.5 * t - 9.81 * t * t / 2.0)).abs() < 1e-12,
+            "{x:?}"
+        );
+        assert!((x[1] - (0.5 - 9.81 * t)).abs() < 1e-12, "{x:?}");
+        let y = outputs_at(&*block, t, t, &x, &[&[0.0], &[0.0]], Wanted::StateOnly).unwrap();
+        assert_eq!(y, vec![vec![x[0]], vec![x[1]]]);
+    }
+
+    #[test]
+    fn static_equilibrium_has_no_acceleration() {
+        let (m, f_susp) = (75.0, 3929.0);
+        let block = wheel(m);
+        let dx = derivatives(
+            &*block,
+            0.0,
+            &[0.3, 0.0],
+            &[&[f_susp], &[f_susp + m * 9.81]],
+        )
+        .unwrap();
+        assert_eq!(dx[0], 0.0);
+        assert!(dx[1].abs() < 1e-12, "{dx:?}");
+        // The suspension pushes the wheel down: more f_susp, more downward acceleration.
+        let dx = derivatives(
+            &*block,
+            0.0,
+            &[0.3, 0.0],
+            &[&[f_susp + 75.0], &[f_susp + m * 9.81]],
+        )
+        .unwrap();
+        assert!((dx[1] + 1.0).abs() < 1e-12, "{dx:?}");
+        assert_eq!(
+            build_error(&WHEEL_VERTICAL, vec![("mass", num(-60.0))])
+                .param
+                .as_deref(),
+            Some("mass")
+        );
+    }
+}

@@ -1,0 +1,257 @@
+//! The engine against analytic solutions, hand-written integrators and its own invariants.
+
+mod common;
+
+use blocksim::diagram::Overrides;
+use blocksim::pipeline::Checked;
+use common::{path, run, series, temp_diagram};
+use nalgebra::{Matrix4, Vector4};
+
+/// Closed-form response of m x'' + c x' + k x = H(t − 1) with m = 1, k = 4, c = 0.4.
+fn msd_exact(t: f64) -> f64 {
+    let (m, k, c) = (1.0_f64, 4.0_f64, 0.4_f64);
+    let tau = t - 1.0;
+    if tau < 0.0 {
+        return 0.0;
+    }
+    let wn = (k / m).sqrt();
+    let zeta = c / (2.0 * (k * m).sqrt());
+    let wd = wn * (1.0 - zeta * zeta).sqrt();
+    (1.0 - (-zeta * wn * tau).exp() * ((wd * tau).cos() + zeta * wn / wd * (wd * tau).sin())) / k
+}
+
+fn msd_max_error(overrides: &Overrides) -> f64 {
+    let (_, _, out) = run(&path("diagrams/mass_spring_damper.yaml"), overrides);
+    let x = series(&out, "x.out");
+    out.log
+        .t
+        .iter()
+        .zip(&x)
+        .map(|(t, x)| (x - msd_exact(*t)).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn mass_spring_damper_matches_its_closed_form() {
+    let err = msd_max_error(&Overrides::default());
+    assert!(err < 1e-6, "max error {err:e}");
+}
+
+#[test]
+fn rk4_and_euler_converge_at_their_orders_through_the_engine() {
+    let with = |dt: f64, method: &str| Overrides {
+        dt: Some(dt),
+        method: Some(method.to_string()),
+        ..Overrides::default()
+    };
+    let rk4 = msd_max_error(&with(0.02, "rk4")) / msd_max_error(&with(0.01, "rk4"));
+    assert!((rk4 - 16.0).abs() < 1.6, "RK4: halving h divided the error by {rk4}");
+    let euler = msd_max_error(&with(0.002, "euler")) / msd_max_error(&with(0.001, "euler"));
+    assert!((euler - 2.0).abs() < 0.2, "Euler: halving h divided the error by {euler}");
+}
+
+const MS: f64 = 430.0;
+const MU: f64 = 60.0;
+const KS: f64 = 30_000.0;
+const CS: f64 = 3200.0;
+const KT: f64 = 200_000.0;
+
+/// The quarter car's ODE written by hand, the road step held at its value at the step start.
+fn quarter_car_rhs(t_step: f64, x: &[f64; 4]) -> [f64; 4] {
+    let road = if t_step >= 0.5 { 0.05 } else { 0.0 };
+    let fs = KS * (x[0] - x[2]) + CS * (x[1] - x[3]);
+    let ft = KT * (x[2] - road);
+    [x[1], (-1.0 / MS) * fs, x[3], (1.0 / MU) * (fs - ft)]
+}
+
+fn hand_rk4(steps: usize, h: f64) -> Vec<[f64; 4]> {
+    let mut x = [0.0; 4];
+    let mut out = vec![x];
+    let axpy = |x: &[f64; 4], k: &[f64; 4], a: f64| std::array::from_fn(|i| x[i] + a * k[i]);
+    for n in 0..steps {
+        let t = n as f64 * h;
+        let k1 = quarter_car_rhs(t, &x);
+        let k2 = quarter_car_rhs(t, &axpy(&x, &k1, 0.5 * h));
+        let k3 = quarter_car_rhs(t, &axpy(&x, &k2, 0.5 * h));
+        let k4 = quarter_car_rhs(t, &axpy(&x, &k3, h));
+        x = std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+        out.push(x);
+    }
+    out
+}
+
+/// The exact response: zero until the step, then x(τ) = A⁻¹ (e^{Aτ} − I) B·0.05.
+fn quarter_car_exact(t: f64) -> Vector4<f64> {
+    if t < 0.5 {
+        return Vector4::zeros();
+    }
+    #[rustfmt::skip]
+    let a = Matrix4::new(
+        0.0, 1.0, 0.0, 0.0,
+        -KS / MS, -CS / MS, KS / MS, CS / MS,
+        0.0, 0.0, 0.0, 1.0,
+        KS / MU, CS / MU, -(KS + KT) / MU, -CS / MU,
+    );
+    let b = Vector4::new(0.0, 0.0, 0.0, KT / MU) * 0.05;
+    let e = (a * (t - 0.5)).exp();
+    a.try_inverse().expect("A is invertible") * (e - Matrix4::identity()) * b
+}
+
+fn quarter_car_errors(dt: f64) -> (f64, f64) {
+    let overrides = Overrides {
+        dt: Some(dt),
+        ..Overrides::default()
+    };
+    let (_, info, out) = run(&path("diagrams/quarter_car.yaml"), &overrides);
+    let names = ["zs.out", "vs.out", "zu.out", "vu.out"];
+    let engine: Vec<Vec<f64>> = names.iter().map(|n| series(&out, n)).collect();
+    let steps = info.solver.steps() as usize;
+    assert_eq!(out.log.len(), steps + 1);
+    let hand = hand_rk4(steps, info.solver.dt);
+    let mut worst_hand = 0.0_f64;
+    let mut worst_exact = 0.0_f64;
+    for (k, t) in out.log.t.iter().enumerate() {
+        let exact = quarter_car_exact(*t);
+        for i in 0..4 {
+            worst_hand = worst_hand.max((engine[i][k] - hand[k][i]).abs());
+        }
+        for i in [0, 2] {
+            worst_exact = worst_exact.max((engine[i][k] - exact[i]).abs());
+        }
+    }
+    (worst_hand, worst_exact)
+}
+
+#[test]
+fn quarter_car_equals_a_hand_written_rk4_and_the_exact_solution() {
+    // At the diagram's h = 0.01 s the wheel-hop mode (57.7 rad/s, ωh = 0.58) costs RK4
+    // about 5e-5 m against the exact solution; at h = 0.005 s the error is below 1e-5 m.
+    let (hand, exact) = quarter_car_errors(0.01);
+    assert!(hand < 1e-12, "engine vs hand RK4 at h = 0.01: {hand:e}");
+    assert!(exact < 1e-4, "engine vs exact at h = 0.01: {exact:e} m");
+    let (hand, exact) = quarter_car_errors(0.005);
+    assert!(hand < 1e-12, "engine vs hand RK4 at h = 0.005: {hand:e}");
+    assert!(exact < 1e-5, "engine vs exact at h = 0.005: {exact:e} m");
+}
+
+#[test]
+fn state_space_and_transfer_fn_match_each_other_and_the_step_response() {
+    let yaml = r#"
+blocksim: 1
+name: second_order
+solver: {dt: 0.01, t_end: 8.0}
+blocks:
+  u:  {type: step, params: {time: 0.0, after: 1.0}}
+  tf: {type: transfer_fn, params: {num: [4.0], den: [1.0, 0.8, 4.0]}}
+  ss: {type: state_space, params: {A: [[0, 1], [-4, -0.8]], B: [[0], [1]], C: [[4, 0]], D: [[0]]}}
+connections: [u.out -> tf.in, u.out -> ss.in]
+"#;
+    let (_dir, file) = temp_diagram("second_order.yaml", yaml);
+    let (_, _, out) = run(&file, &Overrides::default());
+    let (tf, ss) = (series(&out, "tf.out"), series(&out, "ss.out"));
+    let (w, zeta) = (2.0_f64, 0.2_f64);
+    let wd = w * (1.0 - zeta * zeta).sqrt();
+    for (k, &t) in out.log.t.iter().enumerate() {
+        let exact = 1.0 - (-zeta * w * t).exp() * ((wd * t).cos() + zeta * w / wd * (wd * t).sin());
+        assert!((tf[k] - exact).abs() < 1e-6, "tf at t = {t}: {} vs {exact}", tf[k]);
+        assert!((ss[k] - tf[k]).abs() < 1e-10, "ss vs tf at t = {t}");
+    }
+}
+
+const LOOP: &str = r#"
+blocksim: 1
+name: loop
+solver: {dt: 0.1, t_end: 1.0}
+blocks:
+  src: {type: constant, params: {value: 1.0}}
+  add: {type: sum, params: {signs: "++"}}
+  half: {type: gain, params: {k: 0.5}}
+  back: {type: gain, params: {k: 1.0}}
+connections:
+  - src.out -> add.in1
+  - add.out -> half.in
+  - half.out -> back.in
+  - back.out -> add.in2
+"#;
+
+#[test]
+fn an_algebraic_loop_is_refused_with_every_block_named() {
+    let (_dir, file) = temp_diagram("loop.yaml", LOOP);
+    let err = Checked::load(&file, &Overrides::default()).unwrap_err();
+    let text = err.to_string();
+    assert!(text.contains("algebraic loop"), "{text}");
+    for block in ["`add`", "`half`", "`back`"] {
+        assert!(text.contains(block), "{block} missing in: {text}");
+    }
+    assert!(!text.contains("`src`"), "src is not on the loop: {text}");
+}
+
+#[test]
+fn the_same_loop_broken_by_a_memory_block_runs() {
+    let yaml = LOOP
+        .replace("  back: {type: gain, params: {k: 1.0}}", "  back: {type: memory}")
+        .replace("solver: {dt: 0.1, t_end: 1.0}", "solver: {dt: 0.1, t_end: 3.0}");
+    let (_dir, file) = temp_diagram("loop_memory.yaml", &yaml);
+    let (_, _, out) = run(&file, &Overrides::default());
+    // add(n) = 1 + 0.5·add(n−1), add(0) = 1: a geometric approach to 2
+    let add = series(&out, "add.out");
+    let mut expected = 1.0;
+    for value in &add {
+        assert!((value - expected).abs() < 1e-12, "{value} vs {expected}");
+        expected = 1.0 + 0.5 * expected;
+    }
+}
+
+#[test]
+fn a_variant_swap_changes_only_the_blocks_under_its_slot() {
+    let file = path("diagrams/quarter_car_variants.yaml");
+    let flatten = |choice: &str| {
+        let o = Overrides {
+            variants: vec![("suspension".into(), choice.into())],
+            ..Overrides::default()
+        };
+        let checked = Checked::load(&file, &o).unwrap();
+        checked
+            .flat
+            .blocks
+            .iter()
+            .map(|b| (b.path.clone(), b.block_type.name, format!("{:?}", b.params)))
+            .collect::<Vec<_>>()
+    };
+    let passive = flatten("passive");
+    let skyhook = flatten("skyhook");
+    fn outside(v: &[(String, &'static str, String)]) -> Vec<(String, &'static str, String)> {
+        v.iter().filter(|b| !b.0.starts_with("susp.")).cloned().collect()
+    }
+    assert_eq!(outside(&passive), outside(&skyhook));
+    assert_ne!(passive, skyhook);
+    assert!(skyhook.iter().any(|b| b.0 == "susp.sky_force"));
+    assert!(passive.iter().any(|b| b.0 == "susp.damper" && b.1 == "gain"));
+    // the variant's shared parameter reaches both choices
+    for v in [&passive, &skyhook] {
+        let spring = v.iter().find(|b| b.0 == "susp.spring").unwrap();
+        assert!(spring.2.contains("30000"), "{spring:?}");
+    }
+}
+
+#[test]
+fn subsystem_outputs_are_signals_by_their_boundary_name() {
+    let (model, _) = blocksim::pipeline::build(&path("diagrams/quarter_car_variants.yaml"), &Overrides::default()).unwrap();
+    let cols = model.columns("susp.force").unwrap();
+    assert_eq!(cols.len(), 1);
+    assert_eq!(model.column_at(cols[0].index).unwrap().name, "susp.total.out");
+}
+
+#[test]
+fn parameters_and_sets_reach_blocks_through_expressions() {
+    let file = path("diagrams/mass_spring_damper.yaml");
+    let o = common::sets(&[("m", "2"), ("cv.k", "k/10")]);
+    let checked = Checked::load(&file, &o).unwrap();
+    let gain = |name: &str| {
+        let b = checked.flat.blocks.iter().find(|b| b.path == name).unwrap();
+        b.params.matrix("k").unwrap()[0][0]
+    };
+    assert_eq!(gain("inv_m"), 0.5);
+    assert_eq!(gain("cv"), 0.4);
+    assert_eq!(checked.flat.info.parameters["m"], 2.0);
+}
