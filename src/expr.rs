@@ -38,7 +38,11 @@ pub const FUNCTIONS: &[(&str, Option<usize>, &str)] = &[
     ("asin", Some(1), "arc sine (rad)"),
     ("acos", Some(1), "arc cosine (rad)"),
     ("atan", Some(1), "arc tangent (rad)"),
-    ("atan2", Some(2), "atan2(y, x), four-quadrant arc tangent (rad)"),
+    (
+        "atan2",
+        Some(2),
+        "atan2(y, x), four-quadrant arc tangent (rad)",
+    ),
     ("sinh", Some(1), "hyperbolic sine"),
     ("cosh", Some(1), "hyperbolic cosine"),
     ("tanh", Some(1), "hyperbolic tangent"),
@@ -58,11 +62,7 @@ pub const FUNCTIONS: &[(&str, Option<usize>, &str)] = &[
     ("min", None, "smallest argument"),
     ("max", None, "largest argument"),
     ("if", Some(3), "if(c, a, b): a where c ≠ 0, else b"),
-    (
-        "clamp",
-        Some(3),
-        "clamp(x, lo, hi): x limited to [lo, hi]",
-    ),
+    ("clamp", Some(3), "clamp(x, lo, hi): x limited to [lo, hi]"),
     (
         "polyroot",
         None,
@@ -484,10 +484,18 @@ mod tests {
     #[test]
     fn unknown_names_are_suggested() {
         let err = Expr::evaluate("spead * 2", &["speed"], &[1.0]).unwrap_err();
-        assert!(err.message.contains("unknown name `spead`"), "{}", err.message);
+        assert!(
+            err.message.contains("unknown name `spead`"),
+            "{}",
+            err.message
+        );
         assert!(err.message.contains("speed"), "{}", err.message);
         let err = Expr::evaluate("sinn(1)", &[], &[]).unwrap_err();
-        assert!(err.message.contains("did you mean `sin`"), "{}", err.message);
+        assert!(
+            err.message.contains("did you mean `sin`"),
+            "{}",
+            err.message
+        );
     }
 
     #[test]

@@ -6,15 +6,15 @@
 //! results are written as CSV and JSON ([`output`]).
 
 pub mod blocks;
+pub mod commands;
 pub mod diagram;
 pub mod error;
 pub mod expr;
-pub mod suggest;
 pub mod graph;
+pub mod metrics;
 pub mod model;
+pub mod output;
 pub mod pipeline;
 pub mod sim;
 pub mod solver;
-pub mod metrics;
-pub mod output;
-pub mod commands;
+pub mod suggest;

@@ -93,7 +93,13 @@ impl DiagramArgs {
 fn main() -> ExitCode {
     let color = std::io::stderr().is_terminal();
     let _ = miette::set_hook(Box::new(move |_| {
-        Box::new(miette::MietteHandlerOpts::new().color(color).unicode(color).build())
+        Box::new(
+            miette::MietteHandlerOpts::new()
+                .color(color)
+                .unicode(color)
+                .wrap_lines(color)
+                .build(),
+        )
     }));
     let cli = Cli::parse();
     let exit = match cli.command {
@@ -114,7 +120,9 @@ fn main() -> ExitCode {
         Command::Check(d) => commands::check(&d.diagram, &d.overrides()),
         Command::Blocks { name } => commands::catalogue::blocks(name.as_deref()),
         Command::Signals(d) => commands::signals(&d.diagram, &d.overrides()),
-        Command::Graph { diagram, format } => commands::graph(&diagram.diagram, &diagram.overrides(), &format),
+        Command::Graph { diagram, format } => {
+            commands::graph(&diagram.diagram, &diagram.overrides(), &format)
+        }
     };
     report(exit)
 }

@@ -56,8 +56,17 @@ pub enum Reduce {
 
 impl Reduce {
     const NAMES: &'static [&'static str] = &[
-        "max", "min", "max_abs", "argmax_abs", "rms", "mean", "final", "integral", "time_below",
-        "time_above", "settle_time",
+        "max",
+        "min",
+        "max_abs",
+        "argmax_abs",
+        "rms",
+        "mean",
+        "final",
+        "integral",
+        "time_below",
+        "time_above",
+        "settle_time",
     ];
 
     fn from_name(name: &str) -> Option<Self> {
@@ -79,7 +88,10 @@ impl Reduce {
     }
 
     fn needs_threshold(self) -> bool {
-        matches!(self, Reduce::TimeBelow | Reduce::TimeAbove | Reduce::SettleTime)
+        matches!(
+            self,
+            Reduce::TimeBelow | Reduce::TimeAbove | Reduce::SettleTime
+        )
     }
 }
 
@@ -136,7 +148,9 @@ impl MetricSet {
         let ParamValue::Map(map) = value else {
             return Err(DiagramError::at(
                 loc,
-                format!("metric `{name}` must be a map (`{{signal: …, reduce: …}}`, `{{report: block}}`, or a group of metrics)"),
+                format!(
+                    "metric `{name}` must be a map (`{{signal: …, reduce: …}}`, `{{report: block}}`, or a group of metrics)"
+                ),
             ));
         };
         if map.contains_key("signal") || map.contains_key("report") {
@@ -145,7 +159,10 @@ impl MetricSet {
         let mut group = IndexMap::new();
         for (key, child) in map {
             let child_name = format!("{name}.{key}");
-            group.insert(key.clone(), self.parse_node(&child_name, child, entry, info, model)?);
+            group.insert(
+                key.clone(),
+                self.parse_node(&child_name, child, entry, info, model)?,
+            );
         }
         Ok(Node::Group(group))
     }
@@ -159,7 +176,17 @@ impl MetricSet {
         model: &Model,
     ) -> Result<Metric> {
         let err = |m: String| DiagramError::at(loc, format!("metric `{name}`: {m}"));
-        const KEYS: &[&str] = &["signal", "reduce", "threshold", "from", "to", "scale", "report", "doc", "unit"];
+        const KEYS: &[&str] = &[
+            "signal",
+            "reduce",
+            "threshold",
+            "from",
+            "to",
+            "scale",
+            "report",
+            "doc",
+            "unit",
+        ];
         if let Some(k) = map.keys().find(|k| !KEYS.contains(&k.as_str())) {
             return Err(err(format!(
                 "unknown key `{k}`{}; keys: {}",
@@ -168,7 +195,9 @@ impl MetricSet {
             )));
         }
         if let Some(report) = map.get("report") {
-            let path = report.as_text().ok_or_else(|| err("`report` names a block".into()))?;
+            let path = report
+                .as_text()
+                .ok_or_else(|| err("`report` names a block".into()))?;
             let block = model
                 .blocks
                 .iter()
@@ -185,7 +214,9 @@ impl MetricSet {
         let signal = map
             .get("signal")
             .and_then(ParamValue::as_text)
-            .ok_or_else(|| err("`signal` must name one signal element, e.g. `chassis.euler[0]`".into()))?;
+            .ok_or_else(|| {
+                err("`signal` must name one signal element, e.g. `chassis.euler[0]`".into())
+            })?;
         let columns = model.columns(signal).map_err(err)?;
         let [column] = columns.as_slice() else {
             return Err(err(format!(
@@ -196,7 +227,12 @@ impl MetricSet {
         let reduce_name = map
             .get("reduce")
             .and_then(ParamValue::as_text)
-            .ok_or_else(|| err(format!("`reduce` is required: one of {}", Reduce::NAMES.join(", "))))?;
+            .ok_or_else(|| {
+                err(format!(
+                    "`reduce` is required: one of {}",
+                    Reduce::NAMES.join(", ")
+                ))
+            })?;
         let reduce = Reduce::from_name(reduce_name).ok_or_else(|| {
             err(format!(
                 "unknown reduction `{reduce_name}`{}; choose one of {}",
@@ -213,7 +249,10 @@ impl MetricSet {
                     let values: Vec<f64> = info.parameters.values().copied().collect();
                     Expr::evaluate(src, &names, &values).map_err(|e| err(format!("`{key}`: {e}")))
                 }
-                Some(other) => Err(err(format!("`{key}` must be a number, found {}", other.shape()))),
+                Some(other) => Err(err(format!(
+                    "`{key}` must be a number, found {}",
+                    other.shape()
+                ))),
             }
         };
         if reduce.needs_threshold() && !map.contains_key("threshold") {
@@ -259,7 +298,14 @@ impl MetricSet {
                 .find(|(b, _)| b == block)
                 .and_then(|(_, h)| model.blocks[*block].block().report(h))
                 .unwrap_or(Value::Null),
-            Node::Leaf(Metric::Signal { probe, reduce, threshold, from, to, scale }) => {
+            Node::Leaf(Metric::Signal {
+                probe,
+                reduce,
+                threshold,
+                from,
+                to,
+                scale,
+            }) => {
                 let t = &outcome.probes.t;
                 let values: Vec<f64> = outcome.probes.series(*probe).collect();
                 match reduce_series(t, &values, *reduce, *threshold, *from, *to) {
@@ -273,8 +319,17 @@ impl MetricSet {
 
 /// Reduces the samples `(t[k], v[k])` inside `[from, to]`; `None` when the window is empty or
 /// (for `settle_time`) the signal never settles.
-pub fn reduce_series(t: &[f64], v: &[f64], reduce: Reduce, threshold: f64, from: f64, to: f64) -> Option<f64> {
-    let idx: Vec<usize> = (0..t.len().min(v.len())).filter(|&k| t[k] >= from && t[k] <= to).collect();
+pub fn reduce_series(
+    t: &[f64],
+    v: &[f64],
+    reduce: Reduce,
+    threshold: f64,
+    from: f64,
+    to: f64,
+) -> Option<f64> {
+    let idx: Vec<usize> = (0..t.len().min(v.len()))
+        .filter(|&k| t[k] >= from && t[k] <= to)
+        .collect();
     let (&first, &last) = (idx.first()?, idx.last()?);
     // the time each sample holds: until the next sample (the last one holds for nothing)
     let hold = |k: usize| if k < last { t[k + 1] - t[k] } else { 0.0 };
@@ -284,7 +339,9 @@ pub fn reduce_series(t: &[f64], v: &[f64], reduce: Reduce, threshold: f64, from:
         Reduce::Min => idx.iter().map(|&k| v[k]).fold(f64::INFINITY, f64::min),
         Reduce::MaxAbs => idx.iter().map(|&k| v[k].abs()).fold(0.0, f64::max),
         Reduce::ArgMaxAbs => {
-            let k = *idx.iter().max_by(|a, b| v[**a].abs().total_cmp(&v[**b].abs()))?;
+            let k = *idx
+                .iter()
+                .max_by(|a, b| v[**a].abs().total_cmp(&v[**b].abs()))?;
             t[k]
         }
         Reduce::Final => v[last],
@@ -296,8 +353,16 @@ pub fn reduce_series(t: &[f64], v: &[f64], reduce: Reduce, threshold: f64, from:
             (trapezoid(t, &sq, &idx) / span).sqrt()
         }
         Reduce::Rms => v[first].abs(),
-        Reduce::TimeBelow => idx.iter().filter(|&&k| v[k] < threshold).map(|&k| hold(k)).sum(),
-        Reduce::TimeAbove => idx.iter().filter(|&&k| v[k] > threshold).map(|&k| hold(k)).sum(),
+        Reduce::TimeBelow => idx
+            .iter()
+            .filter(|&&k| v[k] < threshold)
+            .map(|&k| hold(k))
+            .sum(),
+        Reduce::TimeAbove => idx
+            .iter()
+            .filter(|&&k| v[k] > threshold)
+            .map(|&k| hold(k))
+            .sum(),
         Reduce::SettleTime => {
             if v[last].abs() >= threshold {
                 return None;
@@ -323,14 +388,19 @@ mod tests {
 
     fn series() -> (Vec<f64>, Vec<f64>) {
         let t: Vec<f64> = (0..=10).map(|k| k as f64 * 0.1).collect();
-        let v: Vec<f64> = t.iter().map(|&t| if t < 0.45 { -2.0 + t } else { 0.05 }).collect();
+        let v: Vec<f64> = t
+            .iter()
+            .map(|&t| if t < 0.45 { -2.0 + t } else { 0.05 })
+            .collect();
         (t, v)
     }
 
     #[test]
     fn reductions_by_hand() {
         let (t, v) = series();
-        let r = |reduce, th| reduce_series(&t, &v, reduce, th, f64::NEG_INFINITY, f64::INFINITY).unwrap();
+        let r = |reduce, th| {
+            reduce_series(&t, &v, reduce, th, f64::NEG_INFINITY, f64::INFINITY).unwrap()
+        };
         assert_eq!(r(Reduce::Min, 0.0), -2.0);
         assert_eq!(r(Reduce::MaxAbs, 0.0), 2.0);
         assert_eq!(r(Reduce::ArgMaxAbs, 0.0), 0.0);
@@ -347,7 +417,8 @@ mod tests {
     fn rms_of_a_constant_is_its_magnitude_and_unsettled_is_none() {
         let t = [0.0, 1.0, 2.0];
         let v = [-3.0, -3.0, -3.0];
-        let rms = reduce_series(&t, &v, Reduce::Rms, 0.0, f64::NEG_INFINITY, f64::INFINITY).unwrap();
+        let rms =
+            reduce_series(&t, &v, Reduce::Rms, 0.0, f64::NEG_INFINITY, f64::INFINITY).unwrap();
         assert!((rms - 3.0).abs() < 1e-12);
         assert!(reduce_series(&t, &v, Reduce::SettleTime, 1.0, 0.0, f64::INFINITY).is_none());
         assert!(reduce_series(&t, &v, Reduce::Max, 0.0, 5.0, 6.0).is_none());

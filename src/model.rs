@@ -117,7 +117,11 @@ pub struct Model {
 impl Model {
     /// Compiles a wired, scheduled diagram, taking ownership of its built blocks; returns the
     /// model and what remains of the diagram (its [`DiagramInfo`]).
-    pub fn compile(flat: FlatDiagram, wiring: &Wiring, schedule: Vec<Step>) -> (Model, DiagramInfo) {
+    pub fn compile(
+        flat: FlatDiagram,
+        wiring: &Wiring,
+        schedule: Vec<Step>,
+    ) -> (Model, DiagramInfo) {
         let mut signals = Vec::new();
         let mut offset = 0usize;
         let mut out_starts = Vec::with_capacity(flat.blocks.len());
@@ -166,13 +170,19 @@ impl Model {
                     Driver::Output { block, port, index } => {
                         let s = signals[signal_of(block, port)].slot;
                         match index {
-                            Some(k) => Slot { start: s.start + k, len: 1 },
+                            Some(k) => Slot {
+                                start: s.start + k,
+                                len: 1,
+                            },
                             None => s,
                         }
                     }
                     Driver::Default(value) => {
                         let width = wiring.input_widths[b][i];
-                        let slot = Slot { start: offset, len: width };
+                        let slot = Slot {
+                            start: offset,
+                            len: width,
+                        };
                         for k in 0..width {
                             defaults.push((offset + k, value));
                         }
@@ -192,11 +202,13 @@ impl Model {
             let n_in = spec.inputs.len();
             let only_start = group_ports.len();
             group_ports.extend(
-                (0..spec.outputs.len()).filter(|o| !spec.feedthrough.output_has_feedthrough(*o, n_in)),
+                (0..spec.outputs.len())
+                    .filter(|o| !spec.feedthrough.output_has_feedthrough(*o, n_in)),
             );
             let dep_start = group_ports.len();
             group_ports.extend(
-                (0..spec.outputs.len()).filter(|o| spec.feedthrough.output_has_feedthrough(*o, n_in)),
+                (0..spec.outputs.len())
+                    .filter(|o| spec.feedthrough.output_has_feedthrough(*o, n_in)),
             );
             scratch_len = scratch_len.max(rel);
             xd_scratch_len = xd_scratch_len.max(spec.n_discrete);
@@ -270,7 +282,8 @@ impl Model {
         let mut x = vec![0.0; self.n_states];
         let mut xd = vec![0.0; self.n_discrete];
         for b in &self.blocks {
-            b.block.initial_state(&mut x[b.x.clone()], &mut xd[b.xd.clone()]);
+            b.block
+                .initial_state(&mut x[b.x.clone()], &mut xd[b.xd.clone()]);
         }
         (x, xd)
     }
@@ -289,7 +302,9 @@ impl Model {
         xd: &[f64],
         ws: &mut Workspace,
     ) -> Result<(), ModelFault> {
-        let Workspace { signals, scratch, .. } = ws;
+        let Workspace {
+            signals, scratch, ..
+        } = ws;
         for step in &self.schedule {
             let cb = &self.blocks[step.block];
             let ctx = Context {
@@ -320,7 +335,10 @@ impl Model {
                 let rel = slots[port];
                 let start = cb.out_start + rel.start;
                 signals[start..start + rel.len].copy_from_slice(&scratch[rel.range()]);
-                if let Some(k) = signals[start..start + rel.len].iter().position(|v| !v.is_finite()) {
+                if let Some(k) = signals[start..start + rel.len]
+                    .iter()
+                    .position(|v| !v.is_finite())
+                {
                     return Err(self.non_finite_output(step.block, port, k, signals[start + k], t));
                 }
             }
@@ -368,7 +386,12 @@ impl Model {
         match x.iter().position(|v| !v.is_finite()) {
             None => Ok(()),
             Some(i) => {
-                let b = self.stateful.iter().copied().find(|b| self.blocks[*b].x.contains(&i)).unwrap_or(0);
+                let b = self
+                    .stateful
+                    .iter()
+                    .copied()
+                    .find(|b| self.blocks[*b].x.contains(&i))
+                    .unwrap_or(0);
                 let k = i - self.blocks[b].x.start;
                 Err(self.fault(
                     b,
@@ -382,7 +405,11 @@ impl Model {
 
     /// Advances the discrete states by one major step, from the signals at time `t`.
     pub fn update(&self, t: f64, x: &[f64], xd: &mut [f64], ws: &mut Workspace) {
-        let Workspace { signals, xd_scratch, .. } = ws;
+        let Workspace {
+            signals,
+            xd_scratch,
+            ..
+        } = ws;
         for &b in &self.discrete {
             let cb = &self.blocks[b];
             let n = cb.xd.len();
@@ -399,7 +426,12 @@ impl Model {
     }
 
     fn fault(&self, block: usize, signal: Option<String>, message: String, t: f64) -> ModelFault {
-        ModelFault { block, signal, message, t }
+        ModelFault {
+            block,
+            signal,
+            message,
+            t,
+        }
     }
 
     fn non_finite_output(&self, b: usize, port: usize, k: usize, value: f64, t: f64) -> ModelFault {
@@ -408,8 +440,17 @@ impl Model {
             .iter()
             .find(|s| s.block == b && s.port == port)
             .expect("every output has a signal");
-        let name = if info.slot.len == 1 { info.name.clone() } else { format!("{}[{k}]", info.name) };
-        self.fault(b, Some(name.clone()), format!("output `{name}` is {value}"), t)
+        let name = if info.slot.len == 1 {
+            info.name.clone()
+        } else {
+            format!("{}[{k}]", info.name)
+        };
+        self.fault(
+            b,
+            Some(name.clone()),
+            format!("output `{name}` is {value}"),
+            t,
+        )
     }
 
     /// The signal buffer columns behind a signal name: a whole port (`chassis.euler` → three
@@ -422,7 +463,11 @@ impl Model {
         } else if let Some((_, i, k)) = self.aliases.iter().find(|(a, _, _)| *a == base) {
             (*i, *k)
         } else {
-            let names = self.signals.iter().map(|s| s.name.as_str()).chain(self.aliases.iter().map(|a| a.0.as_str()));
+            let names = self
+                .signals
+                .iter()
+                .map(|s| s.name.as_str())
+                .chain(self.aliases.iter().map(|a| a.0.as_str()));
             return Err(format!(
                 "unknown signal `{name}`{}",
                 crate::suggest::did_you_mean(&base, names)
@@ -432,14 +477,23 @@ impl Model {
         let columns = |ks: Vec<usize>, whole: bool| -> Vec<Column> {
             ks.into_iter()
                 .map(|k| Column {
-                    name: if whole && slot.len == 1 { base.clone() } else { format!("{base}[{k}]") },
+                    name: if whole && slot.len == 1 {
+                        base.clone()
+                    } else {
+                        format!("{base}[{k}]")
+                    },
                     index: slot.start + k,
                 })
                 .collect()
         };
         match (fixed, endpoint.index) {
-            (Some(k), None) | (Some(k), Some(0)) => Ok(vec![Column { name: base.clone(), index: slot.start + k }]),
-            (Some(_), Some(j)) => Err(format!("`{name}`: `{base}` is a single element; [{j}] is out of range")),
+            (Some(k), None) | (Some(k), Some(0)) => Ok(vec![Column {
+                name: base.clone(),
+                index: slot.start + k,
+            }]),
+            (Some(_), Some(j)) => Err(format!(
+                "`{name}`: `{base}` is a single element; [{j}] is out of range"
+            )),
             (None, Some(k)) if k < slot.len => Ok(columns(vec![k], false)),
             (None, Some(k)) => Err(format!(
                 "`{name}`: `{base}` has width {} (elements 0 to {}); [{k}] is out of range",
@@ -456,7 +510,11 @@ impl Model {
             .iter()
             .flat_map(|s| {
                 (0..s.slot.len).map(move |k| Column {
-                    name: if s.slot.len == 1 { s.name.clone() } else { format!("{}[{k}]", s.name) },
+                    name: if s.slot.len == 1 {
+                        s.name.clone()
+                    } else {
+                        format!("{}[{k}]", s.name)
+                    },
                     index: s.slot.start + k,
                 })
             })
@@ -465,17 +523,26 @@ impl Model {
 
     /// The column at signal buffer index `index`, named after the output it belongs to.
     pub fn column_at(&self, index: usize) -> Option<Column> {
-        let s = self.signals.iter().find(|s| s.slot.range().contains(&index))?;
+        let s = self
+            .signals
+            .iter()
+            .find(|s| s.slot.range().contains(&index))?;
         let k = index - s.slot.start;
         Some(Column {
-            name: if s.slot.len == 1 { s.name.clone() } else { format!("{}[{k}]", s.name) },
+            name: if s.slot.len == 1 {
+                s.name.clone()
+            } else {
+                format!("{}[{k}]", s.name)
+            },
             index,
         })
     }
 
     /// Blocks that want their input history for an end-of-run report.
     pub fn reporters(&self) -> Vec<usize> {
-        (0..self.blocks.len()).filter(|b| self.blocks[*b].block.reports()).collect()
+        (0..self.blocks.len())
+            .filter(|b| self.blocks[*b].block.reports())
+            .collect()
     }
 
     /// The signal buffer ranges read by block `b`'s inputs.

@@ -51,7 +51,8 @@ impl Recorder {
             return;
         }
         self.t.push(t);
-        self.data.extend(self.columns.iter().map(|c| signals[c.index]));
+        self.data
+            .extend(self.columns.iter().map(|c| signals[c.index]));
     }
 
     /// Number of recorded rows.
@@ -169,7 +170,14 @@ struct ModelSystem<'a> {
 }
 
 impl System for ModelSystem<'_> {
-    fn rhs(&mut self, t: f64, t_step: f64, x: &[f64], dx: &mut [f64], fresh: bool) -> Result<(), ModelFault> {
+    fn rhs(
+        &mut self,
+        t: f64,
+        t_step: f64,
+        x: &[f64],
+        dx: &mut [f64],
+        fresh: bool,
+    ) -> Result<(), ModelFault> {
         if !fresh {
             self.model.outputs(t, t_step, x, self.xd, self.ws)?;
         }
@@ -212,7 +220,13 @@ impl<'m> Run<'m> {
                     .iter()
                     .map(|s| (s.len, Vec::with_capacity(rows * s.len)))
                     .collect();
-                (b, History { t: Vec::with_capacity(rows), ports })
+                (
+                    b,
+                    History {
+                        t: Vec::with_capacity(rows),
+                        ports,
+                    },
+                )
             })
             .collect();
         let mut run = Self {
@@ -277,7 +291,11 @@ impl<'m> Run<'m> {
                 model.update(t, &self.x, &mut self.xd, &mut self.ws);
             }
             let t_next = t0 + (k + 1) as f64 * h;
-            let mut system = ModelSystem { model, ws: &mut self.ws, xd: &self.xd };
+            let mut system = ModelSystem {
+                model,
+                ws: &mut self.ws,
+                xd: &self.xd,
+            };
             let stepped = self
                 .solver
                 .step(&mut system, t, h, &mut self.x, !has_discrete)

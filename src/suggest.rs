@@ -6,7 +6,9 @@ pub fn nearest<'a>(name: &str, known: impl IntoIterator<Item = &'a str>) -> Vec<
     let mut scored: Vec<(f64, &str)> = known
         .into_iter()
         .map(|k| (strsim::jaro_winkler(name, k), k))
-        .filter(|(score, k)| *score >= 0.8 || (!name.is_empty() && (k.starts_with(name) || name.starts_with(*k))))
+        .filter(|(score, k)| {
+            *score >= 0.8 || (!name.is_empty() && (k.starts_with(name) || name.starts_with(*k)))
+        })
         .collect();
     scored.sort_by(|a, b| b.0.total_cmp(&a.0).then_with(|| a.1.cmp(b.1)));
     scored.dedup_by(|a, b| a.1 == b.1);

@@ -45,9 +45,15 @@ fn rk4_and_euler_converge_at_their_orders_through_the_engine() {
         ..Overrides::default()
     };
     let rk4 = msd_max_error(&with(0.02, "rk4")) / msd_max_error(&with(0.01, "rk4"));
-    assert!((rk4 - 16.0).abs() < 1.6, "RK4: halving h divided the error by {rk4}");
+    assert!(
+        (rk4 - 16.0).abs() < 1.6,
+        "RK4: halving h divided the error by {rk4}"
+    );
     let euler = msd_max_error(&with(0.002, "euler")) / msd_max_error(&with(0.001, "euler"));
-    assert!((euler - 2.0).abs() < 0.2, "Euler: halving h divided the error by {euler}");
+    assert!(
+        (euler - 2.0).abs() < 0.2,
+        "Euler: halving h divided the error by {euler}"
+    );
 }
 
 const MS: f64 = 430.0;
@@ -153,7 +159,11 @@ connections: [u.out -> tf.in, u.out -> ss.in]
     let wd = w * (1.0 - zeta * zeta).sqrt();
     for (k, &t) in out.log.t.iter().enumerate() {
         let exact = 1.0 - (-zeta * w * t).exp() * ((wd * t).cos() + zeta * w / wd * (wd * t).sin());
-        assert!((tf[k] - exact).abs() < 1e-6, "tf at t = {t}: {} vs {exact}", tf[k]);
+        assert!(
+            (tf[k] - exact).abs() < 1e-6,
+            "tf at t = {t}: {} vs {exact}",
+            tf[k]
+        );
         assert!((ss[k] - tf[k]).abs() < 1e-10, "ss vs tf at t = {t}");
     }
 }
@@ -189,8 +199,14 @@ fn an_algebraic_loop_is_refused_with_every_block_named() {
 #[test]
 fn the_same_loop_broken_by_a_memory_block_runs() {
     let yaml = LOOP
-        .replace("  back: {type: gain, params: {k: 1.0}}", "  back: {type: memory}")
-        .replace("solver: {dt: 0.1, t_end: 1.0}", "solver: {dt: 0.1, t_end: 3.0}");
+        .replace(
+            "  back: {type: gain, params: {k: 1.0}}",
+            "  back: {type: memory}",
+        )
+        .replace(
+            "solver: {dt: 0.1, t_end: 1.0}",
+            "solver: {dt: 0.1, t_end: 3.0}",
+        );
     let (_dir, file) = temp_diagram("loop_memory.yaml", &yaml);
     let (_, _, out) = run(&file, &Overrides::default());
     // add(n) = 1 + 0.5·add(n−1), add(0) = 1: a geometric approach to 2
@@ -221,12 +237,19 @@ fn a_variant_swap_changes_only_the_blocks_under_its_slot() {
     let passive = flatten("passive");
     let skyhook = flatten("skyhook");
     fn outside(v: &[(String, &'static str, String)]) -> Vec<(String, &'static str, String)> {
-        v.iter().filter(|b| !b.0.starts_with("susp.")).cloned().collect()
+        v.iter()
+            .filter(|b| !b.0.starts_with("susp."))
+            .cloned()
+            .collect()
     }
     assert_eq!(outside(&passive), outside(&skyhook));
     assert_ne!(passive, skyhook);
     assert!(skyhook.iter().any(|b| b.0 == "susp.sky_force"));
-    assert!(passive.iter().any(|b| b.0 == "susp.damper" && b.1 == "gain"));
+    assert!(
+        passive
+            .iter()
+            .any(|b| b.0 == "susp.damper" && b.1 == "gain")
+    );
     // the variant's shared parameter reaches both choices
     for v in [&passive, &skyhook] {
         let spring = v.iter().find(|b| b.0 == "susp.spring").unwrap();
@@ -236,10 +259,17 @@ fn a_variant_swap_changes_only_the_blocks_under_its_slot() {
 
 #[test]
 fn subsystem_outputs_are_signals_by_their_boundary_name() {
-    let (model, _) = blocksim::pipeline::build(&path("diagrams/quarter_car_variants.yaml"), &Overrides::default()).unwrap();
+    let (model, _) = blocksim::pipeline::build(
+        &path("diagrams/quarter_car_variants.yaml"),
+        &Overrides::default(),
+    )
+    .unwrap();
     let cols = model.columns("susp.force").unwrap();
     assert_eq!(cols.len(), 1);
-    assert_eq!(model.column_at(cols[0].index).unwrap().name, "susp.total.out");
+    assert_eq!(
+        model.column_at(cols[0].index).unwrap().name,
+        "susp.total.out"
+    );
 }
 
 #[test]

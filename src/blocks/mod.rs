@@ -73,7 +73,12 @@ pub struct PortSpec {
 
 impl PortSpec {
     /// A port of fixed width.
-    pub fn new(name: impl Into<String>, width: usize, unit: &'static str, doc: &'static str) -> Self {
+    pub fn new(
+        name: impl Into<String>,
+        width: usize,
+        unit: &'static str,
+        doc: &'static str,
+    ) -> Self {
         Self {
             name: name.into(),
             width: Width::Fixed(width),

@@ -333,7 +333,10 @@ impl Params {
                 .collect(),
             other => Err(BuildError::param(
                 name,
-                format!("`{name}` must be a list of numbers, found {}", other.shape()),
+                format!(
+                    "`{name}` must be a list of numbers, found {}",
+                    other.shape()
+                ),
             )),
         }
     }
@@ -357,20 +360,29 @@ impl Params {
                             v.as_number().ok_or_else(|| {
                                 BuildError::param(
                                     name,
-                                    format!("`{name}[{r}][{c}]` must be a number, found {}", v.shape()),
+                                    format!(
+                                        "`{name}[{r}][{c}]` must be a number, found {}",
+                                        v.shape()
+                                    ),
                                 )
                             })
                         })
                         .collect(),
                     other => Err(BuildError::param(
                         name,
-                        format!("row {r} of `{name}` must be a list, found {}", other.shape()),
+                        format!(
+                            "row {r} of `{name}` must be a list, found {}",
+                            other.shape()
+                        ),
                     )),
                 })
                 .collect::<Result<_, _>>()?,
             other => Err(BuildError::param(
                 name,
-                format!("`{name}` must be a matrix (list of rows), found {}", other.shape()),
+                format!(
+                    "`{name}` must be a matrix (list of rows), found {}",
+                    other.shape()
+                ),
             ))?,
         };
         let cols = rows.first().map_or(0, Vec::len);
@@ -409,13 +421,16 @@ pub fn coerce(
         match v {
             ParamValue::Number(x) => Ok(x),
             ParamValue::Text(src) => {
-                let x = eval(&src).map_err(|e| BuildError::param(name, format!("in `{name}`: {e}")))?;
+                let x =
+                    eval(&src).map_err(|e| BuildError::param(name, format!("in `{name}`: {e}")))?;
                 if x.is_finite() {
                     Ok(x)
                 } else {
                     Err(BuildError::param(
                         name,
-                        format!("`{name}` = `{src}` evaluates to {x} (division by zero or a value outside a function's domain?)"),
+                        format!(
+                            "`{name}` = `{src}` evaluates to {x} (division by zero or a value outside a function's domain?)"
+                        ),
                     ))
                 }
             }
@@ -423,7 +438,10 @@ pub fn coerce(
         }
     };
     let numbers = |items: Vec<ParamValue>| -> Result<Vec<ParamValue>, BuildError> {
-        items.into_iter().map(|v| number(v).map(ParamValue::Number)).collect()
+        items
+            .into_iter()
+            .map(|v| number(v).map(ParamValue::Number))
+            .collect()
     };
     match kind {
         ParamKind::Number => number(value).map(ParamValue::Number),
@@ -432,7 +450,10 @@ pub fn coerce(
             if x.fract() == 0.0 {
                 Ok(ParamValue::Number(x))
             } else {
-                Err(BuildError::param(name, format!("`{name}` must be a whole number, found {x}")))
+                Err(BuildError::param(
+                    name,
+                    format!("`{name}` must be a whole number, found {x}"),
+                ))
             }
         }
         ParamKind::Bool => match value {

@@ -5,8 +5,10 @@ use std::sync::OnceLock;
 
 use indexmap::IndexMap;
 
-use super::params::{BuildError, ParamDefault, ParamSpec, ParamValue, Params, coerce, parse_literal};
 use super::Block;
+use super::params::{
+    BuildError, ParamDefault, ParamSpec, ParamValue, Params, coerce, parse_literal,
+};
 
 /// The role of a block type, for the catalogue and the diagram picture's colours.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -76,7 +78,9 @@ pub struct BlockType {
 
 impl fmt::Debug for BlockType {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.debug_struct("BlockType").field("name", &self.name).finish()
+        f.debug_struct("BlockType")
+            .field("name", &self.name)
+            .finish()
     }
 }
 
@@ -112,7 +116,10 @@ impl BlockType {
                 }
                 (None, ParamDefault::Absent) => continue,
             };
-            values.insert(spec.name.to_string(), coerce(spec.name, spec.kind, raw, &constant)?);
+            values.insert(
+                spec.name.to_string(),
+                coerce(spec.name, spec.kind, raw, &constant)?,
+            );
         }
         if let Some(unknown) = given.keys().next() {
             return Err(BuildError::param(
@@ -124,7 +131,10 @@ impl BlockType {
     }
 
     /// A block of this type with the `given` parameters and defaults for the rest.
-    pub fn instantiate(&self, given: Vec<(&str, ParamValue)>) -> Result<Box<dyn Block>, BuildError> {
+    pub fn instantiate(
+        &self,
+        given: Vec<(&str, ParamValue)>,
+    ) -> Result<Box<dyn Block>, BuildError> {
         (self.build)(&self.params_with(given, false)?)
     }
 
@@ -136,7 +146,10 @@ impl BlockType {
 
 fn parse_default(spec: &ParamSpec, text: &str) -> Result<ParamValue, BuildError> {
     parse_literal(text).map_err(|e| {
-        BuildError::param(spec.name, format!("the built-in default `{text}` does not parse: {e}"))
+        BuildError::param(
+            spec.name,
+            format!("the built-in default `{text}` does not parse: {e}"),
+        )
     })
 }
 
@@ -184,7 +197,12 @@ mod tests {
         for t in registry() {
             assert!(!t.summary.is_empty(), "{} has no summary", t.name);
             for p in t.params {
-                assert!(!p.doc.is_empty(), "{}.{} has no description", t.name, p.name);
+                assert!(
+                    !p.doc.is_empty(),
+                    "{}.{} has no description",
+                    t.name,
+                    p.name
+                );
             }
         }
     }
@@ -195,12 +213,22 @@ mod tests {
             let block = t.example().unwrap_or_else(|e| panic!("{}: {e}", t.name));
             let spec = block.spec();
             for port in spec.inputs.iter().chain(&spec.outputs) {
-                assert!(!port.doc.is_empty(), "{}.{} has no description", t.name, port.name);
+                assert!(
+                    !port.doc.is_empty(),
+                    "{}.{} has no description",
+                    t.name,
+                    port.name
+                );
             }
             let mut names: Vec<&str> = spec.inputs.iter().map(|p| p.name.as_str()).collect();
             names.sort_unstable();
             names.dedup();
-            assert_eq!(names.len(), spec.inputs.len(), "{} repeats an input name", t.name);
+            assert_eq!(
+                names.len(),
+                spec.inputs.len(),
+                "{} repeats an input name",
+                t.name
+            );
         }
     }
 }

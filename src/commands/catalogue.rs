@@ -52,7 +52,11 @@ pub fn page(t: &BlockType) -> String {
             ParamDefault::Required { example } => format!("required, e.g. {example}"),
             ParamDefault::Absent => "optional".to_string(),
         };
-        let unit = if p.unit.is_empty() { String::new() } else { format!(" [{}]", p.unit) };
+        let unit = if p.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" [{}]", p.unit)
+        };
         text.push_str(&format!(
             "  {}{unit} ({}; {default})\n      {}\n",
             p.name,
@@ -65,16 +69,28 @@ pub fn page(t: &BlockType) -> String {
             let spec = block.spec();
             text.push_str("\nports (as built from the defaults and examples above):\n");
             for p in &spec.inputs {
-                let optional = p.default.map_or(String::new(), |v| format!(", optional: {v} when unconnected"));
-                text.push_str(&format!("  in   {} (width {}, {}{optional}) {}\n", p.name, p.width, p.unit, p.doc));
+                let optional = p.default.map_or(String::new(), |v| {
+                    format!(", optional: {v} when unconnected")
+                });
+                text.push_str(&format!(
+                    "  in   {} (width {}, {}{optional}) {}\n",
+                    p.name, p.width, p.unit, p.doc
+                ));
             }
             for (o, p) in spec.outputs.iter().enumerate() {
                 let direct: Vec<&str> = (0..spec.inputs.len())
                     .filter(|i| spec.feedthrough.depends(o, *i))
                     .map(|i| spec.inputs[i].name.as_str())
                     .collect();
-                let reads = if direct.is_empty() { String::new() } else { format!("; reads {} directly", direct.join(", ")) };
-                text.push_str(&format!("  out  {} (width {}, {}{reads}) {}\n", p.name, p.width, p.unit, p.doc));
+                let reads = if direct.is_empty() {
+                    String::new()
+                } else {
+                    format!("; reads {} directly", direct.join(", "))
+                };
+                text.push_str(&format!(
+                    "  out  {} (width {}, {}{reads}) {}\n",
+                    p.name, p.width, p.unit, p.doc
+                ));
             }
             text.push_str(&format!(
                 "\nstates: {} continuous, {} discrete; feedthrough: {}\n",

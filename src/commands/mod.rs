@@ -28,17 +28,32 @@ pub struct Exit {
 impl Exit {
     /// Success with text on standard output.
     pub fn stdout(code: u8, text: String) -> Self {
-        Self { code, stdout: Some(text), stderr: None, diagnostic: None }
+        Self {
+            code,
+            stdout: Some(text),
+            stderr: None,
+            diagnostic: None,
+        }
     }
 
     /// A status with a message on standard error.
     pub fn message(code: u8, text: String) -> Self {
-        Self { code, stdout: None, stderr: Some(text), diagnostic: None }
+        Self {
+            code,
+            stdout: None,
+            stderr: Some(text),
+            diagnostic: None,
+        }
     }
 
     /// A diagram error (status 1).
     pub fn diagram(error: DiagramError) -> Self {
-        Self { code: 1, stdout: None, stderr: None, diagnostic: Some(error) }
+        Self {
+            code: 1,
+            stdout: None,
+            stderr: None,
+            diagnostic: Some(error),
+        }
     }
 }
 
@@ -131,9 +146,14 @@ pub fn render_svg(dot: &str) -> Result<String, String> {
         .ok_or("cannot write to `dot`")?
         .write_all(dot.as_bytes())
         .map_err(|e| format!("cannot write to `dot`: {e}"))?;
-    let out = child.wait_with_output().map_err(|e| format!("`dot` failed: {e}"))?;
+    let out = child
+        .wait_with_output()
+        .map_err(|e| format!("`dot` failed: {e}"))?;
     if !out.status.success() {
-        return Err(format!("`dot` failed: {}", String::from_utf8_lossy(&out.stderr)));
+        return Err(format!(
+            "`dot` failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        ));
     }
     String::from_utf8(out.stdout).map_err(|e| format!("`dot` wrote non-UTF-8 output: {e}"))
 }

@@ -107,7 +107,11 @@ pub fn write_outputs(
 
 /// The columns to log: `--log` if given, else the diagram's `log:` plus its scopes' inputs,
 /// else every output.
-pub fn log_columns(model: &Model, info: &DiagramInfo, cli: &[String]) -> Result<Vec<Column>, DiagramError> {
+pub fn log_columns(
+    model: &Model,
+    info: &DiagramInfo,
+    cli: &[String],
+) -> Result<Vec<Column>, DiagramError> {
     let names: Vec<&str> = cli
         .iter()
         .flat_map(|l| l.split(','))
@@ -116,7 +120,9 @@ pub fn log_columns(model: &Model, info: &DiagramInfo, cli: &[String]) -> Result<
         .collect();
     if names.contains(&"none") {
         if names.len() > 1 {
-            return Err(DiagramError::general("--log none records nothing; it cannot be combined with signal names"));
+            return Err(DiagramError::general(
+                "--log none records nothing; it cannot be combined with signal names",
+            ));
         }
         return Ok(Vec::new());
     }
@@ -130,14 +136,17 @@ pub fn log_columns(model: &Model, info: &DiagramInfo, cli: &[String]) -> Result<
     };
     if !names.is_empty() {
         for name in names {
-            let cols = model
-                .columns(name)
-                .map_err(|m| DiagramError::general(format!("--log {name}: {m}")).with_help("`blocksim signals DIAGRAM` lists every signal"))?;
+            let cols = model.columns(name).map_err(|m| {
+                DiagramError::general(format!("--log {name}: {m}"))
+                    .with_help("`blocksim signals DIAGRAM` lists every signal")
+            })?;
             push(cols, &mut columns);
         }
         return Ok(columns);
     }
-    let scopes: Vec<usize> = (0..model.blocks.len()).filter(|b| model.blocks[*b].type_name == "scope").collect();
+    let scopes: Vec<usize> = (0..model.blocks.len())
+        .filter(|b| model.blocks[*b].type_name == "scope")
+        .collect();
     if info.log.is_none() && scopes.is_empty() {
         return Ok(model.all_columns());
     }
@@ -149,17 +158,26 @@ pub fn log_columns(model: &Model, info: &DiagramInfo, cli: &[String]) -> Result<
     }
     for b in scopes {
         for slot in model.input_slots(b) {
-            push(slot.range().filter_map(|i| model.column_at(i)).collect(), &mut columns);
+            push(
+                slot.range().filter_map(|i| model.column_at(i)).collect(),
+                &mut columns,
+            );
         }
     }
     Ok(columns)
 }
 
-fn check_memory(info: &DiagramInfo, log: &[Column], metrics: &MetricSet, spec: &RunSpec) -> Result<(), DiagramError> {
+fn check_memory(
+    info: &DiagramInfo,
+    log: &[Column],
+    metrics: &MetricSet,
+    spec: &RunSpec,
+) -> Result<(), DiagramError> {
     let steps = info.solver.steps();
     let rows_log = Recorder::rows(spec.log_every.max(1), steps) as f64;
     let rows_all = Recorder::rows(1, steps) as f64;
-    let bytes = 8.0 * (rows_log * (log.len() as f64 + 1.0) + rows_all * (metrics.probes.len() as f64 + 1.0));
+    let bytes = 8.0
+        * (rows_log * (log.len() as f64 + 1.0) + rows_all * (metrics.probes.len() as f64 + 1.0));
     let mib = bytes / (1024.0 * 1024.0);
     if mib > spec.max_log_mb {
         return Err(DiagramError::general(format!(
@@ -203,7 +221,10 @@ pub fn command(spec: &RunSpec) -> Exit {
                 ),
                 Status::Interrupted => Exit::message(
                     130,
-                    format!("interrupted at t = {} s; kept {} steps in {files}", s.t_reached, s.steps),
+                    format!(
+                        "interrupted at t = {} s; kept {} steps in {files}",
+                        s.t_reached, s.steps
+                    ),
                 ),
             }
         }

@@ -39,9 +39,10 @@ fn split_index(text: &str) -> Result<(&str, Option<usize>), String> {
     let inner = text[open + 1..]
         .strip_suffix(']')
         .ok_or_else(|| format!("`{text}`: an element index is written `[i]` at the end"))?;
-    let index = inner.trim().parse::<usize>().map_err(|_| {
-        format!("`{text}`: the element index `{inner}` is not a whole number ≥ 0")
-    })?;
+    let index = inner
+        .trim()
+        .parse::<usize>()
+        .map_err(|_| format!("`{text}`: the element index `{inner}` is not a whole number ≥ 0"))?;
     Ok((&text[..open], Some(index)))
 }
 
@@ -116,7 +117,11 @@ mod tests {
         assert_eq!(b.to_string(), "b.in1");
         assert!(parse_connection("a.out b.in").is_err());
         assert!(parse_connection("a.out -> b.in[0]").is_err());
-        assert!(parse_connection("a.out[x] -> b.in").unwrap_err().contains("`x`"));
+        assert!(
+            parse_connection("a.out[x] -> b.in")
+                .unwrap_err()
+                .contains("`x`")
+        );
         assert!(parse_connection("a -> b.in").is_err());
         assert!(parse_connection("1a.out -> b.in").is_err());
     }
@@ -124,7 +129,10 @@ mod tests {
     #[test]
     fn signal_names_split_at_the_last_dot() {
         let s = parse_signal("corner_rr.tire.fz").unwrap();
-        assert_eq!((s.block.as_str(), s.port.as_str()), ("corner_rr.tire", "fz"));
+        assert_eq!(
+            (s.block.as_str(), s.port.as_str()),
+            ("corner_rr.tire", "fz")
+        );
         let s = parse_signal("chassis.euler[0]").unwrap();
         assert_eq!(s.index, Some(0));
         assert!(parse_signal("x").is_err());

@@ -76,9 +76,7 @@ fn check_version(file: &LoadedFile) -> Result<()> {
             Some(&Loc::line_start(&file.source, 1)),
             "missing `blocksim:` format version",
         )
-        .with_help(format!(
-            "start the file with `blocksim: {FORMAT_VERSION}`"
-        ))),
+        .with_help(format!("start the file with `blocksim: {FORMAT_VERSION}`"))),
         Some(v) if v.value != FORMAT_VERSION => Err(DiagramError::at(
             file.loc(v).as_ref(),
             format!(
@@ -105,9 +103,7 @@ fn yaml_error(source: &Arc<SourceFile>, error: &serde_saphyr::Error) -> DiagramE
         .next()
         .unwrap_or(message);
     let message = strip_location_suffix(message).trim();
-    let loc = error
-        .location()
-        .and_then(|l| Loc::from_saphyr(source, l));
+    let loc = error.location().and_then(|l| Loc::from_saphyr(source, l));
     DiagramError::at(loc.as_ref(), format!("invalid diagram: {message}"))
 }
 
@@ -152,14 +148,25 @@ mod tests {
         let err = parse("blocksim: 1\nblokcs: {}\n").unwrap_err();
         let text = err.to_string();
         assert!(text.starts_with("t.yaml:2:1: "), "{text}");
-        assert!(text.contains("unknown field `blokcs`") && text.contains("`blocks`"), "{text}");
+        assert!(
+            text.contains("unknown field `blokcs`") && text.contains("`blocks`"),
+            "{text}"
+        );
     }
 
     #[test]
     fn version_is_required_and_checked() {
-        assert!(parse("name: x\n").unwrap_err().to_string().contains("missing `blocksim:`"));
+        assert!(
+            parse("name: x\n")
+                .unwrap_err()
+                .to_string()
+                .contains("missing `blocksim:`")
+        );
         let err = parse("blocksim: 2\n").unwrap_err();
-        assert!(err.to_string().starts_with("t.yaml:1:11: format version 2"), "{err}");
+        assert!(
+            err.to_string().starts_with("t.yaml:1:11: format version 2"),
+            "{err}"
+        );
     }
 
     #[test]

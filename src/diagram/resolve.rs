@@ -23,8 +23,8 @@ use super::endpoint::{Endpoint, is_identifier, parse_connection, parse_local};
 use super::load::{LoadedFile, load_file};
 use super::schema::{BlockEntry, DiagramFile, Spanned};
 use super::{
-    DiagramInfo, FlatBlock, FlatConnection, FlatDiagram, InRef, Method, OutRef, RawEntry, SolverSettings,
-    SubsystemInfo,
+    DiagramInfo, FlatBlock, FlatConnection, FlatDiagram, InRef, Method, OutRef, RawEntry,
+    SolverSettings, SubsystemInfo,
 };
 use crate::blocks::params::{BuildError, coerce, parse_literal};
 use crate::blocks::{BlockType, ParamDefault, ParamKind, ParamValue, find_block_type, registry};
@@ -76,6 +76,13 @@ pub fn resolve(path: &Path, overrides: &Overrides) -> Result<FlatDiagram> {
 
 /// Resolves an already loaded top-level file.
 pub fn resolve_loaded(top: Arc<LoadedFile>, overrides: &Overrides) -> Result<FlatDiagram> {
+    if top.diagram.blocks.is_empty() {
+        return Err(DiagramError::at(
+            Some(&Loc::line_start(&top.source, 1)),
+            "the diagram has no blocks",
+        )
+        .with_help("add a `blocks:` section, e.g. `blocks: {x: {type: integrator}}`"));
+    }
     let mut r = Resolver::new(&top, overrides)?;
     let canonical = canonical(&top.source.path);
     r.cache.insert(canonical.clone(), top.clone());
@@ -184,6 +191,7 @@ struct Resolver {
     cli_variants: Vec<CliPair>,
     bindings: Vec<Binding>,
     variant_paths: Vec<String>,
+    top_parameters: Vec<String>,
     stack: Vec<PathBuf>,
     cache: HashMap<PathBuf, Arc<LoadedFile>>,
 }
@@ -236,6 +244,7 @@ impl Resolver {
             cli_variants: pairs(&overrides.variants),
             bindings,
             variant_paths: Vec::new(),
+            top_parameters: top.diagram.parameters.keys().cloned().collect(),
             stack: Vec::new(),
             cache: HashMap::new(),
         })
@@ -365,13 +374,17 @@ impl Resolver {
         let mut visiting: Vec<String> = Vec::new();
         for name in &names {
             self.eval_parameter(
-                file, prefix, name, &names, &overrides, &cli, &mut done, &mut visiting,
+                file,
+                prefix,
+                name,
+                &names,
+                &overrides,
+                &cli,
+                &mut done,
+                &mut visiting,
             )?;
         }
-        Ok(names
-            .iter()
-            .map(|n| (n.to_string(), done[*n]))
-            .collect())
+        Ok(names.iter().map(|n| (n.to_string(), done[*n])).collect())
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -495,12 +508,16 @@ impl Resolver {
                 loc.as_ref(),
                 format!("block `{path}` needs exactly one of `type:`, `use:` or `variant:`"),
             )
-            .with_help("e.g. `{type: gain, params: {k: 2}}` or `{use: blocks/suspension/passive.yaml}`"));
+            .with_help(
+                "e.g. `{type: gain, params: {k: 2}}` or `{use: blocks/suspension/passive.yaml}`",
+            ));
         }
         if e.choices.is_some() && e.variant.is_none() {
             return Err(DiagramError::at(
                 loc.as_ref(),
-                format!("block `{path}` has `choices:` but no `variant:` naming the default choice"),
+                format!(
+                    "block `{path}` has `choices:` but no `variant:` naming the default choice"
+                ),
             ));
         }
         let merged = merge_params(shared, &e.params);
@@ -535,7 +552,10 @@ impl Resolver {
             ));
         };
         if choices.is_empty() {
-            return Err(DiagramError::at(loc.as_ref(), format!("variant block `{path}` has no choices")));
+            return Err(DiagramError::at(
+                loc.as_ref(),
+                format!("variant block `{path}` has no choices"),
+            ));
         }
         self.variant_paths.push(path.to_string());
         let (choice, choice_loc, from_cli) = self.choose(path, &default.value, file.loc(default));
@@ -553,12 +573,15 @@ impl Resolver {
             });
         };
         self.check_choice_ports(file, params, path, choices)?;
-        self.variants_chosen.push((path.to_string(), choice.clone()));
+        self.variants_chosen
+            .push((path.to_string(), choice.clone()));
         let c = &chosen.value;
         if c.variant.is_some() {
             return Err(DiagramError::at(
                 file.loc(chosen).as_ref(),
-                format!("choice `{choice}` of `{path}` is itself a variant; nest variants through a `use:` file"),
+                format!(
+                    "choice `{choice}` of `{path}` is itself a variant; nest variants through a `use:` file"
+                ),
             ));
         }
         if let Some(use_file) = &c.use_file {
@@ -571,7 +594,12 @@ impl Resolver {
     }
 
     /// The choice for variant block `path`: (choice, where it was named, named on the command line).
-    fn choose(&mut self, path: &str, default: &str, default_loc: Option<Loc>) -> (String, Option<Loc>, bool) {
+    fn choose(
+        &mut self,
+        path: &str,
+        default: &str,
+        default_loc: Option<Loc>,
+    ) -> (String, Option<Loc>, bool) {
         if let Some(pair) = self.cli_variants.iter_mut().find(|p| p.key == path) {
             pair.used = true;
             return (pair.value.clone(), None, true);
@@ -636,8 +664,14 @@ impl Resolver {
             let (_, sub) = self.locate_and_load(file, use_file)?;
             let d: &DiagramFile = &sub.diagram;
             (
-                d.inputs.iter().map(|i| i.value.name.value.clone()).collect::<Vec<_>>(),
-                d.outputs.iter().map(|o| o.value.name.value.clone()).collect::<Vec<_>>(),
+                d.inputs
+                    .iter()
+                    .map(|i| i.value.name.value.clone())
+                    .collect::<Vec<_>>(),
+                d.outputs
+                    .iter()
+                    .map(|o| o.value.name.value.clone())
+                    .collect::<Vec<_>>(),
             )
         } else if let Some(kind) = &c.kind {
             let block = self.dry_build(file, params, path, kind, &c.params, loc)?;
@@ -720,7 +754,12 @@ impl Resolver {
             let chain: Vec<String> = self.stack[pos..]
                 .iter()
                 .chain(std::iter::once(&key))
-                .map(|p| p.file_name().map_or_else(|| p.display().to_string(), |f| f.to_string_lossy().into_owned()))
+                .map(|p| {
+                    p.file_name().map_or_else(
+                        || p.display().to_string(),
+                        |f| f.to_string_lossy().into_owned(),
+                    )
+                })
                 .collect();
             return Err(DiagramError::at(
                 loc.as_ref(),
@@ -743,8 +782,9 @@ impl Resolver {
                 )
                 .with_help(format!("its parameters: {}", declared.join(", "))));
             }
-            let x = eval_number(name, &value.value, params)
-                .map_err(|e| DiagramError::at(vloc.as_ref(), format!("block `{path}`: {}", e.message)))?;
+            let x = eval_number(name, &value.value, params).map_err(|e| {
+                DiagramError::at(vloc.as_ref(), format!("block `{path}`: {}", e.message))
+            })?;
             overrides.insert(name.clone(), (x, vloc));
         }
         self.stack.push(key);
@@ -770,7 +810,10 @@ impl Resolver {
     ) -> Result<FlatBlock> {
         let mut cli = Vec::new();
         for pair in &mut self.sets {
-            if let Some(name) = pair.key.strip_prefix(path).and_then(|r| r.strip_prefix('.'))
+            if let Some(name) = pair
+                .key
+                .strip_prefix(path)
+                .and_then(|r| r.strip_prefix('.'))
                 && !name.contains('.')
             {
                 pair.used = true;
@@ -796,7 +839,7 @@ impl Resolver {
     /// Refuses command-line names that matched nothing, and bindings naming no variant block.
     fn finish_checks(&self) -> Result<()> {
         if let Some(pair) = self.sets.iter().find(|p| !p.used) {
-            let mut known: Vec<String> = Vec::new();
+            let mut known: Vec<String> = self.top_parameters.clone();
             for b in &self.blocks {
                 for (name, _) in b.params.iter() {
                     known.push(format!("{}.{name}", b.path));
@@ -822,7 +865,11 @@ impl Resolver {
                 pair.value,
                 pair.key,
                 did_you_mean(&pair.key, slots.iter().copied()),
-                if slots.is_empty() { "none".to_string() } else { slots.join(", ") }
+                if slots.is_empty() {
+                    "none".to_string()
+                } else {
+                    slots.join(", ")
+                }
             )));
         }
         for binding in &self.bindings {
@@ -879,7 +926,10 @@ fn scope_eval(
 fn text_list(value: &ParamValue) -> Option<Vec<String>> {
     match value {
         ParamValue::Text(s) => Some(vec![s.clone()]),
-        ParamValue::List(items) => items.iter().map(|v| v.as_text().map(str::to_string)).collect(),
+        ParamValue::List(items) => items
+            .iter()
+            .map(|v| v.as_text().map(str::to_string))
+            .collect(),
         _ => None,
     }
 }
@@ -965,7 +1015,11 @@ fn build_block(
                 block_type.name,
                 missing.name,
                 missing.kind.describe(),
-                if missing.unit.is_empty() || missing.unit == "1" { String::new() } else { format!(", {}", missing.unit) }
+                if matches!(missing.unit, "" | "1" | "-") {
+                    String::new()
+                } else {
+                    format!(", {}", missing.unit)
+                }
             ),
         )
         .with_help(format!("e.g. `params: {{{}: {example}}}`", missing.name)));
@@ -976,7 +1030,10 @@ fn build_block(
             .as_deref()
             .and_then(|p| locs.get(p).cloned())
             .unwrap_or_else(|| loc.clone());
-        DiagramError::at(at.as_ref(), format!("block `{path}` (type `{}`): {}", block_type.name, e.message))
+        DiagramError::at(
+            at.as_ref(),
+            format!("block `{path}` (type `{}`): {}", block_type.name, e.message),
+        )
     };
     let full = block_type.params_with(values, false).map_err(blame)?;
     let block = (block_type.build)(&full).map_err(blame)?;
@@ -1003,7 +1060,13 @@ fn source_of(
         }),
         Member::Subsystem(iface) => {
             let Some(inner) = iface.outputs.get(&endpoint.port) else {
-                return Err(not_exposed(iface, &endpoint.block, &endpoint.port, "output", loc));
+                return Err(not_exposed(
+                    iface,
+                    &endpoint.block,
+                    &endpoint.port,
+                    "output",
+                    loc,
+                ));
             };
             let index = match (inner.index, endpoint.index) {
                 (i, None) => i,
@@ -1047,7 +1110,11 @@ fn destinations_of(
     }
 }
 
-fn member<'a>(members: &'a IndexMap<String, Member>, name: &str, loc: Option<&Loc>) -> Result<&'a Member> {
+fn member<'a>(
+    members: &'a IndexMap<String, Member>,
+    name: &str,
+    loc: Option<&Loc>,
+) -> Result<&'a Member> {
     members.get(name).ok_or_else(|| {
         DiagramError::at(
             loc,
@@ -1059,7 +1126,13 @@ fn member<'a>(members: &'a IndexMap<String, Member>, name: &str, loc: Option<&Lo
     })
 }
 
-fn not_exposed(iface: &Interface, block: &str, port: &str, what: &str, loc: Option<&Loc>) -> DiagramError {
+fn not_exposed(
+    iface: &Interface,
+    block: &str,
+    port: &str,
+    what: &str,
+    loc: Option<&Loc>,
+) -> DiagramError {
     let names: Vec<&str> = if what == "input" {
         iface.inputs.keys().map(String::as_str).collect()
     } else {
@@ -1075,7 +1148,11 @@ fn not_exposed(iface: &Interface, block: &str, port: &str, what: &str, loc: Opti
     )
     .with_help(format!(
         "its {what}s: {}",
-        if names.is_empty() { "none".to_string() } else { names.join(", ") }
+        if names.is_empty() {
+            "none".to_string()
+        } else {
+            names.join(", ")
+        }
     ))
 }
 
@@ -1086,13 +1163,17 @@ fn solver_settings(
     overrides: &Overrides,
 ) -> Result<SolverSettings> {
     let section = top.diagram.solver.as_ref().map(|s| &s.value);
-    let number = |field: Option<&Spanned<ParamValue>>, name: &str, default: f64| -> Result<(f64, Option<Loc>)> {
+    let number = |field: Option<&Spanned<ParamValue>>,
+                  name: &str,
+                  default: f64|
+     -> Result<(f64, Option<Loc>)> {
         match field {
             None => Ok((default, None)),
             Some(v) => {
                 let loc = top.loc(v);
-                let x = eval_number(name, &v.value, params)
-                    .map_err(|e| DiagramError::at(loc.as_ref(), format!("solver: {}", e.message)))?;
+                let x = eval_number(name, &v.value, params).map_err(|e| {
+                    DiagramError::at(loc.as_ref(), format!("solver: {}", e.message))
+                })?;
                 Ok((x, loc))
             }
         }
@@ -1106,11 +1187,12 @@ fn solver_settings(
     if let Some(v) = overrides.t_end {
         (t_end, t_end_loc) = (v, None);
     }
-    let (method_name, method_loc) = match (&overrides.method, section.and_then(|s| s.method.as_ref())) {
-        (Some(m), _) => (m.clone(), None),
-        (None, Some(m)) => (m.value.clone(), top.loc(m)),
-        (None, None) => ("rk4".to_string(), None),
-    };
+    let (method_name, method_loc) =
+        match (&overrides.method, section.and_then(|s| s.method.as_ref())) {
+            (Some(m), _) => (m.clone(), None),
+            (None, Some(m)) => (m.value.clone(), top.loc(m)),
+            (None, None) => ("rk4".to_string(), None),
+        };
     let method = Method::from_name(&method_name).ok_or_else(|| {
         DiagramError::at(
             method_loc.as_ref(),
@@ -1133,7 +1215,12 @@ fn solver_settings(
             format!("end time t_end = {t_end} s is before the start time t0 = {t0} s"),
         ));
     }
-    let settings = SolverSettings { method, dt, t0, t_end };
+    let settings = SolverSettings {
+        method,
+        dt,
+        t0,
+        t_end,
+    };
     let ratio = (t_end - t0) / dt;
     if ratio > MAX_STEPS as f64 {
         return Err(DiagramError::at(

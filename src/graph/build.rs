@@ -49,7 +49,14 @@ pub fn wire(flat: &FlatDiagram) -> Result<Wiring> {
         let from_spec = &specs[conn.from.block];
         let from_path = &flat.blocks[conn.from.block].path;
         let port = from_spec.output_index(&conn.from.port).ok_or_else(|| {
-            unknown_port(flat, conn, conn.from.block, &conn.from.port, "output", from_spec)
+            unknown_port(
+                flat,
+                conn,
+                conn.from.block,
+                &conn.from.port,
+                "output",
+                from_spec,
+            )
         })?;
         let to_spec = &specs[conn.to.block];
         let input = to_spec.input_index(&conn.to.port).ok_or_else(|| {
@@ -101,7 +108,11 @@ fn unknown_port(
     spec: &BlockSpec,
 ) -> DiagramError {
     let b = &flat.blocks[block];
-    let ports = if what == "input" { &spec.inputs } else { &spec.outputs };
+    let ports = if what == "input" {
+        &spec.inputs
+    } else {
+        &spec.outputs
+    };
     let names: Vec<&str> = ports.iter().map(|p| p.name.as_str()).collect();
     DiagramError::at(
         conn.loc.as_ref(),
@@ -164,12 +175,15 @@ fn fixed(width: Width) -> Option<usize> {
     }
 }
 
+/// Per block, per port: a width.
+type PortWidths = Vec<Vec<usize>>;
+
 /// Propagates widths along wires until every port has one.
 fn infer_widths(
     flat: &FlatDiagram,
     specs: &[BlockSpec],
     drivers: &[Vec<Driver>],
-) -> Result<(Vec<Vec<usize>>, Vec<Vec<usize>>)> {
+) -> Result<(PortWidths, PortWidths)> {
     let mut outs: Vec<Vec<Option<usize>>> = specs
         .iter()
         .map(|s| s.outputs.iter().map(|p| fixed(p.width)).collect())
@@ -195,7 +209,8 @@ fn infer_widths(
         if changed {
             continue;
         }
-        let relaxed = (0..specs.len()).find(|&b| settle_outputs(&specs[b], &ins[b], &mut outs[b], true));
+        let relaxed =
+            (0..specs.len()).find(|&b| settle_outputs(&specs[b], &ins[b], &mut outs[b], true));
         if relaxed.is_none() {
             break;
         }
@@ -246,7 +261,12 @@ fn settle_inputs(
 
 /// Gives a block's inherited outputs the largest width of its inherited inputs: once all are
 /// known, or (`relaxed`) once any is.
-fn settle_outputs(spec: &BlockSpec, ins: &[Option<usize>], outs: &mut [Option<usize>], relaxed: bool) -> bool {
+fn settle_outputs(
+    spec: &BlockSpec,
+    ins: &[Option<usize>],
+    outs: &mut [Option<usize>],
+    relaxed: bool,
+) -> bool {
     let inherited: Vec<Option<usize>> = spec
         .inputs
         .iter()
@@ -255,7 +275,11 @@ fn settle_outputs(spec: &BlockSpec, ins: &[Option<usize>], outs: &mut [Option<us
         .map(|(_, w)| *w)
         .collect();
     let known = inherited.iter().flatten().count();
-    let ready = if relaxed { known > 0 } else { known == inherited.len() };
+    let ready = if relaxed {
+        known > 0
+    } else {
+        known == inherited.len()
+    };
     if !ready {
         return false;
     }
@@ -287,7 +311,12 @@ fn check_widths(flat: &FlatDiagram, w: &Wiring) -> Result<()> {
         for (i, port) in spec.inputs.iter().enumerate() {
             let conn = w.input_connection[b][i].map(|c| &flat.connections[c]);
             let loc = conn.and_then(|c| c.loc.as_ref()).or(block.loc.as_ref());
-            let Driver::Output { block: sb, port: sp, index } = w.drivers[b][i] else {
+            let Driver::Output {
+                block: sb,
+                port: sp,
+                index,
+            } = w.drivers[b][i]
+            else {
                 continue;
             };
             let source = format!("{}.{}", flat.blocks[sb].path, w.specs[sb].outputs[sp].name);
@@ -303,11 +332,15 @@ fn check_widths(flat: &FlatDiagram, w: &Wiring) -> Result<()> {
                     ),
                 ));
             }
-            let width = w.input_widths[b][i];
+            let width = if index.is_some() { 1 } else { source_width };
             let dest = format!("{}.{}", block.path, port.name);
             match port.width {
                 Width::Fixed(n) if width != n => {
-                    let given = if index.is_some() { format!("`{source}[{}]`", index.unwrap_or(0)) } else { format!("`{source}`") };
+                    let given = if index.is_some() {
+                        format!("`{source}[{}]`", index.unwrap_or(0))
+                    } else {
+                        format!("`{source}`")
+                    };
                     return Err(DiagramError::at(
                         loc,
                         format!("width mismatch: {given} has width {width}, but `{dest}` takes width {n}"),
@@ -326,10 +359,9 @@ fn check_widths(flat: &FlatDiagram, w: &Wiring) -> Result<()> {
                 _ => {}
             }
         }
-        block
-            .block
-            .check_widths(&w.input_widths[b])
-            .map_err(|m| DiagramError::at(block.loc.as_ref(), format!("block `{}`: {m}", block.path)))?;
+        block.block.check_widths(&w.input_widths[b]).map_err(|m| {
+            DiagramError::at(block.loc.as_ref(), format!("block `{}`: {m}", block.path))
+        })?;
     }
     Ok(())
 }

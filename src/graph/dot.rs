@@ -50,9 +50,7 @@ pub fn to_dot(flat: &FlatDiagram, wiring: &Wiring) -> String {
     for b in order {
         let block = &flat.blocks[b];
         let parents: Vec<&str> = block.path.split('.').collect();
-        let prefixes: Vec<String> = (1..parents.len())
-            .map(|k| parents[..k].join("."))
-            .collect();
+        let prefixes: Vec<String> = (1..parents.len()).map(|k| parents[..k].join(".")).collect();
         while open.last().is_some_and(|o| !prefixes.contains(o)) {
             open.pop();
             let _ = writeln!(out, "{}}}", "  ".repeat(open.len() + 1));
@@ -65,7 +63,10 @@ pub fn to_dot(flat: &FlatDiagram, wiring: &Wiring) -> String {
                 .iter()
                 .find(|s| &s.path == prefix)
                 .map(|s| {
-                    let file = s.file.file_name().map_or(String::new(), |f| f.to_string_lossy().into_owned());
+                    let file = s
+                        .file
+                        .file_name()
+                        .map_or(String::new(), |f| f.to_string_lossy().into_owned());
                     match &s.variant {
                         Some(v) => format!("{prefix} ({file}, variant {v})"),
                         None => format!("{prefix} ({file})"),
@@ -95,7 +96,11 @@ pub fn to_dot(flat: &FlatDiagram, wiring: &Wiring) -> String {
         if !ins.is_empty() {
             fields.push(format!("{{{ins}}}"));
         }
-        fields.push(format!("{}\\n({})", escape(short), escape(block.block_type.name)));
+        fields.push(format!(
+            "{}\\n({})",
+            escape(short),
+            escape(block.block_type.name)
+        ));
         if !outs.is_empty() {
             fields.push(format!("{{{outs}}}"));
         }

@@ -51,11 +51,23 @@ impl DependencyGraph {
             let split = only.iter().any(|s| *s) && only.iter().any(|s| !*s);
             let (first, second) = if split {
                 (
-                    graph.add_node(Step { block: b, wanted: Wanted::StateOnly }),
-                    Some(graph.add_node(Step { block: b, wanted: Wanted::InputDependent })),
+                    graph.add_node(Step {
+                        block: b,
+                        wanted: Wanted::StateOnly,
+                    }),
+                    Some(graph.add_node(Step {
+                        block: b,
+                        wanted: Wanted::InputDependent,
+                    })),
                 )
             } else {
-                (graph.add_node(Step { block: b, wanted: Wanted::All }), None)
+                (
+                    graph.add_node(Step {
+                        block: b,
+                        wanted: Wanted::All,
+                    }),
+                    None,
+                )
             };
             let dependent = second.unwrap_or(first);
             output_node.push(
@@ -137,7 +149,11 @@ fn algebraic_loop(flat: &FlatDiagram, deps: &DependencyGraph, start: NodeIndex) 
 }
 
 /// A shortest cycle from `start` back to itself inside `component` (breadth-first).
-fn cycle_through(g: &DiGraph<Step, ()>, start: NodeIndex, component: &[NodeIndex]) -> Vec<NodeIndex> {
+fn cycle_through(
+    g: &DiGraph<Step, ()>,
+    start: NodeIndex,
+    component: &[NodeIndex],
+) -> Vec<NodeIndex> {
     use std::collections::{HashMap, VecDeque};
     let mut parent: HashMap<NodeIndex, NodeIndex> = HashMap::new();
     let mut queue = VecDeque::from([start]);

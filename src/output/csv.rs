@@ -14,13 +14,18 @@ pub fn write_signals(path: &Path, log: &Recorder) -> std::io::Result<()> {
     w.write_record(header).map_err(std::io::Error::other)?;
     let mut buffer = FloatText::default();
     for k in 0..log.len() {
-        w.write_field(buffer.format(log.t[k])).map_err(std::io::Error::other)?;
+        w.write_field(buffer.format(log.t[k]))
+            .map_err(std::io::Error::other)?;
         for &v in log.row(k) {
-            w.write_field(buffer.format(v)).map_err(std::io::Error::other)?;
+            w.write_field(buffer.format(v))
+                .map_err(std::io::Error::other)?;
         }
-        w.write_record(None::<&[u8]>).map_err(std::io::Error::other)?;
+        w.write_record(None::<&[u8]>)
+            .map_err(std::io::Error::other)?;
     }
-    let mut inner = w.into_inner().map_err(|e| std::io::Error::other(e.to_string()))?;
+    let mut inner = w
+        .into_inner()
+        .map_err(|e| std::io::Error::other(e.to_string()))?;
     inner.flush()?;
     inner.get_ref().sync_all()
 }

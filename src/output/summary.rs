@@ -115,6 +115,7 @@ impl Summary {
 
     /// Pretty JSON text.
     pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).unwrap_or_else(|e| format!("{{\"status\": \"failed\", \"error\": \"{e}\"}}"))
+        serde_json::to_string_pretty(self)
+            .unwrap_or_else(|e| format!("{{\"status\": \"failed\", \"error\": \"{e}\"}}"))
     }
 }

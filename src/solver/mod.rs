@@ -64,7 +64,14 @@ mod tests {
     struct Forced;
 
     impl System for Forced {
-        fn rhs(&mut self, t: f64, _: f64, x: &[f64], dx: &mut [f64], _: bool) -> Result<(), ModelFault> {
+        fn rhs(
+            &mut self,
+            t: f64,
+            _: f64,
+            x: &[f64],
+            dx: &mut [f64],
+            _: bool,
+        ) -> Result<(), ModelFault> {
             dx[0] = t.cos() - x[0];
             Ok(())
         }
@@ -79,7 +86,9 @@ mod tests {
         let mut x = [2.0];
         let n = (2.0 / h).round() as usize;
         for k in 0..n {
-            solver.step(&mut Forced, k as f64 * h, h, &mut x, false).unwrap();
+            solver
+                .step(&mut Forced, k as f64 * h, h, &mut x, false)
+                .unwrap();
         }
         (x[0] - exact(n as f64 * h)).abs()
     }
@@ -87,12 +96,18 @@ mod tests {
     #[test]
     fn rk4_is_fourth_order() {
         let ratio = error(Method::Rk4, 0.02) / error(Method::Rk4, 0.01);
-        assert!((ratio - 16.0).abs() < 1.6, "halving h divided the error by {ratio}");
+        assert!(
+            (ratio - 16.0).abs() < 1.6,
+            "halving h divided the error by {ratio}"
+        );
     }
 
     #[test]
     fn euler_is_first_order() {
         let ratio = error(Method::Euler, 0.002) / error(Method::Euler, 0.001);
-        assert!((ratio - 2.0).abs() < 0.2, "halving h divided the error by {ratio}");
+        assert!(
+            (ratio - 2.0).abs() < 0.2,
+            "halving h divided the error by {ratio}"
+        );
     }
 }

@@ -21,7 +21,10 @@ pub fn path(rel: &str) -> PathBuf {
 /// Overrides from `--set` pairs.
 pub fn sets(pairs: &[(&str, &str)]) -> Overrides {
     Overrides {
-        sets: pairs.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect(),
+        sets: pairs
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect(),
         ..Overrides::default()
     }
 }

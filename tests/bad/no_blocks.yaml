@@ -1,0 +1,3 @@
+# expect: 1:1 the diagram has no blocks
+blocksim: 1
+name: no_blocks
