@@ -31,6 +31,17 @@ enum Command {
     },
     /// Every loggable signal of the flattened diagram.
     Signals(DiagramArgs),
+    /// Run every combination of --set and --variant lists in parallel; write DIR/sweep.csv.
+    Sweep(SweepArgs),
+    /// Join the sweep.csv files of several shards (`sweep --shard K/N`) into one.
+    SweepMerge {
+        /// The shards' sweep folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where to write the merged sweep.csv and sweep.md.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
     /// The diagram as Graphviz DOT (or SVG through Graphviz).
     Graph {
         #[command(flatten)]
@@ -57,6 +68,17 @@ struct DiagramArgs {
 struct RunArgs {
     #[command(flatten)]
     diagram: DiagramArgs,
+    #[command(flatten)]
+    solver: SolverArgs,
+    #[command(flatten)]
+    logging: LogArgs,
+    /// Output folder (default out/<diagram name>).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+}
+
+#[derive(Args)]
+struct SolverArgs {
     /// End time (s), instead of the diagram's.
     #[arg(long, value_name = "S")]
     t_end: Option<f64>,
@@ -66,6 +88,10 @@ struct RunArgs {
     /// Solver method, instead of the diagram's.
     #[arg(long, value_parser = ["rk4", "euler"])]
     solver: Option<String>,
+}
+
+#[derive(Args)]
+struct LogArgs {
     /// Record only these signals (repeatable or comma-separated); `none` records none.
     #[arg(long = "log", value_name = "SIGNAL")]
     log: Vec<String>,
@@ -75,9 +101,59 @@ struct RunArgs {
     /// Refuse to start a run whose recordings would need more memory than this (MiB).
     #[arg(long, value_name = "MIB", default_value_t = commands::run::DEFAULT_MAX_LOG_MB)]
     max_log_mb: f64,
-    /// Output folder (default out/<diagram name>).
+    /// Also draw these signals against time as DIR/plotN.svg (repeatable; comma-separated).
+    #[arg(long = "plot", value_name = "SIGNAL[,SIGNAL...]")]
+    plots: Vec<String>,
+}
+
+#[derive(Args)]
+struct SweepArgs {
+    /// The diagram file (YAML).
+    diagram: PathBuf,
+    /// A parameter and its values: NAME=V1,V2,… (repeatable; all combinations run).
+    #[arg(long = "set", value_name = "NAME=V1,V2,...", value_parser = commands::sweep::parse_list)]
+    sets: Vec<(String, Vec<String>)>,
+    /// A variant slot and its choices: SLOT=A,B,… (repeatable).
+    #[arg(long = "variant", value_name = "SLOT=A,B,...", value_parser = commands::sweep::parse_list)]
+    variants: Vec<(String, Vec<String>)>,
+    /// The sweep folder.
     #[arg(long, value_name = "DIR")]
-    out: Option<PathBuf>,
+    out: PathBuf,
+    /// Worker threads (default: one per core).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    jobs: Option<u64>,
+    /// Run only the K-th of N deterministic slices of the cases (1 ≤ K ≤ N).
+    #[arg(long, value_name = "K/N", value_parser = commands::sweep::parse_shard)]
+    shard: Option<(usize, usize)>,
+    /// No progress bar, even on a terminal.
+    #[arg(long)]
+    no_progress: bool,
+    #[command(flatten)]
+    solver: SolverArgs,
+    #[command(flatten)]
+    logging: LogArgs,
+}
+
+impl SolverArgs {
+    fn apply(&self, overrides: &mut Overrides) {
+        overrides.t_end = self.t_end;
+        overrides.dt = self.dt;
+        overrides.method = self.solver.clone();
+    }
+}
+
+impl LogArgs {
+    fn spec(&self, diagram: PathBuf, overrides: Overrides, out: Option<PathBuf>) -> RunSpec {
+        RunSpec {
+            diagram,
+            overrides,
+            log: self.log.clone(),
+            log_every: self.log_every,
+            max_log_mb: self.max_log_mb,
+            out,
+            plots: self.plots.clone(),
+        }
+    }
 }
 
 impl DiagramArgs {
@@ -105,18 +181,25 @@ fn main() -> ExitCode {
     let exit = match cli.command {
         Command::Run(args) => {
             let mut overrides = args.diagram.overrides();
-            overrides.t_end = args.t_end;
-            overrides.dt = args.dt;
-            overrides.method = args.solver;
-            commands::run::command(&RunSpec {
-                diagram: args.diagram.diagram,
-                overrides,
-                log: args.log,
-                log_every: args.log_every,
-                max_log_mb: args.max_log_mb,
-                out: args.out,
-            })
+            args.solver.apply(&mut overrides);
+            let spec = args.logging.spec(args.diagram.diagram, overrides, args.out);
+            commands::run::command(&spec)
         }
+        Command::Sweep(args) => {
+            let mut overrides = Overrides::default();
+            args.solver.apply(&mut overrides);
+            let spec = commands::sweep::SweepSpec {
+                base: args.logging.spec(args.diagram, overrides, None),
+                sets: args.sets,
+                variants: args.variants,
+                out: args.out,
+                jobs: args.jobs.map(|j| j as usize),
+                shard: args.shard,
+                progress: !args.no_progress,
+            };
+            commands::sweep::command(&spec, commands::interrupt_flag())
+        }
+        Command::SweepMerge { dirs, out } => commands::sweep::merge(&dirs, &out),
         Command::Check(d) => commands::check(&d.diagram, &d.overrides()),
         Command::Blocks { name } => commands::catalogue::blocks(name.as_deref()),
         Command::Signals(d) => commands::signals(&d.diagram, &d.overrides()),

@@ -99,7 +99,7 @@ impl Reduce {
 #[derive(Debug, Clone)]
 enum Metric {
     Signal {
-        probe: usize,
+        column: Column,
         reduce: Reduce,
         threshold: f64,
         from: f64,
@@ -121,7 +121,8 @@ enum Node {
 #[derive(Debug, Clone, Default)]
 pub struct MetricSet {
     nodes: IndexMap<String, Node>,
-    /// The signal columns the metrics read (record these at every step).
+    /// The signal columns the metrics read (record these at every step, see
+    /// [`crate::sim::Recording::probes`]).
     pub probes: Vec<Column>,
 }
 
@@ -258,15 +259,11 @@ impl MetricSet {
         if reduce.needs_threshold() && !map.contains_key("threshold") {
             return Err(err(format!("`{reduce_name}` needs a `threshold`")));
         }
-        let probe = match self.probes.iter().position(|c| c == column) {
-            Some(i) => i,
-            None => {
-                self.probes.push(column.clone());
-                self.probes.len() - 1
-            }
-        };
+        if !self.probes.contains(column) {
+            self.probes.push(column.clone());
+        }
         Ok(Metric::Signal {
-            probe,
+            column: column.clone(),
             reduce,
             threshold: number("threshold", 0.0)?,
             from: number("from", f64::NEG_INFINITY)?,
@@ -299,15 +296,18 @@ impl MetricSet {
                 .and_then(|(_, h)| model.blocks[*block].block().report(h))
                 .unwrap_or(Value::Null),
             Node::Leaf(Metric::Signal {
-                probe,
+                column,
                 reduce,
                 threshold,
                 from,
                 to,
                 scale,
             }) => {
+                let Some(values) = outcome.probes.series_of(column.index) else {
+                    return Value::Null;
+                };
+                let values: Vec<f64> = values.collect();
                 let t = &outcome.probes.t;
-                let values: Vec<f64> = outcome.probes.series(*probe).collect();
                 match reduce_series(t, &values, *reduce, *threshold, *from, *to) {
                     Some(v) => json!(v * scale),
                     None => Value::Null,
@@ -334,46 +334,49 @@ pub fn reduce_series(
     // the time each sample holds: until the next sample (the last one holds for nothing)
     let hold = |k: usize| if k < last { t[k + 1] - t[k] } else { 0.0 };
     let span = t[last] - t[first];
-    Some(match reduce {
-        Reduce::Max => idx.iter().map(|&k| v[k]).fold(f64::NEG_INFINITY, f64::max),
-        Reduce::Min => idx.iter().map(|&k| v[k]).fold(f64::INFINITY, f64::min),
-        Reduce::MaxAbs => idx.iter().map(|&k| v[k].abs()).fold(0.0, f64::max),
-        Reduce::ArgMaxAbs => {
-            let k = *idx
+    // `+ 0.0` turns an empty sum's −0.0 into 0.0
+    Some(
+        0.0 + match reduce {
+            Reduce::Max => idx.iter().map(|&k| v[k]).fold(f64::NEG_INFINITY, f64::max),
+            Reduce::Min => idx.iter().map(|&k| v[k]).fold(f64::INFINITY, f64::min),
+            Reduce::MaxAbs => idx.iter().map(|&k| v[k].abs()).fold(0.0, f64::max),
+            Reduce::ArgMaxAbs => {
+                let k = *idx
+                    .iter()
+                    .max_by(|a, b| v[**a].abs().total_cmp(&v[**b].abs()))?;
+                t[k]
+            }
+            Reduce::Final => v[last],
+            Reduce::Integral => trapezoid(t, v, &idx),
+            Reduce::Mean if span > 0.0 => trapezoid(t, v, &idx) / span,
+            Reduce::Mean => v[first],
+            Reduce::Rms if span > 0.0 => {
+                let sq: Vec<f64> = v.iter().map(|x| x * x).collect();
+                (trapezoid(t, &sq, &idx) / span).sqrt()
+            }
+            Reduce::Rms => v[first].abs(),
+            Reduce::TimeBelow => idx
                 .iter()
-                .max_by(|a, b| v[**a].abs().total_cmp(&v[**b].abs()))?;
-            t[k]
-        }
-        Reduce::Final => v[last],
-        Reduce::Integral => trapezoid(t, v, &idx),
-        Reduce::Mean if span > 0.0 => trapezoid(t, v, &idx) / span,
-        Reduce::Mean => v[first],
-        Reduce::Rms if span > 0.0 => {
-            let sq: Vec<f64> = v.iter().map(|x| x * x).collect();
-            (trapezoid(t, &sq, &idx) / span).sqrt()
-        }
-        Reduce::Rms => v[first].abs(),
-        Reduce::TimeBelow => idx
-            .iter()
-            .filter(|&&k| v[k] < threshold)
-            .map(|&k| hold(k))
-            .sum(),
-        Reduce::TimeAbove => idx
-            .iter()
-            .filter(|&&k| v[k] > threshold)
-            .map(|&k| hold(k))
-            .sum(),
-        Reduce::SettleTime => {
-            if v[last].abs() >= threshold {
-                return None;
+                .filter(|&&k| v[k] < threshold)
+                .map(|&k| hold(k))
+                .sum(),
+            Reduce::TimeAbove => idx
+                .iter()
+                .filter(|&&k| v[k] > threshold)
+                .map(|&k| hold(k))
+                .sum(),
+            Reduce::SettleTime => {
+                if v[last].abs() >= threshold {
+                    return None;
+                }
+                let start = if from.is_finite() { from } else { t[first] };
+                match idx.iter().rev().find(|&&k| v[k].abs() >= threshold) {
+                    Some(&k) => t[k + 1] - start,
+                    None => 0.0,
+                }
             }
-            let start = if from.is_finite() { from } else { t[first] };
-            match idx.iter().rev().find(|&&k| v[k].abs() >= threshold) {
-                Some(&k) => t[k + 1] - start,
-                None => 0.0,
-            }
-        }
-    })
+        },
+    )
 }
 
 fn trapezoid(t: &[f64], v: &[f64], idx: &[usize]) -> f64 {

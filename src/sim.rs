@@ -71,6 +71,12 @@ impl Recorder {
         &self.data[k * n..(k + 1) * n]
     }
 
+    /// The series of the column that records signal buffer index `index`, if recorded.
+    pub fn series_of(&self, index: usize) -> Option<impl Iterator<Item = f64> + '_> {
+        let c = self.columns.iter().position(|c| c.index == index)?;
+        Some(self.series(c))
+    }
+
     /// The series of column `c`.
     pub fn series(&self, c: usize) -> impl Iterator<Item = f64> + '_ {
         let n = self.columns.len();

@@ -22,8 +22,9 @@ pub enum ParamKind {
     Vector,
     /// A list of rows of equal length (a number is 1×1, a flat list is one row).
     Matrix,
-    /// Nested lists and maps of numbers and text, taken literally (fuzzy rule tables and the
-    /// like); the block checks the structure itself.
+    /// Nested lists and maps of numbers and text (fuzzy rule tables and the like); the block
+    /// checks the structure itself. Text that is an expression over the diagram's parameters
+    /// alone (`k_rv`, `"1/7"`) is evaluated to its number; other text stays text.
     Tree,
 }
 
@@ -491,7 +492,30 @@ pub fn coerce(
                 .map(ParamValue::List),
             scalar => number(scalar).map(ParamValue::Number),
         },
-        ParamKind::Tree => Ok(value),
+        ParamKind::Tree => Ok(evaluate_tree(value, eval)),
+    }
+}
+
+/// Inside a [`ParamKind::Tree`], text that is an expression over the diagram's parameters alone
+/// (`k_rv`, `"1/7"`) becomes its number; any other text (names, rule lines) stays text.
+fn evaluate_tree(
+    value: ParamValue,
+    eval: &dyn Fn(&str) -> Result<f64, crate::expr::ExprError>,
+) -> ParamValue {
+    match value {
+        ParamValue::Text(src) => match eval(&src) {
+            Ok(x) if x.is_finite() => ParamValue::Number(x),
+            _ => ParamValue::Text(src),
+        },
+        ParamValue::List(items) => {
+            ParamValue::List(items.into_iter().map(|v| evaluate_tree(v, eval)).collect())
+        }
+        ParamValue::Map(map) => ParamValue::Map(
+            map.into_iter()
+                .map(|(k, v)| (k, evaluate_tree(v, eval)))
+                .collect(),
+        ),
+        other => other,
     }
 }
 

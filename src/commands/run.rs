@@ -9,6 +9,7 @@ use crate::diagram::{DiagramInfo, Overrides};
 use crate::error::DiagramError;
 use crate::metrics::MetricSet;
 use crate::model::{Column, Model};
+use crate::output::plot::{Figure, PlotSet, write_figures};
 use crate::output::summary::Summary;
 use crate::output::{OutDir, csv::write_signals, write_atomic};
 use crate::pipeline::build;
@@ -34,6 +35,8 @@ pub struct RunSpec {
     pub max_log_mb: f64,
     /// Output folder; default `out/<diagram name>`.
     pub out: Option<PathBuf>,
+    /// `--plot` entries: extra time plots, each of comma-separated signals.
+    pub plots: Vec<String>,
 }
 
 /// What a run left behind.
@@ -45,6 +48,8 @@ pub struct RunReport {
     pub summary: Summary,
     /// Where the files are.
     pub dir: PathBuf,
+    /// Its figures (also written as SVG into `dir`).
+    pub figures: Vec<Figure>,
 }
 
 /// A run that could not start or could not write its results.
@@ -66,24 +71,35 @@ impl From<DiagramError> for RunError {
 pub fn execute(spec: &RunSpec, interrupt: Option<Arc<AtomicBool>>) -> Result<RunReport, RunError> {
     let (model, info) = build(&spec.diagram, &spec.overrides)?;
     let metrics = MetricSet::new(&info, &model)?;
+    let plots = PlotSet::new(&info, &model, &spec.plots)?;
     let log = log_columns(&model, &info, &spec.log)?;
-    check_memory(&info, &log, &metrics, spec)?;
+    let mut probes = metrics.probes.clone();
+    probes.extend(
+        plots
+            .probes
+            .iter()
+            .filter(|c| !metrics.probes.contains(c))
+            .cloned(),
+    );
+    check_memory(&info, &log, probes.len(), spec)?;
     let recording = Recording {
         log,
         log_every: spec.log_every.max(1),
-        probes: metrics.probes.clone(),
+        probes,
     };
     let outcome = simulate(&model, &info.solver, recording, interrupt);
     let dir = spec
         .out
         .clone()
         .unwrap_or_else(|| Path::new("out").join(&info.name));
-    let summary = write_outputs(&dir, &info, &model, &metrics, &outcome)
+    let figures = plots.figures(&outcome, &model);
+    let summary = write_outputs(&dir, &info, &model, &metrics, &outcome, &figures)
         .map_err(|e| RunError::Io(format!("cannot write results to `{}`: {e}", dir.display())))?;
     Ok(RunReport {
         status: outcome.status,
         summary,
         dir,
+        figures,
     })
 }
 
@@ -94,10 +110,12 @@ pub fn write_outputs(
     model: &Model,
     metrics: &MetricSet,
     outcome: &Outcome,
+    figures: &[Figure],
 ) -> std::io::Result<Summary> {
     let started = Instant::now();
     let out = OutDir::begin(dir)?;
     write_signals(&out.file("signals.csv"), &outcome.log)?;
+    write_figures(out.staging(), figures)?;
     let mut summary = Summary::new(info, outcome, metrics.evaluate(outcome, model));
     summary.write_s = started.elapsed().as_secs_f64();
     write_atomic(&out.file("summary.json"), summary.to_json().as_bytes())?;
@@ -170,14 +188,13 @@ pub fn log_columns(
 fn check_memory(
     info: &DiagramInfo,
     log: &[Column],
-    metrics: &MetricSet,
+    probes: usize,
     spec: &RunSpec,
 ) -> Result<(), DiagramError> {
     let steps = info.solver.steps();
     let rows_log = Recorder::rows(spec.log_every.max(1), steps) as f64;
     let rows_all = Recorder::rows(1, steps) as f64;
-    let bytes = 8.0
-        * (rows_log * (log.len() as f64 + 1.0) + rows_all * (metrics.probes.len() as f64 + 1.0));
+    let bytes = 8.0 * (rows_log * (log.len() as f64 + 1.0) + rows_all * (probes as f64 + 1.0));
     let mib = bytes / (1024.0 * 1024.0);
     if mib > spec.max_log_mb {
         return Err(DiagramError::general(format!(
@@ -193,10 +210,7 @@ fn check_memory(
 
 /// `blocksim run`: the exit status and what to print.
 pub fn command(spec: &RunSpec) -> Exit {
-    let interrupt = Arc::new(AtomicBool::new(false));
-    let flag = interrupt.clone();
-    let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::Relaxed));
-    match execute(spec, Some(interrupt)) {
+    match execute(spec, Some(super::interrupt_flag())) {
         Err(RunError::Diagram(e)) => Exit::diagram(e),
         Err(RunError::Io(m)) => Exit::message(1, m),
         Ok(report) => {

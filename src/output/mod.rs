@@ -2,6 +2,7 @@
 //! `signals.csv` and `summary.json`.
 
 pub mod csv;
+pub mod plot;
 pub mod summary;
 
 use std::path::{Path, PathBuf};
@@ -40,6 +41,11 @@ impl OutDir {
     /// Where to write the file `name` now.
     pub fn file(&self, name: &str) -> PathBuf {
         self.staging.join(name)
+    }
+
+    /// The folder being written (files placed here appear in the target on commit).
+    pub fn staging(&self) -> &Path {
+        &self.staging
     }
 
     /// The folder the files will be in once committed.

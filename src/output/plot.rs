@@ -1,0 +1,475 @@
+//! Static figures as SVG (plotters): the standard figures a diagram declares in `plots:`, the
+//! ad-hoc time plots of `--plot SIGNAL,…`, and their overlays across the cases of a sweep.
+//!
+//! ```yaml
+//! plots:
+//!   roll:
+//!     title: Roll angle
+//!     ylabel: roll (deg)
+//!     series: [{y: "chassis.euler[0]", scale: "180/pi", label: roll}]
+//!   trajectory:                     # an x–y plot: every series gives x and y
+//!     xlabel: x (m)
+//!     ylabel: y (m)
+//!     cones: track                  # draw the gates of this iso3888_track block
+//!     series: [{x: "chassis.position[0]", y: "chassis.position[1]", label: CG}]
+//! ```
+//!
+//! A time plot's x axis is `t` (s). Labels carry the units the diagram's author writes.
+
+use plotters::prelude::*;
+
+use crate::blocks::ParamValue;
+use crate::diagram::{DiagramInfo, RawEntry};
+use crate::error::{DiagramError, Loc, Result};
+use crate::expr::Expr;
+use crate::model::{Column, Model};
+use crate::sim::Outcome;
+
+/// One curve of a figure.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Line {
+    /// Legend text.
+    pub label: String,
+    /// (x, y) points.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// A gated section of a lane-change course, drawn as two cone lines.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gate {
+    /// Start of the section along x (m).
+    pub x_start: f64,
+    /// End of the section along x (m).
+    pub x_end: f64,
+    /// Left cone line (m).
+    pub y_left: f64,
+    /// Right cone line (m).
+    pub y_right: f64,
+}
+
+/// A figure ready to draw.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    /// File stem (`roll` → `roll.svg`).
+    pub name: String,
+    /// Caption.
+    pub title: String,
+    /// x-axis label with unit.
+    pub xlabel: String,
+    /// y-axis label with unit.
+    pub ylabel: String,
+    /// Curves.
+    pub lines: Vec<Line>,
+    /// Cone lines to draw.
+    pub gates: Vec<Gate>,
+}
+
+#[derive(Debug, Clone)]
+struct SeriesSpec {
+    x: Option<Column>,
+    y: Column,
+    scale: f64,
+    label: String,
+}
+
+#[derive(Debug, Clone)]
+struct PlotSpec {
+    name: String,
+    title: String,
+    xlabel: String,
+    ylabel: String,
+    series: Vec<SeriesSpec>,
+    cones: Option<usize>,
+}
+
+/// The figures of a run, checked against the model.
+#[derive(Debug, Clone, Default)]
+pub struct PlotSet {
+    specs: Vec<PlotSpec>,
+    /// The columns the figures read (record them at every step).
+    pub probes: Vec<Column>,
+}
+
+impl PlotSet {
+    /// The diagram's `plots:` plus one time plot per `--plot` entry (comma-separated signals).
+    pub fn new(info: &DiagramInfo, model: &Model, extra: &[String]) -> Result<Self> {
+        let mut set = PlotSet::default();
+        for (name, entry) in &info.plots {
+            let spec = set.parse(name, entry, info, model)?;
+            set.specs.push(spec);
+        }
+        for (k, arg) in extra.iter().enumerate() {
+            let mut series = Vec::new();
+            for name in arg.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+                let columns = model
+                    .columns(name)
+                    .map_err(|m| DiagramError::general(format!("--plot {arg}: {m}")))?;
+                for c in columns {
+                    set.probe(&c);
+                    series.push(SeriesSpec {
+                        x: None,
+                        label: c.name.clone(),
+                        y: c,
+                        scale: 1.0,
+                    });
+                }
+            }
+            let unit = arg
+                .split(',')
+                .next()
+                .and_then(|n| model.columns(n.trim()).ok())
+                .and_then(|c| {
+                    c.first().and_then(|c| {
+                        model
+                            .signals
+                            .iter()
+                            .find(|s| s.slot.range().contains(&c.index))
+                    })
+                })
+                .map_or("-", |s| s.unit);
+            set.specs.push(PlotSpec {
+                name: format!("plot{}", k + 1),
+                title: arg.clone(),
+                xlabel: "t (s)".into(),
+                ylabel: format!("[{unit}]"),
+                series,
+                cones: None,
+            });
+        }
+        Ok(set)
+    }
+
+    fn probe(&mut self, c: &Column) {
+        if !self.probes.contains(c) {
+            self.probes.push(c.clone());
+        }
+    }
+
+    fn parse(
+        &mut self,
+        name: &str,
+        entry: &RawEntry,
+        info: &DiagramInfo,
+        model: &Model,
+    ) -> Result<PlotSpec> {
+        let loc = entry.loc.as_ref();
+        let err = |m: String| DiagramError::at(loc, format!("plot `{name}`: {m}"));
+        let ParamValue::Map(map) = &entry.value else {
+            return Err(err("must be a map with `series:`".into()));
+        };
+        const KEYS: &[&str] = &["title", "xlabel", "ylabel", "series", "cones", "doc"];
+        if let Some(k) = map.keys().find(|k| !KEYS.contains(&k.as_str())) {
+            return Err(err(format!(
+                "unknown key `{k}`{}; keys: {}",
+                crate::suggest::did_you_mean(k, KEYS.iter().copied()),
+                KEYS.join(", ")
+            )));
+        }
+        let text = |key: &str, default: &str| {
+            map.get(key)
+                .and_then(ParamValue::as_text)
+                .unwrap_or(default)
+                .to_string()
+        };
+        let Some(ParamValue::List(items)) = map.get("series") else {
+            return Err(err(
+                "`series` must be a list of {y: SIGNAL} (time plots) or {x: SIGNAL, y: SIGNAL}"
+                    .into(),
+            ));
+        };
+        let mut series = Vec::new();
+        for item in items {
+            series.push(self.parse_series(item, loc, name, info, model)?);
+        }
+        if series.is_empty() {
+            return Err(err("`series` is empty".into()));
+        }
+        let xy = series[0].x.is_some();
+        if series.iter().any(|s| s.x.is_some() != xy) {
+            return Err(err(
+                "either every series has an `x` (an x–y plot) or none has (a time plot)".into(),
+            ));
+        }
+        let cones = match map.get("cones") {
+            None => None,
+            Some(v) => {
+                let path = v
+                    .as_text()
+                    .ok_or_else(|| err("`cones` names an iso3888_track block".into()))?;
+                let b = model
+                    .blocks
+                    .iter()
+                    .position(|b| b.path == path && b.block().reports())
+                    .ok_or_else(|| err(format!("`cones`: no reporting block `{path}`")))?;
+                Some(b)
+            }
+        };
+        Ok(PlotSpec {
+            name: name.to_string(),
+            title: text("title", name),
+            xlabel: text("xlabel", if xy { "x" } else { "t (s)" }),
+            ylabel: text("ylabel", ""),
+            series,
+            cones,
+        })
+    }
+
+    fn parse_series(
+        &mut self,
+        item: &ParamValue,
+        loc: Option<&Loc>,
+        plot: &str,
+        info: &DiagramInfo,
+        model: &Model,
+    ) -> Result<SeriesSpec> {
+        let err = |m: String| DiagramError::at(loc, format!("plot `{plot}`: {m}"));
+        let ParamValue::Map(map) = item else {
+            return Err(err("each series is a map {y: SIGNAL, …}".into()));
+        };
+        let column = |key: &str| -> Result<Option<Column>> {
+            let Some(v) = map.get(key) else {
+                return Ok(None);
+            };
+            let name = v
+                .as_text()
+                .ok_or_else(|| err(format!("`{key}` names a signal")))?;
+            let cols = model.columns(name).map_err(&err)?;
+            match cols.as_slice() {
+                [c] => Ok(Some(c.clone())),
+                _ => Err(err(format!(
+                    "`{name}` has {} elements; pick one with `[i]`",
+                    cols.len()
+                ))),
+            }
+        };
+        let y = column("y")?.ok_or_else(|| err("a series needs `y`".into()))?;
+        let x = column("x")?;
+        let scale = match map.get("scale") {
+            None => 1.0,
+            Some(ParamValue::Number(v)) => *v,
+            Some(ParamValue::Text(src)) => {
+                let names: Vec<&str> = info.parameters.keys().map(String::as_str).collect();
+                let values: Vec<f64> = info.parameters.values().copied().collect();
+                Expr::evaluate(src, &names, &values).map_err(|e| err(format!("`scale`: {e}")))?
+            }
+            Some(other) => {
+                return Err(err(format!(
+                    "`scale` must be a number, found {}",
+                    other.shape()
+                )));
+            }
+        };
+        let label = map
+            .get("label")
+            .and_then(ParamValue::as_text)
+            .map_or_else(|| y.name.clone(), str::to_string);
+        self.probe(&y);
+        if let Some(x) = &x {
+            self.probe(x);
+        }
+        Ok(SeriesSpec { x, y, scale, label })
+    }
+
+    /// The figures of one run.
+    pub fn figures(&self, outcome: &Outcome, model: &Model) -> Vec<Figure> {
+        let probes = &outcome.probes;
+        self.specs
+            .iter()
+            .map(|spec| {
+                let lines = spec
+                    .series
+                    .iter()
+                    .filter_map(|s| {
+                        let y: Vec<f64> =
+                            probes.series_of(s.y.index)?.map(|v| v * s.scale).collect();
+                        let x: Vec<f64> = match &s.x {
+                            Some(c) => probes.series_of(c.index)?.collect(),
+                            None => probes.t.clone(),
+                        };
+                        Some(Line {
+                            label: s.label.clone(),
+                            points: x.into_iter().zip(y).collect(),
+                        })
+                    })
+                    .collect();
+                let gates = spec
+                    .cones
+                    .map(|b| gates_of(outcome, model, b))
+                    .unwrap_or_default();
+                Figure {
+                    name: spec.name.clone(),
+                    title: spec.title.clone(),
+                    xlabel: spec.xlabel.clone(),
+                    ylabel: spec.ylabel.clone(),
+                    lines,
+                    gates,
+                }
+            })
+            .collect()
+    }
+}
+
+fn gates_of(outcome: &Outcome, model: &Model, block: usize) -> Vec<Gate> {
+    let Some(report) = outcome
+        .histories
+        .iter()
+        .find(|(b, _)| *b == block)
+        .and_then(|(_, h)| model.blocks[block].block().report(h))
+    else {
+        return Vec::new();
+    };
+    report["gates"]
+        .as_array()
+        .map(|gates| {
+            gates
+                .iter()
+                .filter_map(|g| {
+                    Some(Gate {
+                        x_start: g["x_start"].as_f64()?,
+                        x_end: g["x_end"].as_f64()?,
+                        y_left: g["y_left"].as_f64()?,
+                        y_right: g["y_right"].as_f64()?,
+                    })
+                })
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// Overlays the same-named figures of several cases, each line labelled with its case.
+pub fn overlay(cases: &[(String, Vec<Figure>)]) -> Vec<Figure> {
+    let mut merged: Vec<Figure> = Vec::new();
+    for (case, figures) in cases {
+        for fig in figures {
+            let lines = fig.lines.iter().map(|l| Line {
+                label: if fig.lines.len() == 1 {
+                    case.clone()
+                } else {
+                    format!("{case}: {}", l.label)
+                },
+                points: l.points.clone(),
+            });
+            match merged.iter_mut().find(|m| m.name == fig.name) {
+                Some(m) => m.lines.extend(lines),
+                None => merged.push(Figure {
+                    lines: lines.collect(),
+                    ..fig.clone()
+                }),
+            }
+        }
+    }
+    merged
+}
+
+/// A colour per line, distinct for the first ten.
+fn colour(i: usize) -> RGBColor {
+    const PALETTE: [RGBColor; 10] = [
+        RGBColor(31, 119, 180),
+        RGBColor(214, 39, 40),
+        RGBColor(44, 160, 44),
+        RGBColor(255, 127, 14),
+        RGBColor(148, 103, 189),
+        RGBColor(140, 86, 75),
+        RGBColor(227, 119, 194),
+        RGBColor(127, 127, 127),
+        RGBColor(188, 189, 34),
+        RGBColor(23, 190, 207),
+    ];
+    PALETTE[i % PALETTE.len()]
+}
+
+fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = if hi > lo {
+        0.05 * (hi - lo)
+    } else {
+        0.5 * lo.abs().max(1e-9)
+    };
+    (lo - pad, hi + pad)
+}
+
+/// The figure as SVG text.
+pub fn render_svg(fig: &Figure) -> std::result::Result<String, String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (960, 540)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let xs = fig.lines.iter().flat_map(|l| l.points.iter().map(|p| p.0));
+        let ys = fig.lines.iter().flat_map(|l| l.points.iter().map(|p| p.1));
+        let gate_x = fig.gates.iter().flat_map(|g| [g.x_start, g.x_end]);
+        let gate_y = fig.gates.iter().flat_map(|g| [g.y_left, g.y_right]);
+        let (x0, x1) = range(xs.chain(gate_x));
+        let (y0, y1) = range(ys.chain(gate_y));
+        let mut chart = ChartBuilder::on(&root)
+            .caption(&fig.title, ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(64)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc(&fig.xlabel)
+            .y_desc(&fig.ylabel)
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        let cone = RGBColor(230, 110, 0);
+        for g in &fig.gates {
+            for y in [g.y_left, g.y_right] {
+                chart
+                    .draw_series(LineSeries::new(
+                        [(g.x_start, y), (g.x_end, y)],
+                        cone.stroke_width(2),
+                    ))
+                    .map_err(|e| e.to_string())?;
+                let n = ((g.x_end - g.x_start) / 2.5).round().max(1.0) as usize;
+                let cones =
+                    (0..=n).map(|k| (g.x_start + (g.x_end - g.x_start) * k as f64 / n as f64, y));
+                chart
+                    .draw_series(cones.map(|p| TriangleMarker::new(p, 4, cone.filled())))
+                    .map_err(|e| e.to_string())?;
+            }
+        }
+        for (i, line) in fig.lines.iter().enumerate() {
+            let c = colour(i);
+            chart
+                .draw_series(LineSeries::new(
+                    line.points.iter().copied(),
+                    c.stroke_width(2),
+                ))
+                .map_err(|e| e.to_string())?
+                .label(&line.label)
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], c.stroke_width(2)));
+        }
+        if !fig.lines.is_empty() {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()
+                .map_err(|e| e.to_string())?;
+        }
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(svg)
+}
+
+/// Writes every figure as `<dir>/<name>.svg` and returns the file names written.
+pub fn write_figures(dir: &std::path::Path, figures: &[Figure]) -> std::io::Result<Vec<String>> {
+    let mut names = Vec::new();
+    for fig in figures {
+        let svg = render_svg(fig).map_err(std::io::Error::other)?;
+        let name = format!("{}.svg", fig.name);
+        std::fs::write(dir.join(&name), svg)?;
+        names.push(name);
+    }
+    Ok(names)
+}
