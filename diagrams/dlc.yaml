@@ -36,16 +36,20 @@ parameters:
   vehicle_width: 1.9               # overall width b, m [A]
   lane_offset: 3.5                 # lane 3 centre from lane 1 centre, m [S/A]
   exit_offset: "lane_offset - 0.1 * vehicle_width"   # lane 5 centre below lane 3's: (w5 − w1)/2 = 0.1 b
-  # steering rule [A] (docs/model.md §5): fixed distances, amplitude from a neutral-steer
-  # bicycle model, the same at every speed
+  # steering rule [A] (docs/model.md §5): each lane change covers lane_change_length metres and
+  # is centred on a free section of the course (2: 15–45 m, 4: 70–95 m from the entry); its
+  # amplitude is what a neutral-steer bicycle model needs for the lateral offset. The same rule
+  # at every speed; at 40 km/h it gives MODEL.md's fitted timing (start 12.9 m after the entry,
+  # lobe 1.543 s, dwell 1.64 s) and 4.83° instead of 5.01°.
   t0: 6.0                          # s, start of steering [P]
-  steer_start_after_entry: 12.0    # m: steering starts this far past the track entry [A]
-  lane_change_length: 34.29        # m covered by one lane change (two lobes) [A]
-  dwell_length: 18.53              # m driven straight between the lane changes [A]
+  lane_change_length: 34.29        # m per lane change (two lobes) [A: MODEL.md's 40 km/h fit, 2 · 11.11 m/s · 1.543 s]
+  steer_start_after_entry: "30 - lane_change_length / 2"   # m: lane change 1 centred on section 2
+  dwell_length: "(82.5 - 30) - lane_change_length"         # m: lane change 2 centred on section 4
   period: "lane_change_length / (2 * v0)"        # s, one lobe
   dwell: "dwell_length / v0"                     # s
-  steer_1: "8 * lane_offset * wheelbase / lane_change_length^2"   # rad, first lane change
-  steer_2: "8 * exit_offset * wheelbase / lane_change_length^2"   # rad, second lane change
+  steer_gain: 1.0                  # factor on both amplitudes, for sensitivity sweeps (1 = the rule)
+  steer_1: "steer_gain * 8 * lane_offset * wheelbase / lane_change_length^2"   # rad, first lane change
+  steer_2: "steer_gain * 8 * exit_offset * wheelbase / lane_change_length^2"   # rad, second lane change
   t_steer_end: "t0 + 4 * period + dwell"         # s, last steering input
   entry_x: "v0 * t0 - steer_start_after_entry"   # m, inertial x of the track entry
   t_track_end: "(entry_x + 125 + a2 + 0.9) / v0" # s, the rear of the car leaves the exit lane
