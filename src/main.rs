@@ -104,6 +104,9 @@ struct LogArgs {
     /// Also draw these signals against time as DIR/plotN.svg (repeatable; comma-separated).
     #[arg(long = "plot", value_name = "SIGNAL[,SIGNAL...]")]
     plots: Vec<String>,
+    /// Also write DIR/report.html: one offline page to inspect the signals and the diagram.
+    #[arg(long)]
+    report: bool,
 }
 
 #[derive(Args)]
@@ -152,6 +155,7 @@ impl LogArgs {
             max_log_mb: self.max_log_mb,
             out,
             plots: self.plots.clone(),
+            report: commands::run::ReportMode::Off,
         }
     }
 }
@@ -182,7 +186,10 @@ fn main() -> ExitCode {
         Command::Run(args) => {
             let mut overrides = args.diagram.overrides();
             args.solver.apply(&mut overrides);
-            let spec = args.logging.spec(args.diagram.diagram, overrides, args.out);
+            let mut spec = args.logging.spec(args.diagram.diagram, overrides, args.out);
+            if args.logging.report {
+                spec.report = commands::run::ReportMode::Page;
+            }
             commands::run::command(&spec)
         }
         Command::Sweep(args) => {
@@ -196,6 +203,7 @@ fn main() -> ExitCode {
                 jobs: args.jobs.map(|j| j as usize),
                 shard: args.shard,
                 progress: !args.no_progress,
+                report: args.logging.report,
             };
             commands::sweep::command(&spec, commands::interrupt_flag())
         }

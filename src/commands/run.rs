@@ -10,6 +10,7 @@ use crate::error::DiagramError;
 use crate::metrics::MetricSet;
 use crate::model::{Column, Model};
 use crate::output::plot::{Figure, PlotSet, write_figures};
+use crate::output::report::{DiagramPicture, ReportInput, RunData, render_html};
 use crate::output::summary::Summary;
 use crate::output::{OutDir, csv::write_signals, write_atomic};
 use crate::pipeline::build;
@@ -37,6 +38,20 @@ pub struct RunSpec {
     pub out: Option<PathBuf>,
     /// `--plot` entries: extra time plots, each of comma-separated signals.
     pub plots: Vec<String>,
+    /// Whether to make the HTML report of this run.
+    pub report: ReportMode,
+}
+
+/// What a run does about `report.html`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ReportMode {
+    /// Nothing.
+    #[default]
+    Off,
+    /// Write `report.html` into the run's folder (`blocksim run --report`).
+    Page,
+    /// Hand the report data back to the caller (a sweep makes one page of all its cases).
+    Data,
 }
 
 /// What a run left behind.
@@ -50,6 +65,8 @@ pub struct RunReport {
     pub dir: PathBuf,
     /// Its figures (also written as SVG into `dir`).
     pub figures: Vec<Figure>,
+    /// The diagram picture and the run's data, under [`ReportMode::Data`].
+    pub report: Option<(DiagramPicture, RunData)>,
 }
 
 /// A run that could not start or could not write its results.
@@ -93,13 +110,41 @@ pub fn execute(spec: &RunSpec, interrupt: Option<Arc<AtomicBool>>) -> Result<Run
         .clone()
         .unwrap_or_else(|| Path::new("out").join(&info.name));
     let figures = plots.figures(&outcome, &model);
-    let summary = write_outputs(&dir, &info, &model, &metrics, &outcome, &figures)
+    let page = |summary: &Summary| {
+        let json = serde_json::to_value(summary).unwrap_or_default();
+        (
+            DiagramPicture::new(&model, &info),
+            RunData::new(info.name.clone(), json, &model, &outcome, figures.clone()),
+        )
+    };
+    let written = write_outputs(
+        &dir,
+        &info,
+        &model,
+        &metrics,
+        &outcome,
+        &figures,
+        |summary| {
+            (spec.report == ReportMode::Page).then(|| {
+                let (diagram, run) = page(summary);
+                render_html(&ReportInput {
+                    title: info.name.clone(),
+                    diagram,
+                    runs: vec![run],
+                    sweep: None,
+                })
+            })
+        },
+    );
+    let summary = written
         .map_err(|e| RunError::Io(format!("cannot write results to `{}`: {e}", dir.display())))?;
+    let report = (spec.report == ReportMode::Data).then(|| page(&summary));
     Ok(RunReport {
         status: outcome.status,
         summary,
         dir,
         figures,
+        report,
     })
 }
 
@@ -111,6 +156,7 @@ pub fn write_outputs(
     metrics: &MetricSet,
     outcome: &Outcome,
     figures: &[Figure],
+    html: impl FnOnce(&Summary) -> Option<String>,
 ) -> std::io::Result<Summary> {
     let started = Instant::now();
     let out = OutDir::begin(dir)?;
@@ -119,6 +165,9 @@ pub fn write_outputs(
     let mut summary = Summary::new(info, outcome, metrics.evaluate(outcome, model));
     summary.write_s = started.elapsed().as_secs_f64();
     write_atomic(&out.file("summary.json"), summary.to_json().as_bytes())?;
+    if let Some(page) = html(&summary) {
+        std::fs::write(out.file("report.html"), page)?;
+    }
     out.commit()?;
     Ok(summary)
 }
@@ -215,7 +264,15 @@ pub fn command(spec: &RunSpec) -> Exit {
         Err(RunError::Io(m)) => Exit::message(1, m),
         Ok(report) => {
             let s = &report.summary;
-            let files = format!("{}/signals.csv, summary.json", report.dir.display());
+            let files = format!(
+                "{}/signals.csv, summary.json{}",
+                report.dir.display(),
+                if spec.report == ReportMode::Page {
+                    ", report.html"
+                } else {
+                    ""
+                }
+            );
             match report.status {
                 Status::Ok => Exit::stdout(
                     0,

@@ -14,10 +14,11 @@ use rayon::prelude::*;
 use serde_json::Value;
 
 use super::Exit;
-use super::run::{RunError, RunSpec, execute};
+use super::run::{ReportMode, RunError, RunSpec, execute};
 use crate::diagram::Overrides;
 use crate::output::OutDir;
 use crate::output::plot::{Figure, overlay, write_figures};
+use crate::output::report::{DiagramPicture, ReportInput, RunData, render_html};
 
 /// What to sweep.
 #[derive(Debug, Clone)]
@@ -36,6 +37,8 @@ pub struct SweepSpec {
     pub shard: Option<(usize, usize)>,
     /// Show a progress bar (only on a terminal).
     pub progress: bool,
+    /// Write `report.html` with every case.
+    pub report: bool,
 }
 
 /// One case of a sweep.
@@ -143,6 +146,7 @@ struct CaseResult {
     case: Case,
     row: IndexMap<String, String>,
     figures: Vec<Figure>,
+    report: Option<(DiagramPicture, RunData)>,
 }
 
 /// Runs the sweep; returns the exit status and what to print.
@@ -175,11 +179,17 @@ pub fn command(spec: &SweepSpec, interrupt: Arc<AtomicBool>) -> Exit {
     bar.finish_and_clear();
     let mut rows = Vec::new();
     let mut figures = Vec::new();
+    let mut picture = None;
+    let mut runs = Vec::new();
     for result in results {
         match result.map_err(|b| *b) {
             Ok(r) => {
                 figures.push((r.case.label(), r.figures));
                 rows.push(r.row);
+                if let Some((diagram, run)) = r.report {
+                    picture.get_or_insert(diagram);
+                    runs.push(run);
+                }
             }
             // a case whose diagram does not build fails the whole sweep: its settings are wrong
             Err((case, RunError::Diagram(e))) => {
@@ -192,7 +202,20 @@ pub fn command(spec: &SweepSpec, interrupt: Arc<AtomicBool>) -> Exit {
             }
         }
     }
+    let page = picture.map(|diagram| {
+        render_html(&ReportInput {
+            title: format!("sweep of {}", spec.base.diagram.display()),
+            diagram,
+            runs,
+            sweep: Some(rows.clone()),
+        })
+    });
     let written = write_tables(staging.staging(), &rows)
+        .and_then(|()| {
+            page.map_or(Ok(()), |html| {
+                std::fs::write(staging.staging().join("report.html"), html)
+            })
+        })
         .and_then(|()| {
             let dir = staging.staging().join("figures");
             std::fs::create_dir_all(&dir)?;
@@ -216,9 +239,10 @@ pub fn command(spec: &SweepSpec, interrupt: Arc<AtomicBool>) -> Exit {
         format!(" (shard {k}/{n} of {total} cases)")
     });
     let text = format!(
-        "{} cases{shard_note}, {failed} not ok; wrote {}/sweep.csv, sweep.md, figures/ and one folder per case",
+        "{} cases{shard_note}, {failed} not ok; wrote {}/sweep.csv, sweep.md, {}figures/ and one folder per case",
         rows.len(),
-        dir.display()
+        dir.display(),
+        if spec.report { "report.html, " } else { "" }
     );
     if failed > 0 {
         Exit::message(3, text)
@@ -256,7 +280,15 @@ fn run_case(
         }
     }
     run.out = Some(root.join(&case.dir));
-    let report = execute(&run, Some(interrupt)).map_err(|e| Box::new((case.clone(), e)))?;
+    run.report = if spec.report {
+        ReportMode::Data
+    } else {
+        ReportMode::Off
+    };
+    let mut report = execute(&run, Some(interrupt)).map_err(|e| Box::new((case.clone(), e)))?;
+    if let Some((_, data)) = &mut report.report {
+        data.label = case.label();
+    }
     let mut row = IndexMap::new();
     row.insert("case".to_string(), case.index.to_string());
     for (k, v) in &case.settings {
@@ -272,6 +304,7 @@ fn run_case(
         case: case.clone(),
         row,
         figures: report.figures,
+        report: report.report,
     })
 }
 

@@ -3,6 +3,7 @@
 
 pub mod csv;
 pub mod plot;
+pub mod report;
 pub mod summary;
 
 use std::path::{Path, PathBuf};

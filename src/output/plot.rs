@@ -26,7 +26,7 @@ use crate::model::{Column, Model};
 use crate::sim::Outcome;
 
 /// One curve of a figure.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Line {
     /// Legend text.
     pub label: String,
@@ -35,7 +35,7 @@ pub struct Line {
 }
 
 /// A gated section of a lane-change course, drawn as two cone lines.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Gate {
     /// Start of the section along x (m).
     pub x_start: f64,
@@ -48,7 +48,7 @@ pub struct Gate {
 }
 
 /// A figure ready to draw.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Figure {
     /// File stem (`roll` → `roll.svg`).
     pub name: String,
