@@ -25,6 +25,13 @@ impl Checked {
         Self::from_flat(resolve(path, overrides)?)
     }
 
+    /// Resolves, wires and schedules diagram text as if read from `path` (fuzzing, tests,
+    /// editors): `path` names it in messages and anchors its `use:` paths.
+    pub fn from_text(path: &Path, text: String, overrides: &Overrides) -> Result<Self> {
+        let file = crate::diagram::load::parse_str(path, text)?;
+        Self::from_flat(crate::diagram::resolve::resolve_loaded(std::sync::Arc::new(file), overrides)?)
+    }
+
     /// Wires and schedules an already resolved diagram.
     pub fn from_flat(flat: FlatDiagram) -> Result<Self> {
         let wiring = wire(&flat)?;
