@@ -55,8 +55,14 @@ pub struct Case {
 impl Case {
     /// `speed_kmh=60 suspension=mr`.
     pub fn label(&self) -> String {
+        self.label_of(|_| true)
+    }
+
+    /// The label with only the settings that `keep` accepts (those that vary across a sweep).
+    fn label_of(&self, keep: impl Fn(&str) -> bool) -> String {
         self.settings
             .iter()
+            .filter(|(k, _)| keep(k))
             .map(|(k, v)| format!("{k}={v}"))
             .collect::<Vec<_>>()
             .join(" ")
@@ -177,6 +183,22 @@ pub fn command(spec: &SweepSpec, interrupt: Arc<AtomicBool>) -> Exit {
             .collect()
     });
     bar.finish_and_clear();
+    // figure legends name only what varies between the cases
+    let varying: Vec<&str> = spec
+        .sets
+        .iter()
+        .chain(&spec.variants)
+        .filter(|(_, values)| values.len() > 1)
+        .map(|(k, _)| k.as_str())
+        .collect();
+    let legend = |case: &Case| {
+        let short = case.label_of(|k| varying.contains(&k));
+        if short.is_empty() {
+            case.label()
+        } else {
+            short
+        }
+    };
     let mut rows = Vec::new();
     let mut figures = Vec::new();
     let mut picture = None;
@@ -184,7 +206,7 @@ pub fn command(spec: &SweepSpec, interrupt: Arc<AtomicBool>) -> Exit {
     for result in results {
         match result.map_err(|b| *b) {
             Ok(r) => {
-                figures.push((r.case.label(), r.figures));
+                figures.push((legend(&r.case), r.figures));
                 rows.push(r.row);
                 if let Some((diagram, run)) = r.report {
                     picture.get_or_insert(diagram);

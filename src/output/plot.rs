@@ -450,8 +450,15 @@ pub fn render_svg(fig: &Figure) -> std::result::Result<String, String> {
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], c.stroke_width(2)));
         }
         if !fig.lines.is_empty() {
+            // x–y plots of a course leave the lower right free; time plots the upper right
+            let corner = if fig.gates.is_empty() {
+                SeriesLabelPosition::UpperRight
+            } else {
+                SeriesLabelPosition::LowerRight
+            };
             chart
                 .configure_series_labels()
+                .position(corner)
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
                 .draw()
