@@ -26,3 +26,7 @@ connections:
   - x.out -> kx.in
   - v.out -> cv.in
 log: [x.out, v.out]
+metrics:
+  x_peak: {signal: x.out, reduce: max_abs}
+plots:
+  position: {ylabel: "x (m)", series: [{y: x.out}]}
