@@ -274,6 +274,11 @@ impl<'m> Run<'m> {
         &self.x
     }
 
+    /// The current discrete state (memory blocks' latched inputs, held samples).
+    pub fn discrete_state(&self) -> &[f64] {
+        &self.xd
+    }
+
     /// The current signal buffer (outputs at the last major time).
     pub fn signals(&self) -> &[f64] {
         &self.ws.signals
