@@ -145,7 +145,11 @@ impl Expr {
                 "expression `{source}` computes no value"
             )));
         }
-        let depth = max_depth(&ops);
+        let Some(depth) = max_depth(&ops) else {
+            return Err(ExprError::new(format!(
+                "expression `{source}` is malformed: an operator lacks an operand"
+            )));
+        };
         if depth > MAX_STACK {
             return Err(ExprError::new(format!(
                 "expression `{source}` is nested too deeply ({depth} pending operands, at most {MAX_STACK})"
@@ -261,18 +265,21 @@ pub fn horner(coeffs: &[f64], x: f64) -> f64 {
     coeffs.iter().fold(0.0, |acc, c| acc * x + c)
 }
 
-fn max_depth(ops: &[Op]) -> usize {
+/// The deepest the evaluation stack gets, or `None` when an operator would find too few
+/// operands or the program does not leave exactly one value (so [`Expr::eval`] cannot underflow).
+fn max_depth(ops: &[Op]) -> Option<usize> {
     let (mut depth, mut max) = (0usize, 0usize);
     for op in ops {
-        match op {
-            Op::Const(_) | Op::Var(_) => depth += 1,
-            Op::Neg | Op::Not => {}
-            Op::Binary(_) => depth -= 1,
-            Op::Call(_, n) => depth = depth + 1 - n,
-        }
+        let (pops, pushes) = match op {
+            Op::Const(_) | Op::Var(_) => (0, 1),
+            Op::Neg | Op::Not => (1, 1),
+            Op::Binary(_) => (2, 1),
+            Op::Call(_, n) => (*n, 1),
+        };
+        depth = depth.checked_sub(pops)? + pushes;
         max = max.max(depth);
     }
-    max
+    (depth == 1).then_some(max)
 }
 
 fn compile_node(
@@ -504,6 +511,17 @@ mod tests {
         assert!(Expr::evaluate("a = 1", &["a"], &[0.0]).is_err());
         assert!(Expr::evaluate("", &[], &[]).is_err());
         assert!(Expr::evaluate("(1 +", &[], &[]).is_err());
+    }
+
+    #[test]
+    fn operators_without_operands_are_refused_not_evaluated() {
+        // found by fuzzing: evalexpr parses "/3" as a division with one operand
+        for src in ["/3", "*x", "3 /", "-"] {
+            assert!(
+                Expr::evaluate(src, &["x"], &[1.0]).is_err(),
+                "`{src}` was accepted"
+            );
+        }
     }
 
     #[test]
