@@ -2,10 +2,14 @@
 
 mod common;
 
+#[path = "../examples/fused/quarter_car.rs"]
+mod quarter_car;
+
 use blocksim::diagram::Overrides;
 use blocksim::pipeline::Checked;
 use common::{path, run, series, temp_diagram};
 use nalgebra::{Matrix4, Vector4};
+use quarter_car::{CS, KS, KT, MS, MU};
 
 /// Closed-form response of m x'' + c x' + k x = H(t − 1) with m = 1, k = 4, c = 0.4.
 fn msd_exact(t: f64) -> f64 {
@@ -56,31 +60,11 @@ fn rk4_and_euler_converge_at_their_orders_through_the_engine() {
     );
 }
 
-const MS: f64 = 430.0;
-const MU: f64 = 60.0;
-const KS: f64 = 30_000.0;
-const CS: f64 = 3200.0;
-const KT: f64 = 200_000.0;
-
-/// The quarter car's ODE written by hand, the road step held at its value at the step start.
-fn quarter_car_rhs(t_step: f64, x: &[f64; 4]) -> [f64; 4] {
-    let road = if t_step >= 0.5 { 0.05 } else { 0.0 };
-    let fs = KS * (x[0] - x[2]) + CS * (x[1] - x[3]);
-    let ft = KT * (x[2] - road);
-    [x[1], (-1.0 / MS) * fs, x[3], (1.0 / MU) * (fs - ft)]
-}
-
 fn hand_rk4(steps: usize, h: f64) -> Vec<[f64; 4]> {
     let mut x = [0.0; 4];
     let mut out = vec![x];
-    let axpy = |x: &[f64; 4], k: &[f64; 4], a: f64| std::array::from_fn(|i| x[i] + a * k[i]);
     for n in 0..steps {
-        let t = n as f64 * h;
-        let k1 = quarter_car_rhs(t, &x);
-        let k2 = quarter_car_rhs(t, &axpy(&x, &k1, 0.5 * h));
-        let k3 = quarter_car_rhs(t, &axpy(&x, &k2, 0.5 * h));
-        let k4 = quarter_car_rhs(t, &axpy(&x, &k3, h));
-        x = std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+        quarter_car::step(n as u64, h, &mut x);
         out.push(x);
     }
     out

@@ -1,0 +1,77 @@
+//! The paper's lane change at 40 km/h through the engine and through the hand-written fused
+//! model (`examples/fused/dlc.rs`), passive and MR: their ratio is the engine's overhead. Also
+//! the engine with every signal logged against none (the cost of logging).
+//!
+//! `cargo bench --bench lane_change`; the figures are in BENCHMARKS.md.
+
+#[path = "../examples/fused/dlc.rs"]
+mod dlc;
+
+use std::hint::black_box;
+use std::path::Path;
+
+use blocksim::diagram::{DiagramInfo, Overrides};
+use blocksim::metrics::MetricSet;
+use blocksim::model::Model;
+use blocksim::pipeline::build;
+use blocksim::sim::{Recording, simulate};
+use criterion::{Criterion, criterion_group, criterion_main};
+use dlc::{FusedDlc, Suspension};
+
+/// The lane change with `suspension` at the diagram's default speed.
+fn lane_change(suspension: &str) -> (Model, DiagramInfo) {
+    let overrides = Overrides {
+        variants: vec![("suspension".into(), suspension.into())],
+        ..Overrides::default()
+    };
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("diagrams/dlc.yaml");
+    build(&path, &overrides).expect("dlc.yaml builds")
+}
+
+/// What `blocksim run --log none` records (the metrics' probes), or with `all` every signal.
+fn recording(model: &Model, info: &DiagramInfo, all: bool) -> Recording {
+    let probes = MetricSet::new(info, model).expect("metrics").probes;
+    Recording {
+        log: if all { model.all_columns() } else { Vec::new() },
+        log_every: 1,
+        probes,
+    }
+}
+
+fn engine_vs_fused(c: &mut Criterion) {
+    let mut group = c.benchmark_group("lane_change_40kmh");
+    group.sample_size(30);
+    for (name, suspension) in [("passive", Suspension::Passive), ("mr", Suspension::Mr)] {
+        let (model, info) = lane_change(name);
+        group.bench_function(format!("engine_{name}"), |b| {
+            b.iter(|| simulate(&model, &info.solver, recording(&model, &info, false), None))
+        });
+        let fused = FusedDlc::new(40.0, suspension);
+        let steps = FusedDlc::steps(fused.t_end());
+        group.bench_function(format!("fused_{name}"), |b| {
+            b.iter(|| {
+                let mut state = fused.initial_state();
+                for n in 0..steps {
+                    fused.step(n, &mut state);
+                }
+                black_box(state)
+            })
+        });
+    }
+    group.finish();
+}
+
+fn logging(c: &mut Criterion) {
+    let mut group = c.benchmark_group("lane_change_logging");
+    group.sample_size(30);
+    let (model, info) = lane_change("mr");
+    for (name, all) in [("none", false), ("all", true)] {
+        group.bench_function(format!("mr_log_{name}"), |b| {
+            b.iter(|| simulate(&model, &info.solver, recording(&model, &info, all), None))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, engine_vs_fused, logging);
+criterion_main!(benches);
