@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../docs/blocksim.schema.json
 blocksim: 1
 name: dlc
 description: >

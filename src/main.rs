@@ -42,6 +42,8 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
+    /// Print the JSON Schema of the diagram format (for editor completion and checks).
+    Schema,
     /// The diagram as Graphviz DOT (or SVG through Graphviz).
     Graph {
         #[command(flatten)]
@@ -208,6 +210,11 @@ fn main() -> ExitCode {
             commands::sweep::command(&spec, commands::interrupt_flag())
         }
         Command::SweepMerge { dirs, out } => commands::sweep::merge(&dirs, &out),
+        Command::Schema => Exit::stdout(
+            0,
+            serde_json::to_string_pretty(&blocksim::diagram::json_schema::diagram_schema())
+                .unwrap_or_default(),
+        ),
         Command::Check(d) => commands::check(&d.diagram, &d.overrides()),
         Command::Blocks { name } => commands::catalogue::blocks(name.as_deref()),
         Command::Signals(d) => commands::signals(&d.diagram, &d.overrides()),

@@ -29,7 +29,10 @@ impl Checked {
     /// editors): `path` names it in messages and anchors its `use:` paths.
     pub fn from_text(path: &Path, text: String, overrides: &Overrides) -> Result<Self> {
         let file = crate::diagram::load::parse_str(path, text)?;
-        Self::from_flat(crate::diagram::resolve::resolve_loaded(std::sync::Arc::new(file), overrides)?)
+        Self::from_flat(crate::diagram::resolve::resolve_loaded(
+            std::sync::Arc::new(file),
+            overrides,
+        )?)
     }
 
     /// Wires and schedules an already resolved diagram.

@@ -23,11 +23,21 @@ fn summary(dir: &Path) -> serde_json::Value {
 /// The CSV's rows (header checked), each a list of numbers.
 fn rows(dir: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let mut reader = csv::Reader::from_path(dir.join("signals.csv")).unwrap();
-    let header: Vec<String> = reader.headers().unwrap().iter().map(str::to_string).collect();
+    let header: Vec<String> = reader
+        .headers()
+        .unwrap()
+        .iter()
+        .map(str::to_string)
+        .collect();
     assert_eq!(header[0], "t");
     let rows = reader
         .records()
-        .map(|r| r.unwrap().iter().map(|v| v.parse::<f64>().unwrap()).collect())
+        .map(|r| {
+            r.unwrap()
+                .iter()
+                .map(|v| v.parse::<f64>().unwrap())
+                .collect()
+        })
         .collect();
     (header, rows)
 }
@@ -50,11 +60,22 @@ connections:
 fn a_blow_up_stops_with_the_block_signal_and_time_and_keeps_the_rows() {
     let (dir, file) = common::temp_diagram("blow_up.yaml", BLOW_UP);
     let out = dir.path().join("out");
-    let result = blocksim(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap()], dir.path());
+    let result = blocksim(
+        &[
+            "run",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        dir.path(),
+    );
     let stderr = String::from_utf8_lossy(&result.stderr);
     assert_eq!(result.status.code(), Some(3), "{stderr}");
     assert!(stderr.contains("simulation failed at t = "), "{stderr}");
-    assert!(stderr.contains("block `square`") || stderr.contains("block `x`"), "{stderr}");
+    assert!(
+        stderr.contains("block `square`") || stderr.contains("block `x`"),
+        "{stderr}"
+    );
     assert!(stderr.contains("inf") || stderr.contains("NaN"), "{stderr}");
     let s = summary(&out);
     assert_eq!(s["status"], "failed");
@@ -65,7 +86,10 @@ fn a_blow_up_stops_with_the_block_signal_and_time_and_keeps_the_rows() {
     let (header, data) = rows(&out);
     assert!(header.contains(&"x.out".to_string()));
     assert!(data.len() > 990, "only {} rows kept", data.len());
-    assert!(data.iter().all(|r| r.iter().all(|v| v.is_finite())), "a non-finite row was written");
+    assert!(
+        data.iter().all(|r| r.iter().all(|v| v.is_finite())),
+        "a non-finite row was written"
+    );
     let last_t = data.last().unwrap()[0];
     assert_eq!(s["steps"].as_u64().unwrap() as usize + 1, data.len());
     assert!((last_t - s["t_reached"].as_f64().unwrap()).abs() < 1e-12);
@@ -87,10 +111,21 @@ connections:
 "#;
     let (dir, file) = common::temp_diagram("divide.yaml", yaml);
     let out = dir.path().join("out");
-    let result = blocksim(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap()], dir.path());
+    let result = blocksim(
+        &[
+            "run",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        dir.path(),
+    );
     let stderr = String::from_utf8_lossy(&result.stderr);
     assert_eq!(result.status.code(), Some(3), "{stderr}");
-    assert!(stderr.contains("t = 0.5 s") && stderr.contains("block `ratio` (type `divide`)"), "{stderr}");
+    assert!(
+        stderr.contains("t = 0.5 s") && stderr.contains("block `ratio` (type `divide`)"),
+        "{stderr}"
+    );
     assert!(stderr.contains("division by zero"), "{stderr}");
     let (_, data) = rows(&out);
     assert_eq!(data.len(), 50, "rows up to t = 0.49 s are kept");
@@ -109,10 +144,21 @@ connections: [minus.out -> root.in]
 "#;
     let (dir, file) = common::temp_diagram("sqrt.yaml", yaml);
     let out = dir.path().join("out");
-    let result = blocksim(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap()], dir.path());
+    let result = blocksim(
+        &[
+            "run",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        dir.path(),
+    );
     let stderr = String::from_utf8_lossy(&result.stderr);
     assert_eq!(result.status.code(), Some(3), "{stderr}");
-    assert!(stderr.contains("t = 0 s") && stderr.contains("`root`") && stderr.contains("-0.3"), "{stderr}");
+    assert!(
+        stderr.contains("t = 0 s") && stderr.contains("`root`") && stderr.contains("-0.3"),
+        "{stderr}"
+    );
     let (header, data) = rows(&out);
     assert_eq!(header.len(), 3);
     assert!(data.is_empty());
@@ -127,13 +173,29 @@ fn an_interrupted_run_keeps_a_valid_csv_and_says_so() {
     let out = dir.path().join("out");
     let child = Command::new(env!("CARGO_BIN_EXE_blocksim"))
         .current_dir(&root)
-        .args(["run", "diagrams/quarter_car.yaml", "--t-end", "500000", "--log", "zs.out", "--log-every", "1000", "--out"])
+        .args([
+            "run",
+            "diagrams/quarter_car.yaml",
+            "--t-end",
+            "500000",
+            "--log",
+            "zs.out",
+            "--log-every",
+            "1000",
+            "--out",
+        ])
         .arg(&out)
         .spawn()
         .unwrap();
     std::thread::sleep(std::time::Duration::from_millis(1500));
     let pid = child.id().to_string();
-    assert!(Command::new("kill").args(["-INT", &pid]).status().unwrap().success());
+    assert!(
+        Command::new("kill")
+            .args(["-INT", &pid])
+            .status()
+            .unwrap()
+            .success()
+    );
     let result = child.wait_with_output().unwrap();
     assert_eq!(result.status.code(), Some(130));
     let s = summary(&out);
@@ -141,7 +203,10 @@ fn an_interrupted_run_keeps_a_valid_csv_and_says_so() {
     assert!(s["error"].as_str().unwrap().contains("interrupted at t ="));
     let (_, data) = rows(&out);
     assert!(data.len() >= 2, "{} rows", data.len());
-    assert!(data.windows(2).all(|w| w[1][0] > w[0][0]), "times are not increasing");
+    assert!(
+        data.windows(2).all(|w| w[1][0] > w[0][0]),
+        "times are not increasing"
+    );
     assert!(s["t_reached"].as_f64().unwrap() < 500_000.0);
 }
 
@@ -153,22 +218,51 @@ fn an_existing_output_folder_is_replaced_as_a_whole() {
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(out.join("stale.txt"), "from an older run").unwrap();
     std::fs::write(out.join("signals.csv"), "t,old\n0,1\n").unwrap();
-    let result = blocksim(&["run", "diagrams/mass_spring_damper.yaml", "--out", out.to_str().unwrap()], &root);
+    let result = blocksim(
+        &[
+            "run",
+            "diagrams/mass_spring_damper.yaml",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &root,
+    );
     assert!(result.status.success());
-    assert!(!out.join("stale.txt").exists(), "a file of the old run survived");
+    assert!(
+        !out.join("stale.txt").exists(),
+        "a file of the old run survived"
+    );
     let (header, data) = rows(&out);
     assert_eq!(header, ["t", "x.out", "v.out"]);
     assert_eq!(data.len(), 1001);
-    let leftovers: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
     assert_eq!(leftovers, ["out"], "temporary folders were left behind");
 }
 
 #[test]
 fn a_run_too_big_to_log_is_refused_up_front_with_the_way_out() {
     let root = common::root();
-    let result = blocksim(&["run", "diagrams/dlc.yaml", "--dt", "0.00001", "--max-log-mb", "100", "--out", "/tmp/blocksim-too-big"], &root);
+    let result = blocksim(
+        &[
+            "run",
+            "diagrams/dlc.yaml",
+            "--dt",
+            "0.00001",
+            "--max-log-mb",
+            "100",
+            "--out",
+            "/tmp/blocksim-too-big",
+        ],
+        &root,
+    );
     let stderr = String::from_utf8_lossy(&result.stderr);
     assert_eq!(result.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("MiB") && stderr.contains("--log-every") && stderr.contains("--log"), "{stderr}");
+    assert!(
+        stderr.contains("MiB") && stderr.contains("--log-every") && stderr.contains("--log"),
+        "{stderr}"
+    );
     assert!(!Path::new("/tmp/blocksim-too-big").exists());
 }

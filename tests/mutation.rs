@@ -60,7 +60,13 @@ fn mutation() -> impl Strategy<Value = Mutation> {
         (any::<usize>(), "[a-z_]{1,8}").prop_map(|(i, k)| Mutation::RenameKey(i, k)),
         (any::<usize>(), number).prop_map(|(i, n)| Mutation::ChangeNumber(i, n)),
         any::<usize>().prop_map(Mutation::Cut),
-        (any::<usize>(), prop::sample::select(vec!['{', '}', '[', ']', ':', '-', '"', '\t', '\n', '#', '&', '*', '>'])).prop_map(|(i, c)| Mutation::Insert(i, c)),
+        (
+            any::<usize>(),
+            prop::sample::select(vec![
+                '{', '}', '[', ']', ':', '-', '"', '\t', '\n', '#', '&', '*', '>'
+            ])
+        )
+            .prop_map(|(i, c)| Mutation::Insert(i, c)),
     ]
 }
 
@@ -87,9 +93,15 @@ fn apply(text: &str, m: &Mutation) -> String {
         }
         Mutation::ChangeNumber(i, number) => {
             let line = &mut lines[i % n];
-            let digits: Vec<usize> = line.char_indices().filter(|(_, c)| c.is_ascii_digit()).map(|(k, _)| k).collect();
+            let digits: Vec<usize> = line
+                .char_indices()
+                .filter(|(_, c)| c.is_ascii_digit())
+                .map(|(k, _)| k)
+                .collect();
             if let Some(&start) = digits.first() {
-                let end = line[start..].find(|c: char| !(c.is_ascii_digit() || c == '.' || c == 'e')).map_or(line.len(), |e| start + e);
+                let end = line[start..]
+                    .find(|c: char| !(c.is_ascii_digit() || c == '.' || c == 'e'))
+                    .map_or(line.len(), |e| start + e);
                 line.replace_range(start..end, number);
             }
         }

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../docs/blocksim.schema.json
 blocksim: 1
 name: passive_suspension
 description: Linear spring and viscous damper between body and wheel.

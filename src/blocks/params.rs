@@ -616,3 +616,22 @@ mod tests {
         assert_eq!(err.param.as_deref(), Some("m"));
     }
 }
+
+impl schemars::JsonSchema for ParamValue {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "ParamValue".into()
+    }
+
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        schemars::json_schema!({
+            "description": "a number, an expression over the diagram's parameters (text), true/false, a list or a map",
+            "anyOf": [
+                {"type": "number"},
+                {"type": "string"},
+                {"type": "boolean"},
+                {"type": "array"},
+                {"type": "object"}
+            ]
+        })
+    }
+}

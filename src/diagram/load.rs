@@ -53,8 +53,7 @@ pub fn load_file(path: &Path) -> Result<LoadedFile> {
 /// relative subsystem paths).
 pub fn parse_str(path: &Path, text: String) -> Result<LoadedFile> {
     let source = SourceFile::new(path, text);
-    let mut options = serde_saphyr::Options::default();
-    options.with_snippet = false;
+    let options = yaml_options();
     let diagram: DiagramFile = serde_saphyr::from_str_with_options(source.text(), options)
         .map_err(|e| yaml_error(&source, &e))?;
     let dir = path
@@ -68,6 +67,16 @@ pub fn parse_str(path: &Path, text: String) -> Result<LoadedFile> {
     };
     check_version(&file)?;
     Ok(file)
+}
+
+/// The YAML reading rules: YAML 1.2 booleans (only `true`/`false`, so `unit: N` or a fuzzy set
+/// called `N` stays text, as in editors), duplicate keys refused, no snippet in errors (we draw
+/// our own).
+pub fn yaml_options() -> serde_saphyr::Options {
+    let mut options = serde_saphyr::Options::default();
+    options.with_snippet = false;
+    options.strict_booleans = true;
+    options
 }
 
 fn check_version(file: &LoadedFile) -> Result<()> {

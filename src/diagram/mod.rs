@@ -4,6 +4,7 @@
 //! names flattened (`susp_fl.damper.force`).
 
 pub mod endpoint;
+pub mod json_schema;
 pub mod load;
 pub mod resolve;
 pub mod schema;
