@@ -269,3 +269,34 @@ fn parameters_and_sets_reach_blocks_through_expressions() {
     assert_eq!(gain("cv"), 0.4);
     assert_eq!(checked.flat.info.parameters["m"], 2.0);
 }
+
+#[test]
+fn the_papers_quarter_car_settles_to_the_static_equilibrium_of_model_md() {
+    let (_, info, out) = run(
+        &path("diagrams/quarter_car_paper.yaml"),
+        &Overrides::default(),
+    );
+    let last = |name: &str| *series(&out, name).last().unwrap();
+    let load = info.parameters["corner_load"];
+    // the compression where Eq. 11 carries the corner load (MODEL.md: 0.0847 m for 4483 N)
+    let coeffs = [36e5, -9e5, -60207.3, 46138.0, -5171.9, 219.3, 0.6695];
+    let x_static = blocksim::expr::polyroot(load / 1000.0, 0.0, 0.15, &coeffs);
+    assert!((x_static - 0.0847).abs() < 5e-5, "{x_static}");
+    assert!(
+        (last("compression.out") - x_static).abs() < 1e-6,
+        "compression {}",
+        last("compression.out")
+    );
+    assert!(
+        (last("spring.f") - load).abs() < 1e-3,
+        "spring force {}",
+        last("spring.f")
+    );
+    let d0 = (load + 60.0 * 9.81) / 200_000.0;
+    assert!(
+        (last("tire_deflection.out") - d0).abs() < 1e-6,
+        "tire deflection {}",
+        last("tire_deflection.out")
+    );
+    assert!((last("tire.fz") - (load + 60.0 * 9.81)).abs() < 1e-3);
+}

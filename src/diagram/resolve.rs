@@ -923,6 +923,53 @@ fn scope_eval(
     }
 }
 
+/// In a nested (tree) parameter, text that is an expression reading the diagram's parameters
+/// beside names of its own (an `expr` block's `"f / mass - g"`) gets the parameters' values
+/// written in, so the block sees `"f / (457.0) - (9.81)"`. Other text is left alone.
+fn substitute_parameters(value: ParamValue, params: &IndexMap<String, f64>) -> ParamValue {
+    match value {
+        ParamValue::Text(src) => {
+            let Ok(names) = variables(&src) else {
+                return ParamValue::Text(src);
+            };
+            if !names.iter().any(|n| params.contains_key(n)) {
+                return ParamValue::Text(src);
+            }
+            let mut out = String::with_capacity(src.len());
+            let mut rest = src.as_str();
+            while let Some(start) = rest.find(|c: char| c.is_ascii_alphabetic() || c == '_') {
+                out.push_str(&rest[..start]);
+                let tail = &rest[start..];
+                let len = tail
+                    .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '.'))
+                    .unwrap_or(tail.len());
+                let (word, after) = tail.split_at(len);
+                let is_call = after.trim_start().starts_with('(');
+                let literal = rest[..start].ends_with(|c: char| c.is_ascii_digit() || c == '.');
+                match params.get(word) {
+                    Some(v) if !is_call && !literal => out.push_str(&format!("({v:?})")),
+                    _ => out.push_str(word),
+                }
+                rest = after;
+            }
+            out.push_str(rest);
+            ParamValue::Text(out)
+        }
+        ParamValue::List(items) => ParamValue::List(
+            items
+                .into_iter()
+                .map(|v| substitute_parameters(v, params))
+                .collect(),
+        ),
+        ParamValue::Map(map) => ParamValue::Map(
+            map.into_iter()
+                .map(|(k, v)| (k, substitute_parameters(v, params)))
+                .collect(),
+        ),
+        other => other,
+    }
+}
+
 fn text_list(value: &ParamValue) -> Option<Vec<String>> {
     match value {
         ParamValue::Text(s) => Some(vec![s.clone()]),
@@ -978,7 +1025,11 @@ fn build_block(
                 format!("its parameters: {}", known.join(", "))
             }));
         };
-        let v = coerce(spec.name, spec.kind, value.value.clone(), &eval).map_err(|e| {
+        let raw = match spec.kind {
+            ParamKind::Tree => substitute_parameters(value.value.clone(), params),
+            _ => value.value.clone(),
+        };
+        let v = coerce(spec.name, spec.kind, raw, &eval).map_err(|e| {
             DiagramError::at(vloc.as_ref(), format!("block `{path}`: {}", e.message))
         })?;
         values.retain(|(n, _)| *n != spec.name);
