@@ -3,13 +3,22 @@
 //! overlays across the cases of a sweep, x–y plots with the course's cones, the metrics table
 //! and the run summary.
 //!
-//! This module gathers the data ([`ReportInput`]); [`render_html`] writes the page.
+//! This module gathers the data ([`ReportInput`]); [`render_html`] writes the page: the data
+//! packed compactly (`report/encode.rs`), the vendored uPlot library and the inspector's script
+//! (`assets/report/`), all inlined into one file that needs no network. `docs/inspector.md`
+//! shows the page.
+
+mod encode;
+mod page;
+
+pub use page::render_html;
 
 use serde::Serialize;
 use serde_json::Value;
 
 use crate::blocks::find_block_type;
 use crate::diagram::DiagramInfo;
+use crate::graph::dot::family_colour;
 use crate::model::Model;
 use crate::output::plot::Figure;
 use crate::sim::Outcome;
@@ -21,8 +30,10 @@ pub struct PictureBlock {
     pub path: String,
     /// Block type.
     pub block_type: String,
-    /// Family (`sources`, `math`, `vehicle`, …), for the colour.
+    /// Family (`sources`, `math`, `vehicle`, …).
     pub family: String,
+    /// Fill colour of the family (the palette of `blocksim graph`).
+    pub colour: String,
     /// Input port names.
     pub inputs: Vec<String>,
     /// Output port names.
@@ -42,6 +53,9 @@ pub struct PictureWire {
     pub to_port: String,
     /// The signal name (`chassis.euler` or `chassis.euler[0]`).
     pub signal: String,
+    /// Whether the driving output reads its block's inputs within the same instant; a state
+    /// output (an integrator's, the chassis' pose) is where a feedback wire naturally starts.
+    pub direct: bool,
 }
 
 /// A subsystem instance of the picture.
@@ -69,19 +83,20 @@ pub struct DiagramPicture {
 impl DiagramPicture {
     /// The picture of a compiled model.
     pub fn new(model: &Model, info: &DiagramInfo) -> Self {
+        let specs: Vec<_> = model.blocks.iter().map(|b| b.block().spec()).collect();
         let blocks = model
             .blocks
             .iter()
-            .map(|b| {
-                let spec = b.block().spec();
+            .zip(&specs)
+            .map(|(b, spec)| {
+                let family = find_block_type(b.type_name).map(|t| t.family);
                 PictureBlock {
                     path: b.path.clone(),
                     block_type: b.type_name.to_string(),
-                    family: find_block_type(b.type_name)
-                        .map_or("", |t| t.family.name())
-                        .to_string(),
-                    inputs: spec.inputs.into_iter().map(|p| p.name).collect(),
-                    outputs: spec.outputs.into_iter().map(|p| p.name).collect(),
+                    family: family.map_or("", |f| f.name()).to_string(),
+                    colour: family.map_or("#ffffff", family_colour).to_string(),
+                    inputs: spec.inputs.iter().map(|p| p.name.clone()).collect(),
+                    outputs: spec.outputs.iter().map(|p| p.name.clone()).collect(),
                 }
             })
             .collect::<Vec<_>>();
@@ -96,6 +111,7 @@ impl DiagramPicture {
                     continue; // an unconnected optional input reads a constant
                 };
                 let whole = signal.slot == *slot;
+                let source = &specs[signal.block];
                 wires.push(PictureWire {
                     from_block: signal.block,
                     from_port: blocks[signal.block].outputs[signal.port].clone(),
@@ -106,6 +122,9 @@ impl DiagramPicture {
                     } else {
                         format!("{}[{}]", signal.name, slot.start - signal.slot.start)
                     },
+                    direct: source
+                        .feedthrough
+                        .output_has_feedthrough(signal.port, source.inputs.len()),
                 });
             }
         }
@@ -149,7 +168,17 @@ pub struct RunData {
     /// The logged columns.
     pub columns: Vec<ColumnData>,
     /// Its standard figures (the x–y ones carry the course's gates).
-    pub figures: Vec<Figure>,
+    pub figures: Vec<RunFigure>,
+}
+
+/// A standard figure of a run, with its kind.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunFigure {
+    /// The figure.
+    #[serde(flatten)]
+    pub figure: Figure,
+    /// Whether it is an x–y plot (its lines' x is a signal), not a time plot.
+    pub xy: bool,
 }
 
 impl RunData {
@@ -177,6 +206,20 @@ impl RunData {
                 values: log.series(c).collect(),
             })
             .collect();
+        // a time plot's lines all have the figure samples' times as x
+        let figures = figures
+            .into_iter()
+            .map(|figure| RunFigure {
+                xy: figure.lines.iter().any(|l| {
+                    l.points.len() != outcome.probes.t.len()
+                        || l.points
+                            .iter()
+                            .zip(&outcome.probes.t)
+                            .any(|(p, t)| p.0 != *t)
+                }),
+                figure,
+            })
+            .collect();
         Self {
             label,
             summary,
@@ -198,20 +241,4 @@ pub struct ReportInput {
     pub runs: Vec<RunData>,
     /// For a sweep: the rows of `sweep.csv` (column → text), in case order.
     pub sweep: Option<Vec<indexmap::IndexMap<String, String>>>,
-}
-
-/// The page's HTML text.
-pub fn render_html(input: &ReportInput) -> String {
-    let data = serde_json::to_string(input).unwrap_or_else(|_| "{}".into());
-    format!(
-        "<!doctype html><html><head><meta charset=\"utf-8\"><title>{}</title></head><body><pre id=\"data\">{}</pre></body></html>",
-        html_escape(&input.title),
-        html_escape(&data)
-    )
-}
-
-fn html_escape(text: &str) -> String {
-    text.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
 }
