@@ -587,6 +587,25 @@ pub fn list(xs: &[f64]) -> ParamValue {
     ParamValue::List(xs.iter().copied().map(ParamValue::Number).collect())
 }
 
+impl schemars::JsonSchema for ParamValue {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "ParamValue".into()
+    }
+
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        schemars::json_schema!({
+            "description": "a number, an expression over the diagram's parameters (text), true/false, a list or a map",
+            "anyOf": [
+                {"type": "number"},
+                {"type": "string"},
+                {"type": "boolean"},
+                {"type": "array"},
+                {"type": "object"}
+            ]
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -614,24 +633,5 @@ mod tests {
         let p = Params::from_pairs([("m", num(0.0))]);
         let err = p.positive("m").unwrap_err();
         assert_eq!(err.param.as_deref(), Some("m"));
-    }
-}
-
-impl schemars::JsonSchema for ParamValue {
-    fn schema_name() -> std::borrow::Cow<'static, str> {
-        "ParamValue".into()
-    }
-
-    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
-        schemars::json_schema!({
-            "description": "a number, an expression over the diagram's parameters (text), true/false, a list or a map",
-            "anyOf": [
-                {"type": "number"},
-                {"type": "string"},
-                {"type": "boolean"},
-                {"type": "array"},
-                {"type": "object"}
-            ]
-        })
     }
 }

@@ -131,7 +131,7 @@ impl PlotSet {
                 name: format!("plot{}", k + 1),
                 title: arg.clone(),
                 xlabel: "t (s)".into(),
-                ylabel: format!("[{unit}]"),
+                ylabel: format!("value ({unit})"),
                 series,
                 cones: None,
             });
@@ -397,9 +397,49 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
 
 /// The figure as SVG text.
 pub fn render_svg(fig: &Figure) -> std::result::Result<String, String> {
+    ensure_font()?;
     let mut svg = String::new();
+    draw(
+        SVGBackend::with_string(&mut svg, SIZE).into_drawing_area(),
+        fig,
+    )?;
+    Ok(svg)
+}
+
+/// Writes the figure as a PNG file (text drawn with the bundled DejaVu Sans, so no system
+/// font is needed).
+pub fn render_png(fig: &Figure, path: &std::path::Path) -> std::result::Result<(), String> {
+    ensure_font()?;
+    draw(BitMapBackend::new(path, SIZE).into_drawing_area(), fig)
+}
+
+/// Registers the bundled DejaVu Sans (`assets/fonts/`, Bitstream Vera licence) as plotters'
+/// sans-serif font, once: both backends measure text with it.
+fn ensure_font() -> std::result::Result<(), String> {
+    static FONT: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let registered = *FONT.get_or_init(|| {
+        plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            include_bytes!("../../assets/fonts/DejaVuSans.ttf"),
+        )
+        .is_ok()
+    });
+    if registered {
+        Ok(())
+    } else {
+        Err("the bundled font does not load".into())
+    }
+}
+
+/// Figure size in pixels.
+const SIZE: (u32, u32) = (960, 540);
+
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    fig: &Figure,
+) -> std::result::Result<(), String> {
     {
-        let root = SVGBackend::with_string(&mut svg, (960, 540)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let xs = fig.lines.iter().flat_map(|l| l.points.iter().map(|p| p.0));
         let ys = fig.lines.iter().flat_map(|l| l.points.iter().map(|p| p.1));
@@ -466,17 +506,19 @@ pub fn render_svg(fig: &Figure) -> std::result::Result<String, String> {
         }
         root.present().map_err(|e| e.to_string())?;
     }
-    Ok(svg)
+    Ok(())
 }
 
-/// Writes every figure as `<dir>/<name>.svg` and returns the file names written.
+/// Writes every figure as `<dir>/<name>.svg` and `<dir>/<name>.png`; returns the names written.
 pub fn write_figures(dir: &std::path::Path, figures: &[Figure]) -> std::io::Result<Vec<String>> {
     let mut names = Vec::new();
     for fig in figures {
         let svg = render_svg(fig).map_err(std::io::Error::other)?;
         let name = format!("{}.svg", fig.name);
         std::fs::write(dir.join(&name), svg)?;
-        names.push(name);
+        let png = format!("{}.png", fig.name);
+        render_png(fig, &dir.join(&png)).map_err(std::io::Error::other)?;
+        names.extend([name, png]);
     }
     Ok(names)
 }
