@@ -72,7 +72,18 @@ fn mutation() -> impl Strategy<Value = Mutation> {
 
 fn apply(text: &str, m: &Mutation) -> String {
     let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
-    let n = lines.len().max(1);
+    if lines.is_empty() {
+        // an earlier cut left nothing to edit line by line
+        return format!(
+            "{text}{}",
+            if let Mutation::Insert(_, c) = m {
+                c.to_string()
+            } else {
+                String::new()
+            }
+        );
+    }
+    let n = lines.len();
     match m {
         Mutation::DeleteLine(i) => {
             lines.remove(i % n);
