@@ -7,10 +7,28 @@
 //! derivatives of the stateful blocks ([`Model::derivatives`]); discrete states change only in
 //! [`Model::update`], once per major step. The model itself is immutable: everything that
 //! changes lives in a [`Workspace`] and the state vectors, so one model can run on many threads.
+//!
+//! # How an evaluation is made fast
+//!
+//! The schedule is compiled into [`Task`]s that carry every range a block call needs. A task
+//! whose inputs do not overlap its own outputs writes them straight into the signal buffer
+//! (the others, and the two halves of a split block, go through a scratch buffer). A block whose
+//! inputs are all final when its last outputs are computed gets its derivatives in the same
+//! call ([`Block::outputs_and_derivatives`]: the chassis computes its kinematics once for both).
+//! At a major time without discrete states, the derivatives are computed with the outputs and
+//! serve the next step's first stage; after a discrete update, that stage re-evaluates only the
+//! tasks downstream of the discrete blocks.
+//!
+//! Checks are deferred: the fast path evaluates every task, then scans the signal buffer (and
+//! the derivatives) once for a non-finite value. When anything is wrong (a block fault or a
+//! non-finite value), the evaluation is run again as the reference: block by block in schedule
+//! order, checking each block's outputs as it goes, then the derivatives block by block. Every
+//! evaluation is a pure function of (t, t_step, x, xd), so the reference finds the same problem
+//! and reports it exactly as an unoptimised engine would: the first block, signal and time.
 
 use std::ops::Range;
 
-use crate::blocks::{Block, Context, Inputs, Outputs, Slot, Wanted};
+use crate::blocks::{Block, Context, Fault, Inputs, Outputs, Slot, Wanted};
 use crate::diagram::endpoint::parse_signal;
 use crate::diagram::{DiagramInfo, FlatDiagram};
 use crate::graph::{Driver, Step, Wiring};
@@ -81,6 +99,18 @@ pub struct ModelFault {
     pub t: f64,
 }
 
+/// What the signal buffer holds, as far as the next stage's first evaluation is concerned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Held {
+    /// Outputs of some solver stage.
+    Stage,
+    /// The outputs at a major time; with the derivatives there (in [`Workspace::dx`]) when they
+    /// could be computed with them.
+    Major { derivatives: bool },
+    /// The outputs at a major time, then a discrete update.
+    Updated,
+}
+
 /// Mutable per-run data: the signal buffer and scratch space.
 #[derive(Debug, Clone)]
 pub struct Workspace {
@@ -88,6 +118,36 @@ pub struct Workspace {
     pub signals: Vec<f64>,
     scratch: Vec<f64>,
     xd_scratch: Vec<f64>,
+    dx: Vec<f64>,
+    held: Held,
+}
+
+/// One entry of an evaluation order, with every range its block call needs.
+#[derive(Debug, Clone)]
+struct Task {
+    block: usize,
+    wanted: Wanted,
+    /// Its input slots in `Model::input_slots`.
+    inputs: Range<usize>,
+    /// Its output slots (relative to `out_start`) in `Model::output_slots`.
+    outputs: Range<usize>,
+    out_start: usize,
+    out_len: usize,
+    /// The output ports this task writes, in `Model::group_ports`.
+    ports: Range<usize>,
+    x: Range<usize>,
+    xd: Range<usize>,
+    /// Writes straight into the signal buffer: all its ports, none of them read by its inputs.
+    in_place: bool,
+    /// Computes the block's derivatives in the same call (its inputs are all final here).
+    derivatives: bool,
+}
+
+/// An evaluation order and the stateful blocks whose derivatives it leaves to a separate pass.
+#[derive(Debug, Clone, Default)]
+struct Plan {
+    tasks: Vec<Task>,
+    derivatives: Vec<usize>,
 }
 
 /// The compiled model.
@@ -107,6 +167,11 @@ pub struct Model {
     defaults: Vec<(usize, f64)>,
     stateful: Vec<usize>,
     discrete: Vec<usize>,
+    /// Every task, the whole schedule.
+    full: Plan,
+    /// The tasks a discrete update can change: the discrete blocks and their feedthrough
+    /// descendants.
+    after_update: Plan,
     n_signals: usize,
     n_states: usize,
     n_discrete: usize,
@@ -245,13 +310,112 @@ impl Model {
             defaults,
             stateful,
             discrete,
+            full: Plan::default(),
+            after_update: Plan::default(),
             n_signals: offset,
             n_states: nx,
             n_discrete: nxd,
             scratch_len,
             xd_scratch_len,
         };
+        let model = model.with_plans(wiring);
         (model, flat.info)
+    }
+
+    /// The model with its evaluation plans: the whole schedule, and the part of it that a
+    /// discrete update can change.
+    fn with_plans(mut self, wiring: &Wiring) -> Self {
+        let tasks: Vec<Task> = self.schedule.iter().map(|s| self.task(s)).collect();
+        // Where in the schedule each signal is written (defaults never are).
+        let mut written_at = vec![None; self.n_signals];
+        for (pos, task) in tasks.iter().enumerate() {
+            for range in self.port_ranges(task) {
+                written_at[range].fill(Some(pos));
+            }
+        }
+        let mut affected = vec![false; self.n_signals];
+        let mut after_update = Vec::new();
+        for (pos, task) in tasks.iter().enumerate() {
+            let feedthrough = &wiring.specs[task.block].feedthrough;
+            let inputs = &self.input_slots[task.inputs.clone()];
+            let changes = !task.xd.is_empty()
+                || self.group_ports[task.ports.clone()].iter().any(|&port| {
+                    inputs.iter().enumerate().any(|(i, slot)| {
+                        feedthrough.depends(port, i) && affected[slot.range()].contains(&true)
+                    })
+                });
+            if changes {
+                for range in self.port_ranges(task) {
+                    affected[range].fill(true);
+                }
+                after_update.push((pos, task.clone()));
+            }
+        }
+        self.full = self.plan(tasks.into_iter().enumerate().collect(), &written_at);
+        self.after_update = self.plan(after_update, &written_at);
+        self
+    }
+
+    /// The task that evaluates schedule step `step`.
+    fn task(&self, step: &Step) -> Task {
+        let cb = &self.blocks[step.block];
+        let ports = match step.wanted {
+            Wanted::All => cb.state_only_ports.start..cb.dependent_ports.end,
+            Wanted::StateOnly => cb.state_only_ports.clone(),
+            Wanted::InputDependent => cb.dependent_ports.clone(),
+        };
+        let out = cb.out_start..cb.out_start + cb.out_len;
+        let reads_own_outputs = self.input_slots[cb.inputs.clone()]
+            .iter()
+            .any(|s| s.start < out.end && out.start < s.start + s.len);
+        Task {
+            block: step.block,
+            wanted: step.wanted,
+            inputs: cb.inputs.clone(),
+            outputs: cb.outputs.clone(),
+            out_start: cb.out_start,
+            out_len: cb.out_len,
+            ports,
+            x: cb.x.clone(),
+            xd: cb.xd.clone(),
+            in_place: step.wanted == Wanted::All && !reads_own_outputs,
+            derivatives: false,
+        }
+    }
+
+    /// The signal buffer ranges that `task` writes.
+    fn port_ranges<'a>(&'a self, task: &'a Task) -> impl Iterator<Item = Range<usize>> + 'a {
+        self.group_ports[task.ports.clone()].iter().map(|&port| {
+            let rel = self.output_slots[task.outputs.start + port];
+            task.out_start + rel.start..task.out_start + rel.start + rel.len
+        })
+    }
+
+    /// A plan of `tasks` (each with its position in the schedule): a stateful block's last task
+    /// computes its derivatives when every signal its inputs read is written before that
+    /// position; the other stateful blocks are left to the separate pass.
+    fn plan(&self, mut tasks: Vec<(usize, Task)>, written_at: &[Option<usize>]) -> Plan {
+        let mut derivatives = Vec::new();
+        for &b in &self.stateful {
+            let last = tasks.iter().rposition(|(_, task)| task.block == b);
+            let ready = |pos: usize| {
+                self.input_slots[self.blocks[b].inputs.clone()]
+                    .iter()
+                    .all(|slot| {
+                        written_at[slot.range()]
+                            .iter()
+                            .all(|w| w.is_none_or(|w| w < pos))
+                    })
+            };
+            match last {
+                Some(i) if ready(tasks[i].0) => tasks[i].1.derivatives = true,
+                _ => derivatives.push(b),
+            }
+        }
+        Plan {
+            tasks: tasks.into_iter().map(|(_, task)| task).collect(),
+            derivatives,
+        }
     }
 
     /// Number of continuous states.
@@ -274,6 +438,8 @@ impl Model {
             signals,
             scratch: vec![0.0; self.scratch_len],
             xd_scratch: vec![0.0; self.xd_scratch_len],
+            dx: vec![0.0; self.n_states],
+            held: Held::Stage,
         }
     }
 
@@ -293,82 +459,211 @@ impl Model {
         Inputs::new(signals, &self.input_slots[self.blocks[b].inputs.clone()])
     }
 
-    /// Evaluates every block output at stage time `t` of the step that starts at `t_step`.
+    /// Evaluates every block output at the major time `t` (the step that starts there). Without
+    /// discrete states, the derivatives at this point are computed too and kept for the next
+    /// step's first stage ([`Model::rhs`] with `fresh`); a fault in them is left for that stage
+    /// to report.
     pub fn outputs(
+        &self,
+        t: f64,
+        x: &[f64],
+        xd: &[f64],
+        ws: &mut Workspace,
+    ) -> Result<(), ModelFault> {
+        self.check_lengths(x, xd, ws);
+        ws.held = Held::Stage;
+        let with_derivatives = self.n_discrete == 0;
+        let Workspace {
+            signals,
+            scratch,
+            dx,
+            ..
+        } = ws;
+        let derivatives = if self.fast(
+            &self.full,
+            t,
+            t,
+            x,
+            xd,
+            signals,
+            scratch,
+            with_derivatives.then_some(&mut dx[..]),
+        ) {
+            with_derivatives
+        } else {
+            self.checked_outputs(t, t, x, xd, signals, scratch)?;
+            with_derivatives && self.fast_derivatives(&self.stateful, t, t, x, xd, signals, dx)
+        };
+        ws.held = Held::Major { derivatives };
+        Ok(())
+    }
+
+    /// The derivatives `dx = f(t, x)` at a solver stage of the step that starts at `t_step`.
+    /// `fresh` tells that the outputs at exactly `(t, x)` were evaluated by [`Model::outputs`]
+    /// (possibly followed by [`Model::update`]): then only what is missing is computed.
+    #[allow(clippy::too_many_arguments)]
+    pub fn rhs(
         &self,
         t: f64,
         t_step: f64,
         x: &[f64],
         xd: &[f64],
         ws: &mut Workspace,
+        dx: &mut [f64],
+        fresh: bool,
     ) -> Result<(), ModelFault> {
+        self.check_lengths(x, xd, ws);
+        assert_eq!(
+            dx.len(),
+            self.n_states,
+            "derivative buffer of the wrong length"
+        );
+        let held = if fresh { ws.held } else { Held::Stage };
+        ws.held = Held::Stage;
         let Workspace {
-            signals, scratch, ..
+            signals,
+            scratch,
+            dx: major,
+            ..
         } = ws;
-        for step in &self.schedule {
-            let cb = &self.blocks[step.block];
-            let ctx = Context {
+        let done = match held {
+            Held::Major { derivatives: true } => {
+                dx.copy_from_slice(major);
+                true
+            }
+            Held::Major { derivatives: false } => {
+                self.fast_derivatives(&self.stateful, t, t_step, x, xd, signals, dx)
+            }
+            Held::Updated => self.fast(
+                &self.after_update,
                 t,
                 t_step,
-                x: &x[cb.x.clone()],
-                xd: &xd[cb.xd.clone()],
-                u: Inputs::new(signals, &self.input_slots[cb.inputs.clone()]),
-            };
-            let slots = &self.output_slots[cb.outputs.clone()];
-            let mut y = Outputs::new(&mut scratch[..cb.out_len], slots, step.wanted);
-            cb.block
-                .outputs(&ctx, &mut y)
-                .map_err(|f| self.fault(step.block, None, f.message, t))?;
-            let ports = match step.wanted {
-                Wanted::All => {
-                    let out = &mut signals[cb.out_start..cb.out_start + cb.out_len];
-                    out.copy_from_slice(&scratch[..cb.out_len]);
-                    if out.iter().all(|v| v.is_finite()) {
-                        continue;
-                    }
-                    &self.group_ports[cb.state_only_ports.start..cb.dependent_ports.end]
-                }
-                Wanted::StateOnly => &self.group_ports[cb.state_only_ports.clone()],
-                Wanted::InputDependent => &self.group_ports[cb.dependent_ports.clone()],
-            };
-            for &port in ports {
-                let rel = slots[port];
-                let start = cb.out_start + rel.start;
-                signals[start..start + rel.len].copy_from_slice(&scratch[rel.range()]);
+                x,
+                xd,
+                signals,
+                scratch,
+                Some(dx),
+            ),
+            Held::Stage => self.fast(&self.full, t, t_step, x, xd, signals, scratch, Some(dx)),
+        };
+        if done {
+            return Ok(());
+        }
+        if !matches!(held, Held::Major { .. }) {
+            self.checked_outputs(t, t_step, x, xd, signals, scratch)?;
+        }
+        self.checked_derivatives(t, t_step, x, xd, signals, dx)
+    }
+
+    /// Panics when a caller's buffers do not fit the model (the evaluation relies on it).
+    fn check_lengths(&self, x: &[f64], xd: &[f64], ws: &Workspace) {
+        assert!(
+            x.len() == self.n_states
+                && xd.len() == self.n_discrete
+                && ws.signals.len() == self.n_signals
+                && ws.scratch.len() == self.scratch_len,
+            "state or workspace of the wrong size for this model"
+        );
+    }
+
+    /// Runs `plan`'s tasks, then the derivatives it leaves (when `dx` is given), with checks
+    /// deferred to one scan at the end. Returns whether everything was fine; if not, nothing
+    /// is reported: the caller runs the reference evaluation.
+    #[allow(clippy::too_many_arguments)]
+    fn fast(
+        &self,
+        plan: &Plan,
+        t: f64,
+        t_step: f64,
+        x: &[f64],
+        xd: &[f64],
+        signals: &mut [f64],
+        scratch: &mut [f64],
+        mut dx: Option<&mut [f64]>,
+    ) -> bool {
+        let base = signals.as_mut_ptr();
+        for task in &plan.tasks {
+            // SAFETY: the buffers have the model's sizes (`check_lengths`), every slot lies in
+            // the signal buffer (`compile`), and `signals` itself is not used until the loop
+            // ends: only `base` reaches it.
+            let result =
+                unsafe { self.run_task(task, t, t_step, x, xd, base, scratch, dx.as_deref_mut()) };
+            if result.is_err() {
+                return false;
+            }
+        }
+        match dx {
+            None => all_finite(signals),
+            Some(dx) => {
+                all_finite(signals)
+                    && self.fast_derivatives(&plan.derivatives, t, t_step, x, xd, signals, dx)
+            }
+        }
+    }
+
+    /// The derivatives of `blocks`, then one scan of `dx`; whether all went well.
+    #[allow(clippy::too_many_arguments)]
+    fn fast_derivatives(
+        &self,
+        blocks: &[usize],
+        t: f64,
+        t_step: f64,
+        x: &[f64],
+        xd: &[f64],
+        signals: &[f64],
+        dx: &mut [f64],
+    ) -> bool {
+        blocks.iter().all(|&b| {
+            self.block_derivatives(b, t, t_step, x, xd, signals, dx)
+                .is_ok()
+        }) && all_finite(dx)
+    }
+
+    /// The reference evaluation of the outputs: every task of the schedule in order, each
+    /// block's fault or first non-finite output reported as soon as it appears.
+    fn checked_outputs(
+        &self,
+        t: f64,
+        t_step: f64,
+        x: &[f64],
+        xd: &[f64],
+        signals: &mut [f64],
+        scratch: &mut [f64],
+    ) -> Result<(), ModelFault> {
+        for task in &self.full.tasks {
+            // SAFETY: as in `fast`; `signals` is read only between task calls.
+            unsafe { self.run_task(task, t, t_step, x, xd, signals.as_mut_ptr(), scratch, None) }
+                .map_err(|f| self.fault(task.block, None, f.message, t))?;
+            for &port in &self.group_ports[task.ports.clone()] {
+                let rel = self.output_slots[task.outputs.start + port];
+                let start = task.out_start + rel.start;
                 if let Some(k) = signals[start..start + rel.len]
                     .iter()
                     .position(|v| !v.is_finite())
                 {
-                    return Err(self.non_finite_output(step.block, port, k, signals[start + k], t));
+                    return Err(self.non_finite_output(task.block, port, k, signals[start + k], t));
                 }
             }
         }
         Ok(())
     }
 
-    /// Computes the derivatives of every stateful block from the current signals.
-    pub fn derivatives(
+    /// The reference evaluation of the derivatives: block by block, each fault or first
+    /// non-finite derivative reported as soon as it appears.
+    fn checked_derivatives(
         &self,
         t: f64,
         t_step: f64,
         x: &[f64],
         xd: &[f64],
-        ws: &Workspace,
+        signals: &[f64],
         dx: &mut [f64],
     ) -> Result<(), ModelFault> {
         for &b in &self.stateful {
             let cb = &self.blocks[b];
-            let ctx = Context {
-                t,
-                t_step,
-                x: &x[cb.x.clone()],
-                xd: &xd[cb.xd.clone()],
-                u: Inputs::new(&ws.signals, &self.input_slots[cb.inputs.clone()]),
-            };
-            let d = &mut dx[cb.x.clone()];
-            cb.block
-                .derivatives(&ctx, d)
+            self.block_derivatives(b, t, t_step, x, xd, signals, dx)
                 .map_err(|f| self.fault(b, None, f.message, t))?;
+            let d = &dx[cb.x.clone()];
             if let Some(k) = d.iter().position(|v| !v.is_finite()) {
                 return Err(self.fault(
                     b,
@@ -381,8 +676,94 @@ impl Model {
         Ok(())
     }
 
+    /// Evaluates one task: the block's outputs (and its derivatives into `dx` when the task
+    /// computes them and `dx` is given), written into the signal buffer at `base`.
+    ///
+    /// # Safety
+    /// `base` points to a signal buffer of `n_signals` values that nothing else accesses during
+    /// the call; `x`, `xd` and `scratch` have the model's sizes.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    unsafe fn run_task(
+        &self,
+        task: &Task,
+        t: f64,
+        t_step: f64,
+        x: &[f64],
+        xd: &[f64],
+        base: *mut f64,
+        scratch: &mut [f64],
+        dx: Option<&mut [f64]>,
+    ) -> Result<(), Fault> {
+        let block = self.blocks[task.block].block.as_ref();
+        // SAFETY: the input slots lie in the buffer (checked in `compile`); an in-place task's
+        // inputs do not overlap its outputs (`task`), so the slices the block reads and the one
+        // it writes are disjoint.
+        let ctx = Context {
+            t,
+            t_step,
+            x: &x[task.x.clone()],
+            xd: &xd[task.xd.clone()],
+            u: unsafe { Inputs::from_raw(base, &self.input_slots[task.inputs.clone()]) },
+        };
+        let slots = &self.output_slots[task.outputs.clone()];
+        let call = |y: &mut Outputs| match dx {
+            Some(dx) if task.derivatives => {
+                block.outputs_and_derivatives(&ctx, y, &mut dx[task.x.clone()])
+            }
+            _ => block.outputs(&ctx, y),
+        };
+        if task.in_place {
+            // SAFETY: the block's output range lies in the buffer.
+            let out =
+                unsafe { std::slice::from_raw_parts_mut(base.add(task.out_start), task.out_len) };
+            return call(&mut Outputs::new(out, slots, task.wanted));
+        }
+        let buffer = &mut scratch[..task.out_len];
+        call(&mut Outputs::new(buffer, slots, task.wanted))?;
+        for &port in &self.group_ports[task.ports.clone()] {
+            let rel = slots[port];
+            // SAFETY: the port lies in the block's output range, in the buffer; `buffer` is a
+            // different allocation.
+            unsafe {
+                std::ptr::copy_nonoverlapping(
+                    buffer.as_ptr().add(rel.start),
+                    base.add(task.out_start + rel.start),
+                    rel.len,
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// Block `b`'s derivatives from the current signals, into its range of `dx`.
+    #[allow(clippy::too_many_arguments)]
+    fn block_derivatives(
+        &self,
+        b: usize,
+        t: f64,
+        t_step: f64,
+        x: &[f64],
+        xd: &[f64],
+        signals: &[f64],
+        dx: &mut [f64],
+    ) -> Result<(), Fault> {
+        let cb = &self.blocks[b];
+        let ctx = Context {
+            t,
+            t_step,
+            x: &x[cb.x.clone()],
+            xd: &xd[cb.xd.clone()],
+            u: Inputs::new(signals, &self.input_slots[cb.inputs.clone()]),
+        };
+        cb.block.derivatives(&ctx, &mut dx[cb.x.clone()])
+    }
+
     /// Checks that the continuous state is finite, naming the first block whose state is not.
     pub fn check_states(&self, x: &[f64], t: f64) -> Result<(), ModelFault> {
+        if all_finite(x) {
+            return Ok(());
+        }
         match x.iter().position(|v| !v.is_finite()) {
             None => Ok(()),
             Some(i) => {
@@ -408,8 +789,14 @@ impl Model {
         let Workspace {
             signals,
             xd_scratch,
+            held,
             ..
         } = ws;
+        if let Held::Major { .. } = held {
+            *held = Held::Updated;
+        } else {
+            *held = Held::Stage;
+        }
         for &b in &self.discrete {
             let cb = &self.blocks[b];
             let n = cb.xd.len();
@@ -549,4 +936,19 @@ impl Model {
     pub fn input_slots(&self, b: usize) -> &[Slot] {
         &self.input_slots[self.blocks[b].inputs.clone()]
     }
+}
+
+/// Whether every value is finite, in one pass that vectorises: `v · 0` is 0 for a finite `v`
+/// and NaN for an infinite or NaN one, and NaN survives any sum.
+fn all_finite(values: &[f64]) -> bool {
+    const LANES: usize = 8;
+    let mut lanes = [0.0; LANES];
+    let chunks = values.chunks_exact(LANES);
+    let rest = chunks.remainder();
+    for chunk in chunks {
+        for (lane, v) in lanes.iter_mut().zip(chunk) {
+            *lane += v * 0.0;
+        }
+    }
+    lanes.iter().sum::<f64>() == 0.0 && rest.iter().all(|v| v.is_finite())
 }

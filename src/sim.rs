@@ -184,10 +184,7 @@ impl System for ModelSystem<'_> {
         dx: &mut [f64],
         fresh: bool,
     ) -> Result<(), ModelFault> {
-        if !fresh {
-            self.model.outputs(t, t_step, x, self.xd, self.ws)?;
-        }
-        self.model.derivatives(t, t_step, x, self.xd, self.ws, dx)
+        self.model.rhs(t, t_step, x, self.xd, self.ws, dx, fresh)
     }
 }
 
@@ -252,7 +249,7 @@ impl<'m> Run<'m> {
             wall_s: 0.0,
         };
         let t0 = settings.t0;
-        match model.outputs(t0, t0, &run.x, &run.xd, &mut run.ws) {
+        match model.outputs(t0, &run.x, &run.xd, &mut run.ws) {
             Ok(()) => run.record(),
             Err(fault) => run.fail(fault),
         }
@@ -307,11 +304,13 @@ impl<'m> Run<'m> {
                 ws: &mut self.ws,
                 xd: &self.xd,
             };
+            // The outputs at `t` were evaluated at the end of the previous step (or in `new`):
+            // the first stage starts from them.
             let stepped = self
                 .solver
-                .step(&mut system, t, h, &mut self.x, !has_discrete)
+                .step(&mut system, t, h, &mut self.x, true)
                 .and_then(|()| model.check_states(&self.x, t_next))
-                .and_then(|()| model.outputs(t_next, t_next, &self.x, &self.xd, &mut self.ws));
+                .and_then(|()| model.outputs(t_next, &self.x, &self.xd, &mut self.ws));
             match stepped {
                 Ok(()) => {
                     self.done = k + 1;

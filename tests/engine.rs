@@ -300,3 +300,35 @@ fn the_papers_quarter_car_settles_to_the_static_equilibrium_of_model_md() {
     );
     assert!((last("tire.fz") - (load + 60.0 * 9.81)).abs() < 1e-3);
 }
+
+/// A non-finite output is reported at the block that produced it, even when a block further
+/// down the schedule then faults on it and the step's first stage has no outputs to compute:
+/// `big` overflows to inf at t = 0.5 s, `steer` (Ackermann) then refuses the infinite angle,
+/// and the integrator `x` would see a NaN derivative.
+#[test]
+fn the_first_bad_value_is_reported_where_it_appears() {
+    let yaml = r#"
+blocksim: 1
+name: overflow
+solver: {dt: 0.1, t_end: 1.0}
+blocks:
+  jump: {type: step, params: {time: 0.5, before: 0.01, after: 1e308}}
+  big: {type: gain, params: {k: 10.0}}
+  steer: {type: ackermann}
+  x: {type: integrator}
+  diff: {type: sum, params: {signs: "+-"}}
+connections:
+  - jump.out -> big.in
+  - big.out -> steer.delta
+  - big.out -> diff.in1
+  - big.out -> diff.in2
+  - diff.out -> x.in
+"#;
+    let (_dir, file) = temp_diagram("overflow.yaml", yaml);
+    let (_, _, out) = run(&file, &Overrides::default());
+    let failure = out.failure.expect("the run fails");
+    assert_eq!(failure.block, "big", "{failure}");
+    assert_eq!(failure.signal.as_deref(), Some("big.out"), "{failure}");
+    assert!((failure.t - 0.5).abs() < 1e-12, "{failure}");
+    assert!(failure.message.contains("inf"), "{failure}");
+}

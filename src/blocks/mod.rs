@@ -33,6 +33,7 @@ pub mod sources;
 pub mod vehicle;
 
 use std::fmt;
+use std::marker::PhantomData;
 
 pub use params::{ParamDefault, ParamKind, ParamSpec, ParamValue, Params};
 pub use registry::{BlockType, Family, find_block_type, registry};
@@ -204,39 +205,68 @@ impl Slot {
 
 /// A block's view of its input signals, one slice per input port, read straight from the
 /// engine's signal buffer (no copy).
+///
+/// It holds a pointer to the buffer rather than a slice of all of it, so that the engine can
+/// let a block write its own outputs into the same buffer while it reads its inputs: a slice
+/// is made only of the ports read. Every slot is checked to lie in the buffer when the view is
+/// made, so reads need no bounds check.
 #[derive(Debug, Clone, Copy)]
 pub struct Inputs<'a> {
-    signals: &'a [f64],
+    signals: *const f64,
     slots: &'a [Slot],
+    buffer: PhantomData<&'a [f64]>,
 }
 
 impl<'a> Inputs<'a> {
-    /// Inputs read from `signals` at the given per-port `slots`.
+    /// Inputs read from `signals` at the given per-port `slots`; panics if a slot is not
+    /// within `signals`.
     pub fn new(signals: &'a [f64], slots: &'a [Slot]) -> Self {
-        Self { signals, slots }
+        assert!(
+            slots.iter().all(|s| s.start + s.len <= signals.len()),
+            "an input slot lies outside the signal buffer"
+        );
+        Self {
+            signals: signals.as_ptr(),
+            slots,
+            buffer: PhantomData,
+        }
+    }
+
+    /// Inputs read from the buffer at `signals` without a check.
+    ///
+    /// # Safety
+    /// Every slot lies within the buffer that `signals` points to, and no element of a slot is
+    /// written while the view is in use.
+    pub(crate) unsafe fn from_raw(signals: *const f64, slots: &'a [Slot]) -> Self {
+        Self {
+            signals,
+            slots,
+            buffer: PhantomData,
+        }
     }
 
     /// All elements of input port `port`.
     #[inline]
     pub fn port(&self, port: usize) -> &'a [f64] {
         let slot = self.slots[port];
-        &self.signals[slot.start..slot.start + slot.len]
+        // SAFETY: the slot lies in the buffer and is not written meanwhile (constructors).
+        unsafe { std::slice::from_raw_parts(self.signals.add(slot.start), slot.len) }
     }
 
     /// The first (for a scalar port, the only) element of input port `port`.
     #[inline]
     pub fn scalar(&self, port: usize) -> f64 {
-        self.signals[self.slots[port].start]
+        self.port(port)[0]
     }
 
     /// Element `k` of input `port`, a width-1 input broadcasting to every `k`.
     #[inline]
     pub fn elem(&self, port: usize, k: usize) -> f64 {
-        let slot = self.slots[port];
-        if slot.len == 1 {
-            self.signals[slot.start]
+        let values = self.port(port);
+        if values.len() == 1 {
+            values[0]
         } else {
-            self.signals[slot.start + k]
+            values[k]
         }
     }
 
@@ -381,6 +411,21 @@ pub trait Block: Send + Sync + fmt::Debug {
     /// Computes the state derivatives `dx = f(t, x, xd, u)`; called at every solver stage.
     fn derivatives(&self, _ctx: &Context, _dx: &mut [f64]) -> Result<(), Fault> {
         Ok(())
+    }
+
+    /// Computes the outputs and the derivatives in one call: what [`Block::outputs`] then
+    /// [`Block::derivatives`] compute, with the same `ctx`. The engine calls it instead of the
+    /// two when the block's inputs are all final by the time its (last) outputs are evaluated;
+    /// a block whose two functions share work (the chassis's kinematics) overrides it to do
+    /// that work once.
+    fn outputs_and_derivatives(
+        &self,
+        ctx: &Context,
+        y: &mut Outputs,
+        dx: &mut [f64],
+    ) -> Result<(), Fault> {
+        self.outputs(ctx, y)?;
+        self.derivatives(ctx, dx)
     }
 
     /// Computes the next discrete state from the current one (`xd` holds it on entry); called

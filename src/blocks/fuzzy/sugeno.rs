@@ -118,8 +118,11 @@ enum And {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sugeno {
     inputs: Vec<FisInput>,
-    /// Rule r's MF index for input k at `r * inputs.len() + k` ([`ANY`] = don't care).
-    antecedents: Vec<u8>,
+    /// The membership degrees each rule combines, in input order (don't-care inputs left
+    /// out), as indices `k * MAX_MFS + j` of input k's MF j; rule r's are
+    /// `terms[term_ends[r − 1]..term_ends[r]]`.
+    terms: Vec<u8>,
+    term_ends: Vec<usize>,
     /// Rule r's singleton.
     consequents: Vec<f64>,
     and: And,
@@ -142,6 +145,16 @@ impl Sugeno {
         };
         table.parse(rules)?;
         let (antecedents, consequents) = (table.antecedents, table.consequents);
+        let (mut terms, mut term_ends) = (Vec::new(), Vec::new());
+        for rule in antecedents.chunks_exact(inputs.len()) {
+            terms.extend(
+                rule.iter()
+                    .enumerate()
+                    .filter(|(_, j)| **j != ANY)
+                    .map(|(k, &j)| (k * MAX_MFS) as u8 + j),
+            );
+            term_ends.push(terms.len());
+        }
         let default_output = p.number("default_output")?;
         if !default_output.is_finite() {
             return Err(BuildError::param(
@@ -151,7 +164,8 @@ impl Sugeno {
         }
         Ok(Self {
             inputs,
-            antecedents,
+            terms,
+            term_ends,
             consequents,
             and: if p.text("and")? == "min" {
                 And::Min
@@ -166,32 +180,17 @@ impl Sugeno {
 
     /// The output for the raw inputs `u(k)`, k = 0…N−1 (before gains and saturation).
     pub fn evaluate(&self, u: impl Fn(usize) -> f64) -> f64 {
-        let mut mu = [[0.0; MAX_MFS]; MAX_INPUTS];
+        let mut mu = [0.0; MAX_INPUTS * MAX_MFS];
         for (k, input) in self.inputs.iter().enumerate() {
             let x = (input.gain * u(k)).clamp(input.low, input.high);
-            for (degree, mf) in mu[k].iter_mut().zip(&input.mfs) {
+            for (degree, mf) in mu[k * MAX_MFS..].iter_mut().zip(&input.mfs) {
                 *degree = mf.degree(x);
             }
         }
-        let (mut sum_w, mut sum_wz) = (0.0, 0.0);
-        for (rule, z) in self
-            .antecedents
-            .chunks_exact(self.inputs.len())
-            .zip(&self.consequents)
-        {
-            let mut w: f64 = 1.0;
-            for (k, &j) in rule.iter().enumerate() {
-                if j != ANY {
-                    let m = mu[k][j as usize];
-                    w = match self.and {
-                        And::Prod => w * m,
-                        And::Min => w.min(m),
-                    };
-                }
-            }
-            sum_w += w;
-            sum_wz += w * z;
-        }
+        let (sum_w, sum_wz) = match self.and {
+            And::Prod => self.fire(&mu, |w, m| w * m),
+            And::Min => self.fire(&mu, f64::min),
+        };
         if sum_w == 0.0 {
             self.default_output
         } else if self.weighted_average {
@@ -199,6 +198,23 @@ impl Sugeno {
         } else {
             sum_wz
         }
+    }
+
+    /// Σ w_r and Σ w_r z_r over the rules, each weight folded from 1 by `and` over its
+    /// membership degrees in input order.
+    #[inline]
+    fn fire(&self, mu: &[f64; MAX_INPUTS * MAX_MFS], and: impl Fn(f64, f64) -> f64) -> (f64, f64) {
+        let (mut sum_w, mut sum_wz) = (0.0, 0.0);
+        let mut start = 0;
+        for (&end, z) in self.term_ends.iter().zip(&self.consequents) {
+            let w = self.terms[start..end]
+                .iter()
+                .fold(1.0, |w, &i| and(w, mu[i as usize]));
+            start = end;
+            sum_w += w;
+            sum_wz += w * z;
+        }
+        (sum_w, sum_wz)
     }
 }
 

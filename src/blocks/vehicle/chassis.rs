@@ -1,7 +1,9 @@
 //! The sprung mass: a 6-DOF rigid body driven by four suspension forces and four tire forces,
 //! with the paper's kinematic transformation matrix Θ (§7, Eqs. 19–31).
 
-use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Vector3};
+#[cfg(test)]
+use nalgebra::{Matrix3, SMatrix, SVector};
+use nalgebra::{Rotation3, Vector3};
 
 use crate::blocks::params::{BuildError, ParamKind, ParamSpec, Params};
 use crate::blocks::registry::{BlockType, Family};
@@ -111,11 +113,15 @@ accel (inertial CG acceleration).",
 
 /// The kinematic transformation matrix of four points: point velocities = Θ [v; ω] and
 /// generalized force [F; M] = Θᵀ [F_1 … F_4] (inertial frame).
-pub type Theta = SMatrix<f64, 12, 6>;
+#[cfg(test)]
+type Theta = SMatrix<f64, 12, 6>;
 
 /// Θ for the points `a` (inertial offsets from the CG): each 3×6 block is `[I₃  −ã_i]`, so
-/// `v_i = v − ã_i ω = v + ω × a_i` and `Θᵀ F = [Σ F_i ; Σ a_i × F_i]`.
-pub fn theta(a: &[Vector3<f64>; 4]) -> Theta {
+/// `v_i = v − ã_i ω = v + ω × a_i` and `Θᵀ F = [Σ F_i ; Σ a_i × F_i]`. The block applies Θ
+/// through those two identities ([`point_velocity`], [`wrench`]) rather than as a 12×6 matrix,
+/// mostly zeros; the tests check that they are the same.
+#[cfg(test)]
+fn theta(a: &[Vector3<f64>; 4]) -> Theta {
     let mut t = Theta::zeros();
     for (i, ai) in a.iter().enumerate() {
         t.fixed_view_mut::<3, 3>(3 * i, 0)
@@ -124,6 +130,22 @@ pub fn theta(a: &[Vector3<f64>; 4]) -> Theta {
             .copy_from(&-ai.cross_matrix());
     }
     t
+}
+
+/// One 3-row block of Θ [v; ω]: the velocity `v + ω × a` of the point at offset `a`.
+#[inline]
+fn point_velocity(v: &Vector3<f64>, omega: &Vector3<f64>, a: &Vector3<f64>) -> Vector3<f64> {
+    v + omega.cross(a)
+}
+
+/// Θᵀ applied to forces `f` at the points `a`: the resultant and its moment about the CG,
+/// `(Σ F_i, Σ a_i × F_i)`.
+#[inline]
+fn wrench(a: &[Vector3<f64>; 4], f: &[Vector3<f64>; 4]) -> (Vector3<f64>, Vector3<f64>) {
+    a.iter().zip(f).fold(
+        (Vector3::zeros(), Vector3::zeros()),
+        |(force, moment), (a, f)| (force + f, moment + a.cross(f)),
+    )
 }
 
 // Offsets in the state vector.
@@ -167,13 +189,11 @@ pub struct Chassis {
 struct Kinematics {
     rot: Rotation3<f64>,
     yaw: Rotation3<f64>,
+    velocity: Vector3<f64>,
     omega_b: Vector3<f64>,
     omega: Vector3<f64>,
     anchors: [Vector3<f64>; 4],
     contacts: [Vector3<f64>; 4],
-    theta_anchor: Theta,
-    theta_contact: Theta,
-    twist: SVector<f64, 6>,
 }
 
 /// The accelerations the inputs cause.
@@ -245,37 +265,26 @@ impl Chassis {
         let yaw = Rotation3::from_axis_angle(&Vector3::z_axis(), x[EULER + 2]);
         let omega_b = vec3(x, OMEGA);
         let omega = rot * omega_b;
-        let anchors = self.anchors.map(|r| rot * r);
-        let contacts = self.contacts.map(|r| rot * r);
-        let mut twist = SVector::<f64, 6>::zeros();
-        twist.fixed_rows_mut::<3>(0).copy_from(&vec3(x, VEL));
-        twist.fixed_rows_mut::<3>(3).copy_from(&omega);
         Kinematics {
+            anchors: self.anchors.map(|r| rot * r),
+            contacts: self.contacts.map(|r| rot * r),
             rot,
             yaw,
+            velocity: vec3(x, VEL),
             omega_b,
             omega,
-            theta_anchor: theta(&anchors),
-            theta_contact: theta(&contacts),
-            anchors,
-            contacts,
-            twist,
         }
     }
 
     fn accelerations(&self, k: &Kinematics, u: &Inputs) -> Accelerations {
         let (f_susp, f_tire) = (u.port(F_SUSP), u.port(F_TIRE));
-        let mut anchor_forces = SVector::<f64, 12>::zeros();
-        let mut contact_forces = SVector::<f64, 12>::zeros();
-        for i in 0..4 {
-            anchor_forces[3 * i + 2] = f_susp[i];
-            let f = k.yaw * Vector3::new(f_tire[2 * i], f_tire[2 * i + 1], 0.0);
-            contact_forces.fixed_rows_mut::<3>(3 * i).copy_from(&f);
-        }
-        let wrench =
-            k.theta_anchor.tr_mul(&anchor_forces) + k.theta_contact.tr_mul(&contact_forces);
-        let mut force = wrench.fixed_rows::<3>(0).into_owned();
-        let moment = wrench.fixed_rows::<3>(3).into_owned();
+        let anchor_forces = std::array::from_fn(|i| Vector3::new(0.0, 0.0, f_susp[i]));
+        let contact_forces =
+            std::array::from_fn(|i| k.yaw * Vector3::new(f_tire[2 * i], f_tire[2 * i + 1], 0.0));
+        let (suspension, suspension_moment) = wrench(&k.anchors, &anchor_forces);
+        let (tires, tire_moment) = wrench(&k.contacts, &contact_forces);
+        let mut force = suspension + tires;
+        let moment = suspension_moment + tire_moment;
         if self.speed_hold {
             let heading = k.yaw * Vector3::x();
             force -= heading * heading.dot(&force);
@@ -296,14 +305,14 @@ impl Chassis {
         y.port(VELOCITY).copy_from_slice(&x[VEL..EULER]);
         y.port(ANGLES).copy_from_slice(&x[EULER..OMEGA]);
         y.port(RATES).copy_from_slice(&x[OMEGA..]);
-        let anchor_v = k.theta_anchor * k.twist;
-        let contact_v = k.theta_contact * k.twist;
         for i in 0..4 {
             y.port(ANCHOR_Z)[i] = x[POS + 2] + k.anchors[i].z;
-            y.port(ANCHOR_VZ)[i] = anchor_v[3 * i + 2];
-            let u = k
-                .yaw
-                .inverse_transform_vector(&contact_v.fixed_rows::<3>(3 * i).into_owned());
+            y.port(ANCHOR_VZ)[i] = point_velocity(&k.velocity, &k.omega, &k.anchors[i]).z;
+            let u = k.yaw.inverse_transform_vector(&point_velocity(
+                &k.velocity,
+                &k.omega,
+                &k.contacts[i],
+            ));
             y.port(CONTACT_VELOCITY)[2 * i..2 * i + 2].copy_from_slice(&[u.x, u.y]);
             y.port(CONTACT_POSITION)[2 * i..2 * i + 2]
                 .copy_from_slice(&[x[POS] + k.contacts[i].x, x[POS + 1] + k.contacts[i].y]);
@@ -311,8 +320,7 @@ impl Chassis {
         y.set(SPEED, x[VEL].hypot(x[VEL + 1]));
     }
 
-    fn input_outputs(&self, k: &Kinematics, u: &Inputs, y: &mut Outputs) {
-        let a = self.accelerations(k, u);
+    fn input_outputs(k: &Kinematics, a: &Accelerations, u: &Inputs, y: &mut Outputs, mass: f64) {
         for (i, r) in k.anchors.iter().enumerate() {
             let acc = a.v_dot + a.alpha.cross(r) + k.omega.cross(&k.omega.cross(r));
             y.port(ANCHOR_AZ)[i] = acc.z;
@@ -320,8 +328,23 @@ impl Chassis {
         // Only the tires push sideways in the yaw frame (suspension and gravity are vertical,
         // the speed hold acts along the heading), so this reads f_tire alone.
         let lateral: f64 = u.port(F_TIRE).iter().skip(1).step_by(2).sum();
-        y.set(LATERAL_ACCEL, lateral / self.mass);
+        y.set(LATERAL_ACCEL, lateral / mass);
         y.port(ACCEL).copy_from_slice(a.v_dot.as_slice());
+    }
+
+    /// The derivatives from the kinematics and the accelerations.
+    fn write_derivatives(
+        x: &[f64],
+        k: &Kinematics,
+        a: &Accelerations,
+        dx: &mut [f64],
+    ) -> Result<(), Fault> {
+        let rates = euler_rates(x[EULER], x[EULER + 1], &k.omega_b)?;
+        dx[POS..VEL].copy_from_slice(&x[VEL..EULER]);
+        dx[VEL..EULER].copy_from_slice(a.v_dot.as_slice());
+        dx[EULER..OMEGA].copy_from_slice(rates.as_slice());
+        dx[OMEGA..].copy_from_slice(a.omega_b_dot.as_slice());
+        Ok(())
     }
 }
 
@@ -398,27 +421,42 @@ impl Block for Chassis {
     }
 
     fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        self.outputs_with(ctx, y);
+        Ok(())
+    }
+
+    fn derivatives(&self, ctx: &Context, dx: &mut [f64]) -> Result<(), Fault> {
+        let k = self.kinematics(ctx.x);
+        let a = self.accelerations(&k, &ctx.u);
+        Self::write_derivatives(ctx.x, &k, &a, dx)
+    }
+
+    fn outputs_and_derivatives(
+        &self,
+        ctx: &Context,
+        y: &mut Outputs,
+        dx: &mut [f64],
+    ) -> Result<(), Fault> {
+        let (k, a) = self.outputs_with(ctx, y);
+        let a = a.unwrap_or_else(|| self.accelerations(&k, &ctx.u));
+        Self::write_derivatives(ctx.x, &k, &a, dx)
+    }
+}
+
+impl Chassis {
+    /// The wanted outputs; returns the kinematics and, when computed, the accelerations.
+    fn outputs_with(&self, ctx: &Context, y: &mut Outputs) -> (Kinematics, Option<Accelerations>) {
         let k = self.kinematics(ctx.x);
         let wanted = y.wanted();
         if wanted != Wanted::InputDependent {
             Self::state_outputs(ctx.x, &k, y);
         }
-        if wanted != Wanted::StateOnly {
-            self.input_outputs(&k, &ctx.u, y);
-        }
-        Ok(())
-    }
-
-    fn derivatives(&self, ctx: &Context, dx: &mut [f64]) -> Result<(), Fault> {
-        let x = ctx.x;
-        let k = self.kinematics(x);
-        let a = self.accelerations(&k, &ctx.u);
-        let rates = euler_rates(x[EULER], x[EULER + 1], &k.omega_b)?;
-        dx[POS..VEL].copy_from_slice(&x[VEL..EULER]);
-        dx[VEL..EULER].copy_from_slice(a.v_dot.as_slice());
-        dx[EULER..OMEGA].copy_from_slice(rates.as_slice());
-        dx[OMEGA..].copy_from_slice(a.omega_b_dot.as_slice());
-        Ok(())
+        let a = (wanted != Wanted::StateOnly).then(|| {
+            let a = self.accelerations(&k, &ctx.u);
+            Self::input_outputs(&k, &a, &ctx.u, y, self.mass);
+            a
+        });
+        (k, a)
     }
 }
 
@@ -548,6 +586,54 @@ mod tests {
             let expected =
                 SVector::<f64, 6>::from_column_slice(&[0.0, 0.0, 4.0 * f, 0.0, 0.0, 0.0]);
             assert!((wrench - expected).norm() < 1e-12 * f, "{wrench}");
+        }
+    }
+
+    #[test]
+    fn point_velocities_and_wrenches_are_theta_and_its_transpose() {
+        let mut rng = Rng::new(11);
+        for _ in 0..20 {
+            let points: [Vector3<f64>; 4] = std::array::from_fn(|_| {
+                Vector3::new(
+                    rng.uniform(-2.0, 2.0),
+                    rng.uniform(-1.0, 1.0),
+                    rng.uniform(-0.7, 0.1),
+                )
+            });
+            let forces: [Vector3<f64>; 4] = std::array::from_fn(|_| {
+                Vector3::new(
+                    rng.uniform(-4e3, 4e3),
+                    rng.uniform(-4e3, 4e3),
+                    rng.uniform(0.0, 8e3),
+                )
+            });
+            let (v, omega) = (
+                Vector3::new(
+                    rng.uniform(-20.0, 20.0),
+                    rng.uniform(-5.0, 5.0),
+                    rng.uniform(-1.0, 1.0),
+                ),
+                Vector3::new(
+                    rng.uniform(-1.0, 1.0),
+                    rng.uniform(-1.0, 1.0),
+                    rng.uniform(-1.0, 1.0),
+                ),
+            );
+            let theta = theta(&points);
+            let mut twist = SVector::<f64, 6>::zeros();
+            twist.fixed_rows_mut::<3>(0).copy_from(&v);
+            twist.fixed_rows_mut::<3>(3).copy_from(&omega);
+            let velocities = theta * twist;
+            let mut stacked = SVector::<f64, 12>::zeros();
+            for i in 0..4 {
+                let by_theta = velocities.fixed_rows::<3>(3 * i).into_owned();
+                assert!((point_velocity(&v, &omega, &points[i]) - by_theta).norm() < 1e-12);
+                stacked.fixed_rows_mut::<3>(3 * i).copy_from(&forces[i]);
+            }
+            let generalized = theta.tr_mul(&stacked);
+            let (force, moment) = wrench(&points, &forces);
+            assert!((force - generalized.fixed_rows::<3>(0)).norm() < 1e-9);
+            assert!((moment - generalized.fixed_rows::<3>(3)).norm() < 1e-9);
         }
     }
 
