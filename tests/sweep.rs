@@ -1,0 +1,112 @@
+//! `blocksim sweep` in parallel, in shards, and `sweep-merge`: the merged shards equal the
+//! whole sweep, case by case.
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+fn blocksim(args: &[&str]) {
+    let out = Command::new(env!("CARGO_BIN_EXE_blocksim"))
+        .current_dir(common::root())
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// The rows of a sweep.csv without the timing column, as text.
+fn rows(dir: &Path) -> Vec<Vec<String>> {
+    let mut reader = csv::Reader::from_path(dir.join("sweep.csv")).unwrap();
+    let header: Vec<String> = reader
+        .headers()
+        .unwrap()
+        .iter()
+        .map(str::to_string)
+        .collect();
+    let keep: Vec<usize> = (0..header.len())
+        .filter(|&i| header[i] != "wall_s")
+        .collect();
+    reader
+        .records()
+        .map(|r| {
+            let r = r.unwrap();
+            keep.iter().map(|&i| r[i].to_string()).collect()
+        })
+        .collect()
+}
+
+#[test]
+fn merged_shards_equal_the_whole_sweep() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = |name: &str| tmp.path().join(name).to_string_lossy().into_owned();
+    let base = [
+        "sweep",
+        "diagrams/quarter_car_variants.yaml",
+        "--set",
+        "ms=400,430,460",
+        "--variant",
+        "suspension=passive,skyhook",
+        "--log",
+        "none",
+    ];
+    fn with<'a>(base: &[&'a str], extra: &[&'a str]) -> Vec<&'a str> {
+        base.iter().chain(extra).copied().collect()
+    }
+    let (whole, one, two, merged) = (dir("whole"), dir("one"), dir("two"), dir("merged"));
+    blocksim(&with(&base, &["--out", &whole, "--jobs", "2"]));
+    blocksim(&with(
+        &base,
+        &["--out", &one, "--shard", "1/2", "--jobs", "1"],
+    ));
+    blocksim(&with(
+        &base,
+        &["--out", &two, "--shard", "2/2", "--jobs", "1"],
+    ));
+    blocksim(&["sweep-merge", &one, &two, "--out", &merged]);
+    let whole_rows = rows(Path::new(&whole));
+    assert_eq!(whole_rows.len(), 6);
+    assert_eq!(rows(Path::new(&one)).len() + rows(Path::new(&two)).len(), 6);
+    assert_eq!(rows(Path::new(&merged)), whole_rows);
+    // every case has its own folder, named by its index and settings
+    assert!(
+        tmp.path()
+            .join("whole/005_ms-460_suspension-skyhook/summary.json")
+            .is_file()
+    );
+    assert!(
+        tmp.path()
+            .join("two/005_ms-460_suspension-skyhook/summary.json")
+            .is_file()
+    );
+}
+
+#[test]
+fn a_shard_appearing_twice_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let one = tmp.path().join("one").to_string_lossy().into_owned();
+    blocksim(&[
+        "sweep",
+        "diagrams/quarter_car_variants.yaml",
+        "--set",
+        "ms=400,430",
+        "--log",
+        "none",
+        "--out",
+        &one,
+        "--shard",
+        "1/2",
+    ]);
+    let out = Command::new(env!("CARGO_BIN_EXE_blocksim"))
+        .current_dir(common::root())
+        .args(["sweep-merge", &one, &one, "--out"])
+        .arg(tmp.path().join("merged"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("appears in more than one shard"));
+}
