@@ -16,6 +16,23 @@ fn blocksim(args: &[&str], dir: &Path) -> Output {
         .expect("blocksim runs")
 }
 
+/// Writes `yaml` to a temporary diagram and runs it into `<temp>/out`; returns the folder guard,
+/// the output folder and the process result.
+fn run_temp(name: &str, yaml: &str) -> (tempfile::TempDir, std::path::PathBuf, Output) {
+    let (dir, file) = common::temp_diagram(name, yaml);
+    let out = dir.path().join("out");
+    let result = blocksim(
+        &[
+            "run",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        dir.path(),
+    );
+    (dir, out, result)
+}
+
 fn summary(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
 }
@@ -58,17 +75,7 @@ connections:
 
 #[test]
 fn a_blow_up_stops_with_the_block_signal_and_time_and_keeps_the_rows() {
-    let (dir, file) = common::temp_diagram("blow_up.yaml", BLOW_UP);
-    let out = dir.path().join("out");
-    let result = blocksim(
-        &[
-            "run",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        dir.path(),
-    );
+    let (_dir, out, result) = run_temp("blow_up.yaml", BLOW_UP);
     let stderr = String::from_utf8_lossy(&result.stderr);
     assert_eq!(result.status.code(), Some(3), "{stderr}");
     assert!(stderr.contains("simulation failed at t = "), "{stderr}");
@@ -109,17 +116,7 @@ connections:
   - one.out -> ratio.in1
   - denominator.out -> ratio.in2
 "#;
-    let (dir, file) = common::temp_diagram("divide.yaml", yaml);
-    let out = dir.path().join("out");
-    let result = blocksim(
-        &[
-            "run",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        dir.path(),
-    );
+    let (_dir, out, result) = run_temp("divide.yaml", yaml);
     let stderr = String::from_utf8_lossy(&result.stderr);
     assert_eq!(result.status.code(), Some(3), "{stderr}");
     assert!(
@@ -142,17 +139,7 @@ blocks:
   root: {type: sqrt}
 connections: [minus.out -> root.in]
 "#;
-    let (dir, file) = common::temp_diagram("sqrt.yaml", yaml);
-    let out = dir.path().join("out");
-    let result = blocksim(
-        &[
-            "run",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        dir.path(),
-    );
+    let (_dir, out, result) = run_temp("sqrt.yaml", yaml);
     let stderr = String::from_utf8_lossy(&result.stderr);
     assert_eq!(result.status.code(), Some(3), "{stderr}");
     assert!(

@@ -323,14 +323,7 @@ impl Params {
             ParamValue::List(items) => items
                 .iter()
                 .enumerate()
-                .map(|(i, v)| {
-                    v.as_number().ok_or_else(|| {
-                        BuildError::param(
-                            name,
-                            format!("`{name}[{i}]` must be a number, found {}", v.shape()),
-                        )
-                    })
-                })
+                .map(|(i, v)| element(name, &format!("{name}[{i}]"), v))
                 .collect(),
             other => Err(BuildError::param(
                 name,
@@ -357,17 +350,7 @@ impl Params {
                     ParamValue::List(cells) => cells
                         .iter()
                         .enumerate()
-                        .map(|(c, v)| {
-                            v.as_number().ok_or_else(|| {
-                                BuildError::param(
-                                    name,
-                                    format!(
-                                        "`{name}[{r}][{c}]` must be a number, found {}",
-                                        v.shape()
-                                    ),
-                                )
-                            })
-                        })
+                        .map(|(c, v)| element(name, &format!("{name}[{r}][{c}]"), v))
                         .collect(),
                     other => Err(BuildError::param(
                         name,
@@ -570,6 +553,16 @@ impl<'de> serde::de::Visitor<'de> for ParamValueVisitor {
 /// Parses a literal YAML value (a default in a [`ParamSpec`], say) into a [`ParamValue`].
 pub fn parse_literal(yaml: &str) -> Result<ParamValue, String> {
     serde_saphyr::from_str::<ParamValue>(yaml).map_err(|e| e.without_snippet().to_string())
+}
+
+/// The number of one element (`label`, e.g. `A[1][0]`) of parameter `name`.
+fn element(name: &str, label: &str, v: &ParamValue) -> Result<f64, BuildError> {
+    v.as_number().ok_or_else(|| {
+        BuildError::param(
+            name,
+            format!("`{label}` must be a number, found {}", v.shape()),
+        )
+    })
 }
 
 /// Shorthand for a [`ParamValue::Number`].
