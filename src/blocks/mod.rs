@@ -281,7 +281,7 @@ impl<'a> Inputs<'a> {
     }
 }
 
-/// Where a block writes its outputs: one slice per output port. [`Outputs::wants`] tells which
+/// Where a block writes its outputs: one slice per output port. [`Outputs::wanted`] tells which
 /// ports the engine needs in this call (a block may skip the others).
 #[derive(Debug)]
 pub struct Outputs<'a> {

@@ -69,8 +69,8 @@ pub struct ParamSpec {
     pub unit: &'static str,
     /// Default or example.
     pub default: ParamDefault,
-    /// One line: what it is and, for the vehicle blocks, its source ([P] paper, [S] cited
-    /// source, [A] assumption).
+    /// One line: what it is and, for the vehicle blocks, its source (\[P\] paper, \[S\] cited
+    /// source, \[A\] assumption).
     pub doc: &'static str,
 }
 

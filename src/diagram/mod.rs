@@ -1,5 +1,5 @@
 //! Diagrams: the YAML format ([`schema`]), reading files ([`load`]), parsing wires
-//! ([`endpoint`]) and resolving a diagram into a flat list of primitive blocks ([`resolve`]):
+//! ([`endpoint`]) and resolving a diagram into a flat list of primitive blocks ([`resolve`](mod@resolve)):
 //! parameters evaluated, `use:` subsystems and variants expanded, `--set`/`--variant` applied,
 //! names flattened (`susp_fl.damper.force`).
 

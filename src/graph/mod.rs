@@ -1,5 +1,5 @@
 //! The diagram as a graph: wiring checks and width inference ([`build`]), the evaluation order
-//! and algebraic-loop detection ([`schedule`]), and Graphviz output ([`dot`]).
+//! and algebraic-loop detection ([`schedule`](mod@schedule)), and Graphviz output ([`dot`]).
 
 pub mod build;
 pub mod dot;

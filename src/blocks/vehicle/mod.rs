@@ -2,7 +2,7 @@
 //!
 //! Every port is SI (m, m/s, N, rad, A); only the Pacejka tire formula works internally in kN and
 //! degrees, as the paper's coefficients expect. Each parameter's description carries its source
-//! tag: [P] the paper, [S] a cited public source, [A] our assumption.
+//! tag: \[P\] the paper, \[S\] a cited public source, \[A\] our assumption.
 
 pub mod chassis;
 pub mod steering;
