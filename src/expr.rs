@@ -13,6 +13,8 @@ use evalexpr::{DefaultNumericTypes, Node, Operator, Value};
 
 /// The most operands an expression may hold on its evaluation stack at once.
 const MAX_STACK: usize = 64;
+/// The stack of the expressions that fit in it (nearly all).
+const SMALL_STACK: usize = 8;
 
 /// A problem with an expression, in words meant for the diagram's author.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -99,6 +101,8 @@ enum Op {
 #[derive(Debug, Clone)]
 pub struct Expr {
     ops: Vec<Op>,
+    /// The deepest the evaluation stack gets.
+    depth: usize,
     source: String,
 }
 
@@ -157,6 +161,7 @@ impl Expr {
         }
         Ok(Expr {
             ops,
+            depth,
             source: source.to_string(),
         })
     }
@@ -176,7 +181,18 @@ impl Expr {
     /// The expression's value, `vars[i]` standing for the variable that `lookup` mapped to `i`.
     /// Allocation-free. An index outside `vars` reads as NaN (the caller sized `vars` wrongly).
     pub fn eval(&self, vars: &[f64]) -> f64 {
-        let mut stack = [0.0_f64; MAX_STACK];
+        // Most expressions need a few stack slots: zeroing those only is much cheaper.
+        if self.depth <= SMALL_STACK {
+            self.eval_in::<SMALL_STACK>(vars)
+        } else {
+            self.eval_in::<MAX_STACK>(vars)
+        }
+    }
+
+    /// [`Expr::eval`] on a stack of `N ≥ depth` slots.
+    #[inline]
+    fn eval_in<const N: usize>(&self, vars: &[f64]) -> f64 {
+        let mut stack = [0.0_f64; N];
         let mut top = 0usize;
         for op in &self.ops {
             match *op {

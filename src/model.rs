@@ -681,9 +681,9 @@ impl Model {
     ///
     /// # Safety
     /// `base` points to a signal buffer of `n_signals` values that nothing else accesses during
-    /// the call; `x`, `xd` and `scratch` have the model's sizes.
+    /// the call; `x`, `xd`, `scratch` and `dx` have the model's sizes (`check_lengths`).
     #[allow(clippy::too_many_arguments)]
-    #[inline]
+    #[inline(always)]
     unsafe fn run_task(
         &self,
         task: &Task,
@@ -695,32 +695,64 @@ impl Model {
         scratch: &mut [f64],
         dx: Option<&mut [f64]>,
     ) -> Result<(), Fault> {
-        let block = self.blocks[task.block].block.as_ref();
-        // SAFETY: the input slots lie in the buffer (checked in `compile`); an in-place task's
-        // inputs do not overlap its outputs (`task`), so the slices the block reads and the one
-        // it writes are disjoint.
-        let ctx = Context {
-            t,
-            t_step,
-            x: &x[task.x.clone()],
-            xd: &xd[task.xd.clone()],
-            u: unsafe { Inputs::from_raw(base, &self.input_slots[task.inputs.clone()]) },
+        // SAFETY: `compile` built every range of a task within the model's vectors and states,
+        // and the caller's buffers have the model's sizes, so no index below is out of bounds.
+        // The input slots lie in the signal buffer; an in-place task's inputs do not overlap
+        // its outputs (`task`), so what the block reads and what it writes are disjoint.
+        let (block, ctx, slots) = unsafe {
+            (
+                self.blocks.get_unchecked(task.block).block.as_ref(),
+                Context {
+                    t,
+                    t_step,
+                    x: x.get_unchecked(task.x.clone()),
+                    xd: xd.get_unchecked(task.xd.clone()),
+                    u: Inputs::from_raw(base, self.input_slots.get_unchecked(task.inputs.clone())),
+                },
+                self.output_slots.get_unchecked(task.outputs.clone()),
+            )
         };
-        let slots = &self.output_slots[task.outputs.clone()];
-        let call = |y: &mut Outputs| match dx {
-            Some(dx) if task.derivatives => {
-                block.outputs_and_derivatives(&ctx, y, &mut dx[task.x.clone()])
-            }
-            _ => block.outputs(&ctx, y),
+        let dx = match dx {
+            Some(dx) if task.derivatives => Some(unsafe { dx.get_unchecked_mut(task.x.clone()) }),
+            _ => None,
         };
-        if task.in_place {
-            // SAFETY: the block's output range lies in the buffer.
-            let out =
-                unsafe { std::slice::from_raw_parts_mut(base.add(task.out_start), task.out_len) };
-            return call(&mut Outputs::new(out, slots, task.wanted));
+        if !task.in_place {
+            return unsafe {
+                self.run_through_scratch(task, block, &ctx, slots, base, scratch, dx)
+            };
         }
+        // SAFETY: the block's output range lies in the buffer.
+        let out = unsafe { std::slice::from_raw_parts_mut(base.add(task.out_start), task.out_len) };
+        let mut y = Outputs::new(out, slots, task.wanted);
+        match dx {
+            Some(dx) => block.outputs_and_derivatives(&ctx, &mut y, dx),
+            None => block.outputs(&ctx, &mut y),
+        }
+    }
+
+    /// [`Model::run_task`] for a task that cannot write in place: the block writes into the
+    /// scratch buffer, and the ports the task computes are copied into the signal buffer.
+    ///
+    /// # Safety
+    /// As for [`Model::run_task`].
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    unsafe fn run_through_scratch(
+        &self,
+        task: &Task,
+        block: &dyn Block,
+        ctx: &Context,
+        slots: &[Slot],
+        base: *mut f64,
+        scratch: &mut [f64],
+        dx: Option<&mut [f64]>,
+    ) -> Result<(), Fault> {
         let buffer = &mut scratch[..task.out_len];
-        call(&mut Outputs::new(buffer, slots, task.wanted))?;
+        let mut y = Outputs::new(buffer, slots, task.wanted);
+        match dx {
+            Some(dx) => block.outputs_and_derivatives(ctx, &mut y, dx)?,
+            None => block.outputs(ctx, &mut y)?,
+        }
         for &port in &self.group_ports[task.ports.clone()] {
             let rel = slots[port];
             // SAFETY: the port lies in the block's output range, in the buffer; `buffer` is a

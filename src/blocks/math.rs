@@ -14,7 +14,7 @@ use std::fmt;
 use super::params::{BuildError, ParamKind, ParamSpec, ParamValue, Params};
 use super::routing::numbered;
 use super::sources::reached;
-use super::{Block, BlockSpec, BlockType, Context, Family, Fault, Outputs, PortSpec};
+use super::{Block, BlockSpec, BlockType, Context, Family, Fault, Inputs, Outputs, PortSpec};
 use crate::expr::{Expr, horner, sign};
 
 /// The math block types.
@@ -204,15 +204,22 @@ impl Block for Fold {
             let mut acc = self.init;
             for (i, op) in self.ops.iter().enumerate() {
                 let u = ctx.u.elem(i, k);
-                acc = op.apply(acc, u).map_err(|need| {
-                    let name = element(&numbered("in", i), k, ctx.u.port(i).len());
-                    Fault::new(format!("input {name} is {u}: {need}"))
-                })?;
+                acc = match op.apply(acc, u) {
+                    Ok(acc) => acc,
+                    Err(need) => return Err(fold_fault(&ctx.u, i, k, u, need)),
+                };
             }
             *out = acc;
         }
         Ok(())
     }
+}
+
+/// The fault of a fold whose input `i`, element `k`, is `u`, outside what the operation needs.
+#[cold]
+fn fold_fault(inputs: &Inputs, i: usize, k: usize, u: f64, need: &str) -> Fault {
+    let name = element(&numbered("in", i), k, inputs.port(i).len());
+    Fault::new(format!("input {name} is {u}: {need}"))
 }
 
 fn fold(
@@ -899,8 +906,24 @@ impl Block for ExprBlock {
     }
 
     fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        // The variables (inputs, then t) on the stack; the usual few in a small array.
+        if self.names.len() < SMALL_VARS {
+            self.evaluate::<SMALL_VARS>(ctx, y)
+        } else {
+            self.evaluate::<{ MAX_EXPR_INPUTS + 1 }>(ctx, y)
+        }
+    }
+}
+
+/// The variables of the `expr` blocks with fewer inputs than this live in a small array.
+const SMALL_VARS: usize = 8;
+
+impl ExprBlock {
+    /// Every expression's value, the variables in an array of `N > inputs` slots.
+    #[inline]
+    fn evaluate<const N: usize>(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
         let n = self.names.len();
-        let mut vars = [0.0; MAX_EXPR_INPUTS + 1];
+        let mut vars = [0.0; N];
         for (i, v) in vars[..n].iter_mut().enumerate() {
             *v = ctx.u.scalar(i);
         }

@@ -119,10 +119,14 @@ enum And {
 pub struct Sugeno {
     inputs: Vec<FisInput>,
     /// The membership degrees each rule combines, in input order (don't-care inputs left
-    /// out), as indices `k * MAX_MFS + j` of input k's MF j; rule r's are
-    /// `terms[term_ends[r − 1]..term_ends[r]]`.
+    /// out), as indices into the degrees of all MFs of all inputs in declaration order; rule
+    /// r's are `terms[term_ends[r − 1]..term_ends[r]]`.
     terms: Vec<u8>,
     term_ends: Vec<usize>,
+    /// How many terms every rule has, when they all have the same number.
+    arity: Option<usize>,
+    /// Number of membership degrees (MFs of all inputs).
+    n_degrees: usize,
     /// Rule r's singleton.
     consequents: Vec<f64>,
     and: And,
@@ -145,16 +149,26 @@ impl Sugeno {
         };
         table.parse(rules)?;
         let (antecedents, consequents) = (table.antecedents, table.consequents);
+        let offsets: Vec<usize> = inputs
+            .iter()
+            .scan(0, |next, input| {
+                let offset = *next;
+                *next += input.mfs.len();
+                Some(offset)
+            })
+            .collect();
         let (mut terms, mut term_ends) = (Vec::new(), Vec::new());
         for rule in antecedents.chunks_exact(inputs.len()) {
             terms.extend(
                 rule.iter()
-                    .enumerate()
-                    .filter(|(_, j)| **j != ANY)
-                    .map(|(k, &j)| (k * MAX_MFS) as u8 + j),
+                    .zip(&offsets)
+                    .filter(|(j, _)| **j != ANY)
+                    .map(|(&j, &offset)| (offset + usize::from(j)) as u8),
             );
             term_ends.push(terms.len());
         }
+        let arity = (terms.len() == inputs.len() * term_ends.len()).then_some(inputs.len());
+        let n_degrees = inputs.iter().map(|i| i.mfs.len()).sum();
         let default_output = p.number("default_output")?;
         if !default_output.is_finite() {
             return Err(BuildError::param(
@@ -166,6 +180,8 @@ impl Sugeno {
             inputs,
             terms,
             term_ends,
+            arity,
+            n_degrees,
             consequents,
             and: if p.text("and")? == "min" {
                 And::Min
@@ -180,10 +196,23 @@ impl Sugeno {
 
     /// The output for the raw inputs `u(k)`, k = 0…N−1 (before gains and saturation).
     pub fn evaluate(&self, u: impl Fn(usize) -> f64) -> f64 {
-        let mut mu = [0.0; MAX_INPUTS * MAX_MFS];
+        // The degrees live on the stack; a small FIS (the paper's has 9) gets a small array.
+        if self.n_degrees <= 16 {
+            self.evaluate_in::<16>(u)
+        } else {
+            self.evaluate_in::<{ MAX_INPUTS * MAX_MFS }>(u)
+        }
+    }
+
+    /// [`Sugeno::evaluate`] with the membership degrees in an array of `N ≥ n_degrees`.
+    #[inline]
+    fn evaluate_in<const N: usize>(&self, u: impl Fn(usize) -> f64) -> f64 {
+        let mut mu = [0.0; N];
+        let mut degrees = mu.iter_mut();
         for (k, input) in self.inputs.iter().enumerate() {
             let x = (input.gain * u(k)).clamp(input.low, input.high);
-            for (degree, mf) in mu[k * MAX_MFS..].iter_mut().zip(&input.mfs) {
+            // The MFs first: `zip` stops on them without taking a slot from `degrees`.
+            for (mf, degree) in input.mfs.iter().zip(degrees.by_ref()) {
                 *degree = mf.degree(x);
             }
         }
@@ -203,18 +232,37 @@ impl Sugeno {
     /// Σ w_r and Σ w_r z_r over the rules, each weight folded from 1 by `and` over its
     /// membership degrees in input order.
     #[inline]
-    fn fire(&self, mu: &[f64; MAX_INPUTS * MAX_MFS], and: impl Fn(f64, f64) -> f64) -> (f64, f64) {
-        let (mut sum_w, mut sum_wz) = (0.0, 0.0);
-        let mut start = 0;
-        for (&end, z) in self.term_ends.iter().zip(&self.consequents) {
-            let w = self.terms[start..end]
-                .iter()
-                .fold(1.0, |w, &i| and(w, mu[i as usize]));
-            start = end;
-            sum_w += w;
-            sum_wz += w * z;
+    fn fire<const N: usize>(&self, mu: &[f64; N], and: impl Fn(f64, f64) -> f64) -> (f64, f64) {
+        // Every term index is below n_degrees ≤ N, so `% N` changes nothing (it spares the
+        // bounds check).
+        let weight = |rule: &[u8]| {
+            rule.iter()
+                .fold(1.0, |w, &i| and(w, mu[usize::from(i) % N]))
+        };
+        let sums = |(sum_w, sum_wz): (f64, f64), (rule, z): (&[u8], &f64)| {
+            let w = weight(rule);
+            (sum_w + w, sum_wz + w * z)
+        };
+        // Rules of one length (the usual full table) go by fixed-size chunks, which unroll.
+        let uniform = |n: usize| {
+            self.terms
+                .chunks_exact(n)
+                .zip(&self.consequents)
+                .fold((0.0, 0.0), sums)
+        };
+        match self.arity {
+            Some(2) => uniform(2),
+            Some(3) => uniform(3),
+            Some(n) => uniform(n),
+            None => {
+                let starts = std::iter::once(0).chain(self.term_ends.iter().copied());
+                starts
+                    .zip(&self.term_ends)
+                    .map(|(start, &end)| &self.terms[start..end])
+                    .zip(&self.consequents)
+                    .fold((0.0, 0.0), sums)
+            }
         }
-        (sum_w, sum_wz)
     }
 }
 
