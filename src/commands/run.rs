@@ -287,17 +287,24 @@ pub fn command(spec: &RunSpec) -> Exit {
                         "{}\nkept {} steps up to t = {} s in {files}",
                         s.error.clone().unwrap_or_default(),
                         s.steps,
-                        s.t_reached
+                        seconds(s.t_reached)
                     ),
                 ),
                 Status::Interrupted => Exit::message(
                     130,
                     format!(
                         "interrupted at t = {} s; kept {} steps in {files}",
-                        s.t_reached, s.steps
+                        seconds(s.t_reached),
+                        s.steps
                     ),
                 ),
             }
         }
     }
+}
+
+/// A time for messages: `t0 + n·h` rounded to the nanosecond, so 1.001 s does not print as
+/// 1.0010000000000001 s.
+pub fn seconds(t: f64) -> f64 {
+    (t * 1e9).round() / 1e9
 }

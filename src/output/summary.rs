@@ -85,7 +85,7 @@ impl Summary {
                 (Some(f), _) => Some(f.to_string()),
                 (None, crate::sim::Status::Interrupted) => Some(format!(
                     "interrupted at t = {} s",
-                    s.t0 + outcome.steps as f64 * s.dt
+                    crate::commands::run::seconds(s.t0 + outcome.steps as f64 * s.dt)
                 )),
                 _ => None,
             },
