@@ -28,7 +28,7 @@
 
 use std::ops::Range;
 
-use crate::blocks::{Block, Context, Fault, Inputs, Outputs, Slot, Wanted};
+use crate::blocks::{Block, Context, Fault, FoldOp, Inline, Inputs, Outputs, Slot, Wanted};
 use crate::diagram::endpoint::parse_signal;
 use crate::diagram::{DiagramInfo, FlatDiagram};
 use crate::graph::{Driver, Step, Wiring};
@@ -141,6 +141,43 @@ struct Task {
     in_place: bool,
     /// Computes the block's derivatives in the same call (its inputs are all final here).
     derivatives: bool,
+    /// How the fast path evaluates it.
+    kernel: Kernel,
+}
+
+/// What the fast path does for a task: call the block, or evaluate its [`Inline`] form on
+/// signal buffer indices (the reference evaluation always calls the block).
+#[derive(Debug, Clone, PartialEq)]
+enum Kernel {
+    /// [`Block::outputs`] (or [`Block::outputs_and_derivatives`]).
+    Call,
+    /// `signals[out] = fold(init, terms)`, the terms `(op, index)` in `Model::fold_terms`.
+    Fold {
+        init: f64,
+        terms: Range<usize>,
+        out: usize,
+    },
+    /// `signals[to + k] = gain · signals[from + k]` for `k < len`.
+    Scale {
+        gain: f64,
+        from: usize,
+        to: usize,
+        len: usize,
+    },
+    /// The copies `(from, to, len)` in `Model::copies`, within the signal buffer.
+    Copy { pieces: Range<usize> },
+    /// `signals[to..to + len] = constants[from..from + len]` (`Model::constants`).
+    Values { from: usize, to: usize, len: usize },
+    /// `signals[to..to + len] = xd[from..from + len]`.
+    Discrete { from: usize, to: usize, len: usize },
+}
+
+/// The index tables of the inline kernels.
+#[derive(Debug, Clone, Default)]
+struct KernelTables {
+    fold_terms: Vec<(FoldOp, usize)>,
+    copies: Vec<(usize, usize, usize)>,
+    constants: Vec<f64>,
 }
 
 /// An evaluation order and the stateful blocks whose derivatives it leaves to a separate pass.
@@ -172,6 +209,8 @@ pub struct Model {
     /// The tasks a discrete update can change: the discrete blocks and their feedthrough
     /// descendants.
     after_update: Plan,
+    /// The index tables of the tasks' inline kernels.
+    kernels: KernelTables,
     n_signals: usize,
     n_states: usize,
     n_discrete: usize,
@@ -312,6 +351,7 @@ impl Model {
             discrete,
             full: Plan::default(),
             after_update: Plan::default(),
+            kernels: KernelTables::default(),
             n_signals: offset,
             n_states: nx,
             n_discrete: nxd,
@@ -325,7 +365,13 @@ impl Model {
     /// The model with its evaluation plans: the whole schedule, and the part of it that a
     /// discrete update can change.
     fn with_plans(mut self, wiring: &Wiring) -> Self {
-        let tasks: Vec<Task> = self.schedule.iter().map(|s| self.task(s)).collect();
+        let mut kernels = KernelTables::default();
+        let tasks: Vec<Task> = self
+            .schedule
+            .iter()
+            .map(|s| self.task(s, &mut kernels))
+            .collect();
+        self.kernels = kernels;
         // Where in the schedule each signal is written (defaults never are).
         let mut written_at = vec![None; self.n_signals];
         for (pos, task) in tasks.iter().enumerate() {
@@ -356,8 +402,8 @@ impl Model {
         self
     }
 
-    /// The task that evaluates schedule step `step`.
-    fn task(&self, step: &Step) -> Task {
+    /// The task that evaluates schedule step `step`, its kernel's tables added to `kernels`.
+    fn task(&self, step: &Step, kernels: &mut KernelTables) -> Task {
         let cb = &self.blocks[step.block];
         let ports = match step.wanted {
             Wanted::All => cb.state_only_ports.start..cb.dependent_ports.end,
@@ -368,6 +414,11 @@ impl Model {
         let reads_own_outputs = self.input_slots[cb.inputs.clone()]
             .iter()
             .any(|s| s.start < out.end && out.start < s.start + s.len);
+        let in_place = step.wanted == Wanted::All && !reads_own_outputs;
+        let kernel = match cb.block.inline() {
+            Some(form) if in_place && cb.x.is_empty() => self.kernel(cb, form, kernels),
+            _ => Kernel::Call,
+        };
         Task {
             block: step.block,
             wanted: step.wanted,
@@ -378,8 +429,59 @@ impl Model {
             ports,
             x: cb.x.clone(),
             xd: cb.xd.clone(),
-            in_place: step.wanted == Wanted::All && !reads_own_outputs,
+            in_place,
             derivatives: false,
+            kernel,
+        }
+    }
+
+    /// The kernel of block `cb`'s inline `form`, or [`Kernel::Call`] when its ports' widths do
+    /// not fit the form.
+    fn kernel(&self, cb: &CompiledBlock, form: Inline, kernels: &mut KernelTables) -> Kernel {
+        let inputs = &self.input_slots[cb.inputs.clone()];
+        let (to, len) = (cb.out_start, cb.out_len);
+        match form {
+            Inline::Fold { init, ops }
+                if len == 1 && ops.len() == inputs.len() && inputs.iter().all(|s| s.len == 1) =>
+            {
+                let start = kernels.fold_terms.len();
+                kernels
+                    .fold_terms
+                    .extend(ops.iter().zip(inputs).map(|(op, s)| (*op, s.start)));
+                Kernel::Fold {
+                    init,
+                    terms: start..kernels.fold_terms.len(),
+                    out: to,
+                }
+            }
+            Inline::Scale(gain) if matches!(inputs, [s] if s.len == len) => Kernel::Scale {
+                gain,
+                from: inputs[0].start,
+                to,
+                len,
+            },
+            Inline::Concat if inputs.iter().map(|s| s.len).sum::<usize>() == len => {
+                let start = kernels.copies.len();
+                let mut next = to;
+                for s in inputs {
+                    kernels.copies.push((s.start, next, s.len));
+                    next += s.len;
+                }
+                Kernel::Copy {
+                    pieces: start..kernels.copies.len(),
+                }
+            }
+            Inline::Values(values) if values.len() == len => {
+                let from = kernels.constants.len();
+                kernels.constants.extend_from_slice(values);
+                Kernel::Values { from, to, len }
+            }
+            Inline::DiscreteState if cb.xd.len() == len => Kernel::Discrete {
+                from: cb.xd.start,
+                to,
+                len,
+            },
+            _ => Kernel::Call,
         }
     }
 
@@ -583,12 +685,17 @@ impl Model {
     ) -> bool {
         let base = signals.as_mut_ptr();
         for task in &plan.tasks {
-            // SAFETY: the buffers have the model's sizes (`check_lengths`), every slot lies in
-            // the signal buffer (`compile`), and `signals` itself is not used until the loop
-            // ends: only `base` reaches it.
-            let result =
-                unsafe { self.run_task(task, t, t_step, x, xd, base, scratch, dx.as_deref_mut()) };
-            if result.is_err() {
+            // SAFETY: the buffers have the model's sizes (`check_lengths`), every slot and
+            // kernel index lies in the signal buffer (`compile`), and `signals` itself is not
+            // used until the loop ends: only `base` reaches it.
+            let fine = match task.kernel {
+                Kernel::Call => unsafe {
+                    self.run_task(task, t, t_step, x, xd, base, scratch, dx.as_deref_mut())
+                }
+                .is_ok(),
+                ref kernel => unsafe { self.run_kernel(kernel, xd, base) },
+            };
+            if !fine {
                 return false;
             }
         }
@@ -728,6 +835,67 @@ impl Model {
             Some(dx) => block.outputs_and_derivatives(&ctx, &mut y, dx),
             None => block.outputs(&ctx, &mut y),
         }
+    }
+
+    /// Evaluates an inline kernel on the signal buffer at `base`; false when a fold step
+    /// refuses its input (the reference evaluation then reports it).
+    ///
+    /// # Safety
+    /// `base` points to a signal buffer of `n_signals` values that nothing else accesses during
+    /// the call, and `xd` has the model's size; the kernel's indices are in bounds (`compile`).
+    #[inline(always)]
+    unsafe fn run_kernel(&self, kernel: &Kernel, xd: &[f64], base: *mut f64) -> bool {
+        // SAFETY: every index is within the buffer or the tables (`kernel`); the inputs a
+        // kernel reads are never its outputs (it is in place), and a copy's pieces come from
+        // other blocks' outputs.
+        unsafe {
+            let copy = |from: *const f64, to: *mut f64, len: usize| {
+                if len == 1 {
+                    *to = *from;
+                } else {
+                    std::ptr::copy_nonoverlapping(from, to, len);
+                }
+            };
+            match *kernel {
+                Kernel::Call => unreachable!("a call is not a kernel"),
+                Kernel::Fold {
+                    init,
+                    ref terms,
+                    out,
+                } => {
+                    let mut acc = init;
+                    for &(op, i) in self.kernels.fold_terms.get_unchecked(terms.clone()) {
+                        match op.apply(acc, *base.add(i)) {
+                            Ok(next) => acc = next,
+                            Err(_) => return false,
+                        }
+                    }
+                    *base.add(out) = acc;
+                }
+                Kernel::Scale {
+                    gain,
+                    from,
+                    to,
+                    len,
+                } => {
+                    for k in 0..len {
+                        *base.add(to + k) = gain * *base.add(from + k);
+                    }
+                }
+                Kernel::Copy { ref pieces } => {
+                    for &(from, to, len) in self.kernels.copies.get_unchecked(pieces.clone()) {
+                        copy(base.add(from), base.add(to), len);
+                    }
+                }
+                Kernel::Values { from, to, len } => {
+                    copy(self.kernels.constants.as_ptr().add(from), base.add(to), len)
+                }
+                Kernel::Discrete { from, to, len } => {
+                    copy(xd.as_ptr().add(from), base.add(to), len)
+                }
+            }
+        }
+        true
     }
 
     /// [`Model::run_task`] for a task that cannot write in place: the block writes into the

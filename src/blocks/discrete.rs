@@ -8,7 +8,9 @@
 //! first k·Ts beyond that time (computed by multiplication, so hits do not drift).
 
 use super::params::{BuildError, ParamKind, ParamSpec, Params};
-use super::{Block, BlockSpec, BlockType, Context, Family, Fault, Feedthrough, Outputs, PortSpec};
+use super::{
+    Block, BlockSpec, BlockType, Context, Family, Fault, Feedthrough, Inline, Outputs, PortSpec,
+};
 
 /// The discrete block types.
 pub const TYPES: &[BlockType] = &[MEMORY, ZOH, UNIT_DELAY];
@@ -89,6 +91,10 @@ impl Block for Memory {
     fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
         y.port(0).copy_from_slice(ctx.xd);
         Ok(())
+    }
+
+    fn inline(&self) -> Option<Inline<'_>> {
+        Some(Inline::DiscreteState)
     }
 
     fn update(&self, ctx: &Context, xd: &mut [f64]) {

@@ -14,7 +14,9 @@ use std::fmt;
 use super::params::{BuildError, ParamKind, ParamSpec, ParamValue, Params};
 use super::routing::numbered;
 use super::sources::reached;
-use super::{Block, BlockSpec, BlockType, Context, Family, Fault, Inputs, Outputs, PortSpec};
+use super::{
+    Block, BlockSpec, BlockType, Context, Family, Fault, Inline, Inputs, Outputs, PortSpec,
+};
 use crate::expr::{Expr, horner, sign};
 
 /// The math block types.
@@ -36,6 +38,11 @@ pub(crate) trait ScalarFn: fmt::Debug + Send + Sync + 'static {
     /// The value at `u`, or, when `u` is outside the domain, what the function needs
     /// ("sqrt needs a value ≥ 0").
     fn apply(&self, u: f64) -> Result<f64, &'static str>;
+
+    /// `Some(k)` when the function is `u ↦ k·u`.
+    fn gain(&self) -> Option<f64> {
+        None
+    }
 }
 
 /// Unit and one-line doc of a port.
@@ -78,6 +85,10 @@ impl<F: ScalarFn> Block for ElementWise<F> {
         }
         Ok(())
     }
+
+    fn inline(&self) -> Option<Inline<'_>> {
+        self.f.gain().map(Inline::Scale)
+    }
 }
 
 /// `gain`: scalar or matrix gain.
@@ -113,6 +124,10 @@ struct Scale(f64);
 impl ScalarFn for Scale {
     fn apply(&self, u: f64) -> Result<f64, &'static str> {
         Ok(self.0 * u)
+    }
+
+    fn gain(&self) -> Option<f64> {
+        Some(self.0)
     }
 }
 
@@ -156,20 +171,27 @@ impl Block for MatrixGain {
     }
 }
 
-/// How one input enters a fold.
+/// How one input enters a fold (sum, product, divide, min, max).
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum FoldOp {
+pub enum FoldOp {
+    /// `acc + u`.
     Add,
+    /// `acc − u`.
     Sub,
+    /// `acc · u`.
     Mul,
+    /// `acc / u`; refuses u = 0.
     Div,
+    /// `min(acc, u)`.
     Min,
+    /// `max(acc, u)`.
     Max,
 }
 
 impl FoldOp {
     /// The accumulator after taking in `u`, or what the operation needs.
-    fn apply(self, acc: f64, u: f64) -> Result<f64, &'static str> {
+    #[inline]
+    pub fn apply(self, acc: f64, u: f64) -> Result<f64, &'static str> {
         Ok(match self {
             FoldOp::Add => acc + u,
             FoldOp::Sub => acc - u,
@@ -212,6 +234,13 @@ impl Block for Fold {
             *out = acc;
         }
         Ok(())
+    }
+
+    fn inline(&self) -> Option<Inline<'_>> {
+        Some(Inline::Fold {
+            init: self.init,
+            ops: &self.ops,
+        })
     }
 }
 

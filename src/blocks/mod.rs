@@ -35,6 +35,7 @@ pub mod vehicle;
 use std::fmt;
 use std::marker::PhantomData;
 
+pub use math::FoldOp;
 pub use params::{ParamDefault, ParamKind, ParamSpec, ParamValue, Params};
 pub use registry::{BlockType, Family, find_block_type, registry};
 
@@ -340,6 +341,29 @@ impl<'a> Outputs<'a> {
     }
 }
 
+/// A block's outputs in a form the engine evaluates itself, without calling the block: the
+/// small blocks that make up most of a diagram by count (sums, gains, constants, routing,
+/// memories). See [`Block::inline`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Inline<'a> {
+    /// A scalar output folded from scalar inputs, `((init ∘₁ in1) ∘₂ in2) …`, each step by
+    /// [`FoldOp::apply`].
+    Fold {
+        /// The start value.
+        init: f64,
+        /// How each input enters, in input order.
+        ops: &'a [FoldOp],
+    },
+    /// Each element of the one output is this gain times the same element of the one input.
+    Scale(f64),
+    /// The outputs, port after port, are the elements of the inputs, port after port.
+    Concat,
+    /// The outputs, port after port, are these values.
+    Values(&'a [f64]),
+    /// The outputs, port after port, are the block's discrete states.
+    DiscreteState,
+}
+
 /// Everything a block may read in one evaluation: time, its own states, its inputs.
 #[derive(Debug, Clone, Copy)]
 pub struct Context<'a> {
@@ -431,6 +455,14 @@ pub trait Block: Send + Sync + fmt::Debug {
     /// Computes the next discrete state from the current one (`xd` holds it on entry); called
     /// once per major step, after the outputs at that step were logged.
     fn update(&self, _ctx: &Context, _xd: &mut [f64]) {}
+
+    /// The outputs as an [`Inline`] form, when the block has one: the engine then evaluates
+    /// them itself (no call) whenever the ports' widths fit the form, and still calls
+    /// [`Block::outputs`] for its exact fault message when something goes wrong. A block that
+    /// offers a form must compute exactly that in [`Block::outputs`].
+    fn inline(&self) -> Option<Inline<'_>> {
+        None
+    }
 
     /// Whether the engine should record this block's inputs for [`Block::report`].
     fn reports(&self) -> bool {

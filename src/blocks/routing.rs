@@ -2,7 +2,7 @@
 //! feedthrough, no state; the values pass through unchanged.
 
 use super::params::{BuildError, ParamKind, ParamSpec, Params};
-use super::{Block, BlockSpec, BlockType, Context, Family, Fault, Outputs, PortSpec};
+use super::{Block, BlockSpec, BlockType, Context, Family, Fault, Inline, Outputs, PortSpec};
 
 /// The routing block types.
 pub const TYPES: &[BlockType] = &[MUX, DEMUX, SELECTOR];
@@ -93,6 +93,10 @@ impl Block for Mux {
         }
         Ok(())
     }
+
+    fn inline(&self) -> Option<Inline<'_>> {
+        Some(Inline::Concat)
+    }
 }
 
 /// `demux`: splits a vector into out1..outN.
@@ -140,6 +144,10 @@ impl Block for Demux {
             rest = tail;
         }
         Ok(())
+    }
+
+    fn inline(&self) -> Option<Inline<'_>> {
+        Some(Inline::Concat)
     }
 }
 

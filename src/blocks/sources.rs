@@ -11,7 +11,7 @@ use std::f64::consts::TAU;
 
 use super::math::{EXTRAPOLATION, Table};
 use super::params::{BuildError, ParamKind, ParamSpec, ParamValue, Params};
-use super::{Block, BlockSpec, BlockType, Context, Family, Fault, Outputs, PortSpec};
+use super::{Block, BlockSpec, BlockType, Context, Family, Fault, Inline, Outputs, PortSpec};
 
 /// The sources block types.
 pub const TYPES: &[BlockType] = &[CONSTANT, STEP, RAMP, SINE, PULSE, CLOCK, FROM_TABLE];
@@ -100,6 +100,10 @@ impl Block for Constant {
     fn outputs(&self, _ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
         y.port(0).copy_from_slice(&self.value);
         Ok(())
+    }
+
+    fn inline(&self) -> Option<Inline<'_>> {
+        Some(Inline::Values(&self.value))
     }
 }
 
