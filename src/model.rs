@@ -876,6 +876,12 @@ impl Model {
                     gain,
                     from,
                     to,
+                    len: 1,
+                } => *base.add(to) = gain * *base.add(from),
+                Kernel::Scale {
+                    gain,
+                    from,
+                    to,
                     len,
                 } => {
                     for k in 0..len {
