@@ -43,8 +43,9 @@ fn engine_vs_fused(c: &mut Criterion) {
     group.sample_size(30);
     for (name, suspension) in [("passive", Suspension::Passive), ("mr", Suspension::Mr)] {
         let (model, info) = lane_change(name);
+        let none = recording(&model, &info, false);
         group.bench_function(format!("engine_{name}"), |b| {
-            b.iter(|| simulate(&model, &info.solver, recording(&model, &info, false), None))
+            b.iter(|| simulate(&model, &info.solver, none.clone(), None))
         });
         let fused = FusedDlc::new(40.0, suspension);
         let steps = FusedDlc::steps(fused.t_end());
@@ -66,8 +67,9 @@ fn logging(c: &mut Criterion) {
     group.sample_size(30);
     let (model, info) = lane_change("mr");
     for (name, all) in [("none", false), ("all", true)] {
+        let recording = recording(&model, &info, all);
         group.bench_function(format!("mr_log_{name}"), |b| {
-            b.iter(|| simulate(&model, &info.solver, recording(&model, &info, all), None))
+            b.iter(|| simulate(&model, &info.solver, recording.clone(), None))
         });
     }
     group.finish();

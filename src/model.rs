@@ -3,16 +3,18 @@
 //! Every block output owns a contiguous range of one flat signal buffer; every input reads the
 //! range of its driver (an element pick is a range of one; an unconnected optional input reads a
 //! constant slot). Continuous and discrete states are two flat vectors with a range per block.
-//! Evaluating the model is: block outputs in schedule order ([`Model::outputs`]), then
-//! derivatives of the stateful blocks ([`Model::derivatives`]); discrete states change only in
-//! [`Model::update`], once per major step. The model itself is immutable: everything that
+//! Evaluating the model is: block outputs in schedule order, then derivatives of the stateful
+//! blocks ([`Model::outputs`] at major times, [`Model::rhs`] at solver stages); discrete states
+//! change only in [`Model::update`], once per major step. The model itself is immutable: everything that
 //! changes lives in a [`Workspace`] and the state vectors, so one model can run on many threads.
 //!
 //! # How an evaluation is made fast
 //!
-//! The schedule is compiled into [`Task`]s that carry every range a block call needs. A task
+//! The schedule is compiled into tasks that carry every range a block call needs. A task
 //! whose inputs do not overlap its own outputs writes them straight into the signal buffer
-//! (the others, and the two halves of a split block, go through a scratch buffer). A block whose
+//! (the others, and the two halves of a split block, go through a scratch buffer). The small
+//! blocks that offer an inline form ([`Block::inline`]: sums, gains, constants, mux, demux,
+//! memories) are not called at all: their task is a kernel on buffer indices. A block whose
 //! inputs are all final when its last outputs are computed gets its derivatives in the same
 //! call ([`Block::outputs_and_derivatives`]: the chassis computes its kinematics once for both).
 //! At a major time without discrete states, the derivatives are computed with the outputs and
