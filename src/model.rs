@@ -399,9 +399,70 @@ impl Model {
                 after_update.push((pos, task.clone()));
             }
         }
+        for task in &tasks {
+            self.check_bounds(task);
+        }
         self.full = self.plan(tasks.into_iter().enumerate().collect(), &written_at);
         self.after_update = self.plan(after_update, &written_at);
         self
+    }
+
+    /// Asserts that every index `task` gives the evaluation lies in the model's vectors and
+    /// buffers: what the unchecked indexing of [`Model::run_task`] and
+    /// [`Model::run_kernel`] relies on.
+    fn check_bounds(&self, task: &Task) {
+        let within = |start: usize, len: usize, size: usize| {
+            start.checked_add(len).is_some_and(|end| end <= size)
+        };
+        let range_in = |r: &Range<usize>, size: usize| r.start <= r.end && r.end <= size;
+        let kernel_fits = match &task.kernel {
+            Kernel::Call => true,
+            Kernel::Fold { terms, out, .. } => {
+                range_in(terms, self.kernels.fold_terms.len())
+                    && self.kernels.fold_terms[terms.clone()]
+                        .iter()
+                        .all(|&(_, i)| i < self.n_signals)
+                    && *out < self.n_signals
+            }
+            Kernel::Scale { from, to, len, .. } => {
+                within(*from, *len, self.n_signals) && within(*to, *len, self.n_signals)
+            }
+            Kernel::Copy { pieces } => {
+                range_in(pieces, self.kernels.copies.len())
+                    && self.kernels.copies[pieces.clone()]
+                        .iter()
+                        .all(|&(from, to, len)| {
+                            within(from, len, self.n_signals) && within(to, len, self.n_signals)
+                        })
+            }
+            Kernel::Values { from, to, len } => {
+                within(*from, *len, self.kernels.constants.len())
+                    && within(*to, *len, self.n_signals)
+            }
+            Kernel::Discrete { from, to, len } => {
+                within(*from, *len, self.n_discrete) && within(*to, *len, self.n_signals)
+            }
+        };
+        assert!(
+            task.block < self.blocks.len()
+                && range_in(&task.x, self.n_states)
+                && range_in(&task.xd, self.n_discrete)
+                && range_in(&task.inputs, self.input_slots.len())
+                && self.input_slots[task.inputs.clone()].iter().all(|s| within(
+                    s.start,
+                    s.len,
+                    self.n_signals
+                ))
+                && range_in(&task.outputs, self.output_slots.len())
+                && self.output_slots[task.outputs.clone()]
+                    .iter()
+                    .all(|s| within(s.start, s.len, task.out_len))
+                && within(task.out_start, task.out_len, self.n_signals)
+                && task.out_len <= self.scratch_len
+                && kernel_fits,
+            "task of block {} out of the model's bounds",
+            task.block
+        );
     }
 
     /// The task that evaluates schedule step `step`, its kernel's tables added to `kernels`.

@@ -223,7 +223,10 @@ impl<'a> Inputs<'a> {
     /// within `signals`.
     pub fn new(signals: &'a [f64], slots: &'a [Slot]) -> Self {
         assert!(
-            slots.iter().all(|s| s.start + s.len <= signals.len()),
+            slots.iter().all(|s| s
+                .start
+                .checked_add(s.len)
+                .is_some_and(|end| end <= signals.len())),
             "an input slot lies outside the signal buffer"
         );
         Self {
