@@ -44,6 +44,9 @@ pub struct Loc {
     pub offset: usize,
     /// Length in bytes (at least 1 for the snippet's caret).
     pub len: usize,
+    /// Whether the snippet shows this line alone: the file did not parse as a diagram (it may
+    /// be any file at all, so nothing more of it is echoed).
+    pub alone: bool,
 }
 
 impl Loc {
@@ -66,7 +69,14 @@ impl Loc {
             column: loc.column() as usize,
             offset,
             len: len.min(text.len() - offset),
+            alone: false,
         })
+    }
+
+    /// The same place, shown without the lines around it.
+    pub fn alone(mut self) -> Self {
+        self.alone = true;
+        self
     }
 
     /// The start of line `line` (1-based) of `file`.
@@ -78,6 +88,7 @@ impl Loc {
             column: 1,
             offset,
             len: usize::from(offset < file.text().len()),
+            alone: false,
         }
     }
 }
@@ -108,6 +119,90 @@ impl fmt::Display for Loc {
     }
 }
 
+/// The part of a file that an error shows: the error's line, cut to a window around the column
+/// when it is long, and (unless the place is [`Loc::alone`]) the lines around it; every other
+/// line is left blank so that line numbers stay right. It keeps a snippet small whatever the file
+/// holds (miette panics on a caret past column 65 535).
+#[derive(Debug, Clone)]
+struct Snippet {
+    source: NamedSource<String>,
+    offset: usize,
+    len: usize,
+}
+
+/// Lines longer than this (bytes) are cut to a window around the error's column.
+const SNIPPET_LINE_BYTES: usize = 160;
+/// Lines shown before and after the error's line.
+const SNIPPET_CONTEXT: usize = 2;
+
+impl Snippet {
+    fn of(loc: &Loc) -> Self {
+        let text = loc.file.text();
+        let offset = loc.offset.min(text.len());
+        let line_start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+        let context = if loc.alone { 0 } else { SNIPPET_CONTEXT };
+        let first = loc.line.saturating_sub(context).max(1);
+        let mut out = "\n".repeat(first - 1);
+        let (mut new_offset, mut new_len) = (0, 1);
+        let lines = text
+            .split_inclusive('\n')
+            .skip(first - 1)
+            .take(loc.line - first + 1 + context);
+        let mut start = text
+            .split_inclusive('\n')
+            .take(first - 1)
+            .map(str::len)
+            .sum::<usize>();
+        for line in lines {
+            let body = line.trim_end_matches(['\n', '\r']);
+            if start == line_start {
+                let col = offset - start;
+                let (from, to) = window(body, col);
+                let cut_before = from > 0;
+                if cut_before {
+                    out.push('…');
+                }
+                new_offset = out.len() + col.min(to) - from;
+                new_len = loc.len.min(to.saturating_sub(col)).max(1);
+                out.push_str(&body[from..to]);
+                if to < body.len() {
+                    out.push('…');
+                }
+            } else {
+                let (_, to) = window(body, 0);
+                out.push_str(&body[..to]);
+            }
+            out.push('\n');
+            start += line.len();
+        }
+        new_len = new_len
+            .min(out.len().saturating_sub(new_offset))
+            .max(usize::from(new_offset < out.len()));
+        Self {
+            source: NamedSource::new(loc.file.path.display().to_string(), out),
+            offset: new_offset,
+            len: new_len,
+        }
+    }
+}
+
+/// The byte range of `line` to show around byte `col`: all of it when short, else a window of
+/// about [`SNIPPET_LINE_BYTES`] on character boundaries.
+fn window(line: &str, col: usize) -> (usize, usize) {
+    if line.len() <= SNIPPET_LINE_BYTES {
+        return (0, line.len());
+    }
+    let boundary = |mut i: usize| {
+        i = i.min(line.len());
+        while !line.is_char_boundary(i) {
+            i -= 1;
+        }
+        i
+    };
+    let from = boundary(col.saturating_sub(SNIPPET_LINE_BYTES / 2));
+    (from, boundary(from + SNIPPET_LINE_BYTES))
+}
+
 /// A fault in a diagram or its use: bad YAML, unknown names, wiring errors, bad parameters.
 /// Its `Display` is one line `file:line:col: message` (or just the message when it has no
 /// place in a file); as a miette diagnostic it shows the snippet and the help.
@@ -119,6 +214,8 @@ pub struct DiagramError {
     pub loc: Option<Loc>,
     /// What would be right, when that is more than the message says.
     pub help: Option<String>,
+    /// The snippet shown, made when the error is first rendered.
+    snippet: std::sync::OnceLock<Box<Snippet>>,
 }
 
 impl DiagramError {
@@ -128,6 +225,7 @@ impl DiagramError {
             message: message.into(),
             loc: loc.cloned(),
             help: None,
+            snippet: std::sync::OnceLock::new(),
         }
     }
 
@@ -162,13 +260,18 @@ impl Diagnostic for DiagramError {
     }
 
     fn source_code(&self) -> Option<&dyn SourceCode> {
-        self.loc.as_ref().map(|l| &l.file.source as &dyn SourceCode)
+        let loc = self.loc.as_ref()?;
+        Some(&self.snippet.get_or_init(|| Box::new(Snippet::of(loc))).source as &dyn SourceCode)
     }
 
     fn labels(&self) -> Option<Box<dyn Iterator<Item = LabeledSpan> + '_>> {
         let loc = self.loc.as_ref()?;
+        let snippet = self.snippet.get_or_init(|| Box::new(Snippet::of(loc)));
         Some(Box::new(std::iter::once(
-            LabeledSpan::new_primary_with_span(Some("here".to_string()), (loc.offset, loc.len)),
+            LabeledSpan::new_primary_with_span(
+                Some("here".to_string()),
+                (snippet.offset, snippet.len),
+            ),
         )))
     }
 }

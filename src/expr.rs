@@ -124,9 +124,40 @@ pub fn variables(source: &str) -> Result<Vec<String>, ExprError> {
     Ok(names)
 }
 
+/// The longest expression accepted (bytes).
+pub const MAX_EXPR_BYTES: usize = 4096;
+/// The most operators one expression may hold: the parser recurses per operator, so a
+/// 30 000-term sum would overflow the stack.
+pub const MAX_EXPR_OPERATORS: usize = 1000;
+
 fn parse_tree(source: &str) -> Result<Node<DefaultNumericTypes>, ExprError> {
     if source.trim().is_empty() {
         return Err(ExprError::new("empty expression"));
+    }
+    let shown = || {
+        let cut: String = source.chars().take(40).collect();
+        if cut.len() < source.len() {
+            format!("{cut}…")
+        } else {
+            cut
+        }
+    };
+    if source.len() > MAX_EXPR_BYTES {
+        return Err(ExprError::new(format!(
+            "expression `{}` has {} bytes, more than the limit of {MAX_EXPR_BYTES}; split it over several parameters or blocks",
+            shown(),
+            source.len()
+        )));
+    }
+    let operators = source
+        .chars()
+        .filter(|c| "+-*/%^<>=!&|,".contains(*c))
+        .count();
+    if operators > MAX_EXPR_OPERATORS {
+        return Err(ExprError::new(format!(
+            "expression `{}` has {operators} operators, more than the limit of {MAX_EXPR_OPERATORS}; split it over several parameters or blocks",
+            shown()
+        )));
     }
     evalexpr::build_operator_tree::<DefaultNumericTypes>(source)
         .map_err(|e| ExprError::new(format!("cannot parse expression `{source}`: {e}")))

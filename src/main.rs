@@ -6,7 +6,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use blocksim::commands::{self, Exit, run::RunSpec};
-use blocksim::diagram::Overrides;
+use blocksim::diagram::{Access, Overrides};
+use blocksim::interrupt::Interrupt;
 use clap::{Args, Parser, Subcommand};
 
 /// blocksim: block-diagram dataflow simulation (YAML diagrams, typed blocks, fixed-step RK4).
@@ -41,6 +42,9 @@ enum Command {
         /// Where to write the merged sweep.csv and sweep.md.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
+        /// Replace DIR even if it is a non-empty folder that blocksim did not write.
+        #[arg(long)]
+        force: bool,
     },
     /// Print the JSON Schema of the diagram format (for editor completion and checks).
     Schema,
@@ -64,6 +68,31 @@ struct DiagramArgs {
     /// Choose a variant: SLOT=CHOICE (a diagram-level variant name or a variant block path).
     #[arg(long = "variant", value_name = "SLOT=CHOICE", value_parser = Overrides::parse_pair)]
     variants: Vec<(String, String)>,
+    #[command(flatten)]
+    access: AccessArgs,
+}
+
+#[derive(Args)]
+struct AccessArgs {
+    /// Also read `use:` subsystem files from this folder (repeatable).
+    #[arg(long = "lib", value_name = "DIR")]
+    libs: Vec<PathBuf>,
+    /// Read `use:` files from anywhere, not only the diagram's project and --lib folders.
+    #[arg(long)]
+    allow_outside: bool,
+    /// The most primitive blocks the flattened diagram may have.
+    #[arg(long, value_name = "N", default_value_t = blocksim::diagram::resolve::DEFAULT_MAX_BLOCKS)]
+    max_blocks: usize,
+}
+
+impl AccessArgs {
+    fn apply(&self, overrides: &mut Overrides) {
+        overrides.access = Access {
+            libs: self.libs.clone(),
+            allow_outside: self.allow_outside,
+        };
+        overrides.max_blocks = Some(self.max_blocks);
+    }
 }
 
 #[derive(Args)]
@@ -77,15 +106,18 @@ struct RunArgs {
     /// Output folder (default out/<diagram name>).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    /// Replace the output folder even if it is a non-empty folder that blocksim did not write.
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(Args)]
 struct SolverArgs {
     /// End time (s), instead of the diagram's.
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", value_parser = finite)]
     t_end: Option<f64>,
     /// Fixed step (s), instead of the diagram's.
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", value_parser = finite)]
     dt: Option<f64>,
     /// Solver method, instead of the diagram's.
     #[arg(long, value_parser = ["rk4", "euler"])]
@@ -101,7 +133,7 @@ struct LogArgs {
     #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
     log_every: u64,
     /// Refuse to start a run whose recordings would need more memory than this (MiB).
-    #[arg(long, value_name = "MIB", default_value_t = commands::run::DEFAULT_MAX_LOG_MB)]
+    #[arg(long, value_name = "MIB", default_value_t = commands::run::DEFAULT_MAX_LOG_MB, value_parser = positive)]
     max_log_mb: f64,
     /// Also draw these signals against time as DIR/plotN.svg (repeatable; comma-separated).
     #[arg(long = "plot", value_name = "SIGNAL[,SIGNAL...]")]
@@ -133,6 +165,14 @@ struct SweepArgs {
     /// No progress bar, even on a terminal.
     #[arg(long)]
     no_progress: bool,
+    /// Refuse sweeps of more cases than this.
+    #[arg(long, value_name = "N", default_value_t = commands::sweep::DEFAULT_MAX_CASES)]
+    max_cases: usize,
+    /// Replace the sweep folder even if it is a non-empty folder that blocksim did not write.
+    #[arg(long)]
+    force: bool,
+    #[command(flatten)]
+    access: AccessArgs,
     #[command(flatten)]
     solver: SolverArgs,
     #[command(flatten)]
@@ -156,19 +196,40 @@ impl LogArgs {
             log_every: self.log_every,
             max_log_mb: self.max_log_mb,
             out,
+            folder: commands::run::Folder::default(),
             plots: self.plots.clone(),
             report: commands::run::ReportMode::Off,
+            case: None,
         }
     }
 }
 
 impl DiagramArgs {
     fn overrides(&self) -> Overrides {
-        Overrides {
+        let mut overrides = Overrides {
             sets: self.sets.clone(),
             variants: self.variants.clone(),
             ..Overrides::default()
-        }
+        };
+        self.access.apply(&mut overrides);
+        overrides
+    }
+}
+
+/// A finite number (`inf` and `nan` are refused).
+fn finite(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        Ok(x) => Err(format!("{x} is not a finite number")),
+        Err(_) => Err(format!("`{text}` is not a number")),
+    }
+}
+
+/// A finite number above zero.
+fn positive(text: &str) -> Result<f64, String> {
+    match finite(text)? {
+        x if x > 0.0 => Ok(x),
+        x => Err(format!("{x} is not above zero")),
     }
 }
 
@@ -189,6 +250,7 @@ fn main() -> ExitCode {
             let mut overrides = args.diagram.overrides();
             args.solver.apply(&mut overrides);
             let mut spec = args.logging.spec(args.diagram.diagram, overrides, args.out);
+            spec.folder = commands::run::Folder::Own { force: args.force };
             if args.logging.report {
                 spec.report = commands::run::ReportMode::Page;
             }
@@ -197,6 +259,7 @@ fn main() -> ExitCode {
         Command::Sweep(args) => {
             let mut overrides = Overrides::default();
             args.solver.apply(&mut overrides);
+            args.access.apply(&mut overrides);
             let spec = commands::sweep::SweepSpec {
                 base: args.logging.spec(args.diagram, overrides, None),
                 sets: args.sets,
@@ -206,10 +269,12 @@ fn main() -> ExitCode {
                 shard: args.shard,
                 progress: !args.no_progress,
                 report: args.logging.report,
+                max_cases: args.max_cases,
+                force: args.force,
             };
-            commands::sweep::command(&spec, commands::interrupt_flag())
+            commands::sweep::command(&spec, &Interrupt::installed())
         }
-        Command::SweepMerge { dirs, out } => commands::sweep::merge(&dirs, &out),
+        Command::SweepMerge { dirs, out, force } => commands::sweep::merge(&dirs, &out, force),
         Command::Schema => Exit::stdout(
             0,
             serde_json::to_string_pretty(&blocksim::diagram::json_schema::diagram_schema())

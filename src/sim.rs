@@ -7,7 +7,6 @@
 //! (Ctrl-C) stops the run at the current step in the same way. All buffers are allocated before
 //! the loop starts: the loop itself allocates nothing.
 
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
@@ -194,6 +193,8 @@ pub struct Run<'m> {
     model: &'m Model,
     settings: SolverSettings,
     steps: u64,
+    /// Whether the last step is shorter, to end on `t_end`.
+    short_last: bool,
     done: u64,
     x: Vec<f64>,
     xd: Vec<f64>,
@@ -236,6 +237,7 @@ impl<'m> Run<'m> {
             model,
             settings: settings.clone(),
             steps,
+            short_last: !settings.on_grid(),
             done: 0,
             solver: new_solver(settings.method, x.len()),
             x,
@@ -284,7 +286,6 @@ impl<'m> Run<'m> {
     /// Takes up to `n` steps, stopping early at the end, at a fault or when `interrupt` is set.
     pub fn advance(&mut self, n: u64, interrupt: Option<&AtomicBool>) {
         let started = Instant::now();
-        let (h, t0) = (self.settings.dt, self.settings.t0);
         let model = self.model;
         let has_discrete = model.n_discrete() > 0;
         let stop = (self.done + n).min(self.steps);
@@ -294,11 +295,17 @@ impl<'m> Run<'m> {
                 break;
             }
             let k = self.done;
-            let t = t0 + k as f64 * h;
+            let t = self.time(k);
             if has_discrete {
                 model.update(t, &self.x, &mut self.xd, &mut self.ws);
             }
-            let t_next = t0 + (k + 1) as f64 * h;
+            let t_next = self.time(k + 1);
+            // every step is `dt` except a last one that ends exactly on `t_end`
+            let h = if k + 1 == self.steps && self.short_last {
+                t_next - t
+            } else {
+                self.settings.dt
+            };
             let mut system = ModelSystem {
                 model,
                 ws: &mut self.ws,
@@ -322,9 +329,19 @@ impl<'m> Run<'m> {
         self.wall_s += started.elapsed().as_secs_f64();
     }
 
+    /// The time after `step` steps: `t0 + step·dt` (computed, never accumulated), except that
+    /// the last step of a run whose span is not a whole number of steps ends exactly on `t_end`.
+    fn time(&self, step: u64) -> f64 {
+        if step == self.steps && self.short_last {
+            self.settings.t_end
+        } else {
+            self.settings.t0 + step as f64 * self.settings.dt
+        }
+    }
+
     fn record(&mut self) {
         let (step, last) = (self.done, self.done == self.steps);
-        let t = self.settings.t0 + step as f64 * self.settings.dt;
+        let t = self.time(step);
         let signals = &self.ws.signals;
         self.log.record(step, last, t, signals);
         self.probes.record(step, last, t, signals);
@@ -371,11 +388,11 @@ pub fn simulate(
     model: &Model,
     settings: &SolverSettings,
     recording: Recording,
-    interrupt: Option<Arc<AtomicBool>>,
+    interrupt: Option<&AtomicBool>,
 ) -> Outcome {
     let started = Instant::now();
     let mut run = Run::new(model, settings, recording);
-    run.advance(u64::MAX, interrupt.as_deref());
+    run.advance(u64::MAX, interrupt);
     let mut outcome = run.finish();
     outcome.wall_s = started.elapsed().as_secs_f64();
     outcome

@@ -202,7 +202,17 @@ fn an_existing_output_folder_is_replaced_as_a_whole() {
     let root = common::root();
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    std::fs::create_dir_all(&out).unwrap();
+    // an older run's folder (blocksim's own, so it may be replaced), with a stale file in it
+    let older = blocksim(
+        &[
+            "run",
+            "diagrams/mass_spring_damper.yaml",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &root,
+    );
+    assert!(older.status.success());
     std::fs::write(out.join("stale.txt"), "from an older run").unwrap();
     std::fs::write(out.join("signals.csv"), "t,old\n0,1\n").unwrap();
     let result = blocksim(

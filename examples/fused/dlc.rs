@@ -157,6 +157,8 @@ pub struct FusedDlc {
     v0: f64,
     /// End time (s).
     t_end: f64,
+    /// Steps to reach it.
+    steps: u64,
     steering: Steering,
     /// Ackermann's track/(2 wheelbase).
     ackermann: f64,
@@ -281,6 +283,7 @@ impl FusedDlc {
             suspension,
             v0,
             t_end,
+            steps: Self::steps(t_end),
             steering: Steering {
                 breakpoints: [t0, t1, t2, t3, t4, t4 + period],
                 amplitude,
@@ -494,8 +497,15 @@ impl FusedDlc {
     }
 
     /// One RK4 step from `t_n = n·DT`.
+    /// The last step is shorter when `t_end` is not a whole number of steps, so that the run ends
+    /// exactly on it (as the engine does).
     pub fn step(&self, n: u64, state: &mut State) {
-        let (h, t) = (DT, n as f64 * DT);
+        let t = n as f64 * DT;
+        let h = if n + 1 == self.steps && self.t_end < (n + 1) as f64 * DT {
+            self.t_end - t
+        } else {
+            DT
+        };
         let x = &state.x;
         let frame = self.frame(t, t, x);
         let k1 = match self.suspension {

@@ -324,6 +324,12 @@ pub const SUM: BlockType = BlockType {
                 "`signs` names no input; write one `+` or `-` per input, e.g. \"+-\"",
             ));
         }
+        if ops.len() > super::params::MAX_COUNT {
+            return Err(BuildError::param(
+                "signs",
+                super::params::too_many("signs", ops.len() as f64),
+            ));
+        }
         fold(
             0.0,
             ops,

@@ -4,6 +4,17 @@
 
 use indexmap::IndexMap;
 
+/// The most ports or elements one block may have (counted before anything is allocated):
+/// a block with more is almost surely a typing error, and a real model that needs more splits
+/// the signal over several blocks (`mux`).
+pub const MAX_COUNT: usize = 10_000;
+
+/// The message for a count over [`MAX_COUNT`].
+pub fn too_many(name: &str, n: f64) -> String {
+    format!(
+        "`{name}` is {n}, more than the limit of {MAX_COUNT} ports or elements per block; split the signal over several blocks (joined with `mux`)"
+    )
+}
 /// The shape of value a parameter accepts. Numbers may be given as expressions over the
 /// diagram's parameters (`"1/m"`) wherever a number is expected.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -281,11 +292,13 @@ impl Params {
         }
     }
 
-    /// A whole-number parameter at least `min`.
+    /// A whole-number parameter (a count of ports or elements) from `min` to [`MAX_COUNT`].
     pub fn count(&self, name: &str, min: usize) -> Result<usize, BuildError> {
         let x = self.number(name)?;
-        if x.fract() == 0.0 && x >= min as f64 && x <= 1e9 {
+        if x.fract() == 0.0 && x >= min as f64 && x <= MAX_COUNT as f64 {
             Ok(x as usize)
+        } else if x.fract() == 0.0 && x > MAX_COUNT as f64 {
+            Err(BuildError::param(name, too_many(name, x)))
         } else {
             Err(BuildError::param(
                 name,

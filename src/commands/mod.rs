@@ -13,14 +13,6 @@ use crate::error::DiagramError;
 use crate::metrics::MetricSet;
 use crate::pipeline::Checked;
 
-/// A flag that Ctrl-C (SIGINT) sets: runs stop at their current step and keep what they have.
-pub fn interrupt_flag() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
-    let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    let setter = flag.clone();
-    let _ = ctrlc::set_handler(move || setter.store(true, std::sync::atomic::Ordering::Relaxed));
-    flag
-}
-
 /// What a command wants printed, and its exit status.
 #[derive(Debug)]
 pub struct Exit {

@@ -1,14 +1,14 @@
 //! `blocksim run`: simulate one diagram and write `signals.csv` and `summary.json`.
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use crate::diagram::{DiagramInfo, Overrides};
 use crate::error::DiagramError;
+use crate::interrupt::Interrupt;
 use crate::metrics::MetricSet;
 use crate::model::{Column, Model};
+use crate::output::folder::Policy;
 use crate::output::plot::{Figure, PlotSet, write_figures};
 use crate::output::report::{DiagramPicture, ReportInput, RunData, render_html};
 use crate::output::summary::Summary;
@@ -36,10 +36,33 @@ pub struct RunSpec {
     pub max_log_mb: f64,
     /// Output folder; default `out/<diagram name>`.
     pub out: Option<PathBuf>,
+    /// How the output folder is written.
+    pub folder: Folder,
     /// `--plot` entries: extra time plots, each of comma-separated signals.
     pub plots: Vec<String>,
     /// Whether to make the HTML report of this run.
     pub report: ReportMode,
+    /// The sweep case this run is (`{index, settings}`), recorded in its summary.
+    pub case: Option<serde_json::Value>,
+}
+
+/// How a run writes its output folder.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Folder {
+    /// Its own folder, replaced whole on success; a non-empty folder that blocksim did not
+    /// write is refused unless `force` (see [`crate::output::folder`]).
+    Own {
+        /// `--force`.
+        force: bool,
+    },
+    /// A new folder inside a sweep's staging folder (the sweep owns the folder around it).
+    Case,
+}
+
+impl Default for Folder {
+    fn default() -> Self {
+        Folder::Own { force: false }
+    }
 }
 
 /// What a run does about `report.html`.
@@ -76,6 +99,9 @@ pub enum RunError {
     Diagram(DiagramError),
     /// The results could not be written (exit 1).
     Io(String),
+    /// Interrupted before the run started, or a second time while writing: nothing was
+    /// written and the old results are as they were (exit 130).
+    Interrupted(String),
 }
 
 impl From<DiagramError> for RunError {
@@ -84,8 +110,9 @@ impl From<DiagramError> for RunError {
     }
 }
 
-/// Builds, runs and writes one case. `interrupt` stops it early when set.
-pub fn execute(spec: &RunSpec, interrupt: Option<Arc<AtomicBool>>) -> Result<RunReport, RunError> {
+/// Builds, runs and writes one case. `interrupt` stops it early; an interrupt before the
+/// simulation starts (or a second one while writing) leaves the output folder as it was.
+pub fn execute(spec: &RunSpec, interrupt: &Interrupt) -> Result<RunReport, RunError> {
     let (model, info) = build(&spec.diagram, &spec.overrides)?;
     let metrics = MetricSet::new(&info, &model)?;
     let plots = PlotSet::new(&info, &model, &spec.plots)?;
@@ -99,16 +126,43 @@ pub fn execute(spec: &RunSpec, interrupt: Option<Arc<AtomicBool>>) -> Result<Run
             .cloned(),
     );
     check_memory(&info, &log, probes.len(), spec)?;
+    let dir = spec
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("out").join(&info.name));
+    let own = match spec.folder {
+        Folder::Own { force } => {
+            let reads: Vec<PathBuf> = info.files.iter().map(|(p, _)| p.clone()).collect();
+            let policy = Policy {
+                force,
+                reads: &reads,
+            };
+            Some(OutDir::begin(&dir, &policy, &identity(&info, "run")).map_err(RunError::Io)?)
+        }
+        Folder::Case => {
+            std::fs::create_dir(&dir)
+                .map_err(|e| RunError::Io(format!("cannot create `{}`: {e}", dir.display())))?;
+            None
+        }
+    };
+    if interrupt.requested() {
+        return Err(RunError::Interrupted(format!(
+            "interrupted before the run started; nothing was written and `{}` is as it was",
+            dir.display()
+        )));
+    }
     let recording = Recording {
         log,
         log_every: spec.log_every.max(1),
         probes,
     };
-    let outcome = simulate(&model, &info.solver, recording, interrupt);
-    let dir = spec
-        .out
-        .clone()
-        .unwrap_or_else(|| Path::new("out").join(&info.name));
+    let outcome = simulate(&model, &info.solver, recording, Some(interrupt.stop_flag()));
+    if outcome.status == Status::Interrupted && outcome.steps == 0 {
+        return Err(RunError::Interrupted(format!(
+            "interrupted before the first step; nothing was written and `{}` is as it was",
+            dir.display()
+        )));
+    }
     let figures = plots.figures(&outcome, &model);
     let page = |summary: &Summary| {
         let json = serde_json::to_value(summary).unwrap_or_default();
@@ -117,13 +171,18 @@ pub fn execute(spec: &RunSpec, interrupt: Option<Arc<AtomicBool>>) -> Result<Run
             RunData::new(info.name.clone(), json, &model, &outcome, figures.clone()),
         )
     };
+    let into = own.as_ref().map_or(dir.as_path(), OutDir::staging);
     let written = write_outputs(
-        &dir,
-        &info,
-        &model,
-        &metrics,
-        &outcome,
-        &figures,
+        into,
+        &Written {
+            info: &info,
+            model: &model,
+            metrics: &metrics,
+            outcome: &outcome,
+            figures: &figures,
+            case: spec.case.clone(),
+            interrupt,
+        },
         |summary| {
             (spec.report == ReportMode::Page).then(|| {
                 let (diagram, run) = page(summary);
@@ -135,9 +194,28 @@ pub fn execute(spec: &RunSpec, interrupt: Option<Arc<AtomicBool>>) -> Result<Run
                 })
             })
         },
-    );
-    let summary = written
-        .map_err(|e| RunError::Io(format!("cannot write results to `{}`: {e}", dir.display())))?;
+    )
+    .and_then(|summary| {
+        if let Some(own) = own {
+            own.commit()?;
+        }
+        Ok(summary)
+    });
+    let summary = match written {
+        Ok(s) => s,
+        Err(_) if interrupt.abandoned() => {
+            return Err(RunError::Interrupted(format!(
+                "interrupted again while writing; `{}` is as it was",
+                dir.display()
+            )));
+        }
+        Err(e) => {
+            return Err(RunError::Io(format!(
+                "cannot write results to `{}`: {e}",
+                dir.display()
+            )));
+        }
+    };
     let report = (spec.report == ReportMode::Data).then(|| page(&summary));
     Ok(RunReport {
         status: outcome.status,
@@ -148,27 +226,55 @@ pub fn execute(spec: &RunSpec, interrupt: Option<Arc<AtomicBool>>) -> Result<Run
     })
 }
 
-/// Writes the run's files into `dir` (replacing it whole) and returns the summary written.
+/// The identity written into a folder's [`crate::output::folder::MARKER`]: one line of JSON.
+pub fn identity(info: &DiagramInfo, kind: &str) -> String {
+    serde_json::json!({
+        "blocksim": env!("CARGO_PKG_VERSION"),
+        "kind": kind,
+        "diagram": info.path.display().to_string(),
+        "pid": std::process::id(),
+    })
+    .to_string()
+}
+
+/// What [`write_outputs`] writes.
+pub struct Written<'a> {
+    /// The diagram.
+    pub info: &'a DiagramInfo,
+    /// The compiled model.
+    pub model: &'a Model,
+    /// Its metrics.
+    pub metrics: &'a MetricSet,
+    /// The run.
+    pub outcome: &'a Outcome,
+    /// Its figures.
+    pub figures: &'a [Figure],
+    /// The sweep case it is (index and settings), for its summary.
+    pub case: Option<serde_json::Value>,
+    /// A second interrupt stops the writing.
+    pub interrupt: &'a Interrupt,
+}
+
+/// Writes the run's files into the folder `dir` and returns the summary written.
 pub fn write_outputs(
     dir: &Path,
-    info: &DiagramInfo,
-    model: &Model,
-    metrics: &MetricSet,
-    outcome: &Outcome,
-    figures: &[Figure],
+    w: &Written,
     html: impl FnOnce(&Summary) -> Option<String>,
 ) -> std::io::Result<Summary> {
     let started = Instant::now();
-    let out = OutDir::begin(dir)?;
-    write_signals(&out.file("signals.csv"), &outcome.log)?;
-    write_figures(out.staging(), figures)?;
-    let mut summary = Summary::new(info, outcome, metrics.evaluate(outcome, model));
+    write_signals(
+        &dir.join("signals.csv"),
+        &w.outcome.log,
+        Some(w.interrupt.abandon_flag()),
+    )?;
+    write_figures(dir, w.figures)?;
+    let mut summary = Summary::new(w.info, w.outcome, w.metrics.evaluate(w.outcome, w.model));
+    summary.case = w.case.clone();
     summary.write_s = started.elapsed().as_secs_f64();
-    write_atomic(&out.file("summary.json"), summary.to_json().as_bytes())?;
+    write_atomic(&dir.join("summary.json"), summary.to_json().as_bytes())?;
     if let Some(page) = html(&summary) {
-        std::fs::write(out.file("report.html"), page)?;
+        std::fs::write(dir.join("report.html"), page)?;
     }
-    out.commit()?;
     Ok(summary)
 }
 
@@ -259,9 +365,10 @@ fn check_memory(
 
 /// `blocksim run`: the exit status and what to print.
 pub fn command(spec: &RunSpec) -> Exit {
-    match execute(spec, Some(super::interrupt_flag())) {
+    match execute(spec, &Interrupt::installed()) {
         Err(RunError::Diagram(e)) => Exit::diagram(e),
         Err(RunError::Io(m)) => Exit::message(1, m),
+        Err(RunError::Interrupted(m)) => Exit::message(130, m),
         Ok(report) => {
             let s = &report.summary;
             let files = format!(

@@ -6,17 +6,17 @@
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::AtomicBool;
 
 use indexmap::IndexMap;
 use rayon::prelude::*;
 use serde_json::Value;
 
 use super::Exit;
-use super::run::{ReportMode, RunError, RunSpec, execute};
+use super::run::{Folder, ReportMode, RunError, RunSpec, execute};
 use crate::diagram::Overrides;
+use crate::interrupt::Interrupt;
 use crate::output::OutDir;
+use crate::output::folder::Policy;
 use crate::output::plot::{Figure, overlay, write_figures};
 use crate::output::report::{DiagramPicture, ReportInput, RunData, render_html};
 
@@ -39,7 +39,18 @@ pub struct SweepSpec {
     pub progress: bool,
     /// Write `report.html` with every case.
     pub report: bool,
+    /// Refuse sweeps of more cases than this (`--max-cases`).
+    pub max_cases: usize,
+    /// Replace a non-empty folder that blocksim did not write (`--force`).
+    pub force: bool,
 }
+
+/// The default of `--max-cases`.
+pub const DEFAULT_MAX_CASES: usize = 1_000_000;
+
+/// Case folder names longer than this are replaced by the case's index and a hash of its
+/// settings (the full settings are in its `summary.json`).
+const MAX_SLUG_BYTES: usize = 48;
 
 /// One case of a sweep.
 #[derive(Debug, Clone, PartialEq)]
@@ -48,7 +59,8 @@ pub struct Case {
     pub index: usize,
     /// Its settings, `(name, value)`, sets then variants.
     pub settings: Vec<(String, String)>,
-    /// Folder name: `003_speed_kmh-60_suspension-mr`.
+    /// Folder name: `003_speed_kmh-60_suspension-mr`, or `003_h1f0c…` (index and a hash of
+    /// the settings) when that would be long.
     pub dir: String,
 }
 
@@ -103,11 +115,34 @@ pub fn parse_shard(text: &str) -> Result<(usize, usize), String> {
 }
 
 /// Every case, in order: the cartesian product of the lists, the first list varying slowest.
-pub fn cases(sets: &[(String, Vec<String>)], variants: &[(String, Vec<String>)]) -> Vec<Case> {
+/// Refuses a name given twice and a product of more than `max_cases` cases (counted before
+/// anything is allocated).
+pub fn cases(
+    sets: &[(String, Vec<String>)],
+    variants: &[(String, Vec<String>)],
+    max_cases: usize,
+) -> Result<Vec<Case>, String> {
     let axes: Vec<(&String, &Vec<String>)> =
         sets.iter().chain(variants).map(|(k, v)| (k, v)).collect();
-    let total: usize = axes.iter().map(|(_, v)| v.len()).product();
-    (0..total)
+    for (i, (name, _)) in axes.iter().enumerate() {
+        if axes[..i].iter().any(|(other, _)| other == name) {
+            return Err(format!(
+                "`{name}` is given twice; list all its values once (`{name}=A,B,C`)"
+            ));
+        }
+    }
+    let total = axes
+        .iter()
+        .try_fold(1usize, |n, (_, v)| n.checked_mul(v.len()))
+        .filter(|n| *n <= max_cases)
+        .ok_or_else(|| {
+            let sizes: Vec<String> = axes.iter().map(|(_, v)| v.len().to_string()).collect();
+            format!(
+                "the lists make {} cases, more than the limit of {max_cases}; sweep fewer values or raise the limit with `--max-cases N`",
+                sizes.join(" × ")
+            )
+        })?;
+    Ok((0..total)
         .map(|index| {
             let mut rest = index;
             let mut settings = vec![(String::new(), String::new()); axes.len()];
@@ -115,27 +150,39 @@ pub fn cases(sets: &[(String, Vec<String>)], variants: &[(String, Vec<String>)])
                 settings[a] = ((*name).clone(), values[rest % values.len()].clone());
                 rest /= values.len();
             }
-            let slug: String = settings
-                .iter()
-                .map(|(k, v)| format!("{k}-{v}"))
-                .collect::<Vec<_>>()
-                .join("_")
-                .chars()
-                .map(|c| {
-                    if c.is_ascii_alphanumeric() || "-_.".contains(c) {
-                        c
-                    } else {
-                        '_'
-                    }
-                })
-                .collect();
             Case {
                 index,
-                dir: format!("{index:03}_{slug}"),
+                dir: case_dir(index, &settings),
                 settings,
             }
         })
-        .collect()
+        .collect())
+}
+
+/// `003_speed_kmh-60_suspension-mr`, or the index and a hash of the settings when that is long.
+fn case_dir(index: usize, settings: &[(String, String)]) -> String {
+    let joined = settings
+        .iter()
+        .map(|(k, v)| format!("{k}-{v}"))
+        .collect::<Vec<_>>()
+        .join("_");
+    if joined.len() > MAX_SLUG_BYTES {
+        return format!(
+            "{index:03}_h{}",
+            crate::files::content_hash(joined.as_bytes())
+        );
+    }
+    let slug: String = joined
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "-_.".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    format!("{index:03}_{slug}")
 }
 
 /// The cases of shard `k` of `n`: every n-th case starting at the k-th, so that each shard gets
@@ -155,28 +202,82 @@ struct CaseResult {
     report: Option<(DiagramPicture, RunData)>,
 }
 
+/// The identity of a sweep (or of one shard), written as `sweep.json`: `sweep-merge` joins only
+/// shards of the same diagram files, blocksim version and grid.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SweepIdentity {
+    /// The blocksim version.
+    pub blocksim: String,
+    /// The diagram's name.
+    pub diagram: String,
+    /// Content hashes of every file the diagram read, in path order.
+    pub files: Vec<String>,
+    /// The `--set` lists.
+    pub sets: Vec<(String, Vec<String>)>,
+    /// The `--variant` lists.
+    pub variants: Vec<(String, Vec<String>)>,
+    /// Cases in the whole sweep.
+    pub total: usize,
+}
+
+/// `sweep.json`: the identity, the shard and the cases this folder holds.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct SweepRecord {
+    /// What was swept.
+    pub identity: SweepIdentity,
+    /// `[k, n]` for a shard.
+    pub shard: Option<(usize, usize)>,
+    /// The case indices with a row in `sweep.csv`.
+    pub cases: Vec<usize>,
+    /// `ok`, or `interrupted` when cases are missing because of an interrupt.
+    pub status: String,
+}
+
 /// Runs the sweep; returns the exit status and what to print.
-pub fn command(spec: &SweepSpec, interrupt: Arc<AtomicBool>) -> Exit {
-    let all = cases(&spec.sets, &spec.variants);
+pub fn command(spec: &SweepSpec, interrupt: &Interrupt) -> Exit {
+    let all = match cases(&spec.sets, &spec.variants, spec.max_cases) {
+        Ok(c) => c,
+        Err(m) => return Exit::message(2, m),
+    };
     let total = all.len();
     let mine = shard(all, spec.shard);
     let set_names: Vec<&String> = spec.sets.iter().map(|(k, _)| k).collect();
-    let pool = match rayon::ThreadPoolBuilder::new()
-        .num_threads(spec.jobs.unwrap_or(0))
-        .build()
-    {
+    let (jobs, warning) = worker_count(spec.jobs);
+    let pool = match rayon::ThreadPoolBuilder::new().num_threads(jobs).build() {
         Ok(p) => p,
         Err(e) => return Exit::message(1, format!("cannot start worker threads: {e}")),
     };
-    let staging = match OutDir::begin(&spec.out) {
-        Ok(s) => s,
-        Err(e) => return Exit::message(1, format!("cannot create `{}`: {e}", spec.out.display())),
+    let flat = match crate::diagram::resolve(&spec.base.diagram, &spec.base.overrides) {
+        Ok(f) => f,
+        Err(e) => return Exit::diagram(e),
     };
+    let identity = SweepIdentity {
+        blocksim: env!("CARGO_PKG_VERSION").to_string(),
+        diagram: flat.info.name.clone(),
+        files: flat.info.files.iter().map(|(_, h)| h.clone()).collect(),
+        sets: spec.sets.clone(),
+        variants: spec.variants.clone(),
+        total,
+    };
+    let reads: Vec<PathBuf> = flat.info.files.iter().map(|(p, _)| p.clone()).collect();
+    let policy = Policy {
+        force: spec.force,
+        reads: &reads,
+    };
+    let staging = match OutDir::begin(
+        &spec.out,
+        &policy,
+        &super::run::identity(&flat.info, "sweep"),
+    ) {
+        Ok(s) => s,
+        Err(m) => return Exit::message(1, m),
+    };
+    drop(flat);
     let bar = progress_bar(spec.progress, mine.len());
     let results: Vec<Result<CaseResult, Box<(Case, RunError)>>> = pool.install(|| {
         mine.par_iter()
             .map(|case| {
-                let result = run_case(spec, case, &set_names, staging.staging(), interrupt.clone());
+                let result = run_case(spec, case, &set_names, staging.staging(), interrupt);
                 bar.inc(1);
                 result
             })
@@ -203,16 +304,20 @@ pub fn command(spec: &SweepSpec, interrupt: Arc<AtomicBool>) -> Exit {
     let mut figures = Vec::new();
     let mut picture = None;
     let mut runs = Vec::new();
+    let mut done = Vec::new();
     for result in results {
         match result.map_err(|b| *b) {
             Ok(r) => {
                 figures.push((legend(&r.case), r.figures));
+                done.push(r.case.index);
                 rows.push(r.row);
                 if let Some((diagram, run)) = r.report {
                     picture.get_or_insert(diagram);
                     runs.push(run);
                 }
             }
+            // not started because of an interrupt: the case is missing from the tables
+            Err((_, RunError::Interrupted(_))) => {}
             // a case whose diagram does not build fails the whole sweep: its settings are wrong
             Err((case, RunError::Diagram(e))) => {
                 let mut e = e;
@@ -224,6 +329,22 @@ pub fn command(spec: &SweepSpec, interrupt: Arc<AtomicBool>) -> Exit {
             }
         }
     }
+    if interrupt.abandoned() {
+        return Exit::message(
+            130,
+            format!(
+                "interrupted again; nothing was written and `{}` is as it was",
+                spec.out.display()
+            ),
+        );
+    }
+    let interrupted = interrupt.requested();
+    let record = SweepRecord {
+        identity,
+        shard: spec.shard,
+        cases: done,
+        status: if interrupted { "interrupted" } else { "ok" }.to_string(),
+    };
     let page = picture.map(|diagram| {
         render_html(&ReportInput {
             title: format!("sweep of {}", spec.base.diagram.display()),
@@ -233,6 +354,10 @@ pub fn command(spec: &SweepSpec, interrupt: Arc<AtomicBool>) -> Exit {
         })
     });
     let written = write_tables(staging.staging(), &rows)
+        .and_then(|()| {
+            let json = serde_json::to_string_pretty(&record).map_err(std::io::Error::other)?;
+            std::fs::write(staging.staging().join("sweep.json"), json)
+        })
         .and_then(|()| {
             page.map_or(Ok(()), |html| {
                 std::fs::write(staging.staging().join("report.html"), html)
@@ -261,15 +386,47 @@ pub fn command(spec: &SweepSpec, interrupt: Arc<AtomicBool>) -> Exit {
         format!(" (shard {k}/{n} of {total} cases)")
     });
     let text = format!(
-        "{} cases{shard_note}, {failed} not ok; wrote {}/sweep.csv, sweep.md, {}figures/ and one folder per case",
+        "{} cases{shard_note}, {failed} not ok; wrote {}/sweep.csv, sweep.md, sweep.json, {}figures/ and one folder per case",
         rows.len(),
         dir.display(),
         if spec.report { "report.html, " } else { "" }
     );
-    if failed > 0 {
+    let mut exit = if interrupted {
+        Exit::message(
+            130,
+            format!(
+                "interrupted after {} of {} cases; {text}",
+                rows.len(),
+                mine.len()
+            ),
+        )
+    } else if failed > 0 {
         Exit::message(3, text)
     } else {
         Exit::stdout(0, text)
+    };
+    if let Some(w) = warning {
+        exit.stderr = Some(match exit.stderr {
+            Some(m) => format!("{w}\n{m}"),
+            None => w,
+        });
+    }
+    exit
+}
+
+/// The worker threads for `--jobs` (default one per core): capped at the machine's cores,
+/// with a warning when more were asked for.
+fn worker_count(asked: Option<usize>) -> (usize, Option<String>) {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    match asked {
+        Some(n) if n > cores => (
+            cores,
+            Some(format!(
+                "warning: --jobs {n} is more than this machine's {cores} cores; using {cores}"
+            )),
+        ),
+        Some(n) => (n.max(1), None),
+        None => (cores, None),
     }
 }
 
@@ -291,7 +448,7 @@ fn run_case(
     case: &Case,
     set_names: &[&String],
     root: &Path,
-    interrupt: Arc<AtomicBool>,
+    interrupt: &Interrupt,
 ) -> Result<CaseResult, Box<(Case, RunError)>> {
     let mut run = spec.base.clone();
     for (k, v) in &case.settings {
@@ -302,12 +459,17 @@ fn run_case(
         }
     }
     run.out = Some(root.join(&case.dir));
+    run.folder = Folder::Case;
+    run.case = Some(serde_json::json!({
+        "index": case.index,
+        "settings": case.settings.iter().cloned().collect::<IndexMap<_, _>>(),
+    }));
     run.report = if spec.report {
         ReportMode::Data
     } else {
         ReportMode::Off
     };
-    let mut report = execute(&run, Some(interrupt)).map_err(|e| Box::new((case.clone(), e)))?;
+    let mut report = execute(&run, interrupt).map_err(|e| Box::new((case.clone(), e)))?;
     if let Some((_, data)) = &mut report.report {
         data.label = case.label();
     }
@@ -430,53 +592,171 @@ fn round_sig(x: f64, digits: i32) -> f64 {
 }
 
 /// `blocksim sweep-merge DIR… --out DIR`: joins the shards' `sweep.csv` files (rows sorted by
-/// case index, columns united) into one `sweep.csv` and `sweep.md`.
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Exit {
+/// case index, columns united) into one `sweep.csv`, `sweep.md` and `sweep.json`. Refuses
+/// shards of different diagram files, blocksim versions or grids (naming the shard that
+/// differs), a case in two shards, and a merge that misses cases (naming them).
+pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Exit {
     let mut rows: Vec<IndexMap<String, String>> = Vec::new();
+    let mut first: Option<(SweepIdentity, &Path)> = None;
+    let mut seen: IndexMap<usize, &Path> = IndexMap::new();
+    let mut reads = Vec::new();
     for dir in dirs {
-        let path = dir.join("sweep.csv");
-        let mut reader = match csv::Reader::from_path(&path) {
+        let record = match read_record(dir) {
             Ok(r) => r,
-            Err(e) => return Exit::message(1, format!("cannot read `{}`: {e}", path.display())),
+            Err(m) => return Exit::message(1, m),
         };
-        let header = match reader.headers() {
-            Ok(h) => h.clone(),
-            Err(e) => return Exit::message(1, format!("`{}`: {e}", path.display())),
-        };
-        for record in reader.records() {
-            match record {
-                Ok(r) => rows.push(
-                    header
-                        .iter()
-                        .map(str::to_string)
-                        .zip(r.iter().map(str::to_string))
-                        .collect(),
-                ),
-                Err(e) => return Exit::message(1, format!("`{}`: {e}", path.display())),
+        if let Some((identity, first_dir)) = &first {
+            if let Some(what) = differs(identity, &record.identity) {
+                return Exit::message(
+                    1,
+                    format!(
+                        "shard `{}` is not of the same sweep as `{}`: {what}",
+                        dir.display(),
+                        first_dir.display()
+                    ),
+                );
+            }
+        } else {
+            first = Some((record.identity.clone(), dir));
+        }
+        for &case in &record.cases {
+            if let Some(other) = seen.insert(case, dir) {
+                return Exit::message(
+                    1,
+                    format!(
+                        "case {case} appears in more than one shard: `{}` and `{}`",
+                        other.display(),
+                        dir.display()
+                    ),
+                );
             }
         }
+        let path = dir.join("sweep.csv");
+        reads.push(std::fs::canonicalize(&path).unwrap_or(path.clone()));
+        match read_rows(&path) {
+            Ok(r) => rows.extend(r),
+            Err(m) => return Exit::message(1, m),
+        }
+    }
+    let Some((identity, _)) = first else {
+        return Exit::message(2, "sweep-merge needs at least one shard folder".into());
+    };
+    let all = match cases(&identity.sets, &identity.variants, usize::MAX) {
+        Ok(c) => c,
+        Err(m) => return Exit::message(1, m),
+    };
+    let missing: Vec<String> = all
+        .iter()
+        .filter(|c| !seen.contains_key(&c.index))
+        .map(|c| format!("{} ({})", c.index, c.label()))
+        .collect();
+    if !missing.is_empty() {
+        let shown: Vec<&str> = missing.iter().take(20).map(String::as_str).collect();
+        return Exit::message(
+            1,
+            format!(
+                "{} of the sweep's {} cases are in no shard: {}{}; merge every shard (or re-run the missing ones)",
+                missing.len(),
+                identity.total,
+                shown.join(", "),
+                if missing.len() > shown.len() {
+                    ", …"
+                } else {
+                    ""
+                }
+            ),
+        );
     }
     rows.sort_by_key(|r| {
         r.get("case")
             .and_then(|c| c.parse::<usize>().ok())
             .unwrap_or(usize::MAX)
     });
-    let indices: Vec<&String> = rows.iter().filter_map(|r| r.get("case")).collect();
-    if let Some(w) = indices.windows(2).find(|w| w[0] == w[1]) {
-        return Exit::message(1, format!("case {} appears in more than one shard", w[0]));
-    }
-    if let Err(e) = std::fs::create_dir_all(out).and_then(|()| write_tables(out, &rows)) {
-        return Exit::message(1, format!("cannot write `{}`: {e}", out.display()));
+    let record = SweepRecord {
+        identity,
+        shard: None,
+        cases: all.iter().map(|c| c.index).collect(),
+        status: "ok".into(),
+    };
+    let policy = Policy {
+        force,
+        reads: &reads,
+    };
+    let marker = serde_json::json!({"blocksim": env!("CARGO_PKG_VERSION"), "kind": "sweep-merge"});
+    let written = OutDir::begin(out, &policy, &marker.to_string()).and_then(|staging| {
+        let io = |e: std::io::Error| format!("cannot write `{}`: {e}", out.display());
+        write_tables(staging.staging(), &rows).map_err(io)?;
+        let json = serde_json::to_string_pretty(&record).unwrap_or_default();
+        std::fs::write(staging.staging().join("sweep.json"), json).map_err(io)?;
+        staging.commit().map_err(io)
+    });
+    if let Err(m) = written {
+        return Exit::message(1, m);
     }
     Exit::stdout(
         0,
         format!(
-            "{} cases from {} shards; wrote {}/sweep.csv, sweep.md",
+            "{} cases from {} shards; wrote {}/sweep.csv, sweep.md, sweep.json",
             rows.len(),
             dirs.len(),
             out.display()
         ),
     )
+}
+
+/// Reads a shard folder's `sweep.json`.
+fn read_record(dir: &Path) -> Result<SweepRecord, String> {
+    let path = dir.join("sweep.json");
+    let bytes = crate::files::read_limited(&path, crate::files::MAX_FILE_BYTES, "sweep record")
+        .map_err(|m| {
+            format!("{m} (a shard folder holds the sweep.json that `blocksim sweep` wrote)")
+        })?;
+    serde_json::from_slice(&bytes)
+        .map_err(|e| format!("`{}` is not a sweep record: {e}", path.display()))
+}
+
+/// What makes two identities different sweeps, if anything.
+fn differs(a: &SweepIdentity, b: &SweepIdentity) -> Option<String> {
+    if a.blocksim != b.blocksim {
+        return Some(format!(
+            "written by blocksim {} and {}",
+            b.blocksim, a.blocksim
+        ));
+    }
+    if a.diagram != b.diagram || a.files != b.files {
+        return Some(format!(
+            "the diagram `{}` or its subsystem files differ from `{}`",
+            b.diagram, a.diagram
+        ));
+    }
+    if a.sets != b.sets || a.variants != b.variants || a.total != b.total {
+        return Some("the --set or --variant lists differ".into());
+    }
+    None
+}
+
+/// The rows of a `sweep.csv` (a regular file of at most 16 MiB).
+fn read_rows(path: &Path) -> Result<Vec<IndexMap<String, String>>, String> {
+    let bytes = crate::files::read_limited(path, crate::files::MAX_FILE_BYTES, "sweep table")?;
+    let mut reader = csv::Reader::from_reader(bytes.as_slice());
+    let header = reader
+        .headers()
+        .map_err(|e| format!("`{}`: {e}", path.display()))?
+        .clone();
+    reader
+        .records()
+        .map(|record| {
+            record
+                .map(|r| {
+                    header
+                        .iter()
+                        .map(str::to_string)
+                        .zip(r.iter().map(str::to_string))
+                        .collect()
+                })
+                .map_err(|e| format!("`{}`: {e}", path.display()))
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -495,7 +775,7 @@ mod tests {
     #[test]
     fn cases_are_the_product_with_the_first_list_slowest() {
         let (s, v) = lists();
-        let c = cases(&s, &v);
+        let c = cases(&s, &v, DEFAULT_MAX_CASES).unwrap();
         let labels: Vec<String> = c.iter().map(Case::label).collect();
         assert_eq!(
             labels,
@@ -512,7 +792,7 @@ mod tests {
     #[test]
     fn shards_partition_the_cases() {
         let (s, v) = lists();
-        let all = cases(&s, &v);
+        let all = cases(&s, &v, DEFAULT_MAX_CASES).unwrap();
         let mut seen: Vec<usize> = (1..=3)
             .flat_map(|k| {
                 shard(all.clone(), Some((k, 3)))

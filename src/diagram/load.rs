@@ -6,8 +6,7 @@ use std::sync::Arc;
 use super::schema::{DiagramFile, FORMAT_VERSION, Spanned};
 use crate::error::{DiagramError, Loc, Result, SourceFile};
 
-/// Files larger than this are refused before parsing (a diagram is hand-written text).
-pub const MAX_FILE_BYTES: usize = 16 << 20;
+pub use crate::files::MAX_FILE_BYTES;
 
 /// A parsed diagram file with its source kept for error messages.
 #[derive(Debug)]
@@ -16,7 +15,8 @@ pub struct LoadedFile {
     pub source: Arc<SourceFile>,
     /// The parsed content.
     pub diagram: DiagramFile,
-    /// The folder holding the file (subsystem paths are relative to it).
+    /// The folder holding the file, canonical (subsystem paths are relative to it, however the
+    /// file's own path was typed).
     pub dir: PathBuf,
 }
 
@@ -27,18 +27,10 @@ impl LoadedFile {
     }
 }
 
-/// Reads and parses the diagram file at `path`.
+/// Reads and parses the diagram file at `path` (a regular file of at most [`MAX_FILE_BYTES`]).
 pub fn load_file(path: &Path) -> Result<LoadedFile> {
-    let bytes = std::fs::read(path).map_err(|e| {
-        DiagramError::general(format!("cannot read diagram `{}`: {e}", path.display()))
-    })?;
-    if bytes.len() > MAX_FILE_BYTES {
-        return Err(DiagramError::general(format!(
-            "`{}` is {} bytes; a diagram file may have at most {MAX_FILE_BYTES} bytes",
-            path.display(),
-            bytes.len()
-        )));
-    }
+    let bytes = crate::files::read_limited(path, MAX_FILE_BYTES, "diagram")
+        .map_err(DiagramError::general)?;
     let text = String::from_utf8(bytes).map_err(|e| {
         DiagramError::general(format!(
             "`{}` is not UTF-8 text (invalid byte at offset {})",
@@ -56,10 +48,11 @@ pub fn parse_str(path: &Path, text: String) -> Result<LoadedFile> {
     let options = yaml_options();
     let diagram: DiagramFile = serde_saphyr::from_str_with_options(source.text(), options)
         .map_err(|e| yaml_error(&source, &e))?;
-    let dir = path
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| PathBuf::from("."));
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let dir = std::fs::canonicalize(&dir).unwrap_or(dir);
     let file = LoadedFile {
         source,
         diagram,
@@ -69,20 +62,62 @@ pub fn parse_str(path: &Path, text: String) -> Result<LoadedFile> {
     Ok(file)
 }
 
+/// The most YAML nodes (mappings, sequences, scalars) one file may have: about 300 000 blocks.
+pub const MAX_YAML_NODES: usize = 2_000_000;
+
 /// The YAML reading rules: YAML 1.2 booleans (only `true`/`false`, so `unit: N` or a fuzzy set
 /// called `N` stays text, as in editors), duplicate keys refused, no snippet in errors (we draw
-/// our own).
+/// our own), and the parser's budget (anchors, aliases, depth) with room for large diagrams.
 pub fn yaml_options() -> serde_saphyr::Options {
     let mut options = serde_saphyr::Options::default();
     options.with_snippet = false;
     options.strict_booleans = true;
+    let mut budget = options.budget.clone().unwrap_or_default();
+    budget.max_nodes = MAX_YAML_NODES;
+    budget.max_events = 2 * MAX_YAML_NODES;
+    options.budget = Some(budget);
     options
+}
+
+/// The message for a breached parser budget (a billion-laughs file, too many nodes): which
+/// limit, and what to do.
+fn budget_message(error: &serde_saphyr::Error) -> Option<String> {
+    use serde_saphyr::Error;
+    use serde_saphyr::budget::BudgetBreach;
+    let mut e = error;
+    let breach = loop {
+        match e {
+            Error::AliasError { error, .. } | Error::WithSnippet { error, .. } => e = error,
+            Error::Budget { breach, .. } => break breach,
+            _ => return None,
+        }
+    };
+    let budget = yaml_options().budget.unwrap_or_default();
+    let limit = match breach {
+        BudgetBreach::Nodes { .. } => format!("more than {} YAML nodes", budget.max_nodes),
+        BudgetBreach::Events { .. } => format!("more than {} YAML events", budget.max_events),
+        BudgetBreach::Aliases { .. } => {
+            format!("more than {} aliases (`*name`)", budget.max_aliases)
+        }
+        BudgetBreach::Anchors { .. } => {
+            format!("more than {} anchors (`&name`)", budget.max_anchors)
+        }
+        BudgetBreach::RecordedAnchorEvents { .. } => format!(
+            "more than {} copies of anchored content (each alias `*name` copies its anchor)",
+            budget.max_recorded_anchor_events
+        ),
+        BudgetBreach::Depth { .. } => format!("nesting deeper than {} levels", budget.max_depth),
+        other => format!("more than a YAML reading limit allows ({other:?})"),
+    };
+    Some(format!(
+        "the file has {limit}, the most blocksim reads from one file (aliases count each time they are used); split the diagram into subsystem files (`use:`)"
+    ))
 }
 
 fn check_version(file: &LoadedFile) -> Result<()> {
     match &file.diagram.blocksim {
         None => Err(DiagramError::at(
-            Some(&Loc::line_start(&file.source, 1)),
+            Some(&Loc::line_start(&file.source, 1).alone()),
             "missing `blocksim:` format version",
         )
         .with_help(format!("start the file with `blocksim: {FORMAT_VERSION}`"))),
@@ -105,6 +140,13 @@ fn check_version(file: &LoadedFile) -> Result<()> {
 /// Turns a serde-saphyr error into a located diagram error, keeping its message but not its
 /// own `line N column M:` prefix or its advice about parser options.
 fn yaml_error(source: &Arc<SourceFile>, error: &serde_saphyr::Error) -> DiagramError {
+    let loc = error
+        .location()
+        .and_then(|l| Loc::from_saphyr(source, l))
+        .map(Loc::alone);
+    if let Some(message) = budget_message(error) {
+        return DiagramError::at(loc.as_ref(), format!("invalid diagram: {message}"));
+    }
     let raw = error.without_snippet().to_string();
     let message = strip_location_prefix(&raw);
     let message = message
@@ -112,7 +154,6 @@ fn yaml_error(source: &Arc<SourceFile>, error: &serde_saphyr::Error) -> DiagramE
         .next()
         .unwrap_or(message);
     let message = strip_location_suffix(message).trim();
-    let loc = error.location().and_then(|l| Loc::from_saphyr(source, l));
     DiagramError::at(loc.as_ref(), format!("invalid diagram: {message}"))
 }
 

@@ -16,7 +16,7 @@ use indexmap::IndexMap;
 use crate::blocks::{Block, BlockType, ParamValue, Params};
 use crate::error::Loc;
 
-pub use resolve::{Overrides, resolve};
+pub use resolve::{Access, Overrides, resolve};
 
 /// The fixed-step integration method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -63,16 +63,23 @@ pub struct SolverSettings {
 }
 
 impl SolverSettings {
-    /// The number of steps from `t0` to `t_end` (the last step ends at `t0 + steps·dt`, which is
-    /// `t_end` up to rounding when `t_end − t0` is a multiple of `dt`, else just past it).
+    /// The number of steps from `t0` to `t_end`: `(t_end − t0)/dt` when that is a whole
+    /// number (to 1e-9 relative), else one more, the last one shorter so that it ends exactly on `t_end`.
     pub fn steps(&self) -> u64 {
         let ratio = (self.t_end - self.t0) / self.dt;
         let nearest = ratio.round();
-        if (ratio - nearest).abs() <= 1e-9 * nearest.max(1.0) {
+        if self.on_grid() {
             nearest as u64
         } else {
             ratio.ceil() as u64
         }
+    }
+
+    /// Whether `t_end − t0` is a whole number of steps (to 1e-9 relative).
+    pub fn on_grid(&self) -> bool {
+        let ratio = (self.t_end - self.t0) / self.dt;
+        let nearest = ratio.round();
+        (ratio - nearest).abs() <= 1e-9 * nearest.max(1.0)
     }
 }
 
@@ -168,6 +175,9 @@ pub struct DiagramInfo {
     pub metrics: IndexMap<String, RawEntry>,
     /// The `plots:` section.
     pub plots: IndexMap<String, RawEntry>,
+    /// Every file the diagram read (canonical path, content hash), sorted: an output folder
+    /// holding one is never replaced, and sweep shards compare them.
+    pub files: Vec<(PathBuf, String)>,
 }
 
 /// A diagram resolved into primitive blocks and wires between them.

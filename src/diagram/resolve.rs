@@ -38,6 +38,21 @@ pub const MAX_STEPS: u64 = 100_000_000;
 /// How deeply subsystems may nest.
 const MAX_DEPTH: usize = 32;
 
+/// The default limit on primitive blocks in the flattened diagram (`--max-blocks` raises it):
+/// subsystems that fan out multiply, so a few small files can describe billions of blocks.
+pub const DEFAULT_MAX_BLOCKS: usize = 200_000;
+
+/// Where `use:` files may be read from: the top-level diagram's project (its folder and the
+/// folders above it up to the nearest one holding `blocks/` or a `blocksim.toml`), plus
+/// `--lib` folders; anything else only with `--allow-outside`.
+#[derive(Debug, Clone, Default)]
+pub struct Access {
+    /// `--lib DIR` folders.
+    pub libs: Vec<PathBuf>,
+    /// `--allow-outside`: read `use:` files from anywhere.
+    pub allow_outside: bool,
+}
+
 /// What the command line changes in a diagram.
 #[derive(Debug, Clone, Default)]
 pub struct Overrides {
@@ -52,6 +67,10 @@ pub struct Overrides {
     pub dt: Option<f64>,
     /// `--solver`.
     pub method: Option<String>,
+    /// Where `use:` files may come from.
+    pub access: Access,
+    /// `--max-blocks` (default [`DEFAULT_MAX_BLOCKS`]).
+    pub max_blocks: Option<usize>,
 }
 
 impl Overrides {
@@ -83,12 +102,24 @@ pub fn resolve_loaded(top: Arc<LoadedFile>, overrides: &Overrides) -> Result<Fla
         )
         .with_help("add a `blocks:` section, e.g. `blocks: {x: {type: integrator}}`"));
     }
+    check_file_names(&top)?;
     let mut r = Resolver::new(&top, overrides)?;
     let canonical = canonical(&top.source.path);
     r.cache.insert(canonical.clone(), top.clone());
     r.stack.push(canonical);
     let scope = r.expand_file(&top, "", IndexMap::new(), 0)?;
     r.finish_checks()?;
+    let mut files: Vec<(PathBuf, String)> = r
+        .cache
+        .iter()
+        .map(|(path, file)| {
+            (
+                path.clone(),
+                crate::files::content_hash(file.source.text().as_bytes()),
+            )
+        })
+        .collect();
+    files.sort();
     let solver = solver_settings(&top, &scope.params, overrides)?;
     let d = &top.diagram;
     let log = d.log.as_ref().map(|entries| {
@@ -112,12 +143,15 @@ pub fn resolve_loaded(top: Arc<LoadedFile>, overrides: &Overrides) -> Result<Fla
             .collect()
     };
     let info = DiagramInfo {
+        // without `name:`, the file's stem when it is a plain name
         name: d.name.as_ref().map_or_else(
             || {
                 top.source
                     .path
                     .file_stem()
-                    .map_or("diagram".into(), |s| s.to_string_lossy().into_owned())
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .filter(|s| is_identifier(s) && s.len() <= MAX_NAME_BYTES)
+                    .unwrap_or_else(|| "diagram".into())
             },
             |n| n.value.clone(),
         ),
@@ -130,6 +164,7 @@ pub fn resolve_loaded(top: Arc<LoadedFile>, overrides: &Overrides) -> Result<Fla
         variants: r.variants_chosen,
         metrics: raw(&d.metrics),
         plots: raw(&d.plots),
+        files,
     };
     Ok(FlatDiagram {
         info,
@@ -137,6 +172,44 @@ pub fn resolve_loaded(top: Arc<LoadedFile>, overrides: &Overrides) -> Result<Fla
         connections: r.connections,
         aliases: r.aliases,
     })
+}
+
+/// The most bytes a name that becomes a file or folder name may have.
+const MAX_NAME_BYTES: usize = 64;
+
+/// Names that become file or folder names — the diagram's `name:` (the default `out/<name>`),
+/// its plots (`<plot>.svg`) and metrics (columns and keys) — must be plain identifiers, so
+/// that none can reach outside the output folder (`../x`, `/tmp/x`, ``).
+fn check_file_names(top: &LoadedFile) -> Result<()> {
+    let plain = |name: &str| is_identifier(name) && name.len() <= MAX_NAME_BYTES;
+    let help = format!(
+        "use letters, digits and `_`, not starting with a digit, at most {MAX_NAME_BYTES} bytes (e.g. `lane_change_60`)"
+    );
+    let d = &top.diagram;
+    if let Some(name) = &d.name
+        && !plain(&name.value)
+    {
+        return Err(DiagramError::at(
+            top.loc(name).as_ref(),
+            format!(
+                "the diagram name `{}` is not a plain name; it becomes the output folder `out/<name>`",
+                name.value
+            ),
+        )
+        .with_help(help));
+    }
+    for (section, entries) in [("plot", &d.plots), ("metric", &d.metrics)] {
+        if let Some((name, value)) = entries.iter().find(|(k, _)| !plain(k)) {
+            return Err(DiagramError::at(
+                top.loc(value).as_ref(),
+                format!(
+                    "the {section} name `{name}` is not a plain name; it becomes a file or column name"
+                ),
+            )
+            .with_help(help));
+        }
+    }
+    Ok(())
 }
 
 fn canonical(path: &Path) -> PathBuf {
@@ -194,6 +267,18 @@ struct Resolver {
     top_parameters: Vec<String>,
     stack: Vec<PathBuf>,
     cache: HashMap<PathBuf, Arc<LoadedFile>>,
+    /// Folders `use:` files may come from (canonical), the project first; empty = anywhere.
+    roots: Vec<PathBuf>,
+    max_blocks: usize,
+}
+
+/// The project of a diagram in the canonical folder `dir`: the nearest folder at or above it
+/// that holds `blocks/` or a `blocksim.toml`, else `dir` itself.
+pub fn project_root(dir: &Path) -> PathBuf {
+    dir.ancestors()
+        .find(|a| a.join("blocks").is_dir() || a.join("blocksim.toml").is_file())
+        .unwrap_or(dir)
+        .to_path_buf()
 }
 
 fn join(prefix: &str, name: &str) -> String {
@@ -206,6 +291,18 @@ fn join(prefix: &str, name: &str) -> String {
 
 impl Resolver {
     fn new(top: &LoadedFile, overrides: &Overrides) -> Result<Self> {
+        for (flag, list) in [
+            ("--set", &overrides.sets),
+            ("--variant", &overrides.variants),
+        ] {
+            for (i, (key, _)) in list.iter().enumerate() {
+                if list[..i].iter().any(|(k, _)| k == key) {
+                    return Err(DiagramError::general(format!(
+                        "`{flag} {key}` is given twice; give each name once"
+                    )));
+                }
+            }
+        }
         let pairs = |list: &[(String, String)]| {
             list.iter()
                 .map(|(k, v)| CliPair {
@@ -247,6 +344,14 @@ impl Resolver {
             top_parameters: top.diagram.parameters.keys().cloned().collect(),
             stack: Vec::new(),
             cache: HashMap::new(),
+            roots: if overrides.access.allow_outside {
+                Vec::new()
+            } else {
+                std::iter::once(project_root(&top.dir))
+                    .chain(overrides.access.libs.iter().map(|l| canonical(l)))
+                    .collect()
+            },
+            max_blocks: overrides.max_blocks.unwrap_or(DEFAULT_MAX_BLOCKS),
         })
     }
 
@@ -522,6 +627,16 @@ impl Resolver {
         }
         let merged = merge_params(shared, &e.params);
         if let Some(kind) = &e.kind {
+            if self.blocks.len() >= self.max_blocks {
+                return Err(DiagramError::at(
+                    loc.as_ref(),
+                    format!(
+                        "the flattened diagram has more than {} primitive blocks (the limit) at `{path}`; subsystems that use others several times multiply",
+                        self.max_blocks
+                    ),
+                )
+                .with_help("check the `use:` fan-out, or raise the limit with `--max-blocks N`"));
+            }
             let block = self.build_primitive(file, params, path, kind, &merged, loc)?;
             self.blocks.push(block);
             return Ok(Member::Primitive(self.blocks.len() - 1));
@@ -691,7 +806,9 @@ impl Resolver {
         Ok(ports)
     }
 
-    /// Finds and loads (once) the file a `use:` names.
+    /// Finds and loads (once) the file a `use:` names: relative to the referring file, then
+    /// to each folder above it and each `blocks/` folder above it (up to the project root that
+    /// holds it), then to each `--lib` folder. A file outside the allowed folders is refused.
     fn locate_and_load(
         &self,
         file: &LoadedFile,
@@ -699,17 +816,33 @@ impl Resolver {
     ) -> Result<(PathBuf, Arc<LoadedFile>)> {
         let loc = file.loc(use_file);
         let wanted = Path::new(&use_file.value);
+        let within = self.roots.iter().find(|r| file.dir.starts_with(r));
+        let ancestors: Vec<&Path> = file
+            .dir
+            .ancestors()
+            .take_while(|a| within.is_none_or(|r| a.starts_with(r)))
+            .collect();
+        let mut candidates: Vec<PathBuf> = ancestors.iter().map(|a| a.join(wanted)).collect();
+        candidates.extend(ancestors.iter().map(|a| a.join("blocks").join(wanted)));
+        candidates.extend(self.roots.iter().skip(1).map(|lib| lib.join(wanted)));
         let mut tried = Vec::new();
-        let mut candidates = vec![file.dir.join(wanted)];
-        for ancestor in file.dir.ancestors().skip(1) {
-            candidates.push(ancestor.join(wanted));
-        }
-        for ancestor in file.dir.ancestors() {
-            candidates.push(ancestor.join("blocks").join(wanted));
-        }
         for candidate in candidates {
             if candidate.is_file() {
                 let key = canonical(&candidate);
+                if !self.roots.is_empty() && !self.roots.iter().any(|r| key.starts_with(r)) {
+                    return Err(DiagramError::at(
+                        loc.as_ref(),
+                        format!(
+                            "`use: {}` names `{}`, outside the project `{}`",
+                            use_file.value,
+                            key.display(),
+                            self.roots[0].display()
+                        ),
+                    )
+                    .with_help(
+                        "subsystem files are read only from the diagram's project (up to the folder holding `blocks/` or a `blocksim.toml`) and from `--lib DIR` folders; move the file there, name its folder with `--lib`, or pass `--allow-outside`",
+                    ));
+                }
                 if let Some(hit) = self.cache.get(&key) {
                     return Ok((key, hit.clone()));
                 }
@@ -1260,7 +1393,18 @@ fn solver_settings(
             format!("solver step dt = {dt} s; it must be a positive number of seconds"),
         ));
     }
-    if !(t_end.is_finite() && t_end >= t0) {
+    if !t0.is_finite() {
+        return Err(DiagramError::general(format!(
+            "start time t0 = {t0} s; it must be a finite number of seconds"
+        )));
+    }
+    if !t_end.is_finite() {
+        return Err(DiagramError::at(
+            t_end_loc.as_ref(),
+            format!("end time t_end = {t_end} s; it must be a finite number of seconds"),
+        ));
+    }
+    if t_end < t0 {
         return Err(DiagramError::at(
             t_end_loc.as_ref(),
             format!("end time t_end = {t_end} s is before the start time t0 = {t0} s"),

@@ -32,14 +32,20 @@ fn escape(text: &str) -> String {
         .collect()
 }
 
+/// `text` as a DOT quoted string, quotes and backslashes escaped, so that no name (a file name ending in
+/// a backslash, say) can end the string early.
+fn quoted(text: &str) -> String {
+    format!("\"{}\"", text.replace('\\', "\\\\").replace('"', "\\\""))
+}
+
 fn node_id(path: &str) -> String {
-    format!("\"{}\"", path.replace('"', ""))
+    quoted(path)
 }
 
 /// The DOT text of the diagram.
 pub fn to_dot(flat: &FlatDiagram, wiring: &Wiring) -> String {
     let mut out = String::new();
-    let _ = writeln!(out, "digraph \"{}\" {{", flat.info.name.replace('"', ""));
+    let _ = writeln!(out, "digraph {} {{", quoted(&flat.info.name));
     let _ = writeln!(
         out,
         "  rankdir=LR;\n  node [shape=record, style=filled, fontname=\"Helvetica\", fontsize=10];\n  edge [fontname=\"Helvetica\", fontsize=8];"
@@ -75,8 +81,9 @@ pub fn to_dot(flat: &FlatDiagram, wiring: &Wiring) -> String {
                 .unwrap_or_else(|| prefix.clone());
             let _ = writeln!(
                 out,
-                "{indent}subgraph \"cluster_{prefix}\" {{\n{indent}  label=\"{}\"; style=rounded; color=\"#888888\";",
-                label.replace('"', "")
+                "{indent}subgraph {} {{\n{indent}  label={}; style=rounded; color=\"#888888\";",
+                quoted(&format!("cluster_{prefix}")),
+                quoted(&label)
             );
             open.push(prefix.clone());
         }
@@ -106,12 +113,12 @@ pub fn to_dot(flat: &FlatDiagram, wiring: &Wiring) -> String {
         }
         let _ = writeln!(
             out,
-            "{}{} [label=\"{{{}}}\", fillcolor=\"{}\", tooltip=\"{}\"];",
+            "{}{} [label=\"{{{}}}\", fillcolor=\"{}\", tooltip={}];",
             "  ".repeat(open.len() + 1),
             node_id(&block.path),
             fields.join("|"),
             family_colour(block.block_type.family),
-            block.path
+            quoted(&block.path)
         );
     }
     while open.pop().is_some() {
@@ -128,10 +135,10 @@ pub fn to_dot(flat: &FlatDiagram, wiring: &Wiring) -> String {
                 );
                 let _ = writeln!(
                     out,
-                    "  {}:o{port} -> {}:i{i} [label=\"{}\"];",
+                    "  {}:o{port} -> {}:i{i} [label={}];",
                     node_id(&flat.blocks[*block].path),
                     node_id(&flat.blocks[b].path),
-                    name.replace('"', "")
+                    quoted(&name)
                 );
             }
         }

@@ -63,6 +63,9 @@ pub struct Summary {
     pub metrics: Value,
     /// The blocksim version that wrote this.
     pub blocksim_version: &'static str,
+    /// The sweep case (`index` and every setting in full), when the run is one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub case: Option<Value>,
 }
 
 impl Summary {
@@ -110,6 +113,7 @@ impl Summary {
             final_values,
             metrics,
             blocksim_version: env!("CARGO_PKG_VERSION"),
+            case: None,
         }
     }
 
