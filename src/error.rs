@@ -261,7 +261,12 @@ impl Diagnostic for DiagramError {
 
     fn source_code(&self) -> Option<&dyn SourceCode> {
         let loc = self.loc.as_ref()?;
-        Some(&self.snippet.get_or_init(|| Box::new(Snippet::of(loc))).source as &dyn SourceCode)
+        Some(
+            &self
+                .snippet
+                .get_or_init(|| Box::new(Snippet::of(loc)))
+                .source as &dyn SourceCode,
+        )
     }
 
     fn labels(&self) -> Option<Box<dyn Iterator<Item = LabeledSpan> + '_>> {

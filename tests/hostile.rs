@@ -905,3 +905,22 @@ fn csv_numbers_are_short() {
     assert!(csv.lines().all(|l| l.len() < 40), "{csv}");
     assert!(csv.contains("1e-300"), "{csv}");
 }
+
+#[test]
+fn a_second_interrupt_stops_a_csv_write() {
+    let (_, _, outcome) = common::run(
+        &common::path("diagrams/mass_spring_damper.yaml"),
+        &Default::default(),
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("signals.csv");
+    let abandon = std::sync::atomic::AtomicBool::new(true);
+    let e = blocksim::output::csv::write_signals(&path, &outcome.log, Some(&abandon)).unwrap_err();
+    assert_eq!(e.kind(), std::io::ErrorKind::Interrupted);
+    let calm = std::sync::atomic::AtomicBool::new(false);
+    blocksim::output::csv::write_signals(&path, &outcome.log, Some(&calm)).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(&path).unwrap().lines().count(),
+        outcome.log.len() + 1
+    );
+}

@@ -146,3 +146,14 @@ pub fn to_dot(flat: &FlatDiagram, wiring: &Wiring) -> String {
     out.push_str("}\n");
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::quoted;
+
+    #[test]
+    fn quoted_strings_cannot_be_ended_by_a_name() {
+        assert_eq!(quoted(r"a\"), r#""a\\""#);
+        assert_eq!(quoted(r#"say "hi""#), r#""say \"hi\"""#);
+    }
+}
