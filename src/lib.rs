@@ -10,6 +10,7 @@ pub mod commands;
 pub mod diagram;
 pub mod error;
 pub mod expr;
+pub mod fault;
 pub mod files;
 pub mod graph;
 pub mod interrupt;

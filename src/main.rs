@@ -120,8 +120,17 @@ struct SolverArgs {
     #[arg(long, value_name = "S", value_parser = finite)]
     dt: Option<f64>,
     /// Solver method, instead of the diagram's.
-    #[arg(long, value_parser = ["rk4", "euler"])]
+    #[arg(long, value_parser = ["rk4", "euler", "rk45"])]
     solver: Option<String>,
+    /// Relative tolerance of a variable-step method.
+    #[arg(long, value_name = "X", value_parser = finite)]
+    rtol: Option<f64>,
+    /// Absolute tolerance of a variable-step method.
+    #[arg(long, value_name = "X", value_parser = finite)]
+    atol: Option<f64>,
+    /// The longest step of a variable-step method (s).
+    #[arg(long, value_name = "S", value_parser = finite)]
+    max_step: Option<f64>,
 }
 
 #[derive(Args)]
@@ -184,6 +193,9 @@ impl SolverArgs {
         overrides.t_end = self.t_end;
         overrides.dt = self.dt;
         overrides.method = self.solver.clone();
+        overrides.rtol = self.rtol;
+        overrides.atol = self.atol;
+        overrides.max_step = self.max_step;
     }
 }
 

@@ -88,18 +88,7 @@ pub struct Column {
     pub index: usize,
 }
 
-/// A block's refusal, or a non-finite value, found while evaluating the model.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ModelFault {
-    /// The block at fault.
-    pub block: usize,
-    /// The signal or state that went bad (`chassis.velocity[2]`), when one did.
-    pub signal: Option<String>,
-    /// What happened.
-    pub message: String,
-    /// Stage time (s).
-    pub t: f64,
-}
+pub use crate::fault::ModelFault;
 
 /// What the signal buffer holds, as far as the next stage's first evaluation is concerned.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -122,6 +111,10 @@ pub struct Workspace {
     xd_scratch: Vec<f64>,
     dx: Vec<f64>,
     held: Held,
+    /// The time and state of the last [`Model::outputs`] call: a stage at exactly this point
+    /// reuses what it computed.
+    major_t: f64,
+    major_x: Vec<f64>,
 }
 
 /// One entry of an evaluation order, with every range its block call needs.
@@ -605,6 +598,8 @@ impl Model {
             xd_scratch: vec![0.0; self.xd_scratch_len],
             dx: vec![0.0; self.n_states],
             held: Held::Stage,
+            major_t: f64::NAN,
+            major_x: vec![0.0; self.n_states],
         }
     }
 
@@ -637,6 +632,8 @@ impl Model {
     ) -> Result<(), ModelFault> {
         self.check_lengths(x, xd, ws);
         ws.held = Held::Stage;
+        ws.major_t = t;
+        ws.major_x.copy_from_slice(x);
         let with_derivatives = self.n_discrete == 0;
         let Workspace {
             signals,
@@ -664,9 +661,9 @@ impl Model {
     }
 
     /// The derivatives `dx = f(t, x)` at a solver stage of the step that starts at `t_step`.
-    /// `fresh` tells that the outputs at exactly `(t, x)` were evaluated by [`Model::outputs`]
-    /// (possibly followed by [`Model::update`]): then only what is missing is computed.
-    #[allow(clippy::too_many_arguments)]
+    /// When the workspace still holds the outputs that [`Model::outputs`] evaluated at exactly
+    /// this `(t, x)` (possibly followed by [`Model::update`]), only what is missing is computed:
+    /// the model keeps this cache itself, so a solver never needs to know about it.
     pub fn rhs(
         &self,
         t: f64,
@@ -675,7 +672,6 @@ impl Model {
         xd: &[f64],
         ws: &mut Workspace,
         dx: &mut [f64],
-        fresh: bool,
     ) -> Result<(), ModelFault> {
         self.check_lengths(x, xd, ws);
         assert_eq!(
@@ -683,6 +679,7 @@ impl Model {
             self.n_states,
             "derivative buffer of the wrong length"
         );
+        let fresh = t_step == t && t == ws.major_t && x == &ws.major_x[..];
         let held = if fresh { ws.held } else { Held::Stage };
         ws.held = Held::Stage;
         let Workspace {
@@ -1036,21 +1033,41 @@ impl Model {
         match x.iter().position(|v| !v.is_finite()) {
             None => Ok(()),
             Some(i) => {
-                let b = self
-                    .stateful
-                    .iter()
-                    .copied()
-                    .find(|b| self.blocks[*b].x.contains(&i))
-                    .unwrap_or(0);
-                let k = i - self.blocks[b].x.start;
+                let (b, k) = self.state_owner(i);
                 Err(self.fault(
                     b,
-                    Some(format!("{} state {k}", self.blocks[b].path)),
+                    Some(self.state_name(i)),
                     format!("state {k} became {} during the step ending here", x[i]),
                     t,
                 ))
             }
         }
+    }
+
+    /// The first breakpoint of any block after `t` (`+∞` when none): where a variable-step
+    /// method must end a step.
+    pub fn next_breakpoint(&self, t: f64) -> f64 {
+        self.blocks
+            .iter()
+            .filter_map(|b| b.block.next_breakpoint(t))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The block that owns continuous state `i`, and the state's index within the block.
+    pub fn state_owner(&self, i: usize) -> (usize, usize) {
+        let b = self
+            .stateful
+            .iter()
+            .copied()
+            .find(|b| self.blocks[*b].x.contains(&i))
+            .unwrap_or(0);
+        (b, i - self.blocks[b].x.start)
+    }
+
+    /// Continuous state `i` by name: `chassis state 3`.
+    pub fn state_name(&self, i: usize) -> String {
+        let (b, k) = self.state_owner(i);
+        format!("{} state {k}", self.blocks[b].path)
     }
 
     /// Advances the discrete states by one major step, from the signals at time `t`.

@@ -13,7 +13,10 @@ use std::time::Instant;
 use crate::blocks::History;
 use crate::diagram::SolverSettings;
 use crate::model::{Column, Model, ModelFault, Workspace};
-use crate::solver::{Solver, System, new_solver};
+use crate::solver::{Solver, Stats, StepError, System, new_solver};
+
+/// Rows first allocated for a variable-step run (the buffer grows beyond).
+const UNBOUNDED_ROWS: usize = 1024;
 
 /// Time series of chosen signal columns, in a buffer allocated once for the whole run.
 #[derive(Debug, Clone, Default)]
@@ -25,18 +28,22 @@ pub struct Recorder {
     /// Samples, row after row (`t.len() × columns.len()`).
     pub data: Vec<f64>,
     every: u64,
+    /// Whether the buffer is sized for the whole run (a fixed-step run): it never grows.
+    bounded: bool,
 }
 
 impl Recorder {
     /// A recorder of `columns` that keeps every `every`-th step of a run of `steps` steps (plus
-    /// the first and the last), with its whole buffer allocated now.
-    pub fn new(columns: Vec<Column>, every: u64, steps: u64) -> Self {
-        let rows = Self::rows(every, steps);
+    /// the first and the last), with its whole buffer allocated now; with `steps` unknown (a
+    /// variable-step run) the buffer starts small and grows.
+    pub fn new(columns: Vec<Column>, every: u64, steps: Option<u64>) -> Self {
+        let rows = steps.map_or(UNBOUNDED_ROWS, |n| Self::rows(every, n));
         Self {
             data: Vec::with_capacity(rows * columns.len()),
             t: Vec::with_capacity(rows),
             columns,
             every: every.max(1),
+            bounded: steps.is_some(),
         }
     }
 
@@ -46,7 +53,8 @@ impl Recorder {
     }
 
     fn record(&mut self, step: u64, last: bool, t: f64, signals: &[f64]) {
-        if !(step.is_multiple_of(self.every) || last) || self.t.len() == self.t.capacity() {
+        let full = self.bounded && self.t.len() == self.t.capacity();
+        if !(step.is_multiple_of(self.every) || last) || full {
             return;
         }
         self.t.push(t);
@@ -155,6 +163,10 @@ pub struct Outcome {
     pub histories: Vec<(usize, History)>,
     /// The final continuous state.
     pub x: Vec<f64>,
+    /// The solver's work.
+    pub stats: Stats,
+    /// The time reached (s).
+    pub t_reached: f64,
 }
 
 /// What to record.
@@ -168,22 +180,18 @@ pub struct Recording {
     pub probes: Vec<Column>,
 }
 
+/// The model as an ODE system for the solver, during the step that starts at `t_step`
+/// (sources and modes hold the piece they had there: the left-limit rule).
 struct ModelSystem<'a> {
     model: &'a Model,
     ws: &'a mut Workspace,
     xd: &'a [f64],
+    t_step: f64,
 }
 
 impl System for ModelSystem<'_> {
-    fn rhs(
-        &mut self,
-        t: f64,
-        t_step: f64,
-        x: &[f64],
-        dx: &mut [f64],
-        fresh: bool,
-    ) -> Result<(), ModelFault> {
-        self.model.rhs(t, t_step, x, self.xd, self.ws, dx, fresh)
+    fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), ModelFault> {
+        self.model.rhs(t, self.t_step, x, self.xd, self.ws, dx)
     }
 }
 
@@ -192,10 +200,15 @@ impl System for ModelSystem<'_> {
 pub struct Run<'m> {
     model: &'m Model,
     settings: SolverSettings,
+    /// Fixed steps in the run (`u64::MAX` for a variable-step method: it ends at `t_end`).
     steps: u64,
     /// Whether the last step is shorter, to end on `t_end`.
     short_last: bool,
     done: u64,
+    /// The time reached (s).
+    t: f64,
+    /// Evaluations of the outputs at major steps (`t0` included).
+    outputs_evaluated: u64,
     x: Vec<f64>,
     xd: Vec<f64>,
     ws: Workspace,
@@ -212,9 +225,11 @@ impl<'m> Run<'m> {
     /// Prepares a run of `model`: initial states, buffers for every step, and the outputs at
     /// `t0` evaluated and recorded.
     pub fn new(model: &'m Model, settings: &SolverSettings, recording: Recording) -> Self {
-        let steps = settings.steps();
+        let variable = settings.method.is_variable_step();
+        let steps = if variable { u64::MAX } else { settings.steps() };
+        let known = (!variable).then_some(steps);
         let (x, xd) = model.initial_state();
-        let rows = Recorder::rows(1, steps);
+        let rows = known.map_or(UNBOUNDED_ROWS, |n| Recorder::rows(1, n));
         let histories = model
             .reporters()
             .into_iter()
@@ -237,14 +252,16 @@ impl<'m> Run<'m> {
             model,
             settings: settings.clone(),
             steps,
-            short_last: !settings.on_grid(),
+            short_last: !variable && !settings.on_grid(),
             done: 0,
-            solver: new_solver(settings.method, x.len()),
+            t: settings.t0,
+            outputs_evaluated: 1,
+            solver: new_solver(settings.method, x.len(), settings.tolerances),
             x,
             xd,
             ws: model.workspace(),
-            log: Recorder::new(recording.log, recording.log_every, steps),
-            probes: Recorder::new(recording.probes, 1, steps),
+            log: Recorder::new(recording.log, recording.log_every, known),
+            probes: Recorder::new(recording.probes, 1, known),
             histories,
             status: None,
             failure: None,
@@ -265,7 +282,17 @@ impl<'m> Run<'m> {
 
     /// Whether the run has ended (reached `t_end`, failed or was interrupted).
     pub fn finished(&self) -> bool {
-        self.status.is_some() || self.done == self.steps
+        self.status.is_some() || self.reached_end()
+    }
+
+    /// Whether the last step has been taken.
+    fn reached_end(&self) -> bool {
+        self.done == self.steps || self.t >= self.settings.t_end
+    }
+
+    /// The time reached (s).
+    pub fn time(&self) -> f64 {
+        self.t
     }
 
     /// The current continuous state.
@@ -288,39 +315,56 @@ impl<'m> Run<'m> {
         let started = Instant::now();
         let model = self.model;
         let has_discrete = model.n_discrete() > 0;
-        let stop = (self.done + n).min(self.steps);
-        while self.status.is_none() && self.done < stop {
+        let last_step = self.done.saturating_add(n).min(self.steps);
+        let (dt, t_end) = (self.settings.dt, self.settings.t_end);
+        let variable = self.settings.method.is_variable_step();
+        while self.status.is_none() && self.done < last_step && !self.reached_end() {
             if interrupt.is_some_and(|i| i.load(Ordering::Relaxed)) {
                 self.status = Some(Status::Interrupted);
                 break;
             }
-            let k = self.done;
-            let t = self.time(k);
+            let (k, t) = (self.done, self.t);
             if has_discrete {
                 model.update(t, &self.x, &mut self.xd, &mut self.ws);
+                self.solver.restart();
             }
-            let t_next = self.time(k + 1);
-            // every step is `dt` except a last one that ends exactly on `t_end`
-            let h = if k + 1 == self.steps && self.short_last {
-                t_next - t
+            // a fixed step is `dt` except a last one that ends exactly on `t_end`; a variable
+            // step goes at most to `t_end`
+            let stop = if variable {
+                model.next_breakpoint(t).min(t_end)
             } else {
-                self.settings.dt
+                t_end
+            };
+            let h_max = if variable || (k + 1 == self.steps && self.short_last) {
+                stop - t
+            } else {
+                dt
             };
             let mut system = ModelSystem {
                 model,
                 ws: &mut self.ws,
                 xd: &self.xd,
+                t_step: t,
             };
-            // The outputs at `t` were evaluated at the end of the previous step (or in `new`):
-            // the first stage starts from them.
-            let stepped = self
-                .solver
-                .step(&mut system, t, h, &mut self.x, true)
-                .and_then(|()| model.check_states(&self.x, t_next))
+            let stepped = self.solver.step(&mut system, t, h_max, &mut self.x);
+            let t_next = match stepped {
+                Ok(h) if variable && h != h_max => t + h,
+                Ok(_) if variable => stop,
+                _ => self.fixed_time(k + 1),
+            };
+            let stepped = stepped
+                .map_err(|e| self.step_fault(e))
+                .and_then(|_| model.check_states(&self.x, t_next))
                 .and_then(|()| model.outputs(t_next, &self.x, &self.xd, &mut self.ws));
             match stepped {
                 Ok(()) => {
+                    if variable && t_next == stop {
+                        // a source changed piece: the last stage's derivative is stale
+                        self.solver.restart();
+                    }
                     self.done = k + 1;
+                    self.t = t_next;
+                    self.outputs_evaluated += 1;
                     self.record();
                 }
                 Err(fault) => self.fail(fault),
@@ -329,9 +373,10 @@ impl<'m> Run<'m> {
         self.wall_s += started.elapsed().as_secs_f64();
     }
 
-    /// The time after `step` steps: `t0 + step·dt` (computed, never accumulated), except that
-    /// the last step of a run whose span is not a whole number of steps ends exactly on `t_end`.
-    fn time(&self, step: u64) -> f64 {
+    /// The time after `step` fixed steps: `t0 + step·dt` (computed, never accumulated), except
+    /// that the last step of a run whose span is not a whole number of steps ends exactly on
+    /// `t_end`.
+    fn fixed_time(&self, step: u64) -> f64 {
         if step == self.steps && self.short_last {
             self.settings.t_end
         } else {
@@ -339,14 +384,30 @@ impl<'m> Run<'m> {
         }
     }
 
+    /// A step error as the fault that ends the run: an underflowing step is blamed on the block
+    /// that owns the state the error control could not satisfy.
+    fn step_fault(&self, error: StepError) -> ModelFault {
+        match error {
+            StepError::Fault(fault) => fault,
+            StepError::Underflow { t, h, state } => ModelFault {
+                block: self.model.state_owner(state).0,
+                signal: Some(self.model.state_name(state)),
+                message: format!(
+                    "step size underflow: the error control wants a step of {h:e} s at t = {t} s, below 16 ulp of t; the state is stiff or discontinuous here (try `solver: {{method: rk4}}` with a small dt, or loosen rtol/atol)"
+                ),
+                t,
+            },
+        }
+    }
+
     fn record(&mut self) {
-        let (step, last) = (self.done, self.done == self.steps);
-        let t = self.time(step);
+        let (step, last) = (self.done, self.reached_end());
+        let t = self.t;
         let signals = &self.ws.signals;
         self.log.record(step, last, t, signals);
         self.probes.record(step, last, t, signals);
         for (b, history) in &mut self.histories {
-            if history.t.len() == history.t.capacity() {
+            if self.steps != u64::MAX && history.t.len() == history.t.capacity() {
                 continue;
             }
             history.t.push(t);
@@ -354,6 +415,13 @@ impl<'m> Run<'m> {
                 data.extend_from_slice(&signals[slot.range()]);
             }
         }
+    }
+
+    /// The solver's work, with the model's output evaluations at each major step counted in.
+    pub fn stats(&self) -> Stats {
+        let mut stats = self.solver.stats();
+        stats.rhs_evaluations += self.outputs_evaluated;
+        stats
     }
 
     fn fail(&mut self, fault: ModelFault) {
@@ -371,6 +439,8 @@ impl<'m> Run<'m> {
     /// Ends the run and hands over what it produced.
     pub fn finish(self) -> Outcome {
         Outcome {
+            stats: self.stats(),
+            t_reached: self.t,
             status: self.status.unwrap_or(Status::Ok),
             failure: self.failure,
             steps: self.done,

@@ -332,3 +332,37 @@ connections:
     assert!((failure.t - 0.5).abs() < 1e-12, "{failure}");
     assert!(failure.message.contains("inf"), "{failure}");
 }
+
+#[test]
+fn rk45_meets_its_tolerance_and_lands_on_the_step() {
+    let (_, _, out) = run(
+        &path("diagrams/mass_spring_damper.yaml"),
+        &Overrides {
+            method: Some("rk45".into()),
+            rtol: Some(1e-9),
+            atol: Some(1e-12),
+            ..Overrides::default()
+        },
+    );
+    let x = series(&out, "x.out");
+    let err = out
+        .log
+        .t
+        .iter()
+        .zip(&x)
+        .map(|(t, x)| (x - msd_exact(*t)).abs())
+        .fold(0.0, f64::max);
+    assert!(err < 1e-8, "max error {err:e}");
+    assert!(
+        out.log.t.contains(&1.0),
+        "a step ends on the force's breakpoint"
+    );
+    assert_eq!(*out.log.t.last().unwrap(), 10.0, "the run ends on t_end");
+    let s = out.stats;
+    assert!(s.steps_accepted > 10 && s.steps_accepted < 2000, "{s:?}");
+    assert_eq!(s.steps_accepted, out.steps);
+    assert!(
+        s.h_min > 0.0 && s.h_max <= 10.0 && s.h_min <= s.h_max,
+        "{s:?}"
+    );
+}

@@ -459,6 +459,13 @@ pub trait Block: Send + Sync + fmt::Debug {
     /// once per major step, after the outputs at that step were logged.
     fn update(&self, _ctx: &Context, _xd: &mut [f64]) {}
 
+    /// The first time after `t` at which the block's output changes piece (a step's switching
+    /// time): a variable-step method ends a step exactly there, so that the next step starts
+    /// on the new piece (the left-limit rule). `None`: no breakpoint ahead.
+    fn next_breakpoint(&self, _t: f64) -> Option<f64> {
+        None
+    }
+
     /// The outputs as an [`Inline`] form, when the block has one: the engine then evaluates
     /// them itself (no call) whenever the ports' widths fit the form, and still calls
     /// [`Block::outputs`] for its exact fault message when something goes wrong. A block that

@@ -34,6 +34,16 @@ trait Signal: std::fmt::Debug + Send + Sync + 'static {
     const DOC: &'static str;
     /// The value at stage time `t` of the piece chosen at step start `t_step`.
     fn value(&self, t: f64, t_step: f64) -> f64;
+
+    /// The first breakpoint not yet reached at `t` (see [`Block::next_breakpoint`]).
+    fn next_breakpoint(&self, _t: f64) -> Option<f64> {
+        None
+    }
+}
+
+/// `breakpoint` when `t` has not reached it yet.
+fn ahead(t: f64, breakpoint: f64) -> Option<f64> {
+    (!reached(t, breakpoint)).then_some(breakpoint)
 }
 
 /// A block with one scalar output `out` = the signal's value.
@@ -48,6 +58,10 @@ impl<S: Signal> Block for Source<S> {
     fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
         y.set(0, self.0.value(ctx.t, ctx.t_step));
         Ok(())
+    }
+
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        self.0.next_breakpoint(t)
     }
 }
 
@@ -148,6 +162,10 @@ impl Signal for Step {
             self.before
         }
     }
+
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        ahead(t, self.time)
+    }
 }
 
 /// `ramp`: constant, then rising with `slope` from `start`.
@@ -190,6 +208,9 @@ impl Signal for Ramp {
         } else {
             self.initial
         }
+    }
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        ahead(t, self.start)
     }
 }
 

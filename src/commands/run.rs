@@ -381,13 +381,23 @@ pub fn command(spec: &RunSpec) -> Exit {
                 }
             );
             match report.status {
-                Status::Ok => Exit::stdout(
-                    0,
-                    format!(
-                        "ok: {} steps of {} s ({}) in {:.3} s; wrote {files}",
-                        s.steps, s.dt, s.solver, s.wall_s
-                    ),
-                ),
+                Status::Ok => {
+                    let steps = if s.stats.steps_rejected > 0 || s.stats.h_min != s.stats.h_max {
+                        format!(
+                            "{} steps of {:.3e} to {:.3e} s ({} rejected)",
+                            s.steps, s.stats.h_min, s.stats.h_max, s.stats.steps_rejected
+                        )
+                    } else {
+                        format!("{} steps of {} s", s.steps, s.dt)
+                    };
+                    Exit::stdout(
+                        0,
+                        format!(
+                            "ok: {steps} ({}) in {:.3} s; wrote {files}",
+                            s.solver, s.wall_s
+                        ),
+                    )
+                }
                 Status::Failed => Exit::message(
                     3,
                     format!(

@@ -18,36 +18,7 @@ use crate::error::Loc;
 
 pub use resolve::{Access, Overrides, resolve};
 
-/// The fixed-step integration method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Method {
-    /// Classic fourth-order Runge–Kutta (Simulink's ode4).
-    Rk4,
-    /// Forward Euler (Simulink's ode1).
-    Euler,
-}
-
-impl Method {
-    /// The names accepted in `solver.method` and `--solver`.
-    pub const NAMES: &'static [&'static str] = &["rk4", "euler"];
-
-    /// The method called `name`.
-    pub fn from_name(name: &str) -> Option<Self> {
-        match name {
-            "rk4" => Some(Method::Rk4),
-            "euler" => Some(Method::Euler),
-            _ => None,
-        }
-    }
-
-    /// Its name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::Rk4 => "rk4",
-            Method::Euler => "euler",
-        }
-    }
-}
+pub use crate::solver::{Method, Tolerances};
 
 /// Evaluated solver settings.
 #[derive(Debug, Clone, PartialEq)]
@@ -60,10 +31,12 @@ pub struct SolverSettings {
     pub t0: f64,
     /// End time (s).
     pub t_end: f64,
+    /// Error control of a variable-step method.
+    pub tolerances: Tolerances,
 }
 
 impl SolverSettings {
-    /// The number of steps from `t0` to `t_end`: `(t_end − t0)/dt` when that is a whole
+    /// The number of fixed steps from `t0` to `t_end`: `(t_end − t0)/dt` when that is a whole
     /// number (to 1e-9 relative), else one more, the last one shorter so that it ends exactly on `t_end`.
     pub fn steps(&self) -> u64 {
         let ratio = (self.t_end - self.t0) / self.dt;

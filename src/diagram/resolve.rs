@@ -67,6 +67,12 @@ pub struct Overrides {
     pub dt: Option<f64>,
     /// `--solver`.
     pub method: Option<String>,
+    /// `--rtol`.
+    pub rtol: Option<f64>,
+    /// `--atol`.
+    pub atol: Option<f64>,
+    /// `--max-step`.
+    pub max_step: Option<f64>,
     /// Where `use:` files may come from.
     pub access: Access,
     /// `--max-blocks` (default [`DEFAULT_MAX_BLOCKS`]).
@@ -1341,6 +1347,89 @@ fn not_exposed(
 }
 
 /// The solver settings of the top-level file after command-line overrides.
+/// Evaluates an optional number field of the `solver:` section (name, default), with its place.
+type NumberField<'a> =
+    dyn Fn(Option<&Spanned<ParamValue>>, &str, f64) -> Result<(f64, Option<Loc>)> + 'a;
+
+/// The error control of a variable-step method from the `solver:` section and the command
+/// line: `rtol` > 0, `atol` ≥ 0, `max_step` > 0, `initial_step` > 0, and none of them for a
+/// fixed-step method (a located error that names the method they belong to).
+fn tolerances(
+    section: Option<&super::schema::SolverSection>,
+    method: Method,
+    number: &NumberField,
+    overrides: &Overrides,
+) -> Result<crate::solver::Tolerances> {
+    let defaults = crate::solver::Tolerances::default();
+    let fields = [
+        (
+            "rtol",
+            section.and_then(|s| s.rtol.as_ref()),
+            overrides.rtol,
+            defaults.rtol,
+        ),
+        (
+            "atol",
+            section.and_then(|s| s.atol.as_ref()),
+            overrides.atol,
+            defaults.atol,
+        ),
+        (
+            "max_step",
+            section.and_then(|s| s.max_step.as_ref()),
+            overrides.max_step,
+            defaults.max_step,
+        ),
+        (
+            "initial_step",
+            section.and_then(|s| s.initial_step.as_ref()),
+            None,
+            f64::NAN,
+        ),
+    ];
+    let mut values = [0.0; 4];
+    for (i, (name, field, cli, default)) in fields.into_iter().enumerate() {
+        let (mut x, loc) = number(field, name, default)?;
+        let given = field.is_some() || cli.is_some();
+        if let Some(v) = cli {
+            x = v;
+        }
+        if given && !method.is_variable_step() {
+            return Err(DiagramError::at(
+                loc.as_ref(),
+                format!(
+                    "`{name}` belongs to the variable-step methods (rk45); `{}` takes a fixed step `dt`",
+                    method.name()
+                ),
+            )
+            .with_help("choose `method: rk45`, or remove the option"));
+        }
+        let ok = match name {
+            "atol" => x >= 0.0 && x.is_finite(),
+            "max_step" => x > 0.0,
+            _ => x > 0.0 && x.is_finite(),
+        };
+        if given && !ok {
+            let want = if name == "atol" {
+                "zero or positive"
+            } else {
+                "positive"
+            };
+            return Err(DiagramError::at(
+                loc.as_ref(),
+                format!("solver `{name}` = {x}; it must be {want}"),
+            ));
+        }
+        values[i] = x;
+    }
+    Ok(crate::solver::Tolerances {
+        rtol: values[0],
+        atol: values[1],
+        max_step: values[2],
+        initial_step: (!values[3].is_nan()).then_some(values[3]),
+    })
+}
+
 fn solver_settings(
     top: &LoadedFile,
     params: &IndexMap<String, f64>,
@@ -1410,14 +1499,16 @@ fn solver_settings(
             format!("end time t_end = {t_end} s is before the start time t0 = {t0} s"),
         ));
     }
+    let tolerances = tolerances(section, method, &number, overrides)?;
     let settings = SolverSettings {
         method,
         dt,
         t0,
         t_end,
+        tolerances,
     };
     let ratio = (t_end - t0) / dt;
-    if ratio > MAX_STEPS as f64 {
+    if !method.is_variable_step() && ratio > MAX_STEPS as f64 {
         return Err(DiagramError::at(
             dt_loc.as_ref().or(t_end_loc.as_ref()),
             format!(

@@ -80,7 +80,7 @@ pub struct DiagramFile {
 #[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SolverSection {
-    /// `rk4` (default) or `euler`.
+    /// `rk4` (default), `euler` or `rk45`.
     #[schemars(with = "Option<String>")]
     pub method: Option<Spanned<String>>,
     /// Fixed step (s); default 0.01.
@@ -92,6 +92,18 @@ pub struct SolverSection {
     /// Start time (s); default 0.
     #[schemars(with = "Option<ParamValue>")]
     pub t0: Option<Spanned<ParamValue>>,
+    /// Relative tolerance of a variable-step method (rk45); default 1e-3.
+    #[schemars(with = "Option<ParamValue>")]
+    pub rtol: Option<Spanned<ParamValue>>,
+    /// Absolute tolerance of a variable-step method; default 1e-6.
+    #[schemars(with = "Option<ParamValue>")]
+    pub atol: Option<Spanned<ParamValue>>,
+    /// The longest step of a variable-step method (s); default unbounded.
+    #[schemars(with = "Option<ParamValue>")]
+    pub max_step: Option<Spanned<ParamValue>>,
+    /// The first step of a variable-step method (s); default chosen from the derivatives.
+    #[schemars(with = "Option<ParamValue>")]
+    pub initial_step: Option<Spanned<ParamValue>>,
 }
 
 /// One entry under `blocks:`: exactly one of `type:` (a primitive), `use:` (a subsystem file)

@@ -21,6 +21,27 @@ pub struct FailureInfo {
     pub t: f64,
 }
 
+/// The solver's work as written in `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct StatsInfo {
+    /// Steps accepted.
+    pub steps_accepted: u64,
+    /// Steps rejected by the error test.
+    pub steps_rejected: u64,
+    /// Evaluations of the diagram: the method's stages plus the outputs at each major step.
+    pub rhs_evaluations: u64,
+    /// Jacobian evaluations (0: no implicit method yet).
+    pub jacobian_evaluations: u64,
+    /// LU factorizations (0: no implicit method yet).
+    pub factorizations: u64,
+    /// Located events (0: zero crossings are not located yet).
+    pub events: u64,
+    /// Shortest accepted step (s).
+    pub h_min: f64,
+    /// Longest accepted step (s).
+    pub h_max: f64,
+}
+
 /// The content of `summary.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
@@ -63,6 +84,8 @@ pub struct Summary {
     pub metrics: Value,
     /// The blocksim version that wrote this.
     pub blocksim_version: &'static str,
+    /// The solver's work.
+    pub stats: StatsInfo,
     /// The sweep case (`index` and every setting in full), when the run is one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub case: Option<Value>,
@@ -105,7 +128,7 @@ impl Summary {
             t0: s.t0,
             t_end: s.t_end,
             steps: outcome.steps,
-            t_reached: s.t0 + outcome.steps as f64 * s.dt,
+            t_reached: outcome.t_reached,
             wall_s: outcome.wall_s,
             write_s: 0.0,
             parameters: info.parameters.clone(),
@@ -113,6 +136,16 @@ impl Summary {
             final_values,
             metrics,
             blocksim_version: env!("CARGO_PKG_VERSION"),
+            stats: StatsInfo {
+                steps_accepted: outcome.stats.steps_accepted,
+                steps_rejected: outcome.stats.steps_rejected,
+                rhs_evaluations: outcome.stats.rhs_evaluations,
+                jacobian_evaluations: 0,
+                factorizations: 0,
+                events: 0,
+                h_min: outcome.stats.h_min,
+                h_max: outcome.stats.h_max,
+            },
             case: None,
         }
     }

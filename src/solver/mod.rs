@@ -1,94 +1,205 @@
-//! Fixed-step solvers behind one [`Solver`] trait, so an adaptive method can be added later.
+//! Solvers behind one [`Solver`] trait: the fixed-step methods (RK4, Euler) and the
+//! variable-step Dormand–Prince 5(4) ([`Rk45`]).
 //!
-//! A solver advances `x` by one step `h` from `t` by calling [`System::rhs`] at its stages.
-//! Every stage of a step is told the step's start time `t_step` (see the left-limit rule in
-//! [`crate::blocks`]); time itself is computed by the caller as `t0 + n·h`, never accumulated.
+//! A solver sees only an ODE system `ẋ = f(t, x)` ([`System`]): how the model evaluates and
+//! caches is the model's business. The caller (the run loop) owns time: it tells each step how
+//! far it may go (`h_max`, the distance to the next stop: `t_end`, an output time, a
+//! breakpoint); a fixed-step method takes exactly that step, a variable-step method takes the
+//! step its error control allows, at most `h_max`, and says how long it was.
 
 mod euler;
 mod rk4;
+mod rk45;
 
 pub use euler::Euler;
 pub use rk4::Rk4;
+pub use rk45::Rk45;
 
-use crate::diagram::Method;
-use crate::model::ModelFault;
+use crate::fault::ModelFault;
+
+/// The integration methods.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// Classic fourth-order Runge–Kutta, fixed step (Simulink's ode4).
+    Rk4,
+    /// Forward Euler, fixed step (Simulink's ode1).
+    Euler,
+    /// Dormand–Prince 5(4), variable step with error control (Simulink's ode45, scipy's RK45).
+    Rk45,
+}
+
+impl Method {
+    /// The names accepted in `solver.method` and `--solver`.
+    pub const NAMES: &'static [&'static str] = &["rk4", "euler", "rk45"];
+
+    /// The method called `name`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "rk4" => Some(Method::Rk4),
+            "euler" => Some(Method::Euler),
+            "rk45" => Some(Method::Rk45),
+            _ => None,
+        }
+    }
+
+    /// Its name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Rk4 => "rk4",
+            Method::Euler => "euler",
+            Method::Rk45 => "rk45",
+        }
+    }
+
+    /// Whether it chooses its own steps.
+    pub fn is_variable_step(self) -> bool {
+        matches!(self, Method::Rk45)
+    }
+}
+
+/// Error control of a variable-step method: a step is accepted when its error estimate, in
+/// the root-mean-square norm weighted by `atol + rtol·|x|`, is at most one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerances {
+    /// Relative tolerance (default 1e-3, as Simulink and scipy).
+    pub rtol: f64,
+    /// Absolute tolerance (default 1e-6).
+    pub atol: f64,
+    /// The longest step (s); default: unbounded.
+    pub max_step: f64,
+    /// The first step (s); default: chosen from the derivatives (Hairer–Nørsett–Wanner II.4).
+    pub initial_step: Option<f64>,
+}
+
+impl Default for Tolerances {
+    fn default() -> Self {
+        Self {
+            rtol: 1e-3,
+            atol: 1e-6,
+            max_step: f64::INFINITY,
+            initial_step: None,
+        }
+    }
+}
 
 /// A first-order ODE system `ẋ = f(t, x)` as a solver sees it.
 pub trait System {
-    /// Evaluates `dx = f(t, x)` at a stage of the step that starts at `t_step`. `fresh` tells
-    /// that the system's outputs were already evaluated at exactly `(t, x)` (the major step's
-    /// evaluation) and need not be recomputed.
-    fn rhs(
-        &mut self,
-        t: f64,
-        t_step: f64,
-        x: &[f64],
-        dx: &mut [f64],
-        fresh: bool,
-    ) -> Result<(), ModelFault>;
+    /// Evaluates `dx = f(t, x)`.
+    fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), ModelFault>;
 }
 
-/// A fixed-step integration method with its own preallocated stage buffers.
+/// What a solver did, for `summary.json`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Stats {
+    /// Steps accepted.
+    pub steps_accepted: u64,
+    /// Steps rejected by the error test.
+    pub steps_rejected: u64,
+    /// Evaluations of `f` by the method.
+    pub rhs_evaluations: u64,
+    /// Shortest accepted step (s).
+    pub h_min: f64,
+    /// Longest accepted step (s).
+    pub h_max: f64,
+}
+
+impl Stats {
+    /// Counts an accepted step of length `h`.
+    pub fn accept(&mut self, h: f64) {
+        if self.steps_accepted == 0 {
+            (self.h_min, self.h_max) = (h, h);
+        } else {
+            self.h_min = self.h_min.min(h);
+            self.h_max = self.h_max.max(h);
+        }
+        self.steps_accepted += 1;
+    }
+}
+
+/// Why a step could not be taken.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StepError {
+    /// The system refused (a block's fault, a non-finite value).
+    Fault(ModelFault),
+    /// The error control drove the step below 16 ulp of `t`; `state` is the state whose
+    /// error estimate was the largest.
+    Underflow {
+        /// Time (s).
+        t: f64,
+        /// The step it came down to (s).
+        h: f64,
+        /// Index of the state with the largest weighted change.
+        state: usize,
+    },
+}
+
+impl From<ModelFault> for StepError {
+    fn from(fault: ModelFault) -> Self {
+        StepError::Fault(fault)
+    }
+}
+
+/// An integration method with its own preallocated buffers.
 pub trait Solver: Send {
-    /// The method's name (`rk4`, `euler`).
+    /// The method's name (`rk4`, `euler`, `rk45`).
     fn name(&self) -> &'static str;
 
     /// Its order of accuracy.
     fn order(&self) -> u32;
 
-    /// Advances `x` from `t` to `t + h`. `fresh`: see [`System::rhs`].
+    /// Advances `x` from `t` by one accepted step of at most `h_max` (exactly `h_max` for a
+    /// fixed-step method) and returns the step taken. A step that ends on `t + h_max` returns
+    /// `h_max` itself, so the caller can land exactly on its stop.
     fn step(
         &mut self,
         system: &mut dyn System,
         t: f64,
-        h: f64,
+        h_max: f64,
         x: &mut [f64],
-        fresh: bool,
-    ) -> Result<(), ModelFault>;
+    ) -> Result<f64, StepError>;
+
+    /// Forgets what the method carries from step to step (the last derivative of a
+    /// first-same-as-last method): the system changed (a discrete update, an event).
+    fn restart(&mut self) {}
+
+    /// The work done so far.
+    fn stats(&self) -> Stats;
 }
 
 /// A solver of the given method for `n` states.
-pub fn new_solver(method: Method, n: usize) -> Box<dyn Solver> {
+pub fn new_solver(method: Method, n: usize, tolerances: Tolerances) -> Box<dyn Solver> {
     match method {
         Method::Rk4 => Box::new(Rk4::new(n)),
         Method::Euler => Box::new(Euler::new(n)),
+        Method::Rk45 => Box::new(Rk45::new(n, tolerances)),
     }
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// ẋ = cos(t) − x: a smooth, non-autonomous test problem with the exact solution
     /// x(t) = (sin t + cos t)/2 + (x0 − 1/2) e^{−t}.
-    struct Forced;
+    pub struct Forced;
 
     impl System for Forced {
-        fn rhs(
-            &mut self,
-            t: f64,
-            _: f64,
-            x: &[f64],
-            dx: &mut [f64],
-            _: bool,
-        ) -> Result<(), ModelFault> {
+        fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), ModelFault> {
             dx[0] = t.cos() - x[0];
             Ok(())
         }
     }
 
-    fn exact(t: f64) -> f64 {
+    pub fn exact(t: f64) -> f64 {
         (t.sin() + t.cos()) / 2.0 + (2.0 - 0.5) * (-t).exp()
     }
 
     fn error(method: Method, h: f64) -> f64 {
-        let mut solver = new_solver(method, 1);
+        let mut solver = new_solver(method, 1, Tolerances::default());
         let mut x = [2.0];
         let n = (2.0 / h).round() as usize;
         for k in 0..n {
-            solver
-                .step(&mut Forced, k as f64 * h, h, &mut x, false)
-                .unwrap();
+            solver.step(&mut Forced, k as f64 * h, h, &mut x).unwrap();
         }
         (x[0] - exact(n as f64 * h)).abs()
     }
