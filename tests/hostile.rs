@@ -347,6 +347,19 @@ fn slow_diagram(p: &Path) -> PathBuf {
     write(p, "diagrams/slow.yaml", &text)
 }
 
+/// A diagram `big`: a constant feeding a chain of `n` gains.
+fn chain_of_gains(n: usize) -> String {
+    let mut text = String::from("blocksim: 1\nname: big\nblocks:\n  c: {type: constant}\n");
+    for i in 0..n {
+        text.push_str(&format!("  g{i}: {{type: gain}}\n"));
+    }
+    text.push_str("connections:\n  - c.out -> g0.in\n");
+    for i in 1..n {
+        text.push_str(&format!("  - g{}.out -> g{i}.in\n", i - 1));
+    }
+    text
+}
+
 fn signal(child: &std::process::Child, sig: &str) {
     let status = Command::new("kill")
         .args([&format!("-{sig}"), &child.id().to_string()])
@@ -387,15 +400,7 @@ fn sigterm_keeps_the_rows_so_far_like_sigint() {
 #[test]
 fn an_interrupt_while_the_diagram_is_built_leaves_the_old_results_alone() {
     let p = project(&[]);
-    let mut text = String::from("blocksim: 1\nname: big\nblocks:\n  c: {type: constant}\n");
-    for i in 0..60_000 {
-        text.push_str(&format!("  g{i}: {{type: gain}}\n"));
-    }
-    text.push_str("connections:\n  - c.out -> g0.in\n");
-    for i in 1..60_000 {
-        text.push_str(&format!("  - g{}.out -> g{i}.in\n", i - 1));
-    }
-    write(p.path(), "diagrams/big.yaml", &text);
+    write(p.path(), "diagrams/big.yaml", &chain_of_gains(60_000));
     write(p.path(), "out/big/.blocksim-output", "{}");
     write(p.path(), "out/big/signals.csv", "t\n0\n");
     let child = spawn(
@@ -879,15 +884,7 @@ fn non_finite_options_and_cut_messages_are_fixed() {
         r.stderr
     );
     // a 50 000-block diagram is read
-    let mut text = String::from("blocksim: 1\nname: big\nblocks:\n  c: {type: constant}\n");
-    for i in 0..50_000 {
-        text.push_str(&format!("  g{i}: {{type: gain}}\n"));
-    }
-    text.push_str("connections:\n  - c.out -> g0.in\n");
-    for i in 1..50_000 {
-        text.push_str(&format!("  - g{}.out -> g{i}.in\n", i - 1));
-    }
-    write(p.path(), "diagrams/big.yaml", &text);
+    write(p.path(), "diagrams/big.yaml", &chain_of_gains(50_000));
     let r = blocksim_in(p.path(), &["check", "diagrams/big.yaml"]);
     assert_eq!(r.code, 0, "{}", &r.stderr[..r.stderr.len().min(400)]);
 }
