@@ -90,6 +90,10 @@ pub struct Column {
 
 pub use crate::fault::ModelFault;
 
+/// Models with more continuous states than this get dense Jacobians (the dependency bit sets
+/// would cost `signals × states` bits).
+pub const MAX_PATTERN_STATES: usize = 2048;
+
 /// What the signal buffer holds, as far as the next stage's first evaluation is concerned.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Held {
@@ -204,6 +208,10 @@ pub struct Model {
     /// The tasks a discrete update can change: the discrete blocks and their feedthrough
     /// descendants.
     after_update: Plan,
+    /// For each continuous state, the states whose derivatives may depend on it (through the
+    /// schedule's direct-feedthrough paths); `None` when the model has too many states to
+    /// track (then a Jacobian is dense).
+    jacobian_pattern: Option<Vec<Vec<usize>>>,
     /// The index tables of the tasks' inline kernels.
     kernels: KernelTables,
     n_signals: usize,
@@ -346,6 +354,7 @@ impl Model {
             discrete,
             full: Plan::default(),
             after_update: Plan::default(),
+            jacobian_pattern: None,
             kernels: KernelTables::default(),
             n_signals: offset,
             n_states: nx,
@@ -395,9 +404,76 @@ impl Model {
         for task in &tasks {
             self.check_bounds(task);
         }
+        self.jacobian_pattern = self.dependencies(&tasks, wiring);
         self.full = self.plan(tasks.into_iter().enumerate().collect(), &written_at);
         self.after_update = self.plan(after_update, &written_at);
         self
+    }
+
+    /// For each state, the states whose derivatives may read it: every output depends on its
+    /// block's own states and on the inputs it reads directly, propagated in schedule order as
+    /// bit sets; a block's derivatives read its states and all its inputs. `None` above
+    /// [`MAX_PATTERN_STATES`] states.
+    fn dependencies(&self, tasks: &[Task], wiring: &Wiring) -> Option<Vec<Vec<usize>>> {
+        let n = self.n_states;
+        if n > MAX_PATTERN_STATES {
+            return None;
+        }
+        let words = n.div_ceil(64).max(1);
+        let mut of_signal = vec![0u64; self.n_signals * words];
+        let set_of = |bits: &mut [u64], range: &std::ops::Range<usize>| {
+            for i in range.clone() {
+                bits[i / 64] |= 1 << (i % 64);
+            }
+        };
+        let mut merged = vec![0u64; words];
+        for task in tasks {
+            let feedthrough = &wiring.specs[task.block].feedthrough;
+            let inputs = &self.input_slots[task.inputs.clone()];
+            let own = &self.blocks[task.block].x;
+            for &port in &self.group_ports[task.ports.clone()] {
+                merged.fill(0);
+                set_of(&mut merged, own);
+                for (i, slot) in inputs.iter().enumerate() {
+                    if feedthrough.depends(port, i) {
+                        for sig in slot.range() {
+                            for w in 0..words {
+                                merged[w] |= of_signal[sig * words + w];
+                            }
+                        }
+                    }
+                }
+                let rel = self.output_slots[task.outputs.start + port];
+                for sig in task.out_start + rel.start..task.out_start + rel.start + rel.len {
+                    of_signal[sig * words..(sig + 1) * words].copy_from_slice(&merged);
+                }
+            }
+        }
+        let mut rows = vec![Vec::new(); n];
+        for &b in &self.stateful {
+            let block = &self.blocks[b];
+            merged.fill(0);
+            set_of(&mut merged, &block.x);
+            for slot in &self.input_slots[block.inputs.clone()] {
+                for sig in slot.range() {
+                    for w in 0..words {
+                        merged[w] |= of_signal[sig * words + w];
+                    }
+                }
+            }
+            for (j, col) in rows.iter_mut().enumerate() {
+                if merged[j / 64] & (1 << (j % 64)) != 0 {
+                    col.extend(block.x.clone());
+                }
+            }
+        }
+        Some(rows)
+    }
+
+    /// The Jacobian's sparsity: for each state, the states whose derivatives may depend on it
+    /// (`None`: treat as dense).
+    pub fn jacobian_pattern(&self) -> Option<Vec<Vec<usize>>> {
+        self.jacobian_pattern.clone()
     }
 
     /// Asserts that every index `task` gives the evaluation lies in the model's vectors and

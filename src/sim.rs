@@ -256,7 +256,12 @@ impl<'m> Run<'m> {
             done: 0,
             t: settings.t0,
             outputs_evaluated: 1,
-            solver: new_solver(settings.method, x.len(), settings.tolerances),
+            solver: new_solver(
+                settings.method,
+                x.len(),
+                settings.tolerances,
+                model.jacobian_pattern(),
+            ),
             x,
             xd,
             ws: model.workspace(),
@@ -384,8 +389,9 @@ impl<'m> Run<'m> {
         }
     }
 
-    /// A step error as the fault that ends the run: an underflowing step is blamed on the block
-    /// that owns the state the error control could not satisfy.
+    /// A step error as the fault that ends the run: an underflowing step (or a singular
+    /// iteration matrix) is blamed on the block that owns the state the method could not
+    /// handle.
     fn step_fault(&self, error: StepError) -> ModelFault {
         match error {
             StepError::Fault(fault) => fault,
@@ -393,8 +399,14 @@ impl<'m> Run<'m> {
                 block: self.model.state_owner(state).0,
                 signal: Some(self.model.state_name(state)),
                 message: format!(
-                    "step size underflow: the error control wants a step of {h:e} s at t = {t} s, below 16 ulp of t; the state is stiff or discontinuous here (try `solver: {{method: rk4}}` with a small dt, or loosen rtol/atol)"
+                    "step size underflow: the error control wants a step of {h:e} s at t = {t} s, below 16 ulp of t; the state is stiff or discontinuous here (try `method: stiff`, or loosen rtol/atol)"
                 ),
+                t,
+            },
+            StepError::Singular { t, state } => ModelFault {
+                block: self.model.state_owner(state).0,
+                signal: Some(self.model.state_name(state)),
+                message: "the implicit method's iteration matrix I − h·d·J is singular here".into(),
                 t,
             },
         }

@@ -1398,11 +1398,11 @@ fn tolerances(
             return Err(DiagramError::at(
                 loc.as_ref(),
                 format!(
-                    "`{name}` belongs to the variable-step methods (rk45); `{}` takes a fixed step `dt`",
+                    "`{name}` belongs to the variable-step methods (rk45, tr_bdf2); `{}` takes a fixed step `dt`",
                     method.name()
                 ),
             )
-            .with_help("choose `method: rk45`, or remove the option"));
+            .with_help("choose `method: rk45` or `method: stiff`, or remove the option"));
         }
         let ok = match name {
             "atol" => x >= 0.0 && x.is_finite(),

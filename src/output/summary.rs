@@ -30,9 +30,9 @@ pub struct StatsInfo {
     pub steps_rejected: u64,
     /// Evaluations of the diagram: the method's stages plus the outputs at each major step.
     pub rhs_evaluations: u64,
-    /// Jacobian evaluations (0: no implicit method yet).
+    /// Jacobian evaluations (implicit methods).
     pub jacobian_evaluations: u64,
-    /// LU factorizations (0: no implicit method yet).
+    /// LU factorizations of the iteration matrix (implicit methods).
     pub factorizations: u64,
     /// Located events (0: zero crossings are not located yet).
     pub events: u64,
@@ -140,8 +140,8 @@ impl Summary {
                 steps_accepted: outcome.stats.steps_accepted,
                 steps_rejected: outcome.stats.steps_rejected,
                 rhs_evaluations: outcome.stats.rhs_evaluations,
-                jacobian_evaluations: 0,
-                factorizations: 0,
+                jacobian_evaluations: outcome.stats.jacobian_evaluations,
+                factorizations: outcome.stats.factorizations,
                 events: 0,
                 h_min: outcome.stats.h_min,
                 h_max: outcome.stats.h_max,

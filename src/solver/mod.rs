@@ -1,5 +1,5 @@
-//! Solvers behind one [`Solver`] trait: the fixed-step methods (RK4, Euler) and the
-//! variable-step Dormand–Prince 5(4) ([`Rk45`]).
+//! Solvers behind one [`Solver`] trait: the fixed-step methods (RK4, Euler), the
+//! variable-step Dormand–Prince 5(4) ([`Rk45`]) and the L-stable TR-BDF2 ([`TrBdf2`]).
 //!
 //! A solver sees only an ODE system `ẋ = f(t, x)` ([`System`]): how the model evaluates and
 //! caches is the model's business. The caller (the run loop) owns time: it tells each step how
@@ -8,12 +8,15 @@
 //! step its error control allows, at most `h_max`, and says how long it was.
 
 mod euler;
+pub mod jacobian;
 mod rk4;
 mod rk45;
+mod trbdf2;
 
 pub use euler::Euler;
 pub use rk4::Rk4;
 pub use rk45::Rk45;
+pub use trbdf2::TrBdf2;
 
 use crate::fault::ModelFault;
 
@@ -26,11 +29,13 @@ pub enum Method {
     Euler,
     /// Dormand–Prince 5(4), variable step with error control (Simulink's ode45, scipy's RK45).
     Rk45,
+    /// TR-BDF2, L-stable implicit, variable step (Simulink's ode23tb); also called `stiff`.
+    TrBdf2,
 }
 
 impl Method {
     /// The names accepted in `solver.method` and `--solver`.
-    pub const NAMES: &'static [&'static str] = &["rk4", "euler", "rk45"];
+    pub const NAMES: &'static [&'static str] = &["rk4", "euler", "rk45", "tr_bdf2", "stiff"];
 
     /// The method called `name`.
     pub fn from_name(name: &str) -> Option<Self> {
@@ -38,6 +43,8 @@ impl Method {
             "rk4" => Some(Method::Rk4),
             "euler" => Some(Method::Euler),
             "rk45" => Some(Method::Rk45),
+            // the recommended stiff method
+            "tr_bdf2" | "stiff" => Some(Method::TrBdf2),
             _ => None,
         }
     }
@@ -48,12 +55,13 @@ impl Method {
             Method::Rk4 => "rk4",
             Method::Euler => "euler",
             Method::Rk45 => "rk45",
+            Method::TrBdf2 => "tr_bdf2",
         }
     }
 
     /// Whether it chooses its own steps.
     pub fn is_variable_step(self) -> bool {
-        matches!(self, Method::Rk45)
+        matches!(self, Method::Rk45 | Method::TrBdf2)
     }
 }
 
@@ -95,8 +103,12 @@ pub struct Stats {
     pub steps_accepted: u64,
     /// Steps rejected by the error test.
     pub steps_rejected: u64,
-    /// Evaluations of `f` by the method.
+    /// Evaluations of `f` by the method (finite-difference Jacobian columns included).
     pub rhs_evaluations: u64,
+    /// Jacobians evaluated.
+    pub jacobian_evaluations: u64,
+    /// LU factorizations of the iteration matrix.
+    pub factorizations: u64,
     /// Shortest accepted step (s).
     pub h_min: f64,
     /// Longest accepted step (s).
@@ -129,6 +141,13 @@ pub enum StepError {
         /// The step it came down to (s).
         h: f64,
         /// Index of the state with the largest weighted change.
+        state: usize,
+    },
+    /// The iteration matrix `I − h·d·J` of an implicit method is singular.
+    Singular {
+        /// Time (s).
+        t: f64,
+        /// The state of the smallest pivot.
         state: usize,
     },
 }
@@ -166,12 +185,19 @@ pub trait Solver: Send {
     fn stats(&self) -> Stats;
 }
 
-/// A solver of the given method for `n` states.
-pub fn new_solver(method: Method, n: usize, tolerances: Tolerances) -> Box<dyn Solver> {
+/// A solver of the given method for `n` states; `pattern` is the Jacobian's sparsity for an
+/// implicit method (the rows of each column; `None`: dense).
+pub fn new_solver(
+    method: Method,
+    n: usize,
+    tolerances: Tolerances,
+    pattern: Option<Vec<Vec<usize>>>,
+) -> Box<dyn Solver> {
     match method {
         Method::Rk4 => Box::new(Rk4::new(n)),
         Method::Euler => Box::new(Euler::new(n)),
         Method::Rk45 => Box::new(Rk45::new(n, tolerances)),
+        Method::TrBdf2 => Box::new(TrBdf2::new(n, tolerances, pattern)),
     }
 }
 
@@ -195,7 +221,7 @@ pub(crate) mod tests {
     }
 
     fn error(method: Method, h: f64) -> f64 {
-        let mut solver = new_solver(method, 1, Tolerances::default());
+        let mut solver = new_solver(method, 1, Tolerances::default(), None);
         let mut x = [2.0];
         let n = (2.0 / h).round() as usize;
         for k in 0..n {

@@ -200,7 +200,7 @@ impl Solver for Rk45 {
             if h < h_max && h > 0.9 * h_max {
                 h = h_max;
             }
-            if h <= 16.0 * f64::EPSILON * t.abs().max(1.0) {
+            if h <= 16.0 * f64::EPSILON * t.abs() || h < f64::MIN_POSITIVE {
                 let worst = worst_state(&self.x_new, x, |a, b| self.scale(a, b));
                 return Err(StepError::Underflow { t, h, state: worst });
             }

@@ -1,0 +1,409 @@
+//! TR-BDF2 (Bank et al. 1985; Hosea & Shampine, *Analysis and implementation of TR-BDF2*,
+//! Appl. Numer. Math. 20, 1996 — Simulink's `ode23tb`): a one-step, L-stable, stiffly accurate
+//! implicit Runge–Kutta method of order 2. Each step is a trapezoidal stage to `t + γh` and a
+//! BDF2 stage to `t + h`, with γ = 2 − √2 so that both stages share one iteration matrix
+//! `W = I − d·h·J` (d = γ/2).
+//!
+//! - Newton's method is simplified (the chord method with `W`), its convergence judged by the
+//!   contraction rate as in Hosea–Shampine (κ = 0.5, at most 5 iterations, a rate above 0.9
+//!   diverges).
+//! - The Jacobian comes from finite differences with the model's sparsity pattern and column
+//!   grouping ([`super::jacobian`]) and is kept across steps until Newton fails or converges
+//!   slowly (as Radau5 and CVODE do); `W` is refactored only when `h` changes by more than 20 %
+//!   or the Jacobian is new.
+//! - The error estimate is the embedded third-order difference
+//!   `h·((√2−1)/3·f₀ − 1/3·f_γ + (2−√2)/3·f₁)`, filtered through `W⁻¹` (Hosea–Shampine, as
+//!   `ode23tb` does) so that it stays bounded on stiff components; steps follow `err^(−1/3)`.
+//! - The right-hand side at the accepted point starts the next step (first same as last).
+//!
+//! Why TR-BDF2 and not a crate: `diffsol` (which has it) cannot take a right-hand side that
+//! fails, has no finite-difference Jacobian or known-pattern input, and allocates in its LU; and
+//! TR-BDF2 rather than BDF: a one-step method restarts at full order after every event and sample
+//! hit, where BDF drops to order one.
+
+// The stage formulas index several vectors at once.
+#![allow(clippy::needless_range_loop)]
+
+use nalgebra::{DMatrix, DVector, Dyn, LU};
+
+use super::jacobian::{FiniteDifferences, Pattern};
+use super::{Solver, Stats, StepError, System, Tolerances};
+
+const SQRT2: f64 = std::f64::consts::SQRT_2;
+/// The trapezoidal stage's end, as a fraction of the step.
+const GAMMA: f64 = 2.0 - SQRT2;
+/// The diagonal coefficient of both implicit stages.
+const D: f64 = GAMMA / 2.0;
+/// The BDF2 stage's weight on f₀ and f_γ.
+const W: f64 = SQRT2 / 4.0;
+/// Error-estimate weights on f₀, f_γ, f₁.
+const E0: f64 = (SQRT2 - 1.0) / 3.0;
+const E1: f64 = -1.0 / 3.0;
+const E2: f64 = (2.0 - SQRT2) / 3.0;
+/// Newton: the contraction target, most iterations, divergence rate.
+const KAPPA: f64 = 0.5;
+const MAX_ITERATIONS: usize = 8;
+const DIVERGENT_RATE: f64 = 0.9;
+/// A Newton rate above this asks for a fresh Jacobian at the next step.
+const SLOW_RATE: f64 = 0.5;
+/// Refactor `W` when `h·d` moved by more than this fraction.
+const REFACTOR_CHANGE: f64 = 0.2;
+
+/// TR-BDF2 with its matrices, stage buffers and the state it keeps between steps.
+#[derive(Debug, Clone)]
+pub struct TrBdf2 {
+    tol: Tolerances,
+    fd: FiniteDifferences,
+    jac: DMatrix<f64>,
+    /// Whether `jac` is the Jacobian at the current step's start.
+    jac_current: bool,
+    /// Whether `jac` holds a Jacobian still worth using.
+    jac_valid: bool,
+    /// LU of `W` and the `h·d` it was built for.
+    lu: Option<LU<f64, Dyn, Dyn>>,
+    lu_hd: f64,
+    /// f at the step's start (the last accepted point).
+    f0: Vec<f64>,
+    f0_ready: bool,
+    stages: Stages,
+    h: f64,
+    stats: Stats,
+}
+
+/// The buffers of one step.
+#[derive(Debug, Clone)]
+struct Stages {
+    z: Vec<f64>,
+    f_gamma: Vec<f64>,
+    y: Vec<f64>,
+    f1: Vec<f64>,
+    base: Vec<f64>,
+    est: Vec<f64>,
+    chord: Chord,
+}
+
+/// The simplified Newton (chord) iteration with a fixed `W`.
+#[derive(Debug, Clone)]
+struct Chord {
+    delta: Vec<f64>,
+    solve: DVector<f64>,
+}
+
+impl Chord {
+    /// Solves `u = base + hd·f(t, u)` from the start `u`, leaving `f(t, u)` in `f_out`;
+    /// `Some(rate)` when it converged.
+    #[allow(clippy::too_many_arguments)]
+    fn solve(
+        &mut self,
+        system: &mut dyn System,
+        lu: &LU<f64, Dyn, Dyn>,
+        t: f64,
+        hd: f64,
+        base: &[f64],
+        u: &mut [f64],
+        f_out: &mut [f64],
+        norm: impl Fn(&[f64]) -> f64,
+        stats: &mut Stats,
+    ) -> Result<Option<f64>, StepError> {
+        let n = u.len();
+        let mut previous = f64::INFINITY;
+        let mut rate: f64 = 0.0;
+        for iteration in 0..MAX_ITERATIONS {
+            system.rhs(t, u, f_out)?;
+            stats.rhs_evaluations += 1;
+            for i in 0..n {
+                self.solve[i] = base[i] + hd * f_out[i] - u[i];
+            }
+            lu.solve_mut(&mut self.solve);
+            self.delta.copy_from_slice(self.solve.as_slice());
+            for i in 0..n {
+                u[i] += self.delta[i];
+            }
+            let size = norm(&self.delta);
+            if !size.is_finite() {
+                return Ok(None);
+            }
+            if iteration > 0 {
+                rate = size / previous;
+            }
+            // converged: the remaining error (estimated from the contraction rate) is within
+            // κ of the tolerance, or the correction itself is (rounding then dominates it)
+            let converged = size == 0.0
+                || if iteration == 0 {
+                    size <= 1e-3 * KAPPA
+                } else {
+                    rate < 1.0 && rate / (1.0 - rate) * size <= KAPPA || size <= 0.1 * KAPPA
+                };
+            if converged {
+                // f at the solution from the stage equation itself, u = base + hd·f(u): no
+                // evaluation, and no Newton error amplified through the stiff Jacobian
+                for i in 0..n {
+                    f_out[i] = (u[i] - base[i]) / hd;
+                }
+                return Ok(Some(rate));
+            }
+            if rate > DIVERGENT_RATE {
+                return Ok(None);
+            }
+            previous = size;
+        }
+        Ok(None)
+    }
+}
+
+impl TrBdf2 {
+    /// Buffers for `n` states with the Jacobian's sparsity `pattern` (rows of each column;
+    /// `None`: dense).
+    pub fn new(n: usize, tol: Tolerances, pattern: Option<Vec<Vec<usize>>>) -> Self {
+        let v = || vec![0.0; n];
+        Self {
+            tol,
+            fd: FiniteDifferences::new(n, Pattern::new(n, pattern)),
+            jac: DMatrix::zeros(n, n),
+            jac_current: false,
+            jac_valid: false,
+            lu: None,
+            lu_hd: 0.0,
+            f0: v(),
+            f0_ready: false,
+            stages: Stages {
+                z: v(),
+                f_gamma: v(),
+                y: v(),
+                f1: v(),
+                base: v(),
+                est: v(),
+                chord: Chord {
+                    delta: v(),
+                    solve: DVector::zeros(n),
+                },
+            },
+            h: 0.0,
+            stats: Stats::default(),
+        }
+    }
+
+    /// The weighted RMS norm of `v`, weights `atol + rtol·|x|`.
+    fn norm(tol: &Tolerances, v: &[f64], x: &[f64]) -> f64 {
+        if v.is_empty() {
+            return 0.0;
+        }
+        let s: f64 = v
+            .iter()
+            .zip(x)
+            .map(|(vi, xi)| (vi / (tol.atol + tol.rtol * xi.abs())).powi(2))
+            .sum();
+        (s / v.len() as f64).sqrt()
+    }
+
+    /// Factors `W = I − hd·J`; a singular `W` names the state of the smallest pivot.
+    fn factor(&mut self, hd: f64, t: f64) -> Result<(), StepError> {
+        let n = self.jac.nrows();
+        let mut w = DMatrix::identity(n, n);
+        w -= &self.jac * hd;
+        let lu = w.lu();
+        self.stats.factorizations += 1;
+        if !lu.is_invertible() {
+            let u = lu.u();
+            let state = (0..n)
+                .min_by(|&a, &b| u[(a, a)].abs().total_cmp(&u[(b, b)].abs()))
+                .unwrap_or(0);
+            return Err(StepError::Singular { t, state });
+        }
+        self.lu = Some(lu);
+        self.lu_hd = hd;
+        Ok(())
+    }
+
+    /// A fresh Jacobian at the step's start `(t, x)`, differenced against a fresh `f(t, x)`
+    /// (the carried `f₀` comes from the stage equation and is only as exact as Newton was).
+    fn jacobian(&mut self, system: &mut dyn System, t: f64, x: &[f64]) -> Result<(), StepError> {
+        let floor = (self.tol.atol / self.tol.rtol).max(1e-8);
+        let f_here = &mut self.stages.f1;
+        system.rhs(t, x, f_here)?;
+        let evals = self
+            .fd
+            .evaluate(system, t, x, f_here, |_| floor, &mut self.jac)?;
+        self.stats.rhs_evaluations += evals + 1;
+        self.stats.jacobian_evaluations += 1;
+        self.jac_valid = true;
+        self.jac_current = true;
+        self.lu = None;
+        Ok(())
+    }
+
+    /// One attempt at a step of `h` from `(t, x)`: `Some((error, rate))` when both stages
+    /// converged (the solution in `stages.y`, its derivative in `stages.f1`).
+    fn attempt(
+        &mut self,
+        system: &mut dyn System,
+        t: f64,
+        h: f64,
+        t_new: f64,
+        x: &[f64],
+    ) -> Result<Option<(f64, f64)>, StepError> {
+        let n = x.len();
+        let hd = h * D;
+        let needs_factor = match &self.lu {
+            None => true,
+            Some(_) => ((hd - self.lu_hd) / self.lu_hd).abs() > REFACTOR_CHANGE,
+        };
+        if needs_factor {
+            self.factor(hd, t)?;
+        }
+        let Some(lu) = &self.lu else {
+            return Ok(None);
+        };
+        let tol = self.tol;
+        let s = &mut self.stages;
+        // stage 1, the trapezoidal rule to t + γh: z = x + hd·(f₀ + f(z))
+        // (the iterations start from the step's start: an explicit predictor such as
+        // x + γh·f₀ lands far off the slow manifold on the stiff components when h is large)
+        for i in 0..n {
+            s.base[i] = x[i] + hd * self.f0[i];
+            s.z[i] = x[i];
+        }
+        let norm = |v: &[f64]| Self::norm(&tol, v, x);
+        let Some(r1) = s.chord.solve(
+            system,
+            lu,
+            t + GAMMA * h,
+            hd,
+            &s.base,
+            &mut s.z,
+            &mut s.f_gamma,
+            norm,
+            &mut self.stats,
+        )?
+        else {
+            return Ok(None);
+        };
+        // stage 2, BDF2 to t + h: y = x + h·w·(f₀ + f_γ) + hd·f(y), from z
+        for i in 0..n {
+            s.base[i] = x[i] + h * W * (self.f0[i] + s.f_gamma[i]);
+            s.y[i] = s.z[i];
+        }
+        let Some(r2) = s.chord.solve(
+            system,
+            lu,
+            t_new,
+            hd,
+            &s.base,
+            &mut s.y,
+            &mut s.f1,
+            norm,
+            &mut self.stats,
+        )?
+        else {
+            return Ok(None);
+        };
+        // the error estimate, filtered through W⁻¹
+        for i in 0..n {
+            s.chord.solve[i] = h * (E0 * self.f0[i] + E1 * s.f_gamma[i] + E2 * s.f1[i]);
+        }
+        lu.solve_mut(&mut s.chord.solve);
+        s.est.copy_from_slice(s.chord.solve.as_slice());
+        let mut sum = 0.0;
+        for i in 0..n {
+            let scale = tol.atol + tol.rtol * x[i].abs().max(s.y[i].abs());
+            sum += (s.est[i] / scale).powi(2);
+        }
+        let err = if n == 0 { 0.0 } else { (sum / n as f64).sqrt() };
+        Ok(Some((
+            if err.is_nan() { f64::INFINITY } else { err },
+            r1.max(r2),
+        )))
+    }
+}
+
+impl Solver for TrBdf2 {
+    fn name(&self) -> &'static str {
+        "tr_bdf2"
+    }
+
+    fn order(&self) -> u32 {
+        2
+    }
+
+    fn restart(&mut self) {
+        self.f0_ready = false;
+        self.jac_current = false;
+    }
+
+    fn stats(&self) -> Stats {
+        self.stats
+    }
+
+    fn step(
+        &mut self,
+        system: &mut dyn System,
+        t: f64,
+        h_max: f64,
+        x: &mut [f64],
+    ) -> Result<f64, StepError> {
+        let h_max = h_max.min(self.tol.max_step);
+        if !self.f0_ready {
+            system.rhs(t, x, &mut self.f0)?;
+            self.stats.rhs_evaluations += 1;
+            self.f0_ready = true;
+        }
+        if self.h <= 0.0 {
+            // a small first step that the error control then grows
+            let size = Self::norm(&self.tol, &self.f0, x);
+            let guess = if size > 0.0 { 0.01 / size } else { 1e-6 };
+            self.h = self.tol.initial_step.unwrap_or(guess);
+        }
+        let mut rejected = false;
+        loop {
+            let mut h = self.h.min(h_max);
+            if h < h_max && h > 0.9 * h_max {
+                h = h_max;
+            }
+            if h <= 16.0 * f64::EPSILON * t.abs() || h < f64::MIN_POSITIVE {
+                let tol = self.tol;
+                let weight = |i: usize| (self.f0[i] / (tol.atol + tol.rtol * x[i].abs())).abs();
+                let state = (0..x.len())
+                    .max_by(|&a, &b| weight(a).total_cmp(&weight(b)))
+                    .unwrap_or(0);
+                return Err(StepError::Underflow { t, h, state });
+            }
+            if !self.jac_valid {
+                self.jacobian(system, t, x)?;
+            }
+            let t_new = if h == h_max { t + h_max } else { t + h };
+            match self.attempt(system, t, h, t_new, x)? {
+                None => {
+                    // Newton failed: a fresh Jacobian first, then a shorter step
+                    self.stats.steps_rejected += 1;
+                    rejected = true;
+                    if self.jac_current {
+                        self.h = h * 0.3;
+                    } else {
+                        self.jac_valid = false;
+                    }
+                }
+                Some((err, rate)) if err <= 1.0 => {
+                    let grow = (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 5.0);
+                    x.copy_from_slice(&self.stages.y);
+                    std::mem::swap(&mut self.f0, &mut self.stages.f1);
+                    self.h = if rejected {
+                        h * grow.min(1.0)
+                    } else {
+                        h * grow
+                    };
+                    self.jac_current = false;
+                    if rate > SLOW_RATE {
+                        self.jac_valid = false;
+                    }
+                    self.stats.accept(h);
+                    return Ok(h);
+                }
+                Some((err, _)) => {
+                    self.stats.steps_rejected += 1;
+                    rejected = true;
+                    self.h = h * (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 0.9);
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,204 @@
+//! The variable-step methods on published reference problems (Hairer–Nørsett–Wanner I and II),
+//! against reference solutions computed once with scipy at rtol 1e-12…1e-13 and stored in
+//! `tests/reference/solvers.json` (`bench/solvers/reference.py`): the error at the end and the
+//! evaluations it took. `cargo test --release --test solvers -- --nocapture` prints the table
+//! that BENCHMARKS.md quotes.
+
+mod common;
+
+use blocksim::fault::ModelFault;
+use blocksim::solver::{Method, Solver, System, Tolerances, new_solver};
+use serde_json::Value;
+
+fn reference() -> Value {
+    let text = std::fs::read_to_string(common::path("tests/reference/solvers.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+fn numbers(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+/// A reference problem's initial state, end time and final state.
+fn problem(name: &str) -> (Vec<f64>, f64, Vec<f64>) {
+    let r = reference();
+    let p = &r["problems"][name];
+    (
+        numbers(&p["y0"]),
+        numbers(&p["t_span"])[1],
+        numbers(&p["final"]["y"]),
+    )
+}
+
+struct Arenstorf;
+struct VanDerPol;
+struct Robertson;
+const MU_ARENSTORF: f64 = 0.012277471;
+const MU_VDP: f64 = 1000.0;
+
+impl System for Arenstorf {
+    fn rhs(&mut self, _: f64, y: &[f64], dy: &mut [f64]) -> Result<(), ModelFault> {
+        let (mu, mu1) = (MU_ARENSTORF, 1.0 - MU_ARENSTORF);
+        let d1 = ((y[0] + mu).powi(2) + y[1].powi(2)).powf(1.5);
+        let d2 = ((y[0] - mu1).powi(2) + y[1].powi(2)).powf(1.5);
+        dy[0] = y[2];
+        dy[1] = y[3];
+        dy[2] = y[0] + 2.0 * y[3] - mu1 * (y[0] + mu) / d1 - mu * (y[0] - mu1) / d2;
+        dy[3] = y[1] - 2.0 * y[2] - mu1 * y[1] / d1 - mu * y[1] / d2;
+        Ok(())
+    }
+}
+
+impl System for VanDerPol {
+    fn rhs(&mut self, _: f64, y: &[f64], dy: &mut [f64]) -> Result<(), ModelFault> {
+        dy[0] = y[1];
+        dy[1] = MU_VDP * (1.0 - y[0] * y[0]) * y[1] - y[0];
+        Ok(())
+    }
+}
+
+impl System for Robertson {
+    fn rhs(&mut self, _: f64, y: &[f64], dy: &mut [f64]) -> Result<(), ModelFault> {
+        dy[0] = -0.04 * y[0] + 1e4 * y[1] * y[2];
+        dy[1] = 0.04 * y[0] - 1e4 * y[1] * y[2] - 3e7 * y[1] * y[1];
+        dy[2] = 3e7 * y[1] * y[1];
+        Ok(())
+    }
+}
+
+/// Integrates from 0 to `t_end`; returns the final state and the solver.
+fn solve(
+    system: &mut dyn System,
+    method: Method,
+    y0: &[f64],
+    t_end: f64,
+    rtol: f64,
+    atol: f64,
+) -> (Vec<f64>, Box<dyn Solver>) {
+    let tol = Tolerances {
+        rtol,
+        atol,
+        ..Tolerances::default()
+    };
+    let mut solver = new_solver(method, y0.len(), tol, None);
+    let mut y = y0.to_vec();
+    let mut t = 0.0;
+    while t < t_end {
+        let h_max = t_end - t;
+        let h = solver
+            .step(system, t, h_max, &mut y)
+            .unwrap_or_else(|e| panic!("{} at t = {t}: {e:?}", method.name()));
+        t = if h == h_max { t_end } else { t + h };
+    }
+    (y, solver)
+}
+
+/// The largest error relative to `atol + rtol·|reference|` (1 = exactly at tolerance).
+fn scaled_error(y: &[f64], reference: &[f64], rtol: f64, atol: f64) -> f64 {
+    y.iter()
+        .zip(reference)
+        .map(|(a, b)| (a - b).abs() / (atol + rtol * b.abs()))
+        .fold(0.0, f64::max)
+}
+
+fn report(name: &str, method: Method, rtol: f64, err: f64, s: &dyn Solver) {
+    let st = s.stats();
+    println!(
+        "{name:10} {:8} rtol {rtol:7.0e}: scaled error {err:9.3e}, {:6} steps ({:4} rejected), {:6} rhs, {:4} jacobians, {:5} LU",
+        method.name(),
+        st.steps_accepted,
+        st.steps_rejected,
+        st.rhs_evaluations,
+        st.jacobian_evaluations,
+        st.factorizations
+    );
+}
+
+#[test]
+fn rk45_closes_the_arenstorf_orbit() {
+    let (y0, t_end, final_y) = problem("arenstorf");
+    for rtol in [1e-6, 1e-8, 1e-10] {
+        let (y, s) = solve(&mut Arenstorf, Method::Rk45, &y0, t_end, rtol, rtol);
+        let err = y
+            .iter()
+            .zip(&final_y)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        report("arenstorf", Method::Rk45, rtol, err, s.as_ref());
+        // the orbit is sensitive: the global error is ~10⁴ times the local tolerance, as with
+        // scipy's RK45 (bench/solvers/scipy_results.json)
+        assert!(err < 1e5 * rtol, "rtol {rtol}: error {err:e}");
+    }
+}
+
+#[test]
+fn tr_bdf2_solves_van_der_pol_mu_1000_over_3000_s() {
+    let (y0, t_end, final_y) = problem("vanderpol");
+    // the global error of this second-order method after three relaxation jumps is up to
+    // ~100× the local tolerance (scipy's BDF: ~10–30×, docs/solvers.md)
+    for rtol in [1e-3, 1e-5] {
+        let atol = 1e-3 * rtol;
+        let (y, s) = solve(&mut VanDerPol, Method::TrBdf2, &y0, t_end, rtol, atol);
+        let err = scaled_error(&y, &final_y, rtol, atol);
+        report("vanderpol", Method::TrBdf2, rtol, err, s.as_ref());
+        assert!(err < 300.0, "rtol {rtol}: {y:?} vs {final_y:?}");
+        assert!(
+            s.stats().jacobian_evaluations < s.stats().steps_accepted,
+            "Jacobians are reused"
+        );
+    }
+}
+
+#[test]
+fn tr_bdf2_solves_robertson_over_4e10_s() {
+    let (y0, t_end, final_y) = problem("robertson");
+    for rtol in [1e-3, 1e-5] {
+        let atol = 1e-12 * rtol;
+        let (y, s) = solve(&mut Robertson, Method::TrBdf2, &y0, t_end, rtol, atol);
+        let err = scaled_error(&y, &final_y, rtol, atol);
+        report("robertson", Method::TrBdf2, rtol, err, s.as_ref());
+        let mass = (y.iter().sum::<f64>() - 1.0).abs();
+        assert!(mass < 1e-9, "mass is conserved: defect {mass:e}");
+        assert!(err < 30.0, "rtol {rtol}: {y:?} vs {final_y:?}");
+    }
+}
+
+#[test]
+fn tr_bdf2_is_second_order_and_l_stable() {
+    // y' = −λ(y − cos t) − sin t, y(0) = 1: the solution is cos t for every λ; with λ = 1e6 and
+    // a fixed step of 0.1 an A-stable but not L-stable method (the trapezoidal rule) rings.
+    struct Prothero(f64);
+    impl System for Prothero {
+        fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), ModelFault> {
+            dy[0] = -self.0 * (y[0] - t.cos()) - t.sin();
+            Ok(())
+        }
+    }
+    let fixed = |lambda: f64, h: f64| {
+        let tol = Tolerances {
+            rtol: 1e30,
+            atol: 1e30,
+            initial_step: Some(h),
+            max_step: h,
+        };
+        let mut s = new_solver(Method::TrBdf2, 1, tol, None);
+        let mut y = [1.0];
+        let n = (2.0 / h).round() as usize;
+        for k in 0..n {
+            s.step(&mut Prothero(lambda), k as f64 * h, h, &mut y)
+                .unwrap();
+        }
+        (y[0] - 2.0f64.cos()).abs()
+    };
+    let ratio = fixed(1.0, 0.02) / fixed(1.0, 0.01);
+    assert!(
+        (ratio - 4.0).abs() < 0.4,
+        "halving h divided the error by {ratio}"
+    );
+    let stiff = fixed(1e6, 0.1);
+    assert!(stiff < 1e-6, "stiff error {stiff:e}");
+}
