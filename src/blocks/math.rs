@@ -731,6 +731,12 @@ impl Table {
         self.width
     }
 
+    /// The first breakpoint that `select` has not reached.
+    pub(crate) fn next_breakpoint(&self, select: f64) -> Option<f64> {
+        let passed = self.x.partition_point(|&b| reached(select, b));
+        self.x.get(passed).copied()
+    }
+
     /// Column `col` of the segment that contains `select`, evaluated at `at` (held or extended
     /// beyond the ends).
     pub(crate) fn value(&self, select: f64, at: f64, col: usize) -> f64 {

@@ -321,6 +321,22 @@ impl Signal for Pulse {
             0.0
         }
     }
+
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        if !reached(t, self.delay) {
+            return Some(self.delay);
+        }
+        // the rise and fall of the current cycle and the next rise
+        let k = ((t - self.delay) / self.period).floor();
+        let start = self.delay + k * self.period;
+        [
+            start + self.duty * self.period,
+            start + self.period,
+            start + (1.0 + self.duty) * self.period,
+        ]
+        .into_iter()
+        .find(|&b| !reached(t, b))
+    }
 }
 
 /// `clock`: the simulation time.
@@ -415,6 +431,10 @@ impl Block for FromTable {
             *out = self.table.value(ctx.t_step, ctx.t, col);
         }
         Ok(())
+    }
+
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        self.table.next_breakpoint(t)
     }
 }
 

@@ -1352,15 +1352,25 @@ type NumberField<'a> =
     dyn Fn(Option<&Spanned<ParamValue>>, &str, f64) -> Result<(f64, Option<Loc>)> + 'a;
 
 /// The error control of a variable-step method from the `solver:` section and the command
-/// line: `rtol` > 0, `atol` ≥ 0, `max_step` > 0, `initial_step` > 0, and none of them for a
-/// fixed-step method (a located error that names the method they belong to).
+/// line: `rtol` > 0, `atol` ≥ 0, `max_step` > 0 (default a fiftieth of `t_end − t0`),
+/// `initial_step` > 0, and none of them for a fixed-step method (a located error that names
+/// the method they belong to).
 fn tolerances(
     section: Option<&super::schema::SolverSection>,
     method: Method,
     number: &NumberField,
     overrides: &Overrides,
+    span: f64,
 ) -> Result<crate::solver::Tolerances> {
-    let defaults = crate::solver::Tolerances::default();
+    // Simulink's `auto` longest step: a fiftieth of the run, so no input is stepped over
+    let defaults = crate::solver::Tolerances {
+        max_step: if span > 0.0 {
+            span / 50.0
+        } else {
+            f64::INFINITY
+        },
+        ..crate::solver::Tolerances::default()
+    };
     let fields = [
         (
             "rtol",
@@ -1499,7 +1509,7 @@ fn solver_settings(
             format!("end time t_end = {t_end} s is before the start time t0 = {t0} s"),
         ));
     }
-    let tolerances = tolerances(section, method, &number, overrides)?;
+    let tolerances = tolerances(section, method, &number, overrides, t_end - t0)?;
     let settings = SolverSettings {
         method,
         dt,

@@ -227,6 +227,10 @@ impl Block for LaneChange {
         y.set(0, self.steer(ctx.t_step, ctx.t));
         Ok(())
     }
+
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        self.breakpoints().into_iter().find(|&b| b > t)
+    }
 }
 
 fn build_steer_lane_change(p: &Params) -> Result<Box<dyn Block>, BuildError> {
