@@ -9,6 +9,7 @@ pub mod blocks;
 pub mod commands;
 pub mod diagram;
 pub mod error;
+pub mod events;
 pub mod expr;
 pub mod fault;
 pub mod files;

@@ -203,6 +203,9 @@ pub struct Model {
     defaults: Vec<(usize, f64)>,
     stateful: Vec<usize>,
     discrete: Vec<usize>,
+    /// Blocks with zero-crossing functions: (block, first function's index, count).
+    crossing_blocks: Vec<(usize, usize, usize)>,
+    n_crossings: usize,
     /// Every task, the whole schedule.
     full: Plan,
     /// The tasks a discrete update can change: the discrete blocks and their feedthrough
@@ -341,7 +344,18 @@ impl Model {
             nx += spec.n_states;
             nxd += spec.n_discrete;
         }
+        let mut crossing_blocks = Vec::new();
+        let mut n_crossings = 0;
+        for (b, cb) in blocks.iter().enumerate() {
+            let k = cb.block.zero_crossings();
+            if k > 0 {
+                crossing_blocks.push((b, n_crossings, k));
+                n_crossings += k;
+            }
+        }
         let model = Model {
+            crossing_blocks,
+            n_crossings,
             blocks,
             schedule,
             signals,
@@ -1118,6 +1132,87 @@ impl Model {
                 ))
             }
         }
+    }
+
+    /// The number of zero-crossing functions of all blocks.
+    pub fn n_crossings(&self) -> usize {
+        self.n_crossings
+    }
+
+    /// The zero-crossing functions' values from the states and the signals in `ws` (the outputs
+    /// must have been evaluated at this point).
+    pub fn crossings(&self, t: f64, t_step: f64, x: &[f64], xd: &[f64], ws: &Workspace, z: &mut [f64]) {
+        for &(b, first, k) in &self.crossing_blocks {
+            let cb = &self.blocks[b];
+            let ctx = Context {
+                t,
+                t_step,
+                x: &x[cb.x.clone()],
+                xd: &xd[cb.xd.clone()],
+                u: Inputs::new(&ws.signals, &self.input_slots[cb.inputs.clone()]),
+            };
+            cb.block.zero_crossing_values(&ctx, &mut z[first..first + k]);
+        }
+    }
+
+    /// Zero-crossing function `k`: its block, its name and which sign changes count.
+    pub fn crossing(&self, k: usize) -> (usize, &'static str, crate::blocks::Direction) {
+        let &(b, first, _) = self
+            .crossing_blocks
+            .iter()
+            .find(|(_, first, n)| (*first..first + n).contains(&k))
+            .expect("a zero-crossing function index within the model's");
+        let (name, direction) = self.blocks[b].block.zero_crossing(k - first);
+        (b, name, direction)
+    }
+
+    /// Applies the event of zero-crossing function `k` at `(t, x)` (outputs evaluated there):
+    /// its block may reset its states.
+    pub fn apply_event(
+        &self,
+        k: usize,
+        t: f64,
+        x: &mut [f64],
+        xd: &[f64],
+        ws: &Workspace,
+    ) -> crate::blocks::EventAction {
+        let (b, _, _) = self.crossing(k);
+        let first = self
+            .crossing_blocks
+            .iter()
+            .find(|(block, _, _)| *block == b)
+            .map_or(0, |c| c.1);
+        let cb = &self.blocks[b];
+        let before = x[cb.x.clone()].to_vec();
+        let ctx = Context {
+            t,
+            t_step: t,
+            x: &before,
+            xd: &xd[cb.xd.clone()],
+            u: Inputs::new(&ws.signals, &self.input_slots[cb.inputs.clone()]),
+        };
+        cb.block.on_event(k - first, &ctx, &mut x[cb.x.clone()])
+    }
+
+    /// Evaluates every output at stage time `t` of the step that starts at `t_step` (the modes
+    /// and pieces of the step held): for locating an event inside a step.
+    pub fn outputs_within(
+        &self,
+        t: f64,
+        t_step: f64,
+        x: &[f64],
+        xd: &[f64],
+        ws: &mut Workspace,
+    ) -> Result<(), ModelFault> {
+        self.check_lengths(x, xd, ws);
+        ws.held = Held::Stage;
+        let Workspace {
+            signals, scratch, ..
+        } = ws;
+        if self.fast(&self.full, t, t_step, x, xd, signals, scratch, None) {
+            return Ok(());
+        }
+        self.checked_outputs(t, t_step, x, xd, signals, scratch)
     }
 
     /// The first breakpoint of any block after `t` (`+∞` when none): where a variable-step

@@ -13,6 +13,8 @@ use std::time::Instant;
 use crate::blocks::History;
 use crate::diagram::SolverSettings;
 use crate::model::{Column, Model, ModelFault, Workspace};
+use crate::blocks::EventAction;
+use crate::events::{EventRecord, hermite, illinois};
 use crate::solver::{Solver, Stats, StepError, System, new_solver};
 
 /// Rows first allocated for a variable-step run (the buffer grows beyond).
@@ -100,6 +102,8 @@ pub enum Status {
     Failed,
     /// It was interrupted.
     Interrupted,
+    /// A `stop` block ended it.
+    Stopped,
 }
 
 impl Status {
@@ -109,6 +113,7 @@ impl Status {
             Status::Ok => "ok",
             Status::Failed => "failed",
             Status::Interrupted => "interrupted",
+            Status::Stopped => "stopped",
         }
     }
 }
@@ -167,6 +172,37 @@ pub struct Outcome {
     pub stats: Stats,
     /// The time reached (s).
     pub t_reached: f64,
+    /// The events, in order.
+    pub events: Vec<EventRecord>,
+    /// Why a `stop` block ended the run.
+    pub stop_message: Option<String>,
+}
+
+/// Events of one function closer than this (relative to t) are Zeno: time cannot separate
+/// them, so the run would lose them one by one.
+const ZENO_GAP: f64 = 1e-9;
+
+/// Interior samples of a step that starts on an event of a function, to see it leave zero and
+/// come back within the step.
+const RETURN_SAMPLES: usize = 8;
+
+/// What the run keeps to find events: the zero-crossing functions' values at the current point
+/// and buffers for locating a crossing inside a step.
+struct Crossings {
+    /// Values at the current point (after any event there).
+    z: Vec<f64>,
+    /// Values at the end of the step just taken, or at a probe.
+    z_new: Vec<f64>,
+    x_start: Vec<f64>,
+    f_start: Vec<f64>,
+    f_end: Vec<f64>,
+    x_probe: Vec<f64>,
+    /// Whether crossings are located inside steps (else they act at the step that sees them).
+    locate: bool,
+    /// The functions that fired at the current point.
+    fired: Vec<bool>,
+    max_per_s: f64,
+    log: Vec<EventRecord>,
 }
 
 /// What to record.
@@ -209,6 +245,13 @@ pub struct Run<'m> {
     t: f64,
     /// Evaluations of the outputs at major steps (`t0` included).
     outputs_evaluated: u64,
+    /// Event finding, when the model has zero-crossing functions.
+    crossings: Option<Box<Crossings>>,
+    /// A fixed-step run cut by an event is between grid points until its next step.
+    off_grid: bool,
+    /// The longest next variable step, right after an event.
+    event_cap: Option<f64>,
+    stop_message: Option<String>,
     x: Vec<f64>,
     xd: Vec<f64>,
     ws: Workspace,
@@ -227,7 +270,9 @@ impl<'m> Run<'m> {
     pub fn new(model: &'m Model, settings: &SolverSettings, recording: Recording) -> Self {
         let variable = settings.method.is_variable_step();
         let steps = if variable { u64::MAX } else { settings.steps() };
-        let known = (!variable).then_some(steps);
+        let n_crossings = model.n_crossings();
+        // event rows come on top of the steps: the recorders then grow
+        let known = (!variable && n_crossings == 0).then_some(steps);
         let (x, xd) = model.initial_state();
         let rows = known.map_or(UNBOUNDED_ROWS, |n| Recorder::rows(1, n));
         let histories = model
@@ -256,6 +301,24 @@ impl<'m> Run<'m> {
             done: 0,
             t: settings.t0,
             outputs_evaluated: 1,
+            crossings: (n_crossings > 0).then(|| {
+                let v = |n: usize| vec![0.0; n];
+                Box::new(Crossings {
+                    z: v(n_crossings),
+                    z_new: v(n_crossings),
+                    x_start: v(x.len()),
+                    f_start: v(x.len()),
+                    f_end: v(x.len()),
+                    x_probe: v(x.len()),
+                    locate: variable || settings.zero_crossing,
+                    fired: vec![false; n_crossings],
+                    max_per_s: settings.max_events_per_s,
+                    log: Vec::new(),
+                })
+            }),
+            off_grid: false,
+            event_cap: None,
+            stop_message: None,
             solver: new_solver(
                 settings.method,
                 x.len(),
@@ -274,8 +337,11 @@ impl<'m> Run<'m> {
         };
         let t0 = settings.t0;
         match model.outputs(t0, &run.x, &run.xd, &mut run.ws) {
-            Ok(()) => run.record(),
+            Ok(()) => run.record(false),
             Err(fault) => run.fail(fault),
+        }
+        if let Some(c) = &mut run.crossings {
+            model.crossings(t0, t0, &run.x, &run.xd, &run.ws, &mut c.z);
         }
         run
     }
@@ -333,18 +399,35 @@ impl<'m> Run<'m> {
                 model.update(t, &self.x, &mut self.xd, &mut self.ws);
                 self.solver.restart();
             }
-            // a fixed step is `dt` except a last one that ends exactly on `t_end`; a variable
-            // step goes at most to `t_end`
+            // a fixed step is `dt` except a last one that ends exactly on `t_end` (or one that
+            // returns to the grid after an event); a variable step goes at most to the next
+            // breakpoint or `t_end`
             let stop = if variable {
                 model.next_breakpoint(t).min(t_end)
             } else {
                 t_end
             };
-            let h_max = if variable || (k + 1 == self.steps && self.short_last) {
-                stop - t
+            // right after an event a variable step is kept below half the time since the one
+            // before, so that a function leaving zero and coming back (a ball's ever shorter
+            // bounces) is sampled finely enough to be seen
+            let cap = self.event_cap.take().unwrap_or(f64::INFINITY);
+            let lands = !variable || cap >= stop - t;
+            let h_max = if variable {
+                (stop - t).min(cap)
+            } else if self.off_grid || (k + 1 == self.steps && self.short_last) {
+                self.fixed_time(k + 1) - t
             } else {
                 dt
             };
+            if let Some(c) = &mut self.crossings {
+                c.x_start.copy_from_slice(&self.x);
+                if let Err(fault) =
+                    model.rhs(t, t, &self.x, &self.xd, &mut self.ws, &mut c.f_start)
+                {
+                    self.fail(fault);
+                    break;
+                }
+            }
             let mut system = ModelSystem {
                 model,
                 ws: &mut self.ws,
@@ -353,24 +436,40 @@ impl<'m> Run<'m> {
             };
             let stepped = self.solver.step(&mut system, t, h_max, &mut self.x);
             let t_next = match stepped {
-                Ok(h) if variable && h != h_max => t + h,
+                Ok(h) if variable && (h != h_max || !lands) => t + h,
                 Ok(_) if variable => stop,
                 _ => self.fixed_time(k + 1),
             };
             let stepped = stepped
                 .map_err(|e| self.step_fault(e))
                 .and_then(|_| model.check_states(&self.x, t_next))
-                .and_then(|()| model.outputs(t_next, &self.x, &self.xd, &mut self.ws));
+                .and_then(|()| model.outputs(t_next, &self.x, &self.xd, &mut self.ws))
+                .and_then(|()| self.crossing_in(t, t_next));
             match stepped {
-                Ok(()) => {
-                    if variable && t_next == stop {
+                Ok(None) => {
+                    if variable && t_next == stop && lands {
                         // a source changed piece: the last stage's derivative is stale
                         self.solver.restart();
                     }
                     self.done = k + 1;
                     self.t = t_next;
+                    self.off_grid = false;
                     self.outputs_evaluated += 1;
-                    self.record();
+                    self.record(false);
+                }
+                Ok(Some(t_event)) => {
+                    if variable || t_event == t_next {
+                        self.done = k + 1;
+                        self.off_grid = false;
+                    } else {
+                        self.off_grid = true;
+                    }
+                    self.t = t_event;
+                    self.outputs_evaluated += 1;
+                    if let Err(fault) = self.fire(t_event) {
+                        self.fail(fault);
+                    }
+                    self.solver.restart();
                 }
                 Err(fault) => self.fail(fault),
             }
@@ -412,8 +511,10 @@ impl<'m> Run<'m> {
         }
     }
 
-    fn record(&mut self) {
-        let (step, last) = (self.done, self.reached_end());
+    /// Records the current signals: at every `log_every`-th step and the last, and always
+    /// when `event` (the rows just before and after an event).
+    fn record(&mut self, event: bool) {
+        let (step, last) = (self.done, self.reached_end() || event);
         let t = self.t;
         let signals = &self.ws.signals;
         self.log.record(step, last, t, signals);
@@ -426,6 +527,173 @@ impl<'m> Run<'m> {
             for (slot, (_, data)) in self.model.input_slots(*b).iter().zip(&mut history.ports) {
                 data.extend_from_slice(&signals[slot.range()]);
             }
+        }
+    }
+
+    /// Whether a zero-crossing function crossed in the step from `t` to `t_next` (whose
+    /// outputs are evaluated): the time the step is cut back to, with the state there in
+    /// `self.x`; the event itself is left to [`Run::fire`].
+    fn crossing_in(&mut self, t: f64, t_next: f64) -> Result<Option<f64>, ModelFault> {
+        let model = self.model;
+        let Some(c) = self.crossings.as_deref_mut() else {
+            return Ok(None);
+        };
+        model.crossings(t_next, t_next, &self.x, &self.xd, &self.ws, &mut c.z_new);
+        let crossed = |k: usize, before: f64, after: f64| model.crossing(k).2.crossed(before, after);
+        let ends: Vec<usize> = (0..c.z.len())
+            .filter(|&k| crossed(k, c.z[k], c.z_new[k]))
+            .collect();
+        // a function that fired at the step's start sits on zero there: it may leave zero and
+        // come back within the step (a ball's rise and fall), which the ends cannot show
+        let returning: Vec<usize> = (0..c.z.len())
+            .filter(|&k| c.fired[k] && !ends.contains(&k))
+            .collect();
+        c.fired.fill(false);
+        if ends.is_empty() && (returning.is_empty() || !c.locate) {
+            c.z.copy_from_slice(&c.z_new);
+            return Ok(None);
+        }
+        if !c.locate {
+            return Ok(Some(t_next));
+        }
+        model.rhs(t_next, t_next, &self.x, &self.xd, &mut self.ws, &mut c.f_end)?;
+        let h = t_next - t;
+        let before_step = c.z.clone();
+        let mut t_event = f64::INFINITY;
+        let mut found = Vec::new();
+        for k in ends.iter().copied().chain(returning) {
+            let mut probe = |tau: f64| -> Result<f64, ModelFault> {
+                let s = (tau - t) / h;
+                hermite(s, h, &c.x_start, &c.f_start, &self.x, &c.f_end, &mut c.x_probe);
+                model.outputs_within(tau, t, &c.x_probe, &self.xd, &mut self.ws)?;
+                model.crossings(tau, t, &c.x_probe, &self.xd, &self.ws, &mut c.z_new);
+                Ok(c.z_new[k])
+            };
+            // the first bracket that crosses, from the start or between interior samples
+            let mut left = (t, before_step[k]);
+            for j in 1..=RETURN_SAMPLES {
+                let tau = if j == RETURN_SAMPLES {
+                    t_next
+                } else {
+                    t + h * j as f64 / RETURN_SAMPLES as f64
+                };
+                let value = probe(tau)?;
+                if crossed(k, left.1, value) {
+                    let at = illinois(&mut probe, |v| crossed(k, left.1, v), left, (tau, value))?;
+                    t_event = t_event.min(at);
+                    found.push((k, at, left.1));
+                    break;
+                }
+                left = (tau, value);
+                if !ends.contains(&k) && j == RETURN_SAMPLES {
+                    break;
+                }
+            }
+        }
+        if t_event == f64::INFINITY {
+            // the returning functions stayed off zero: an ordinary step
+            model.outputs(t_next, &self.x, &self.xd, &mut self.ws)?;
+            model.crossings(t_next, t_next, &self.x, &self.xd, &self.ws, &mut c.z);
+            return Ok(None);
+        }
+        // what each function that crossed at the event was just before it (for `fire`)
+        for &(k, at, before) in &found {
+            if at <= t_event {
+                c.z[k] = before;
+            }
+        }
+        if t_event < t_next {
+            let s = (t_event - t) / h;
+            hermite(s, h, &c.x_start, &c.f_start, &self.x, &c.f_end, &mut c.x_probe);
+            self.x.copy_from_slice(&c.x_probe);
+        }
+        model.check_states(&self.x, t_event)?;
+        model.outputs(t_event, &self.x, &self.xd, &mut self.ws)?;
+        Ok(Some(t_event))
+    }
+
+    /// The events at `t_event` (outputs evaluated there): a row just before, each crossed
+    /// function's action, a row just after; a chattering run fails.
+    fn fire(&mut self, t_event: f64) -> Result<(), ModelFault> {
+        let model = self.model;
+        self.record(true);
+        let Some(c) = self.crossings.as_deref_mut() else {
+            return Ok(());
+        };
+        model.crossings(t_event, t_event, &self.x, &self.xd, &self.ws, &mut c.z_new);
+        let mut status = None;
+        let previous = c.log.last().map(|e| e.t);
+        for k in 0..c.z.len() {
+            let (b, name, direction) = model.crossing(k);
+            if !direction.crossed(c.z[k], c.z_new[k]) {
+                continue;
+            }
+            let path = &model.blocks[b].path;
+            c.log.push(EventRecord {
+                t: t_event,
+                block: path.clone(),
+                signal: format!("{path}.{name}"),
+                direction: crate::blocks::Direction::of(c.z[k], c.z_new[k]),
+            });
+            let signal = format!("{path}.{name}");
+            let gap = c
+                .log
+                .iter()
+                .rev()
+                .skip(1)
+                .find(|e| e.signal == signal)
+                .map_or(f64::INFINITY, |e| t_event - e.t);
+            if gap < ZENO_GAP * t_event.abs().max(1.0) {
+                return Err(ModelFault {
+                    block: b,
+                    signal: Some(signal),
+                    message: format!(
+                        "two events of one function {gap:e} s apart, closer than time can resolve them (Zeno behaviour: infinitely many events in finite time)"
+                    ),
+                    t: t_event,
+                });
+            }
+            let recent = c.log.iter().rev().take_while(|e| e.t > t_event - 1.0).count();
+            if recent as f64 > c.max_per_s {
+                return Err(ModelFault {
+                    block: b,
+                    signal: Some(format!("{path}.{name}")),
+                    message: format!(
+                        "more than {} events in one second of simulated time (chattering or Zeno behaviour); raise `max_events_per_s` if that is intended",
+                        c.max_per_s
+                    ),
+                    t: t_event,
+                });
+            }
+            c.fired[k] = true;
+            match model.apply_event(k, t_event, &mut self.x, &self.xd, &self.ws) {
+                EventAction::Continue => {}
+                EventAction::Stop(message) => status = Some((Status::Stopped, message, b)),
+                EventAction::Fail(message) => status = Some((Status::Failed, message, b)),
+            }
+        }
+        if let Some(before) = previous.filter(|&p| p < t_event) {
+            self.event_cap = Some(0.5 * (t_event - before));
+        }
+        model.outputs(t_event, &self.x, &self.xd, &mut self.ws)?;
+        self.outputs_evaluated += 1;
+        if let Some(c) = self.crossings.as_deref_mut() {
+            model.crossings(t_event, t_event, &self.x, &self.xd, &self.ws, &mut c.z);
+        }
+        self.record(true);
+        match status {
+            Some((Status::Failed, message, block)) => Err(ModelFault {
+                block,
+                signal: None,
+                message: format!("assertion failed: {message}"),
+                t: t_event,
+            }),
+            Some((_, message, _)) => {
+                self.stop_message = Some(message);
+                self.status = Some(Status::Stopped);
+                Ok(())
+            }
+            None => Ok(()),
         }
     }
 
@@ -451,8 +719,14 @@ impl<'m> Run<'m> {
     /// Ends the run and hands over what it produced.
     pub fn finish(self) -> Outcome {
         Outcome {
-            stats: self.stats(),
+            stats: {
+                let mut stats = self.stats();
+                stats.events = self.crossings.as_ref().map_or(0, |c| c.log.len() as u64);
+                stats
+            },
             t_reached: self.t,
+            events: self.crossings.map(|c| c.log).unwrap_or_default(),
+            stop_message: self.stop_message,
             status: self.status.unwrap_or(Status::Ok),
             failure: self.failure,
             steps: self.done,

@@ -7,7 +7,10 @@
 
 use super::nonlinear::ordered;
 use super::params::{BuildError, ParamKind, ParamSpec};
-use super::{Block, BlockSpec, BlockType, Context, Family, Fault, Feedthrough, Outputs, PortSpec};
+use super::{
+    Block, BlockSpec, BlockType, Context, Direction, EventAction, Family, Fault, Feedthrough,
+    Outputs, PortSpec,
+};
 
 /// The continuous block types.
 pub const TYPES: &[BlockType] = &[INTEGRATOR, STATE_SPACE, TRANSFER_FN, DERIVATIVE];
@@ -19,9 +22,16 @@ pub const INTEGRATOR: BlockType = BlockType {
     summary: "Integrates its input, optionally between limits",
     doc: "ẋ = in, out = x, x(0) = x0; the width is the length of x0. With `lower` and/or \
           `upper`, the derivative is zeroed while the state is at a limit and the input pushes \
-          outward, and the output is clamped to the limits.\n\
-          Ports: in (-/s) rate of change, out (-) the state.\n\
-          Simulink: Integrator (Limit output); bdsim: Integrator(min, max).",
+          outward, and the output is clamped to the limits. With `reset` other than none, a \
+          crossing of the input `reset` in that direction is an event (located in time under a \
+          variable-step method or `zero_crossing: true`) at which the state takes the input \
+          `x0` (the parameter `x0` when that input is unconnected, scalar integrators only); \
+          the output `state` is the state without feedthrough (Simulink's state port), so \
+          `x0` may depend on it without an algebraic loop.\n\
+          Ports: in (-/s) rate of change, reset (-) trigger, x0 (-) value at a reset; out (-) \
+          the state within the limits, state (-) the state.\n\
+          Simulink: Integrator (Limit output, External reset, Show state port); bdsim: \
+          Integrator(min, max).",
     params: &[
         ParamSpec::with_default(
             "x0",
@@ -41,6 +51,13 @@ pub const INTEGRATOR: BlockType = BlockType {
             ParamKind::Number,
             "-",
             "upper state limit (none when absent)",
+        ),
+        ParamSpec::with_default(
+            "reset",
+            ParamKind::Choice(&["none", "rising", "falling", "either"]),
+            "",
+            "none",
+            "which crossings of the input `reset` through zero reset the state to `x0`",
         ),
     ],
     build: |p| {
@@ -67,27 +84,75 @@ pub const INTEGRATOR: BlockType = BlockType {
                 format!("`x0[{i}]` = {v} lies outside the limits [{lower}, {upper}]"),
             ));
         }
-        Ok(Box::new(Integrator { x0, lower, upper }))
+        let reset = match p.text("reset")? {
+            "rising" => Some(Direction::Rising),
+            "falling" => Some(Direction::Falling),
+            "either" => Some(Direction::Either),
+            _ => None,
+        };
+        Ok(Box::new(Integrator {
+            x0,
+            lower,
+            upper,
+            reset,
+        }))
     },
 };
+
+/// The value an unconnected `x0` input of a resettable integrator holds: "take the parameter".
+/// Finite, so the engine's checks of every signal pass; no model computes it.
+const X0_UNCONNECTED: f64 = f64::MAX;
 
 #[derive(Debug)]
 struct Integrator {
     x0: Vec<f64>,
     lower: f64,
     upper: f64,
+    /// Which crossings of the `reset` input reset the state (`None`: no reset ports).
+    reset: Option<Direction>,
 }
 
 impl Block for Integrator {
     fn spec(&self) -> BlockSpec {
         let n = self.x0.len();
+        let mut inputs = vec![PortSpec::new("in", n, "-/s", "rate of change of the state")];
+        let mut outputs = vec![PortSpec::new("out", n, "-", "the state, within the limits")];
+        if self.reset.is_some() {
+            inputs.push(PortSpec::new("reset", 1, "-", "trigger: a crossing of zero resets"));
+            let mut x0 = PortSpec::new("x0", n, "-", "the state taken at a reset");
+            if n == 1 {
+                x0.default = Some(X0_UNCONNECTED);
+            }
+            inputs.push(x0);
+            outputs.push(PortSpec::new("state", n, "-", "the state (no feedthrough)"));
+        }
         BlockSpec {
-            inputs: vec![PortSpec::new("in", n, "-/s", "rate of change of the state")],
-            outputs: vec![PortSpec::new("out", n, "-", "the state, within the limits")],
+            inputs,
+            outputs,
             n_states: n,
             n_discrete: 0,
             feedthrough: Feedthrough::None,
         }
+    }
+
+    fn zero_crossings(&self) -> usize {
+        usize::from(self.reset.is_some())
+    }
+
+    fn zero_crossing_values(&self, ctx: &Context, z: &mut [f64]) {
+        z[0] = ctx.u.port(1)[0];
+    }
+
+    fn zero_crossing(&self, _k: usize) -> (&'static str, Direction) {
+        ("reset", self.reset.unwrap_or(Direction::Either))
+    }
+
+    fn on_event(&self, _k: usize, ctx: &Context, x: &mut [f64]) -> EventAction {
+        for (i, (xi, &v)) in x.iter_mut().zip(ctx.u.port(2)).enumerate() {
+            let v = if v == X0_UNCONNECTED { self.x0[i] } else { v };
+            *xi = v.max(self.lower).min(self.upper);
+        }
+        EventAction::Continue
     }
 
     fn initial_state(&self, x0: &mut [f64], _xd0: &mut [f64]) {
@@ -97,6 +162,9 @@ impl Block for Integrator {
     fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
         for (out, &x) in y.port(0).iter_mut().zip(ctx.x) {
             *out = x.max(self.lower).min(self.upper);
+        }
+        if self.reset.is_some() {
+            y.port(1).copy_from_slice(ctx.x);
         }
         Ok(())
     }

@@ -383,6 +383,47 @@ pub struct Context<'a> {
     pub u: Inputs<'a>,
 }
 
+/// Which sign changes of a zero-crossing function are events.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Direction {
+    /// From negative to positive.
+    Rising,
+    /// From positive to negative.
+    Falling,
+    /// Either way.
+    Either,
+}
+
+impl Direction {
+    /// The word in `summary.json`'s `events` (of a crossing from `before` to `after`).
+    pub fn of(before: f64, after: f64) -> &'static str {
+        if after > before { "rising" } else { "falling" }
+    }
+
+    /// Whether a change from `before` to `after` is an event: a change of sign, or a move from
+    /// a non-zero value onto zero (leaving zero is not one, so an event is not counted twice).
+    pub fn crossed(self, before: f64, after: f64) -> bool {
+        let rising = before < 0.0 && after >= 0.0;
+        let falling = before > 0.0 && after <= 0.0;
+        match self {
+            Direction::Rising => rising,
+            Direction::Falling => falling,
+            Direction::Either => rising || falling,
+        }
+    }
+}
+
+/// What an event asks of the run.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EventAction {
+    /// Go on (states may have been reset).
+    Continue,
+    /// End the run here with status `stopped` and this message (exit 0).
+    Stop(String),
+    /// End the run here with status `failed` and this message (exit 3).
+    Fail(String),
+}
+
 /// A block's refusal to go on: a value outside its domain (sqrt of a negative, atan2(0, 0),
 /// division by zero). The engine stops the run and names the block, the time and this message.
 #[derive(Debug, Clone, PartialEq)]
@@ -458,6 +499,27 @@ pub trait Block: Send + Sync + fmt::Debug {
     /// Computes the next discrete state from the current one (`xd` holds it on entry); called
     /// once per major step, after the outputs at that step were logged.
     fn update(&self, _ctx: &Context, _xd: &mut [f64]) {}
+
+    /// How many zero-crossing functions the block has: functions of its states and inputs whose
+    /// sign changes are events (a reset trigger, a stop condition). The engine locates their
+    /// crossings under a variable-step method, or a fixed step with `zero_crossing: true`.
+    fn zero_crossings(&self) -> usize {
+        0
+    }
+
+    /// The values of its zero-crossing functions at the context's point, into `z`.
+    fn zero_crossing_values(&self, _ctx: &Context, _z: &mut [f64]) {}
+
+    /// Function `k`'s name in event records (`reset`) and which sign changes are events.
+    fn zero_crossing(&self, _k: usize) -> (&'static str, Direction) {
+        ("zero_crossing", Direction::Either)
+    }
+
+    /// What happens at an event of function `k`, at the context's point (just before the
+    /// event): the block may set its continuous states `x` (a reset), or end the run.
+    fn on_event(&self, _k: usize, _ctx: &Context, _x: &mut [f64]) -> EventAction {
+        EventAction::Continue
+    }
 
     /// The first time after `t` at which the block's output changes piece (a step's switching
     /// time): a variable-step method ends a step exactly there, so that the next step starts

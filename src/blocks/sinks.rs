@@ -3,10 +3,104 @@
 
 use super::params::{ParamKind, ParamSpec};
 use super::routing::numbered;
-use super::{Block, BlockSpec, BlockType, Context, Family, Fault, Outputs, PortSpec};
+use super::{
+    Block, BlockSpec, BlockType, Context, Direction, EventAction, Family, Fault, Outputs, PortSpec,
+};
 
 /// The sinks block types.
-pub const TYPES: &[BlockType] = &[SCOPE, TERMINATOR];
+pub const TYPES: &[BlockType] = &[SCOPE, TERMINATOR, STOP, ASSERT];
+
+/// `stop`: ends the run when its input becomes non-zero.
+pub const STOP: BlockType = BlockType {
+    name: "stop",
+    family: Family::Sinks,
+    summary: "Ends the run (status stopped, exit 0) when its input becomes non-zero",
+    doc: "The moment `in` turns non-zero is an event (located in time under a variable-step \
+          method or `zero_crossing: true`, else at the step that sees it): the run ends there \
+          with status `stopped` and `message`.\n\
+          Port: in (-).\n\
+          Simulink: Stop Simulation.",
+    params: &[ParamSpec::with_default(
+        "message",
+        ParamKind::Text,
+        "",
+        "\"stopped by the diagram\"",
+        "why the run ended, for summary.json",
+    )],
+    build: |p| {
+        Ok(Box::new(Condition {
+            message: p.text("message")?.to_string(),
+            fires_when_zero: false,
+        }))
+    },
+};
+
+/// `assert`: fails the run when its input becomes zero.
+pub const ASSERT: BlockType = BlockType {
+    name: "assert",
+    family: Family::Sinks,
+    summary: "Fails the run (status failed, exit 3) when its input becomes zero",
+    doc: "The moment `in` turns zero is an event (located like `stop`'s): the run ends there \
+          with status `failed` and `message`; the rows so far are kept.\n\
+          Port: in (-).\n\
+          Simulink: Assertion.",
+    params: &[ParamSpec::with_default(
+        "message",
+        ParamKind::Text,
+        "",
+        "\"assertion failed\"",
+        "what the assertion checks, for the error",
+    )],
+    build: |p| {
+        Ok(Box::new(Condition {
+            message: p.text("message")?.to_string(),
+            fires_when_zero: true,
+        }))
+    },
+};
+
+/// `stop` and `assert`: a zero-crossing function that is +1 while the condition holds and −1
+/// once it fails, so its falling crossing is the event (located by bisection on the switch).
+#[derive(Debug)]
+struct Condition {
+    message: String,
+    /// `assert`: the event is the input becoming zero; `stop`: becoming non-zero.
+    fires_when_zero: bool,
+}
+
+impl Block for Condition {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec::function(
+            vec![PortSpec::scalar("in", "-", "the condition")],
+            Vec::new(),
+        )
+    }
+
+    fn outputs(&self, _ctx: &Context, _y: &mut Outputs) -> Result<(), Fault> {
+        Ok(())
+    }
+
+    fn zero_crossings(&self) -> usize {
+        1
+    }
+
+    fn zero_crossing_values(&self, ctx: &Context, z: &mut [f64]) {
+        let zero = ctx.u.port(0)[0] == 0.0;
+        z[0] = if zero == self.fires_when_zero { -1.0 } else { 1.0 };
+    }
+
+    fn zero_crossing(&self, _k: usize) -> (&'static str, Direction) {
+        ("in", Direction::Falling)
+    }
+
+    fn on_event(&self, _k: usize, _ctx: &Context, _x: &mut [f64]) -> EventAction {
+        if self.fires_when_zero {
+            EventAction::Fail(self.message.clone())
+        } else {
+            EventAction::Stop(self.message.clone())
+        }
+    }
+}
 
 /// `scope`: logs in1..inN.
 pub const SCOPE: BlockType = BlockType {

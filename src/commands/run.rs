@@ -407,6 +407,15 @@ pub fn command(spec: &RunSpec) -> Exit {
                         seconds(s.t_reached)
                     ),
                 ),
+                Status::Stopped => Exit::stdout(
+                    0,
+                    format!(
+                        "stopped at t = {} s: {}; kept {} steps in {files}",
+                        seconds(s.t_reached),
+                        s.message.clone().unwrap_or_default(),
+                        s.steps
+                    ),
+                ),
                 Status::Interrupted => Exit::message(
                     130,
                     format!(

@@ -33,6 +33,10 @@ pub struct SolverSettings {
     pub t_end: f64,
     /// Error control of a variable-step method.
     pub tolerances: Tolerances,
+    /// Whether a fixed-step method locates zero crossings too (`zero_crossing: true`).
+    pub zero_crossing: bool,
+    /// The most events per second of simulated time before the run is called chattering.
+    pub max_events_per_s: f64,
 }
 
 impl SolverSettings {

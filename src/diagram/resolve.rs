@@ -1510,12 +1510,27 @@ fn solver_settings(
         ));
     }
     let tolerances = tolerances(section, method, &number, overrides, t_end - t0)?;
+    let (max_events_per_s, events_loc) = number(
+        section.and_then(|s| s.max_events_per_s.as_ref()),
+        "max_events_per_s",
+        crate::events::DEFAULT_MAX_EVENTS_PER_S,
+    )?;
+    if !(max_events_per_s > 0.0) {
+        return Err(DiagramError::at(
+            events_loc.as_ref(),
+            format!("solver `max_events_per_s` = {max_events_per_s}; it must be positive"),
+        ));
+    }
     let settings = SolverSettings {
         method,
         dt,
         t0,
         t_end,
         tolerances,
+        zero_crossing: section
+            .and_then(|s| s.zero_crossing.as_ref())
+            .is_some_and(|z| z.value),
+        max_events_per_s,
     };
     let ratio = (t_end - t0) / dt;
     if !method.is_variable_step() && ratio > MAX_STEPS as f64 {

@@ -104,6 +104,14 @@ pub struct SolverSection {
     /// The first step of a variable-step method (s); default chosen from the derivatives.
     #[schemars(with = "Option<ParamValue>")]
     pub initial_step: Option<Spanned<ParamValue>>,
+    /// A fixed-step method locates zero crossings too; default false (variable-step methods
+    /// always do).
+    #[schemars(with = "Option<bool>")]
+    pub zero_crossing: Option<Spanned<bool>>,
+    /// The most events in one second of simulated time before the run stops as chattering;
+    /// default 1e4.
+    #[schemars(with = "Option<ParamValue>")]
+    pub max_events_per_s: Option<Spanned<ParamValue>>,
 }
 
 /// One entry under `blocks:`: exactly one of `type:` (a primitive), `use:` (a subsystem file)

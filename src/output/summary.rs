@@ -34,7 +34,7 @@ pub struct StatsInfo {
     pub jacobian_evaluations: u64,
     /// LU factorizations of the iteration matrix (implicit methods).
     pub factorizations: u64,
-    /// Located events (0: zero crossings are not located yet).
+    /// Events located.
     pub events: u64,
     /// Shortest accepted step (s).
     pub h_min: f64,
@@ -45,11 +45,14 @@ pub struct StatsInfo {
 /// The content of `summary.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
-    /// `ok`, `failed` or `interrupted`.
+    /// `ok`, `failed`, `interrupted` or `stopped`.
     pub status: &'static str,
     /// The reason, when not ok.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
+    /// The `stop` block's message, when one ended the run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub message: Option<String>,
     /// The failure's block, signal and time.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub failure: Option<FailureInfo>,
@@ -86,6 +89,8 @@ pub struct Summary {
     pub blocksim_version: &'static str,
     /// The solver's work.
     pub stats: StatsInfo,
+    /// The located events: zero crossings, resets, stops.
+    pub events: Vec<crate::events::EventRecord>,
     /// The sweep case (`index` and every setting in full), when the run is one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub case: Option<Value>,
@@ -111,10 +116,11 @@ impl Summary {
                 (Some(f), _) => Some(f.to_string()),
                 (None, crate::sim::Status::Interrupted) => Some(format!(
                     "interrupted at t = {} s",
-                    crate::commands::run::seconds(s.t0 + outcome.steps as f64 * s.dt)
+                    crate::commands::run::seconds(outcome.t_reached)
                 )),
                 _ => None,
             },
+            message: outcome.stop_message.clone(),
             failure: outcome.failure.as_ref().map(|f| FailureInfo {
                 block: f.block.clone(),
                 block_type: f.block_type.clone(),
@@ -142,10 +148,11 @@ impl Summary {
                 rhs_evaluations: outcome.stats.rhs_evaluations,
                 jacobian_evaluations: outcome.stats.jacobian_evaluations,
                 factorizations: outcome.stats.factorizations,
-                events: 0,
+                events: outcome.stats.events,
                 h_min: outcome.stats.h_min,
                 h_max: outcome.stats.h_max,
             },
+            events: outcome.events.clone(),
             case: None,
         }
     }

@@ -109,6 +109,8 @@ pub struct Stats {
     pub jacobian_evaluations: u64,
     /// LU factorizations of the iteration matrix.
     pub factorizations: u64,
+    /// Events located (counted by the run loop, not the method).
+    pub events: u64,
     /// Shortest accepted step (s).
     pub h_min: f64,
     /// Longest accepted step (s).

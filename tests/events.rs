@@ -1,0 +1,140 @@
+//! Events: the bouncing ball built from the resettable integrator (impacts against the closed
+//! form under rk45 and under rk4 with `zero_crossing: true`), the rows logged around an event,
+//! a Zeno run stopped as chattering, and the `stop` and `assert` blocks.
+
+mod common;
+
+use blocksim::diagram::Overrides;
+use blocksim::sim::Status;
+
+const G: f64 = 9.81;
+const E: f64 = 0.8;
+const H0: f64 = 10.0;
+
+/// The first `n` impact times of a ball dropped from `H0` with restitution `E`: the first at
+/// √(2·H0/g), then flights of 2·Eᵏ·v₁/g.
+fn impacts(n: usize) -> Vec<f64> {
+    let t1 = (2.0 * H0 / G).sqrt();
+    let v1 = G * t1;
+    (0..n)
+        .map(|i| t1 + (1..=i).map(|k| 2.0 * E.powi(k as i32) * v1 / G).sum::<f64>())
+        .collect()
+}
+
+/// The ball diagram with another `solver:` line.
+fn ball_with(solver: &str) -> (tempfile::TempDir, std::path::PathBuf) {
+    let text = std::fs::read_to_string(common::path("diagrams/bouncing_ball.yaml")).unwrap();
+    let line = text.lines().find(|l| l.starts_with("solver:")).unwrap();
+    common::temp_diagram("ball.yaml", &text.replace(line, solver))
+}
+
+fn check_impacts(outcome: &blocksim::sim::Outcome) {
+    let exact = impacts(7);
+    assert!(outcome.events.len() >= 7, "{:?}", outcome.events);
+    for (event, t) in outcome.events.iter().zip(&exact) {
+        assert!((event.t - t).abs() < 1e-9, "impact at {} instead of {t}", event.t);
+        assert_eq!((event.signal.as_str(), event.direction), ("v.reset", "falling"));
+    }
+}
+
+#[test]
+fn the_bouncing_ball_meets_its_closed_form_under_rk45() {
+    let (_, _, out) = common::run(&common::path("diagrams/bouncing_ball.yaml"), &Overrides::default());
+    assert_eq!(out.status, Status::Ok);
+    check_impacts(&out);
+    assert_eq!(out.stats.events, out.events.len() as u64);
+}
+
+#[test]
+fn the_bouncing_ball_meets_its_closed_form_under_rk4_with_zero_crossing() {
+    let (_dir, file) = ball_with("solver: {method: rk4, dt: 0.01, t_end: 10, zero_crossing: true}");
+    let (_, _, out) = common::run(&file, &Overrides::default());
+    check_impacts(&out);
+    // two rows at each event: the velocity just before and just after the reset
+    let t = &out.log.t;
+    let v = common::series(&out, "v.out");
+    let k = t.iter().position(|&x| x == out.events[0].t).unwrap();
+    assert_eq!(t[k + 1], t[k]);
+    assert!((v[k + 1] + E * v[k]).abs() < 1e-9, "{} then {}", v[k], v[k + 1]);
+    // back on the grid after the event
+    assert!(t.contains(&1.43), "{:?}", &t[k - 2..k + 4]);
+}
+
+#[test]
+fn without_zero_crossing_a_fixed_step_resets_at_the_step_that_sees_the_crossing() {
+    let (_dir, file) = ball_with("solver: {method: rk4, dt: 0.01, t_end: 2}");
+    let (_, _, out) = common::run(&file, &Overrides::default());
+    assert_eq!(out.events.len(), 1);
+    assert_eq!(out.events[0].t, 1.43, "on the grid, not located");
+}
+
+#[test]
+fn a_zeno_ball_stops_naming_the_block() {
+    let (_dir, file) = ball_with("solver: {method: rk45, t_end: 20, rtol: 1e-10, atol: 1e-12}");
+    let (_, _, out) = common::run(&file, &Overrides::default());
+    assert_eq!(out.status, Status::Failed);
+    let f = out.failure.unwrap();
+    assert_eq!(f.block, "v");
+    assert!(f.message.contains("Zeno"), "{}", f.message);
+    // the impacts accumulate at t1 + 2·v1/g·E/(1 − E)
+    let t_inf = impacts(1)[0] * (1.0 + 2.0 * E / (1.0 - E));
+    assert!((f.t - t_inf).abs() < 1e-6, "stopped at {} (accumulation at {t_inf})", f.t);
+    assert!(out.events.len() > 50, "{} impacts first", out.events.len());
+}
+
+#[test]
+fn more_events_per_second_than_allowed_is_chattering() {
+    let (_dir, file) = ball_with(
+        "solver: {method: rk45, t_end: 20, rtol: 1e-10, atol: 1e-12, max_events_per_s: 3}",
+    );
+    let (_, _, out) = common::run(&file, &Overrides::default());
+    let f = out.failure.unwrap();
+    assert!(f.message.contains("more than 3 events in one second"), "{}", f.message);
+    // the first impact with three others in the second before it ends the run
+    let exact = impacts(40);
+    let first = (0..exact.len())
+        .find(|&i| exact[..=i].iter().filter(|&&t| t > exact[i] - 1.0).count() > 3)
+        .unwrap();
+    assert_eq!(out.events.len(), first + 1);
+    assert!((f.t - exact[first]).abs() < 1e-9);
+}
+
+fn with_condition(kind: &str) -> (tempfile::TempDir, std::path::PathBuf) {
+    let text = std::fs::read_to_string(common::path("diagrams/bouncing_ball.yaml")).unwrap();
+    let condition = if kind == "stop" { "if(x < 5, 1, 0)" } else { "if(x >= 5, 1, 0)" };
+    let text = text
+        .replace(
+            "  rebound:",
+            &format!(
+                "  below: {{type: expr, params: {{inputs: [x], expr: \"{condition}\"}}}}\n  halt: {{type: {kind}, params: {{message: \"below 5 m\"}}}}\n  rebound:"
+            ),
+        )
+        .replace(
+            "  - rebound.out -> v.x0\n",
+            "  - rebound.out -> v.x0\n  - x.out -> below.x\n  - below.out -> halt.in\n",
+        );
+    common::temp_diagram("cond.yaml", &text)
+}
+
+#[test]
+fn stop_ends_the_run_at_the_located_instant() {
+    let (_dir, file) = with_condition("stop");
+    let (_, _, out) = common::run(&file, &Overrides::default());
+    assert_eq!(out.status, Status::Stopped);
+    assert_eq!(out.stop_message.as_deref(), Some("below 5 m"));
+    let exact = (2.0 * (H0 - 5.0) / G).sqrt();
+    assert!((out.t_reached - exact).abs() < 1e-9, "{} vs {exact}", out.t_reached);
+    assert_eq!(*out.log.t.last().unwrap(), out.t_reached);
+}
+
+#[test]
+fn assert_fails_the_run_with_its_message() {
+    let (_dir, file) = with_condition("assert");
+    let (_, _, out) = common::run(&file, &Overrides::default());
+    assert_eq!(out.status, Status::Failed);
+    let f = out.failure.unwrap();
+    assert_eq!(f.block, "halt");
+    assert!(f.message.contains("below 5 m"), "{}", f.message);
+    let exact = (2.0 * (H0 - 5.0) / G).sqrt();
+    assert!((f.t - exact).abs() < 1e-9);
+}
