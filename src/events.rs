@@ -59,7 +59,11 @@ pub fn illinois<E>(
         if b - a <= tol {
             break;
         }
-        let mut t = if gb != ga { b - gb * (b - a) / (gb - ga) } else { 0.5 * (a + b) };
+        let mut t = if gb != ga {
+            b - gb * (b - a) / (gb - ga)
+        } else {
+            0.5 * (a + b)
+        };
         if !(t > a && t < b) {
             t = 0.5 * (a + b);
         }

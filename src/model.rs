@@ -1141,7 +1141,15 @@ impl Model {
 
     /// The zero-crossing functions' values from the states and the signals in `ws` (the outputs
     /// must have been evaluated at this point).
-    pub fn crossings(&self, t: f64, t_step: f64, x: &[f64], xd: &[f64], ws: &Workspace, z: &mut [f64]) {
+    pub fn crossings(
+        &self,
+        t: f64,
+        t_step: f64,
+        x: &[f64],
+        xd: &[f64],
+        ws: &Workspace,
+        z: &mut [f64],
+    ) {
         for &(b, first, k) in &self.crossing_blocks {
             let cb = &self.blocks[b];
             let ctx = Context {
@@ -1151,7 +1159,8 @@ impl Model {
                 xd: &xd[cb.xd.clone()],
                 u: Inputs::new(&ws.signals, &self.input_slots[cb.inputs.clone()]),
             };
-            cb.block.zero_crossing_values(&ctx, &mut z[first..first + k]);
+            cb.block
+                .zero_crossing_values(&ctx, &mut z[first..first + k]);
         }
     }
 

@@ -10,11 +10,11 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
+use crate::blocks::EventAction;
 use crate::blocks::History;
 use crate::diagram::SolverSettings;
-use crate::model::{Column, Model, ModelFault, Workspace};
-use crate::blocks::EventAction;
 use crate::events::{EventRecord, hermite, illinois};
+use crate::model::{Column, Model, ModelFault, Workspace};
 use crate::solver::{Solver, Stats, StepError, System, new_solver};
 
 /// Rows first allocated for a variable-step run (the buffer grows beyond).
@@ -421,8 +421,7 @@ impl<'m> Run<'m> {
             };
             if let Some(c) = &mut self.crossings {
                 c.x_start.copy_from_slice(&self.x);
-                if let Err(fault) =
-                    model.rhs(t, t, &self.x, &self.xd, &mut self.ws, &mut c.f_start)
+                if let Err(fault) = model.rhs(t, t, &self.x, &self.xd, &mut self.ws, &mut c.f_start)
                 {
                     self.fail(fault);
                     break;
@@ -539,7 +538,8 @@ impl<'m> Run<'m> {
             return Ok(None);
         };
         model.crossings(t_next, t_next, &self.x, &self.xd, &self.ws, &mut c.z_new);
-        let crossed = |k: usize, before: f64, after: f64| model.crossing(k).2.crossed(before, after);
+        let crossed =
+            |k: usize, before: f64, after: f64| model.crossing(k).2.crossed(before, after);
         let ends: Vec<usize> = (0..c.z.len())
             .filter(|&k| crossed(k, c.z[k], c.z_new[k]))
             .collect();
@@ -556,7 +556,14 @@ impl<'m> Run<'m> {
         if !c.locate {
             return Ok(Some(t_next));
         }
-        model.rhs(t_next, t_next, &self.x, &self.xd, &mut self.ws, &mut c.f_end)?;
+        model.rhs(
+            t_next,
+            t_next,
+            &self.x,
+            &self.xd,
+            &mut self.ws,
+            &mut c.f_end,
+        )?;
         let h = t_next - t;
         let before_step = c.z.clone();
         let mut t_event = f64::INFINITY;
@@ -564,7 +571,15 @@ impl<'m> Run<'m> {
         for k in ends.iter().copied().chain(returning) {
             let mut probe = |tau: f64| -> Result<f64, ModelFault> {
                 let s = (tau - t) / h;
-                hermite(s, h, &c.x_start, &c.f_start, &self.x, &c.f_end, &mut c.x_probe);
+                hermite(
+                    s,
+                    h,
+                    &c.x_start,
+                    &c.f_start,
+                    &self.x,
+                    &c.f_end,
+                    &mut c.x_probe,
+                );
                 model.outputs_within(tau, t, &c.x_probe, &self.xd, &mut self.ws)?;
                 model.crossings(tau, t, &c.x_probe, &self.xd, &self.ws, &mut c.z_new);
                 Ok(c.z_new[k])
@@ -604,7 +619,15 @@ impl<'m> Run<'m> {
         }
         if t_event < t_next {
             let s = (t_event - t) / h;
-            hermite(s, h, &c.x_start, &c.f_start, &self.x, &c.f_end, &mut c.x_probe);
+            hermite(
+                s,
+                h,
+                &c.x_start,
+                &c.f_start,
+                &self.x,
+                &c.f_end,
+                &mut c.x_probe,
+            );
             self.x.copy_from_slice(&c.x_probe);
         }
         model.check_states(&self.x, t_event)?;
@@ -653,7 +676,12 @@ impl<'m> Run<'m> {
                     t: t_event,
                 });
             }
-            let recent = c.log.iter().rev().take_while(|e| e.t > t_event - 1.0).count();
+            let recent = c
+                .log
+                .iter()
+                .rev()
+                .take_while(|e| e.t > t_event - 1.0)
+                .count();
             if recent as f64 > c.max_per_s {
                 return Err(ModelFault {
                     block: b,

@@ -17,7 +17,11 @@ fn impacts(n: usize) -> Vec<f64> {
     let t1 = (2.0 * H0 / G).sqrt();
     let v1 = G * t1;
     (0..n)
-        .map(|i| t1 + (1..=i).map(|k| 2.0 * E.powi(k as i32) * v1 / G).sum::<f64>())
+        .map(|i| {
+            t1 + (1..=i)
+                .map(|k| 2.0 * E.powi(k as i32) * v1 / G)
+                .sum::<f64>()
+        })
         .collect()
 }
 
@@ -32,14 +36,24 @@ fn check_impacts(outcome: &blocksim::sim::Outcome) {
     let exact = impacts(7);
     assert!(outcome.events.len() >= 7, "{:?}", outcome.events);
     for (event, t) in outcome.events.iter().zip(&exact) {
-        assert!((event.t - t).abs() < 1e-9, "impact at {} instead of {t}", event.t);
-        assert_eq!((event.signal.as_str(), event.direction), ("v.reset", "falling"));
+        assert!(
+            (event.t - t).abs() < 1e-9,
+            "impact at {} instead of {t}",
+            event.t
+        );
+        assert_eq!(
+            (event.signal.as_str(), event.direction),
+            ("v.reset", "falling")
+        );
     }
 }
 
 #[test]
 fn the_bouncing_ball_meets_its_closed_form_under_rk45() {
-    let (_, _, out) = common::run(&common::path("diagrams/bouncing_ball.yaml"), &Overrides::default());
+    let (_, _, out) = common::run(
+        &common::path("diagrams/bouncing_ball.yaml"),
+        &Overrides::default(),
+    );
     assert_eq!(out.status, Status::Ok);
     check_impacts(&out);
     assert_eq!(out.stats.events, out.events.len() as u64);
@@ -55,7 +69,12 @@ fn the_bouncing_ball_meets_its_closed_form_under_rk4_with_zero_crossing() {
     let v = common::series(&out, "v.out");
     let k = t.iter().position(|&x| x == out.events[0].t).unwrap();
     assert_eq!(t[k + 1], t[k]);
-    assert!((v[k + 1] + E * v[k]).abs() < 1e-9, "{} then {}", v[k], v[k + 1]);
+    assert!(
+        (v[k + 1] + E * v[k]).abs() < 1e-9,
+        "{} then {}",
+        v[k],
+        v[k + 1]
+    );
     // back on the grid after the event
     assert!(t.contains(&1.43), "{:?}", &t[k - 2..k + 4]);
 }
@@ -78,7 +97,11 @@ fn a_zeno_ball_stops_naming_the_block() {
     assert!(f.message.contains("Zeno"), "{}", f.message);
     // the impacts accumulate at t1 + 2·v1/g·E/(1 − E)
     let t_inf = impacts(1)[0] * (1.0 + 2.0 * E / (1.0 - E));
-    assert!((f.t - t_inf).abs() < 1e-6, "stopped at {} (accumulation at {t_inf})", f.t);
+    assert!(
+        (f.t - t_inf).abs() < 1e-6,
+        "stopped at {} (accumulation at {t_inf})",
+        f.t
+    );
     assert!(out.events.len() > 50, "{} impacts first", out.events.len());
 }
 
@@ -89,7 +112,11 @@ fn more_events_per_second_than_allowed_is_chattering() {
     );
     let (_, _, out) = common::run(&file, &Overrides::default());
     let f = out.failure.unwrap();
-    assert!(f.message.contains("more than 3 events in one second"), "{}", f.message);
+    assert!(
+        f.message.contains("more than 3 events in one second"),
+        "{}",
+        f.message
+    );
     // the first impact with three others in the second before it ends the run
     let exact = impacts(40);
     let first = (0..exact.len())
@@ -101,7 +128,11 @@ fn more_events_per_second_than_allowed_is_chattering() {
 
 fn with_condition(kind: &str) -> (tempfile::TempDir, std::path::PathBuf) {
     let text = std::fs::read_to_string(common::path("diagrams/bouncing_ball.yaml")).unwrap();
-    let condition = if kind == "stop" { "if(x < 5, 1, 0)" } else { "if(x >= 5, 1, 0)" };
+    let condition = if kind == "stop" {
+        "if(x < 5, 1, 0)"
+    } else {
+        "if(x >= 5, 1, 0)"
+    };
     let text = text
         .replace(
             "  rebound:",
@@ -123,7 +154,11 @@ fn stop_ends_the_run_at_the_located_instant() {
     assert_eq!(out.status, Status::Stopped);
     assert_eq!(out.stop_message.as_deref(), Some("below 5 m"));
     let exact = (2.0 * (H0 - 5.0) / G).sqrt();
-    assert!((out.t_reached - exact).abs() < 1e-9, "{} vs {exact}", out.t_reached);
+    assert!(
+        (out.t_reached - exact).abs() < 1e-9,
+        "{} vs {exact}",
+        out.t_reached
+    );
     assert_eq!(*out.log.t.last().unwrap(), out.t_reached);
 }
 
@@ -137,4 +172,26 @@ fn assert_fails_the_run_with_its_message() {
     assert!(f.message.contains("below 5 m"), "{}", f.message);
     let exact = (2.0 * (H0 - 5.0) / G).sqrt();
     assert!((f.t - exact).abs() < 1e-9);
+}
+
+#[test]
+fn variable_steps_land_on_every_sample_hit() {
+    let text = "blocksim: 1\nname: sampled\nsolver: {method: rk45, t_end: 1}\nblocks:\n  c: {type: clock}\n  h: {type: zoh, params: {sample_time: 0.025, offset: 0.01}}\nconnections:\n  - c.out -> h.in\n";
+    let (_dir, file) = common::temp_diagram("sampled.yaml", text);
+    let (_, _, out) = common::run(&file, &Overrides::default());
+    let t = &out.log.t;
+    let held = common::series(&out, "h.out");
+    for k in 0..39 {
+        let hit = 0.01 + k as f64 * 0.025;
+        let i = t
+            .iter()
+            .position(|&x| (x - hit).abs() < 1e-12)
+            .unwrap_or_else(|| panic!("no step ends on the hit at {hit}"));
+        assert!(
+            (held[i] - hit).abs() < 1e-12,
+            "the sample at {hit} is {}",
+            held[i]
+        );
+    }
+    assert_eq!(held[0], 0.0, "x0 before the first hit");
 }

@@ -118,7 +118,12 @@ impl Block for Integrator {
         let mut inputs = vec![PortSpec::new("in", n, "-/s", "rate of change of the state")];
         let mut outputs = vec![PortSpec::new("out", n, "-", "the state, within the limits")];
         if self.reset.is_some() {
-            inputs.push(PortSpec::new("reset", 1, "-", "trigger: a crossing of zero resets"));
+            inputs.push(PortSpec::new(
+                "reset",
+                1,
+                "-",
+                "trigger: a crossing of zero resets",
+            ));
             let mut x0 = PortSpec::new("x0", n, "-", "the state taken at a reset");
             if n == 1 {
                 x0.default = Some(X0_UNCONNECTED);

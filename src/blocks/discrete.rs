@@ -33,6 +33,15 @@ const SAMPLE_TIME: ParamSpec = ParamSpec::required(
     "sample period Ts (> 0)",
 );
 
+/// The `offset` parameter of the sampled blocks.
+const OFFSET: ParamSpec = ParamSpec::with_default(
+    "offset",
+    ParamKind::Number,
+    "s",
+    "0.0",
+    "time of the first sample hit (≥ 0); hits at offset + k·Ts",
+);
+
 /// The `x0` parameter, non-empty.
 fn initial_output(p: &Params) -> Result<Vec<f64>, BuildError> {
     let x0 = p.vector("x0")?;
@@ -107,12 +116,14 @@ pub const ZOH: BlockType = BlockType {
     name: "zoh",
     family: Family::Discrete,
     summary: "Zero-order hold: samples its input every `sample_time` and holds it",
-    doc: "out = in(k·Ts) from the sample at k·Ts until the next one; at a sample instant the \
-          output is the new sample (direct feedthrough). The first sample is at t = 0; x0 is \
-          the held value before it.\n\
+    doc: "out = in(k·Ts) from the sample at k·Ts until the next one (hits at offset + k·Ts; a \
+          variable-step method ends a step on every hit, a fixed dt must divide Ts and the \
+          offset); at a sample instant the \
+          output is the new sample (direct feedthrough). The first sample is at t = offset; x0 \
+          is the held value before it.\n\
           Ports: in (-), out (-), width len(x0).\n\
           Simulink: Zero-Order Hold; bdsim: ZOH.",
-    params: &[SAMPLE_TIME, X0],
+    params: &[SAMPLE_TIME, OFFSET, X0],
     build: |p| sampled(p, false),
 };
 
@@ -121,17 +132,18 @@ pub const UNIT_DELAY: BlockType = BlockType {
     name: "unit_delay",
     family: Family::Discrete,
     summary: "Delays its sampled input by one sample period",
-    doc: "y(k) = u(k−1) at the sample hits t = k·Ts, y(0) = x0, held between hits. No direct \
-          feedthrough: it breaks algebraic loops.\n\
+    doc: "y(k) = u(k−1) at the sample hits t = offset + k·Ts, y(0) = x0, held between hits \
+          (sample hits as for `zoh`). No direct feedthrough: it breaks algebraic loops.\n\
           Ports: in (-), out (-), width len(x0).\n\
           Simulink: Unit Delay; bdsim: —.",
-    params: &[SAMPLE_TIME, X0],
+    params: &[SAMPLE_TIME, OFFSET, X0],
     build: |p| sampled(p, true),
 };
 
 fn sampled(p: &Params, delay: bool) -> Result<Box<dyn Block>, BuildError> {
     Ok(Box::new(Sampled {
         ts: p.positive("sample_time")?,
+        offset: p.non_negative("offset")?,
         x0: initial_output(p)?,
         delay,
     }))
@@ -142,6 +154,7 @@ fn sampled(p: &Params, delay: bool) -> Result<Box<dyn Block>, BuildError> {
 #[derive(Debug)]
 struct Sampled {
     ts: f64,
+    offset: f64,
     x0: Vec<f64>,
     delay: bool,
 }
@@ -152,9 +165,13 @@ impl Sampled {
         t >= next - 1e-9 * self.ts
     }
 
-    /// The first hit k·Ts beyond `t`.
+    /// The first hit offset + k·Ts beyond `t`.
     fn hit_after(&self, t: f64) -> f64 {
-        (((t + 1e-9 * self.ts) / self.ts).floor() + 1.0) * self.ts
+        if t + 1e-9 * self.ts < self.offset {
+            return self.offset;
+        }
+        let k = ((t - self.offset + 1e-9 * self.ts) / self.ts).floor() + 1.0;
+        self.offset + k * self.ts
     }
 }
 
@@ -189,7 +206,15 @@ impl Block for Sampled {
         if self.delay {
             xd0[n..2 * n].copy_from_slice(&self.x0);
         }
-        xd0[xd0.len() - 1] = 0.0;
+        xd0[xd0.len() - 1] = self.offset;
+    }
+
+    fn sample_time(&self) -> Option<(f64, f64)> {
+        Some((self.ts, self.offset))
+    }
+
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        Some(self.hit_after(t))
     }
 
     fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {

@@ -500,6 +500,12 @@ pub trait Block: Send + Sync + fmt::Debug {
     /// once per major step, after the outputs at that step were logged.
     fn update(&self, _ctx: &Context, _xd: &mut [f64]) {}
 
+    /// The sample period and offset (s) of a discrete block with sample hits (`zoh`,
+    /// `unit_delay`): a fixed step must divide both.
+    fn sample_time(&self) -> Option<(f64, f64)> {
+        None
+    }
+
     /// How many zero-crossing functions the block has: functions of its states and inputs whose
     /// sign changes are events (a reset trigger, a stop condition). The engine locates their
     /// crossings under a variable-step method, or a fixed step with `zero_crossing: true`.

@@ -86,7 +86,11 @@ impl Block for Condition {
 
     fn zero_crossing_values(&self, ctx: &Context, z: &mut [f64]) {
         let zero = ctx.u.port(0)[0] == 0.0;
-        z[0] = if zero == self.fires_when_zero { -1.0 } else { 1.0 };
+        z[0] = if zero == self.fires_when_zero {
+            -1.0
+        } else {
+            1.0
+        };
     }
 
     fn zero_crossing(&self, _k: usize) -> (&'static str, Direction) {

@@ -127,6 +127,7 @@ pub fn resolve_loaded(top: Arc<LoadedFile>, overrides: &Overrides) -> Result<Fla
         .collect();
     files.sort();
     let solver = solver_settings(&top, &scope.params, overrides)?;
+    check_sample_times(&r.blocks, &solver)?;
     let d = &top.diagram;
     let log = d.log.as_ref().map(|entries| {
         entries
@@ -178,6 +179,49 @@ pub fn resolve_loaded(top: Arc<LoadedFile>, overrides: &Overrides) -> Result<Fla
         connections: r.connections,
         aliases: r.aliases,
     })
+}
+
+/// A fixed step must divide every sample period and offset (to 1e-9 relative), else samples
+/// would be taken late without a word; the message names the block and the nearest valid dt.
+fn check_sample_times(blocks: &[FlatBlock], solver: &SolverSettings) -> Result<()> {
+    if solver.method.is_variable_step() {
+        return Ok(());
+    }
+    let dt = solver.dt;
+    let divides = |x: f64| {
+        let r = x / dt;
+        (r - r.round()).abs() <= 1e-9 * r.round().max(1.0)
+    };
+    for b in blocks {
+        let Some((ts, offset)) = b.block.sample_time() else {
+            continue;
+        };
+        if divides(ts) && divides(offset) {
+            continue;
+        }
+        // the largest step not above dt that divides the period (and the offset, by search)
+        let mut k = (ts / dt).ceil().max(1.0);
+        while !{
+            let h = ts / k;
+            let r = offset / h;
+            (r - r.round()).abs() <= 1e-9 * r.round().max(1.0)
+        } && k < 1e6
+        {
+            k += 1.0;
+        }
+        return Err(DiagramError::at(
+            b.loc.as_ref(),
+            format!(
+                "block `{}` samples every {ts} s from {offset} s, which the fixed step dt = {dt} s does not divide: its samples would be taken late",
+                b.path
+            ),
+        )
+        .with_help(format!(
+            "use dt = {} s (or another divisor of the sample time), or a variable-step method (`method: rk45`) that lands on every sample hit",
+            ts / k
+        )));
+    }
+    Ok(())
 }
 
 /// The most bytes a name that becomes a file or folder name may have.
@@ -1515,7 +1559,7 @@ fn solver_settings(
         "max_events_per_s",
         crate::events::DEFAULT_MAX_EVENTS_PER_S,
     )?;
-    if !(max_events_per_s > 0.0) {
+    if max_events_per_s.is_nan() || max_events_per_s <= 0.0 {
         return Err(DiagramError::at(
             events_loc.as_ref(),
             format!("solver `max_events_per_s` = {max_events_per_s}; it must be positive"),
