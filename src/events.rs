@@ -25,6 +25,49 @@ pub struct EventRecord {
     pub direction: &'static str,
 }
 
+/// The step just taken as a cubic Hermite interpolant (the states and derivatives at its two
+/// ends): where events are located and where the rows of an output grid are read.
+#[derive(Debug, Clone)]
+pub struct StepInterpolant {
+    /// Start of the step (s).
+    pub t: f64,
+    /// Its length (s).
+    pub h: f64,
+    /// State and derivative at the start.
+    pub x0: Vec<f64>,
+    /// Derivative at the start.
+    pub f0: Vec<f64>,
+    /// Derivative at the end (the state at the end is the run's).
+    pub f1: Vec<f64>,
+    /// The interpolated state at the last probe.
+    pub x: Vec<f64>,
+}
+
+impl StepInterpolant {
+    /// Buffers for `n` states.
+    pub fn new(n: usize) -> Self {
+        let v = || vec![0.0; n];
+        Self {
+            t: 0.0,
+            h: 0.0,
+            x0: v(),
+            f0: v(),
+            f1: v(),
+            x: v(),
+        }
+    }
+
+    /// The state at `tau` inside the step that ends at `x1`, into `self.x`.
+    pub fn at(&mut self, tau: f64, x1: &[f64]) {
+        let s = if self.h > 0.0 {
+            (tau - self.t) / self.h
+        } else {
+            1.0
+        };
+        hermite(s, self.h, &self.x0, &self.f0, x1, &self.f1, &mut self.x);
+    }
+}
+
 /// The default most events per second of simulated time; more is a chattering (Zeno) run.
 pub const DEFAULT_MAX_EVENTS_PER_S: f64 = 1e4;
 

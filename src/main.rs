@@ -131,6 +131,9 @@ struct SolverArgs {
     /// The longest step of a variable-step method (s).
     #[arg(long, value_name = "S", value_parser = finite)]
     max_step: Option<f64>,
+    /// Log rows on this regular grid (s) instead of at the steps.
+    #[arg(long, value_name = "S", value_parser = positive)]
+    output_dt: Option<f64>,
 }
 
 #[derive(Args)]
@@ -196,6 +199,7 @@ impl SolverArgs {
         overrides.rtol = self.rtol;
         overrides.atol = self.atol;
         overrides.max_step = self.max_step;
+        overrides.output_dt = self.output_dt;
     }
 }
 

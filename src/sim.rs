@@ -13,7 +13,7 @@ use std::time::Instant;
 use crate::blocks::EventAction;
 use crate::blocks::History;
 use crate::diagram::SolverSettings;
-use crate::events::{EventRecord, hermite, illinois};
+use crate::events::{EventRecord, StepInterpolant, illinois};
 use crate::model::{Column, Model, ModelFault, Workspace};
 use crate::solver::{Solver, Stats, StepError, System, new_solver};
 
@@ -193,10 +193,6 @@ struct Crossings {
     z: Vec<f64>,
     /// Values at the end of the step just taken, or at a probe.
     z_new: Vec<f64>,
-    x_start: Vec<f64>,
-    f_start: Vec<f64>,
-    f_end: Vec<f64>,
-    x_probe: Vec<f64>,
     /// Whether crossings are located inside steps (else they act at the step that sees them).
     locate: bool,
     /// The functions that fired at the current point.
@@ -251,6 +247,10 @@ pub struct Run<'m> {
     off_grid: bool,
     /// The longest next variable step, right after an event.
     event_cap: Option<f64>,
+    /// The step's interpolant, for events and the output grid.
+    dense: Option<Box<StepInterpolant>>,
+    /// The index of the next row of the output grid (`output_dt`).
+    next_output: u64,
     stop_message: Option<String>,
     x: Vec<f64>,
     xd: Vec<f64>,
@@ -272,7 +272,8 @@ impl<'m> Run<'m> {
         let steps = if variable { u64::MAX } else { settings.steps() };
         let n_crossings = model.n_crossings();
         // event rows come on top of the steps: the recorders then grow
-        let known = (!variable && n_crossings == 0).then_some(steps);
+        let known =
+            (!variable && n_crossings == 0 && settings.output_dt.is_none()).then_some(steps);
         let (x, xd) = model.initial_state();
         let rows = known.map_or(UNBOUNDED_ROWS, |n| Recorder::rows(1, n));
         let histories = model
@@ -306,10 +307,6 @@ impl<'m> Run<'m> {
                 Box::new(Crossings {
                     z: v(n_crossings),
                     z_new: v(n_crossings),
-                    x_start: v(x.len()),
-                    f_start: v(x.len()),
-                    f_end: v(x.len()),
-                    x_probe: v(x.len()),
                     locate: variable || settings.zero_crossing,
                     fired: vec![false; n_crossings],
                     max_per_s: settings.max_events_per_s,
@@ -318,6 +315,9 @@ impl<'m> Run<'m> {
             }),
             off_grid: false,
             event_cap: None,
+            dense: (n_crossings > 0 || settings.output_dt.is_some())
+                .then(|| Box::new(StepInterpolant::new(x.len()))),
+            next_output: 1,
             stop_message: None,
             solver: new_solver(
                 settings.method,
@@ -419,10 +419,10 @@ impl<'m> Run<'m> {
             } else {
                 dt
             };
-            if let Some(c) = &mut self.crossings {
-                c.x_start.copy_from_slice(&self.x);
-                if let Err(fault) = model.rhs(t, t, &self.x, &self.xd, &mut self.ws, &mut c.f_start)
-                {
+            if let Some(d) = &mut self.dense {
+                d.t = t;
+                d.x0.copy_from_slice(&self.x);
+                if let Err(fault) = model.rhs(t, t, &self.x, &self.xd, &mut self.ws, &mut d.f0) {
                     self.fail(fault);
                     break;
                 }
@@ -443,6 +443,7 @@ impl<'m> Run<'m> {
                 .map_err(|e| self.step_fault(e))
                 .and_then(|_| model.check_states(&self.x, t_next))
                 .and_then(|()| model.outputs(t_next, &self.x, &self.xd, &mut self.ws))
+                .and_then(|()| self.end_interpolant(t_next))
                 .and_then(|()| self.crossing_in(t, t_next));
             match stepped {
                 Ok(None) => {
@@ -451,10 +452,12 @@ impl<'m> Run<'m> {
                         self.solver.restart();
                     }
                     self.done = k + 1;
-                    self.t = t_next;
                     self.off_grid = false;
                     self.outputs_evaluated += 1;
-                    self.record(false);
+                    match self.record_step(t_next) {
+                        Ok(()) => self.t = t_next,
+                        Err(fault) => self.fail(fault),
+                    }
                 }
                 Ok(Some(t_event)) => {
                     if variable || t_event == t_next {
@@ -463,9 +466,12 @@ impl<'m> Run<'m> {
                     } else {
                         self.off_grid = true;
                     }
-                    self.t = t_event;
                     self.outputs_evaluated += 1;
-                    if let Err(fault) = self.fire(t_event) {
+                    let fired = self.grid_rows(t_event).and_then(|()| {
+                        self.t = t_event;
+                        self.fire(t_event)
+                    });
+                    if let Err(fault) = fired {
                         self.fail(fault);
                     }
                     self.solver.restart();
@@ -556,32 +562,18 @@ impl<'m> Run<'m> {
         if !c.locate {
             return Ok(Some(t_next));
         }
-        model.rhs(
-            t_next,
-            t_next,
-            &self.x,
-            &self.xd,
-            &mut self.ws,
-            &mut c.f_end,
-        )?;
+        let Some(d) = self.dense.as_deref_mut() else {
+            return Ok(None);
+        };
         let h = t_next - t;
         let before_step = c.z.clone();
         let mut t_event = f64::INFINITY;
         let mut found = Vec::new();
         for k in ends.iter().copied().chain(returning) {
             let mut probe = |tau: f64| -> Result<f64, ModelFault> {
-                let s = (tau - t) / h;
-                hermite(
-                    s,
-                    h,
-                    &c.x_start,
-                    &c.f_start,
-                    &self.x,
-                    &c.f_end,
-                    &mut c.x_probe,
-                );
-                model.outputs_within(tau, t, &c.x_probe, &self.xd, &mut self.ws)?;
-                model.crossings(tau, t, &c.x_probe, &self.xd, &self.ws, &mut c.z_new);
+                d.at(tau, &self.x);
+                model.outputs_within(tau, t, &d.x, &self.xd, &mut self.ws)?;
+                model.crossings(tau, t, &d.x, &self.xd, &self.ws, &mut c.z_new);
                 Ok(c.z_new[k])
             };
             // the first bracket that crosses, from the start or between interior samples
@@ -618,21 +610,83 @@ impl<'m> Run<'m> {
             }
         }
         if t_event < t_next {
-            let s = (t_event - t) / h;
-            hermite(
-                s,
-                h,
-                &c.x_start,
-                &c.f_start,
-                &self.x,
-                &c.f_end,
-                &mut c.x_probe,
-            );
-            self.x.copy_from_slice(&c.x_probe);
+            d.at(t_event, &self.x);
+            self.x.copy_from_slice(&d.x);
         }
         model.check_states(&self.x, t_event)?;
         model.outputs(t_event, &self.x, &self.xd, &mut self.ws)?;
         Ok(Some(t_event))
+    }
+
+    /// Completes the step's interpolant with the derivative at its end `t_next` (outputs
+    /// evaluated there).
+    fn end_interpolant(&mut self, t_next: f64) -> Result<(), ModelFault> {
+        if let Some(d) = self.dense.as_deref_mut() {
+            d.h = t_next - d.t;
+            self.model
+                .rhs(t_next, t_next, &self.x, &self.xd, &mut self.ws, &mut d.f1)?;
+        }
+        Ok(())
+    }
+
+    /// Records the step that ended at `t_next`: its row, or with `output_dt` the rows of the
+    /// output grid inside it.
+    fn record_step(&mut self, t_next: f64) -> Result<(), ModelFault> {
+        if self.settings.output_dt.is_none() {
+            self.t = t_next;
+            self.record(false);
+            return Ok(());
+        }
+        self.grid_rows(t_next)?;
+        self.t = t_next;
+        if self.reached_end() {
+            self.record(true);
+        }
+        Ok(())
+    }
+
+    /// The rows of the output grid `t0 + k·output_dt` up to `until` (inside the step just taken,
+    /// read from its interpolant with the step's pieces held), then the outputs at the step's
+    /// end again. A grid point on the step's end takes the major evaluation itself.
+    fn grid_rows(&mut self, until: f64) -> Result<(), ModelFault> {
+        let Some(every) = self.settings.output_dt else {
+            return Ok(());
+        };
+        let (t0, model) = (self.settings.t0, self.model);
+        let Some(d) = self.dense.as_deref_mut() else {
+            return Ok(());
+        };
+        let (t_step, end) = (d.t, d.t + d.h);
+        let mut interpolated = false;
+        loop {
+            let g = t0 + self.next_output as f64 * every;
+            if g > until + 1e-12 * until.abs().max(1.0) || g > self.settings.t_end {
+                break;
+            }
+            self.next_output += 1;
+            if (g - end).abs() <= 1e-12 * end.abs().max(1.0) {
+                continue;
+            }
+            d.at(g, &self.x);
+            model.outputs_within(g, t_step, &d.x, &self.xd, &mut self.ws)?;
+            interpolated = true;
+            let signals = &self.ws.signals;
+            self.log.record(0, true, g, signals);
+            self.probes.record(0, true, g, signals);
+        }
+        // a grid point on the step's end is recorded from the major evaluation
+        let g = t0 + self.next_output as f64 * every;
+        let on_end = (g - end).abs() <= 1e-12 * end.abs().max(1.0) && end <= until;
+        if interpolated {
+            model.outputs(until, &self.x, &self.xd, &mut self.ws)?;
+        }
+        if on_end {
+            self.next_output += 1;
+            let signals = &self.ws.signals;
+            self.log.record(0, true, end, signals);
+            self.probes.record(0, true, end, signals);
+        }
+        Ok(())
     }
 
     /// The events at `t_event` (outputs evaluated there): a row just before, each crossed

@@ -195,3 +195,30 @@ fn variable_steps_land_on_every_sample_hit() {
     }
     assert_eq!(held[0], 0.0, "x0 before the first hit");
 }
+
+#[test]
+fn output_dt_logs_a_regular_grid_plus_the_event_rows() {
+    let (_dir, file) =
+        ball_with("solver: {method: rk45, t_end: 10, rtol: 1e-10, atol: 1e-12, output_dt: 0.1}");
+    let (_, _, out) = common::run(&file, &Overrides::default());
+    let t = &out.log.t;
+    let x = common::series(&out, "x.out");
+    let grid: Vec<usize> = (0..t.len())
+        .filter(|&i| !out.events.iter().any(|e| e.t == t[i]))
+        .collect();
+    assert_eq!(grid.len(), 101, "0, 0.1, …, 10");
+    for (k, &i) in grid.iter().enumerate() {
+        assert!((t[i] - 0.1 * k as f64).abs() < 1e-9, "row {i} at {}", t[i]);
+    }
+    assert_eq!(t.len(), 101 + 2 * out.events.len(), "two rows per event");
+    // before the first impact the height is the closed form, read from the interpolant
+    for &i in grid.iter().take(14) {
+        let exact = H0 - 0.5 * G * t[i] * t[i];
+        assert!(
+            (x[i] - exact).abs() < 1e-9,
+            "x({}) = {} vs {exact}",
+            t[i],
+            x[i]
+        );
+    }
+}

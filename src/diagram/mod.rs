@@ -37,6 +37,9 @@ pub struct SolverSettings {
     pub zero_crossing: bool,
     /// The most events per second of simulated time before the run is called chattering.
     pub max_events_per_s: f64,
+    /// Log rows on this regular grid (s), read from each step's interpolant, instead of at the
+    /// steps (`output_dt`, `--output-dt`).
+    pub output_dt: Option<f64>,
 }
 
 impl SolverSettings {

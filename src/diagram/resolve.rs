@@ -73,6 +73,8 @@ pub struct Overrides {
     pub atol: Option<f64>,
     /// `--max-step`.
     pub max_step: Option<f64>,
+    /// `--output-dt`.
+    pub output_dt: Option<f64>,
     /// Where `use:` files may come from.
     pub access: Access,
     /// `--max-blocks` (default [`DEFAULT_MAX_BLOCKS`]).
@@ -1565,12 +1567,29 @@ fn solver_settings(
             format!("solver `max_events_per_s` = {max_events_per_s}; it must be positive"),
         ));
     }
+    let (output_dt, output_loc) = number(
+        section.and_then(|s| s.output_dt.as_ref()),
+        "output_dt",
+        f64::NAN,
+    )?;
+    let output_dt = overrides
+        .output_dt
+        .or((!output_dt.is_nan()).then_some(output_dt));
+    if let Some(x) = output_dt
+        && !(x.is_finite() && x > 0.0)
+    {
+        return Err(DiagramError::at(
+            output_loc.as_ref(),
+            format!("solver `output_dt` = {x} s; it must be a positive number of seconds"),
+        ));
+    }
     let settings = SolverSettings {
         method,
         dt,
         t0,
         t_end,
         tolerances,
+        output_dt,
         zero_crossing: section
             .and_then(|s| s.zero_crossing.as_ref())
             .is_some_and(|z| z.value),

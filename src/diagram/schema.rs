@@ -108,6 +108,9 @@ pub struct SolverSection {
     /// always do).
     #[schemars(with = "Option<bool>")]
     pub zero_crossing: Option<Spanned<bool>>,
+    /// Log rows on this regular grid (s), from each step's interpolant, instead of at the steps.
+    #[schemars(with = "Option<ParamValue>")]
+    pub output_dt: Option<Spanned<ParamValue>>,
     /// The most events in one second of simulated time before the run stops as chattering;
     /// default 1e4.
     #[schemars(with = "Option<ParamValue>")]
