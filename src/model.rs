@@ -347,7 +347,11 @@ impl Model {
         let mut crossing_blocks = Vec::new();
         let mut n_crossings = 0;
         for (b, cb) in blocks.iter().enumerate() {
-            let k = cb.block.zero_crossings();
+            let widths: Vec<usize> = input_slots[cb.inputs.clone()]
+                .iter()
+                .map(|slot| slot.len)
+                .collect();
+            let k = cb.block.zero_crossings(&widths);
             if k > 0 {
                 crossing_blocks.push((b, n_crossings, k));
                 n_crossings += k;
@@ -1164,15 +1168,14 @@ impl Model {
         }
     }
 
-    /// Zero-crossing function `k`: its block, its name and which sign changes count.
-    pub fn crossing(&self, k: usize) -> (usize, &'static str, crate::blocks::Direction) {
+    /// Zero-crossing function `k`: its block and what it is.
+    pub fn crossing(&self, k: usize) -> (usize, crate::blocks::Crossing) {
         let &(b, first, _) = self
             .crossing_blocks
             .iter()
             .find(|(_, first, n)| (*first..first + n).contains(&k))
             .expect("a zero-crossing function index within the model's");
-        let (name, direction) = self.blocks[b].block.zero_crossing(k - first);
-        (b, name, direction)
+        (b, self.blocks[b].block.zero_crossing(k - first))
     }
 
     /// Applies the event of zero-crossing function `k` at `(t, x)` (outputs evaluated there):
@@ -1185,7 +1188,7 @@ impl Model {
         xd: &[f64],
         ws: &Workspace,
     ) -> crate::blocks::EventAction {
-        let (b, _, _) = self.crossing(k);
+        let (b, _) = self.crossing(k);
         let first = self
             .crossing_blocks
             .iter()

@@ -197,6 +197,8 @@ struct Crossings {
     locate: bool,
     /// The functions that fired at the current point.
     fired: Vec<bool>,
+    /// The functions this run watches: all when it locates, else only those that act.
+    active: Vec<bool>,
     max_per_s: f64,
     log: Vec<EventRecord>,
 }
@@ -270,7 +272,15 @@ impl<'m> Run<'m> {
     pub fn new(model: &'m Model, settings: &SolverSettings, recording: Recording) -> Self {
         let variable = settings.method.is_variable_step();
         let steps = if variable { u64::MAX } else { settings.steps() };
-        let n_crossings = model.n_crossings();
+        let locate = variable || settings.zero_crossing;
+        let active: Vec<bool> = (0..model.n_crossings())
+            .map(|k| locate || model.crossing(k).1.acts)
+            .collect();
+        let n_crossings = if active.contains(&true) {
+            active.len()
+        } else {
+            0
+        };
         // event rows come on top of the steps: the recorders then grow
         let known =
             (!variable && n_crossings == 0 && settings.output_dt.is_none()).then_some(steps);
@@ -307,8 +317,9 @@ impl<'m> Run<'m> {
                 Box::new(Crossings {
                     z: v(n_crossings),
                     z_new: v(n_crossings),
-                    locate: variable || settings.zero_crossing,
+                    locate,
                     fired: vec![false; n_crossings],
+                    active,
                     max_per_s: settings.max_events_per_s,
                     log: Vec::new(),
                 })
@@ -544,10 +555,11 @@ impl<'m> Run<'m> {
             return Ok(None);
         };
         model.crossings(t_next, t_next, &self.x, &self.xd, &self.ws, &mut c.z_new);
-        let crossed =
-            |k: usize, before: f64, after: f64| model.crossing(k).2.crossed(before, after);
+        let crossed = |k: usize, before: f64, after: f64| {
+            model.crossing(k).1.direction.crossed(before, after)
+        };
         let ends: Vec<usize> = (0..c.z.len())
-            .filter(|&k| crossed(k, c.z[k], c.z_new[k]))
+            .filter(|&k| c.active[k] && crossed(k, c.z[k], c.z_new[k]))
             .collect();
         // a function that fired at the step's start sits on zero there: it may leave zero and
         // come back within the step (a ball's rise and fall), which the ends cannot show
@@ -701,10 +713,11 @@ impl<'m> Run<'m> {
         let mut status = None;
         let previous = c.log.last().map(|e| e.t);
         for k in 0..c.z.len() {
-            let (b, name, direction) = model.crossing(k);
-            if !direction.crossed(c.z[k], c.z_new[k]) {
+            let (b, crossing) = model.crossing(k);
+            if !c.active[k] || !crossing.direction.crossed(c.z[k], c.z_new[k]) {
                 continue;
             }
+            let name = crossing.name;
             let path = &model.blocks[b].path;
             c.log.push(EventRecord {
                 t: t_event,
@@ -748,6 +761,9 @@ impl<'m> Run<'m> {
                 });
             }
             c.fired[k] = true;
+            if !crossing.acts {
+                continue;
+            }
             match model.apply_event(k, t_event, &mut self.x, &self.xd, &self.ws) {
                 EventAction::Continue => {}
                 EventAction::Stop(message) => status = Some((Status::Stopped, message, b)),

@@ -8,8 +8,8 @@
 use super::nonlinear::ordered;
 use super::params::{BuildError, ParamKind, ParamSpec};
 use super::{
-    Block, BlockSpec, BlockType, Context, Direction, EventAction, Family, Fault, Feedthrough,
-    Outputs, PortSpec,
+    Block, BlockSpec, BlockType, Context, Crossing, Direction, EventAction, Family, Fault,
+    Feedthrough, Outputs, PortSpec,
 };
 
 /// The continuous block types.
@@ -140,7 +140,7 @@ impl Block for Integrator {
         }
     }
 
-    fn zero_crossings(&self) -> usize {
+    fn zero_crossings(&self, _input_widths: &[usize]) -> usize {
         usize::from(self.reset.is_some())
     }
 
@@ -148,8 +148,8 @@ impl Block for Integrator {
         z[0] = ctx.u.port(1)[0];
     }
 
-    fn zero_crossing(&self, _k: usize) -> (&'static str, Direction) {
-        ("reset", self.reset.unwrap_or(Direction::Either))
+    fn zero_crossing(&self, _k: usize) -> Crossing {
+        Crossing::acting("reset", self.reset.unwrap_or(Direction::Either))
     }
 
     fn on_event(&self, _k: usize, ctx: &Context, x: &mut [f64]) -> EventAction {

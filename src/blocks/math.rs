@@ -15,7 +15,8 @@ use super::params::{BuildError, ParamKind, ParamSpec, ParamValue, Params};
 use super::routing::numbered;
 use super::sources::reached;
 use super::{
-    Block, BlockSpec, BlockType, Context, Family, Fault, Inline, Inputs, Outputs, PortSpec,
+    Block, BlockSpec, BlockType, Context, Crossing, Family, Fault, Inline, Inputs, Outputs,
+    PortSpec,
 };
 use crate::expr::{Expr, horner, sign};
 
@@ -42,6 +43,12 @@ pub(crate) trait ScalarFn: fmt::Debug + Send + Sync + 'static {
     /// `Some(k)` when the function is `u ↦ k·u`.
     fn gain(&self) -> Option<f64> {
         None
+    }
+
+    /// The inputs where the function is not smooth (a limit, a corner): each is a zero
+    /// crossing that ends a variable step there.
+    fn kinks(&self) -> &[f64] {
+        &[]
     }
 }
 
@@ -88,6 +95,23 @@ impl<F: ScalarFn> Block for ElementWise<F> {
 
     fn inline(&self) -> Option<Inline<'_>> {
         self.f.gain().map(Inline::Scale)
+    }
+
+    fn zero_crossings(&self, input_widths: &[usize]) -> usize {
+        input_widths.first().copied().unwrap_or(1) * self.f.kinks().len()
+    }
+
+    fn zero_crossing_values(&self, ctx: &Context, z: &mut [f64]) {
+        let kinks = self.f.kinks();
+        for (i, &u) in ctx.u.port(0).iter().enumerate() {
+            for (j, &kink) in kinks.iter().enumerate() {
+                z[i * kinks.len() + j] = u - kink;
+            }
+        }
+    }
+
+    fn zero_crossing(&self, _k: usize) -> Crossing {
+        Crossing::kink("kink")
     }
 }
 
@@ -417,6 +441,8 @@ struct Unary {
     valid: fn(f64) -> bool,
     /// What the function needs when `valid` fails.
     need: &'static str,
+    /// Where it is not smooth.
+    kinks: &'static [f64],
 }
 
 impl ScalarFn for Unary {
@@ -426,6 +452,10 @@ impl ScalarFn for Unary {
         } else {
             Err(self.need)
         }
+    }
+
+    fn kinks(&self) -> &[f64] {
+        self.kinks
     }
 }
 
@@ -447,6 +477,7 @@ fn total(f: fn(f64) -> f64) -> Unary {
         f,
         valid: anything,
         need: "",
+        kinks: &[],
     }
 }
 
@@ -457,7 +488,13 @@ pub const ABS: BlockType = BlockType {
     summary: "Absolute value, element-wise",
     doc: "out = |in| element-wise.\nPorts: in (-), out (-).\nSimulink: Abs; bdsim: Function(abs).",
     params: &[],
-    build: |_| ElementWise::boxed(total(f64::abs), ("-", "signal"), ("-", "|in|")),
+    build: |_| {
+        let abs = Unary {
+            kinks: &[0.0],
+            ..total(f64::abs)
+        };
+        ElementWise::boxed(abs, ("-", "signal"), ("-", "|in|"))
+    },
 };
 
 /// `sign`: −1, 0 or 1.
@@ -468,7 +505,13 @@ pub const SIGN: BlockType = BlockType {
     doc: "out = −1 where in < 0, 0 where in = 0, 1 where in > 0.\n\
           Ports: in (-), out (1).\nSimulink: Sign; bdsim: Function(sign).",
     params: &[],
-    build: |_| ElementWise::boxed(total(sign), ("-", "signal"), ("1", "−1, 0 or 1")),
+    build: |_| {
+        let sign = Unary {
+            kinks: &[0.0],
+            ..total(sign)
+        };
+        ElementWise::boxed(sign, ("-", "signal"), ("1", "−1, 0 or 1"))
+    },
 };
 
 /// `sqrt`: √in, faulting below 0.
@@ -485,6 +528,7 @@ pub const SQRT: BlockType = BlockType {
                 f: f64::sqrt,
                 valid: |u| u >= 0.0,
                 need: "sqrt needs a value ≥ 0",
+                kinks: &[],
             },
             ("-", "radicand (≥ 0)"),
             ("-", "√in"),
@@ -523,11 +567,13 @@ pub const TRIG: BlockType = BlockType {
             f: f64::asin,
             valid: unit_interval,
             need: "asin needs a value in [−1, 1]",
+            kinks: &[],
         };
         let log = Unary {
             f: f64::ln,
             valid: positive,
             need: "ln needs a value > 0",
+            kinks: &[],
         };
         let (f, input, output) = match p.text("fn")? {
             "sin" => (total(f64::sin), angle_in, number_out),

@@ -413,6 +413,38 @@ impl Direction {
     }
 }
 
+/// One zero-crossing function of a block.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Crossing {
+    /// Its name in event records (`reset`, `contact`, `upper`).
+    pub name: &'static str,
+    /// Which sign changes are events.
+    pub direction: Direction,
+    /// Whether its event calls [`Block::on_event`] (a reset, a stop); else it only marks a
+    /// kink where a variable step should end.
+    pub acts: bool,
+}
+
+impl Crossing {
+    /// A kink of the output, either way, not acting.
+    pub const fn kink(name: &'static str) -> Self {
+        Self {
+            name,
+            direction: Direction::Either,
+            acts: false,
+        }
+    }
+
+    /// An acting event.
+    pub const fn acting(name: &'static str, direction: Direction) -> Self {
+        Self {
+            name,
+            direction,
+            acts: true,
+        }
+    }
+}
+
 /// What an event asks of the run.
 #[derive(Debug, Clone, PartialEq)]
 pub enum EventAction {
@@ -506,19 +538,23 @@ pub trait Block: Send + Sync + fmt::Debug {
         None
     }
 
-    /// How many zero-crossing functions the block has: functions of its states and inputs whose
-    /// sign changes are events (a reset trigger, a stop condition). The engine locates their
-    /// crossings under a variable-step method, or a fixed step with `zero_crossing: true`.
-    fn zero_crossings(&self) -> usize {
+    /// How many zero-crossing functions the block has, given its inputs' widths: functions of
+    /// its states and inputs whose sign changes are events (a reset trigger, a stop
+    /// condition) or mark a kink of its output (a saturation limit, a tire leaving the
+    /// ground). The engine locates their crossings under a variable-step method, or a fixed
+    /// step with `zero_crossing: true`; a fixed step without it still acts on the ones that
+    /// act, at the step that sees them.
+    fn zero_crossings(&self, _input_widths: &[usize]) -> usize {
         0
     }
 
     /// The values of its zero-crossing functions at the context's point, into `z`.
     fn zero_crossing_values(&self, _ctx: &Context, _z: &mut [f64]) {}
 
-    /// Function `k`'s name in event records (`reset`) and which sign changes are events.
-    fn zero_crossing(&self, _k: usize) -> (&'static str, Direction) {
-        ("zero_crossing", Direction::Either)
+    /// What function `k` is: its name in event records, which sign changes count, and
+    /// whether its event acts ([`Block::on_event`]) or only ends a step there.
+    fn zero_crossing(&self, _k: usize) -> Crossing {
+        Crossing::kink("zero_crossing")
     }
 
     /// What happens at an event of function `k`, at the context's point (just before the

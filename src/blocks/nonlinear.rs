@@ -42,7 +42,9 @@ pub const SATURATION: BlockType = BlockType {
     build: |p| {
         let (lower, upper) = limits(p)?;
         ElementWise::boxed(
-            Saturation { lower, upper },
+            Saturation {
+                limits: [lower, upper],
+            },
             ("-", "signal"),
             ("-", "in limited to [lower, upper]"),
         )
@@ -51,13 +53,17 @@ pub const SATURATION: BlockType = BlockType {
 
 #[derive(Debug)]
 struct Saturation {
-    lower: f64,
-    upper: f64,
+    /// Lower and upper limit.
+    limits: [f64; 2],
 }
 
 impl ScalarFn for Saturation {
     fn apply(&self, u: f64) -> Result<f64, &'static str> {
-        Ok(u.max(self.lower).min(self.upper))
+        Ok(u.max(self.limits[0]).min(self.limits[1]))
+    }
+
+    fn kinks(&self) -> &[f64] {
+        &self.limits
     }
 }
 
@@ -76,7 +82,9 @@ pub const DEAD_ZONE: BlockType = BlockType {
     build: |p| {
         let (lower, upper) = limits(p)?;
         ElementWise::boxed(
-            DeadZone { lower, upper },
+            DeadZone {
+                zone: [lower, upper],
+            },
             ("-", "signal"),
             ("-", "excess of in beyond the zone"),
         )
@@ -85,19 +93,24 @@ pub const DEAD_ZONE: BlockType = BlockType {
 
 #[derive(Debug)]
 struct DeadZone {
-    lower: f64,
-    upper: f64,
+    /// Start and end of the zone.
+    zone: [f64; 2],
 }
 
 impl ScalarFn for DeadZone {
     fn apply(&self, u: f64) -> Result<f64, &'static str> {
-        Ok(if u > self.upper {
-            u - self.upper
-        } else if u < self.lower {
-            u - self.lower
+        let [lower, upper] = self.zone;
+        Ok(if u > upper {
+            u - upper
+        } else if u < lower {
+            u - lower
         } else {
             0.0
         })
+    }
+
+    fn kinks(&self) -> &[f64] {
+        &self.zone
     }
 }
 

@@ -4,7 +4,8 @@
 use super::params::{ParamKind, ParamSpec};
 use super::routing::numbered;
 use super::{
-    Block, BlockSpec, BlockType, Context, Direction, EventAction, Family, Fault, Outputs, PortSpec,
+    Block, BlockSpec, BlockType, Context, Crossing, Direction, EventAction, Family, Fault, Outputs,
+    PortSpec,
 };
 
 /// The sinks block types.
@@ -80,7 +81,7 @@ impl Block for Condition {
         Ok(())
     }
 
-    fn zero_crossings(&self) -> usize {
+    fn zero_crossings(&self, _input_widths: &[usize]) -> usize {
         1
     }
 
@@ -93,8 +94,8 @@ impl Block for Condition {
         };
     }
 
-    fn zero_crossing(&self, _k: usize) -> (&'static str, Direction) {
-        ("in", Direction::Falling)
+    fn zero_crossing(&self, _k: usize) -> Crossing {
+        Crossing::acting("in", Direction::Falling)
     }
 
     fn on_event(&self, _k: usize, _ctx: &Context, _x: &mut [f64]) -> EventAction {

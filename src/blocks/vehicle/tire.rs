@@ -2,7 +2,7 @@
 
 use crate::blocks::params::{BuildError, ParamSpec, Params};
 use crate::blocks::registry::{BlockType, Family};
-use crate::blocks::{Block, BlockSpec, Context, Fault, Outputs, PortSpec};
+use crate::blocks::{Block, BlockSpec, Context, Crossing, Fault, Outputs, PortSpec};
 
 use super::finite;
 
@@ -259,6 +259,21 @@ impl Block for TireVertical {
         y.set(0, self.force(d));
         y.set(1, if d > 0.0 { 1.0 } else { 0.0 });
         Ok(())
+    }
+
+    /// The contact (d = 0: lift-off and touch-down) and the stiffness knee (d = d_break).
+    fn zero_crossings(&self, _input_widths: &[usize]) -> usize {
+        2
+    }
+
+    fn zero_crossing_values(&self, ctx: &Context, z: &mut [f64]) {
+        let d = ctx.u.scalar(0);
+        z[0] = d;
+        z[1] = d - self.d_break;
+    }
+
+    fn zero_crossing(&self, k: usize) -> Crossing {
+        Crossing::kink(if k == 0 { "contact" } else { "knee" })
     }
 }
 
