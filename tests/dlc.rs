@@ -427,3 +427,28 @@ fn the_papers_qualitative_claims_as_this_model_shows_them() {
         m["contact_loss_s"]
     );
 }
+
+#[test]
+fn lift_off_is_located_as_events_under_rk45() {
+    let overrides = Overrides {
+        sets: vec![
+            ("speed_kmh".into(), "60".into()),
+            ("lane_change_length".into(), "25".into()),
+        ],
+        variants: vec![("suspension".into(), "passive".into())],
+        method: Some("rk45".into()),
+        rtol: Some(1e-6),
+        atol: Some(1e-9),
+        ..Overrides::default()
+    };
+    let (_, _, out) = common::run(&common::path("diagrams/dlc.yaml"), &overrides);
+    let contact: Vec<_> = out
+        .events
+        .iter()
+        .filter(|e| e.signal == "corner_rl.tire.contact")
+        .collect();
+    assert!(contact.len() >= 2, "{:?}", out.events);
+    assert_eq!((contact[0].direction, contact[1].direction), ("falling", "rising"));
+    let airborne = contact[1].t - contact[0].t;
+    assert!((0.05..0.2).contains(&airborne), "the rear left is off the ground {airborne} s");
+}

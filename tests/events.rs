@@ -222,3 +222,20 @@ fn output_dt_logs_a_regular_grid_plus_the_event_rows() {
         );
     }
 }
+
+#[test]
+fn a_saturation_limit_is_located_as_a_kink() {
+    let text = "blocksim: 1\nname: kinks\nsolver: {method: rk45, t_end: 1, rtol: 1e-8, atol: 1e-10}\nblocks:\n  s: {type: sine, params: {frequency: 1}}\n  sat: {type: saturation, params: {lower: -0.5, upper: 0.5}}\n  x: {type: integrator}\nconnections:\n  - s.out -> sat.in\n  - sat.out -> x.in\n";
+    let (_dir, file) = common::temp_diagram("kinks.yaml", text);
+    let (_, _, out) = common::run(&file, &Overrides::default());
+    // sin(2πt) = ±0.5 at t = 1/12, 5/12, 7/12, 11/12
+    let exact = [1.0 / 12.0, 5.0 / 12.0, 7.0 / 12.0, 11.0 / 12.0];
+    let times: Vec<f64> = out.events.iter().map(|e| e.t).collect();
+    assert_eq!(times.len(), 4, "{:?}", out.events);
+    for (t, e) in times.iter().zip(exact) {
+        assert!((t - e).abs() < 1e-9, "kink at {t} instead of {e}");
+    }
+    assert!(out.events.iter().all(|e| e.signal == "sat.kink"));
+    // ∫ sat(sin 2πt) over a period is zero
+    assert!(out.x[0].abs() < 1e-7, "{}", out.x[0]);
+}
