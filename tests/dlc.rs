@@ -448,7 +448,13 @@ fn lift_off_is_located_as_events_under_rk45() {
         .filter(|e| e.signal == "corner_rl.tire.contact")
         .collect();
     assert!(contact.len() >= 2, "{:?}", out.events);
-    assert_eq!((contact[0].direction, contact[1].direction), ("falling", "rising"));
+    assert_eq!(
+        (contact[0].direction, contact[1].direction),
+        ("falling", "rising")
+    );
     let airborne = contact[1].t - contact[0].t;
-    assert!((0.05..0.2).contains(&airborne), "the rear left is off the ground {airborne} s");
+    assert!(
+        (0.05..0.2).contains(&airborne),
+        "the rear left is off the ground {airborne} s"
+    );
 }

@@ -128,7 +128,9 @@ impl Steering {
     fn delta(&self, t_step: f64, t: f64) -> f64 {
         let [t0, t1, _, t3, t4, _] = self.breakpoints;
         let lobe = |start: f64| 0.5 * (1.0 - (2.0 * PI * (t - start) / self.period).cos());
-        match self.breakpoints.iter().filter(|&&b| b <= t_step).count() {
+        // a breakpoint within 1e-9 relative counts as reached, as in the engine
+        let reached = |b: f64| t_step >= b - 1e-9 * b.abs().max(1.0);
+        match self.breakpoints.iter().filter(|&&b| reached(b)).count() {
             1 => self.amplitude[0] * lobe(t0),
             2 => -self.amplitude[0] * lobe(t1),
             4 => -self.amplitude[1] * lobe(t3),

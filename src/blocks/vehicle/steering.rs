@@ -4,6 +4,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 
 use crate::blocks::params::{BuildError, ParamKind, ParamSpec, Params};
 use crate::blocks::registry::{BlockType, Family};
+use crate::blocks::sources::reached;
 use crate::blocks::{Block, BlockSpec, Context, Fault, Outputs, PortSpec};
 
 use super::finite;
@@ -199,10 +200,12 @@ impl LaneChange {
     }
 
     /// δ (rad) at time `t` on the piece that holds `t_piece` (right-continuous: a breakpoint
-    /// belongs to the piece that starts there). With `t_piece = t` this is δ(t) itself.
+    /// belongs to the piece that starts there, and one within 1e-9 relative of `t_piece` counts
+    /// as reached, so a breakpoint on the step grid by arithmetic acts on that grid point
+    /// however it rounds). With `t_piece = t` this is δ(t) itself.
     pub fn steer(&self, t_piece: f64, t: f64) -> f64 {
         let breakpoints = self.breakpoints();
-        let piece = breakpoints.iter().filter(|&&b| b <= t_piece).count();
+        let piece = breakpoints.iter().filter(|&&b| reached(t_piece, b)).count();
         let [t0, t1, _, t3, t4, _] = breakpoints;
         match piece {
             1 => self.amplitude * lobe(t, t0, self.period),
@@ -229,7 +232,7 @@ impl Block for LaneChange {
     }
 
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
-        self.breakpoints().into_iter().find(|&b| b > t)
+        self.breakpoints().into_iter().find(|&b| !reached(t, b))
     }
 }
 
@@ -334,6 +337,21 @@ mod tests {
                 assert!((lc.steer(b + 1e-9, b + 1e-9) - lc.steer(b - 1e-9, b - 1e-9)).abs() < 1e-9);
             }
         }
+    }
+
+    #[test]
+    fn a_breakpoint_a_few_ulps_past_a_grid_point_acts_on_it() {
+        let lc = driver(vec![]);
+        let [t0, t1, ..] = lc.breakpoints();
+        // a grid point a few ulps before the second lobe's start, as arithmetic may round it
+        let grid = f64::from_bits(t1.to_bits() - 2);
+        let mid = t1 + 0.25 * (t1 - t0);
+        assert_eq!(
+            lc.steer(grid, mid),
+            lc.steer(t1, mid),
+            "on the new piece already"
+        );
+        assert_eq!(lc.next_breakpoint(grid).map(|b| b > t1), Some(true));
     }
 
     #[test]
