@@ -66,6 +66,11 @@ pub struct TrBdf2 {
     f0: Vec<f64>,
     f0_ready: bool,
     stages: Stages,
+    /// The previous step, to predict the stages from: its start, stage and end times, its
+    /// start state and its trapezoidal stage (the end is the current state).
+    previous: Option<(f64, f64, f64)>,
+    previous_x: Vec<f64>,
+    previous_z: Vec<f64>,
     h: f64,
     stats: Stats,
 }
@@ -178,8 +183,28 @@ impl TrBdf2 {
                     solve: DVector::zeros(n),
                 },
             },
+            previous: None,
+            previous_x: v(),
+            previous_z: v(),
             h: 0.0,
             stats: Stats::default(),
+        }
+    }
+
+    /// A stage's starting value at `tau` into `out`: the quadratic through the previous step's
+    /// start, trapezoidal stage and end (the current `x`) extrapolated, or `x` itself after a
+    /// restart (an explicit predictor such as `x + γh·f₀` lands far off the slow manifold on
+    /// stiff components when h is large).
+    fn predict(&self, tau: f64, x: &[f64], out: &mut [f64]) {
+        let Some((ta, tb, tc)) = self.previous else {
+            out.copy_from_slice(x);
+            return;
+        };
+        let la = (tau - tb) * (tau - tc) / ((ta - tb) * (ta - tc));
+        let lb = (tau - ta) * (tau - tc) / ((tb - ta) * (tb - tc));
+        let lc = (tau - ta) * (tau - tb) / ((tc - ta) * (tc - tb));
+        for i in 0..out.len() {
+            out[i] = la * self.previous_x[i] + lb * self.previous_z[i] + lc * x[i];
         }
     }
 
@@ -255,13 +280,15 @@ impl TrBdf2 {
             return Ok(None);
         };
         let tol = self.tol;
+        let mut z = std::mem::take(&mut self.stages.z);
+        let mut y = std::mem::take(&mut self.stages.y);
+        self.predict(t + GAMMA * h, x, &mut z);
+        self.predict(t_new, x, &mut y);
         let s = &mut self.stages;
+        (s.z, s.y) = (z, y);
         // stage 1, the trapezoidal rule to t + γh: z = x + hd·(f₀ + f(z))
-        // (the iterations start from the step's start: an explicit predictor such as
-        // x + γh·f₀ lands far off the slow manifold on the stiff components when h is large)
         for i in 0..n {
             s.base[i] = x[i] + hd * self.f0[i];
-            s.z[i] = x[i];
         }
         let norm = |v: &[f64]| Self::norm(&tol, v, x);
         let Some(r1) = s.chord.solve(
@@ -278,10 +305,14 @@ impl TrBdf2 {
         else {
             return Ok(None);
         };
-        // stage 2, BDF2 to t + h: y = x + h·w·(f₀ + f_γ) + hd·f(y), from z
+        // stage 2, BDF2 to t + h: y = x + h·w·(f₀ + f_γ) + hd·f(y), from the prediction (or
+        // z after a restart)
+        let restarted = self.previous.is_none();
         for i in 0..n {
             s.base[i] = x[i] + h * W * (self.f0[i] + s.f_gamma[i]);
-            s.y[i] = s.z[i];
+            if restarted {
+                s.y[i] = s.z[i];
+            }
         }
         let Some(r2) = s.chord.solve(
             system,
@@ -328,6 +359,7 @@ impl Solver for TrBdf2 {
     fn restart(&mut self) {
         self.f0_ready = false;
         self.jac_current = false;
+        self.previous = None;
     }
 
     fn stats(&self) -> Stats {
@@ -384,6 +416,9 @@ impl Solver for TrBdf2 {
                 }
                 Some((err, rate)) if err <= 1.0 => {
                     let grow = (0.9 * err.powf(-1.0 / 3.0)).clamp(0.2, 5.0);
+                    self.previous_x.copy_from_slice(x);
+                    self.previous_z.copy_from_slice(&self.stages.z);
+                    self.previous = Some((t, t + GAMMA * h, t_new));
                     x.copy_from_slice(&self.stages.y);
                     std::mem::swap(&mut self.f0, &mut self.stages.f1);
                     self.h = if rejected {

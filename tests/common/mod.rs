@@ -1,6 +1,8 @@
 //! Helpers shared by the integration tests: run a diagram in-process, read its series.
 #![allow(dead_code)]
 
+pub mod problems;
+
 use std::path::{Path, PathBuf};
 
 use blocksim::diagram::{DiagramInfo, Overrides};
