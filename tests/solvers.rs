@@ -140,3 +140,18 @@ fn tr_bdf2_is_second_order_and_l_stable() {
     let stiff = fixed(1e6, 0.1);
     assert!(stiff < 1e-6, "stiff error {stiff:e}");
 }
+
+#[test]
+fn a_finite_time_blow_up_stops_with_step_size_underflow_naming_the_state() {
+    // ẋ = x², x(0) = 1: x = 1/(1 − t) leaves every bound at t = 1
+    let text = "blocksim: 1\nname: blowup\nsolver: {method: rk45, t_end: 2}\nblocks:\n  x: {type: integrator, params: {x0: 1.0}}\n  sq: {type: product, params: {inputs: 2}}\nconnections:\n  - x.out -> sq.in1\n  - x.out -> sq.in2\n  - sq.out -> x.in\n";
+    let (_dir, file) = common::temp_diagram("blowup.yaml", text);
+    let (_, _, out) = common::run(&file, &Default::default());
+    assert_eq!(out.status, blocksim::sim::Status::Failed);
+    let f = out.failure.unwrap();
+    assert_eq!(f.block, "x");
+    assert!(f.message.contains("step size underflow"), "{}", f.message);
+    assert_eq!(f.signal.as_deref(), Some("x state 0"));
+    assert!((f.t - 1.0).abs() < 1e-4, "at {}", f.t);
+    assert!(out.log.len() > 10, "the rows so far are kept");
+}
