@@ -239,3 +239,17 @@ fn a_saturation_limit_is_located_as_a_kink() {
     // ∫ sat(sin 2πt) over a period is zero
     assert!(out.x[0].abs() < 1e-7, "{}", out.x[0]);
 }
+
+#[test]
+fn a_switch_threshold_is_located() {
+    let text = "blocksim: 1\nname: limits\nsolver: {method: rk45, t_end: 1}\nblocks:\n  one: {type: constant, params: {value: 1}}\n  x: {type: integrator}\n  c: {type: clock}\n  sw: {type: switch, params: {threshold: 0.25}}\nconnections:\n  - one.out -> x.in\n  - one.out -> sw.in1\n  - c.out -> sw.in2\n  - x.out -> sw.in3\n";
+    let (_dir, file) = common::temp_diagram("switch.yaml", text);
+    let (_, _, out) = common::run(&file, &Overrides::default());
+    assert_eq!(out.events.len(), 1, "{:?}", out.events);
+    assert_eq!(out.events[0].signal, "sw.switch");
+    assert!(
+        (out.events[0].t - 0.25).abs() < 1e-11,
+        "{}",
+        out.events[0].t
+    );
+}

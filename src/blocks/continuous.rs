@@ -112,6 +112,15 @@ struct Integrator {
     reset: Option<Direction>,
 }
 
+impl Integrator {
+    /// The finite limits.
+    fn limits(&self) -> impl Iterator<Item = f64> + Clone {
+        [self.lower, self.upper]
+            .into_iter()
+            .filter(|l| l.is_finite())
+    }
+}
+
 impl Block for Integrator {
     fn spec(&self) -> BlockSpec {
         let n = self.x0.len();
@@ -140,6 +149,9 @@ impl Block for Integrator {
         }
     }
 
+    /// The reset trigger, when resettable. (The limits are not located: without modes held
+    /// within a step, the stages past a limit stop the state, and the step's interpolant would
+    /// place the crossing late.)
     fn zero_crossings(&self, _input_widths: &[usize]) -> usize {
         usize::from(self.reset.is_some())
     }

@@ -3,7 +3,7 @@
 
 use super::math::{ElementWise, ScalarFn};
 use super::params::{BuildError, ParamKind, ParamSpec, Params};
-use super::{Block, BlockSpec, BlockType, Context, Family, Fault, Outputs, PortSpec};
+use super::{Block, BlockSpec, BlockType, Context, Crossing, Family, Fault, Outputs, PortSpec};
 
 /// The nonlinear block types.
 pub const TYPES: &[BlockType] = &[SATURATION, DEAD_ZONE, SWITCH];
@@ -204,6 +204,25 @@ impl Block for Switch {
             *out = ctx.u.elem(port, k);
         }
         Ok(())
+    }
+
+    /// The control crossing the threshold (or zero, for `ne`), per element.
+    fn zero_crossings(&self, input_widths: &[usize]) -> usize {
+        input_widths.get(1).copied().unwrap_or(1)
+    }
+
+    fn zero_crossing_values(&self, ctx: &Context, z: &mut [f64]) {
+        let level = match self.criterion {
+            Criterion::NonZero => 0.0,
+            _ => self.threshold,
+        };
+        for (zk, &c) in z.iter_mut().zip(ctx.u.port(1)) {
+            *zk = c - level;
+        }
+    }
+
+    fn zero_crossing(&self, _k: usize) -> Crossing {
+        Crossing::kink("switch")
     }
 }
 

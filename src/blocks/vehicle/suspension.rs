@@ -4,7 +4,7 @@
 
 use crate::blocks::params::{BuildError, ParamKind, ParamSpec, Params};
 use crate::blocks::registry::{BlockType, Family};
-use crate::blocks::{Block, BlockSpec, Context, Fault, Outputs, PortSpec};
+use crate::blocks::{Block, BlockSpec, Context, Crossing, Fault, Outputs, PortSpec};
 use crate::expr::{horner, sign};
 
 use super::finite;
@@ -116,6 +116,21 @@ impl Block for SpringPoly {
     fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
         y.set(0, self.force(ctx.u.scalar(0)));
         Ok(())
+    }
+
+    /// The ends of the polynomial's range, where the tangent extensions take over.
+    fn zero_crossings(&self, _input_widths: &[usize]) -> usize {
+        2
+    }
+
+    fn zero_crossing_values(&self, ctx: &Context, z: &mut [f64]) {
+        let x = ctx.u.scalar(0);
+        z[0] = x - self.low.x;
+        z[1] = x - self.high.x;
+    }
+
+    fn zero_crossing(&self, k: usize) -> Crossing {
+        Crossing::kink(if k == 0 { "range_low" } else { "range_high" })
     }
 }
 
