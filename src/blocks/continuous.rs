@@ -112,15 +112,6 @@ struct Integrator {
     reset: Option<Direction>,
 }
 
-impl Integrator {
-    /// The finite limits.
-    fn limits(&self) -> impl Iterator<Item = f64> + Clone {
-        [self.lower, self.upper]
-            .into_iter()
-            .filter(|l| l.is_finite())
-    }
-}
-
 impl Block for Integrator {
     fn spec(&self) -> BlockSpec {
         let n = self.x0.len();
