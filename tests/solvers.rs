@@ -155,3 +155,45 @@ fn a_finite_time_blow_up_stops_with_step_size_underflow_naming_the_state() {
     assert!((f.t - 1.0).abs() < 1e-4, "at {}", f.t);
     assert!(out.log.len() > 10, "the rows so far are kept");
 }
+
+#[test]
+fn the_stiff_method_steps_over_a_1414_rad_s_mode_that_breaks_rk4() {
+    let path = common::path("diagrams/two_mass_stiff.yaml");
+    // the slow mode of two unit masses, ground spring 1 N/m, joint 1e6 N/m
+    let (k1, k2) = (1.0_f64, 1e6_f64);
+    let a = k1 + 2.0 * k2;
+    let slow = ((a - (a * a - 4.0 * k1 * k2).sqrt()) / 2.0).sqrt();
+    let exact = (slow * 10.0).cos();
+    let final_x1 = |out: &blocksim::sim::Outcome| *common::series(out, "x1.out").last().unwrap();
+    let (_, _, stiff) = common::run(&path, &Default::default());
+    assert!(
+        (final_x1(&stiff) - exact).abs() < 2e-4,
+        "{}",
+        final_x1(&stiff)
+    );
+    let explicit = blocksim::diagram::Overrides {
+        method: Some("rk45".into()),
+        ..Default::default()
+    };
+    let (_, _, rk45) = common::run(&path, &explicit);
+    assert!((final_x1(&rk45) - exact).abs() < 1e-5);
+    assert!(
+        3 * stiff.stats.steps_accepted < rk45.stats.steps_accepted,
+        "stiff {} steps, rk45 {} (held to h·ω < 3.3 by stability)",
+        stiff.stats.steps_accepted,
+        rk45.stats.steps_accepted
+    );
+    let (_dir, fixed) = common::temp_diagram(
+        "tm.yaml",
+        &std::fs::read_to_string(&path).unwrap().replace(
+            "solver: {method: stiff, t_end: 10, rtol: 1e-6, atol: 1e-9}",
+            "solver: {method: rk4, dt: 0.01, t_end: 10}",
+        ),
+    );
+    let (_, _, rk4) = common::run(&fixed, &Default::default());
+    assert_eq!(
+        rk4.status,
+        blocksim::sim::Status::Failed,
+        "h·ω = 14 is outside RK4's region"
+    );
+}
