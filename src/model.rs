@@ -205,7 +205,8 @@ pub struct Model {
     discrete: Vec<usize>,
     /// Blocks with zero-crossing functions: (block, first function's index, count).
     crossing_blocks: Vec<(usize, usize, usize)>,
-    n_crossings: usize,
+    /// Every zero-crossing function: its block, its index within the block, what it is.
+    crossing_table: Vec<(usize, usize, crate::blocks::Crossing)>,
     /// Every task, the whole schedule.
     full: Plan,
     /// The tasks a discrete update can change: the discrete blocks and their feedthrough
@@ -345,7 +346,7 @@ impl Model {
             nxd += spec.n_discrete;
         }
         let mut crossing_blocks = Vec::new();
-        let mut n_crossings = 0;
+        let mut crossing_table = Vec::new();
         for (b, cb) in blocks.iter().enumerate() {
             let widths: Vec<usize> = input_slots[cb.inputs.clone()]
                 .iter()
@@ -353,13 +354,13 @@ impl Model {
                 .collect();
             let k = cb.block.zero_crossings(&widths);
             if k > 0 {
-                crossing_blocks.push((b, n_crossings, k));
-                n_crossings += k;
+                crossing_blocks.push((b, crossing_table.len(), k));
+                crossing_table.extend((0..k).map(|j| (b, j, cb.block.zero_crossing(j))));
             }
         }
         let model = Model {
             crossing_blocks,
-            n_crossings,
+            crossing_table,
             blocks,
             schedule,
             signals,
@@ -1140,7 +1141,7 @@ impl Model {
 
     /// The number of zero-crossing functions of all blocks.
     pub fn n_crossings(&self) -> usize {
-        self.n_crossings
+        self.crossing_table.len()
     }
 
     /// The zero-crossing functions' values from the states and the signals in `ws` (the outputs
@@ -1170,12 +1171,8 @@ impl Model {
 
     /// Zero-crossing function `k`: its block and what it is.
     pub fn crossing(&self, k: usize) -> (usize, crate::blocks::Crossing) {
-        let &(b, first, _) = self
-            .crossing_blocks
-            .iter()
-            .find(|(_, first, n)| (*first..first + n).contains(&k))
-            .expect("a zero-crossing function index within the model's");
-        (b, self.blocks[b].block.zero_crossing(k - first))
+        let (b, _, crossing) = self.crossing_table[k];
+        (b, crossing)
     }
 
     /// Applies the event of zero-crossing function `k` at `(t, x)` (outputs evaluated there):
@@ -1188,12 +1185,7 @@ impl Model {
         xd: &[f64],
         ws: &Workspace,
     ) -> crate::blocks::EventAction {
-        let (b, _) = self.crossing(k);
-        let first = self
-            .crossing_blocks
-            .iter()
-            .find(|(block, _, _)| *block == b)
-            .map_or(0, |c| c.1);
+        let (b, j, _) = self.crossing_table[k];
         let cb = &self.blocks[b];
         let before = x[cb.x.clone()].to_vec();
         let ctx = Context {
@@ -1203,7 +1195,7 @@ impl Model {
             xd: &xd[cb.xd.clone()],
             u: Inputs::new(&ws.signals, &self.input_slots[cb.inputs.clone()]),
         };
-        cb.block.on_event(k - first, &ctx, &mut x[cb.x.clone()])
+        cb.block.on_event(j, &ctx, &mut x[cb.x.clone()])
     }
 
     /// Evaluates every output at stage time `t` of the step that starts at `t_step` (the modes

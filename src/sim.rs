@@ -199,6 +199,11 @@ struct Crossings {
     fired: Vec<bool>,
     /// The functions this run watches: all when it locates, else only those that act.
     active: Vec<bool>,
+    /// Per step: the functions to locate, their values at the start, and the crossings found
+    /// (function, time, value just before); allocated once.
+    ends: Vec<usize>,
+    before: Vec<f64>,
+    found: Vec<(usize, f64, f64)>,
     max_per_s: f64,
     log: Vec<EventRecord>,
 }
@@ -320,6 +325,9 @@ impl<'m> Run<'m> {
                     locate,
                     fired: vec![false; n_crossings],
                     active,
+                    ends: Vec::with_capacity(n_crossings),
+                    before: v(n_crossings),
+                    found: Vec::with_capacity(n_crossings),
                     max_per_s: settings.max_events_per_s,
                     log: Vec::new(),
                 })
@@ -558,30 +566,38 @@ impl<'m> Run<'m> {
         let crossed = |k: usize, before: f64, after: f64| {
             model.crossing(k).1.direction.crossed(before, after)
         };
-        let ends: Vec<usize> = (0..c.z.len())
-            .filter(|&k| c.active[k] && crossed(k, c.z[k], c.z_new[k]))
-            .collect();
-        // a function that fired at the step's start sits on zero there: it may leave zero and
-        // come back within the step (a ball's rise and fall), which the ends cannot show
-        let returning: Vec<usize> = (0..c.z.len())
-            .filter(|&k| c.fired[k] && !ends.contains(&k))
-            .collect();
-        c.fired.fill(false);
-        if ends.is_empty() && (returning.is_empty() || !c.locate) {
+        // the functions that crossed between the step's ends, and those that fired at its
+        // start: those sit on zero there and may leave it and come back within the step (a
+        // ball's rise and fall), which the ends cannot show
+        c.ends.clear();
+        c.ends
+            .extend((0..c.z.len()).filter(|&k| c.active[k] && crossed(k, c.z[k], c.z_new[k])));
+        let returning = (0..c.z.len()).any(|k| c.fired[k] && !c.ends.contains(&k));
+        if c.ends.is_empty() && (!returning || !c.locate) {
+            c.fired.fill(false);
             c.z.copy_from_slice(&c.z_new);
             return Ok(None);
         }
         if !c.locate {
+            c.fired.fill(false);
             return Ok(Some(t_next));
         }
+        for k in 0..c.z.len() {
+            if c.fired[k] && !c.ends.contains(&k) {
+                c.ends.push(k);
+            }
+        }
+        c.fired.fill(false);
         let Some(d) = self.dense.as_deref_mut() else {
             return Ok(None);
         };
         let h = t_next - t;
-        let before_step = c.z.clone();
+        c.before.copy_from_slice(&c.z);
         let mut t_event = f64::INFINITY;
-        let mut found = Vec::new();
-        for k in ends.iter().copied().chain(returning) {
+        c.found.clear();
+        for index in 0..c.ends.len() {
+            let k = c.ends[index];
+            let crosses_ends = crossed(k, c.before[k], c.z_new[k]);
             let mut probe = |tau: f64| -> Result<f64, ModelFault> {
                 d.at(tau, &self.x);
                 model.outputs_within(tau, t, &d.x, &self.xd, &mut self.ws)?;
@@ -589,7 +605,7 @@ impl<'m> Run<'m> {
                 Ok(c.z_new[k])
             };
             // the first bracket that crosses, from the start or between interior samples
-            let mut left = (t, before_step[k]);
+            let mut left = (t, c.before[k]);
             for j in 1..=RETURN_SAMPLES {
                 let tau = if j == RETURN_SAMPLES {
                     t_next
@@ -600,11 +616,11 @@ impl<'m> Run<'m> {
                 if crossed(k, left.1, value) {
                     let at = illinois(&mut probe, |v| crossed(k, left.1, v), left, (tau, value))?;
                     t_event = t_event.min(at);
-                    found.push((k, at, left.1));
+                    c.found.push((k, at, left.1));
                     break;
                 }
                 left = (tau, value);
-                if !ends.contains(&k) && j == RETURN_SAMPLES {
+                if !crosses_ends && j == RETURN_SAMPLES {
                     break;
                 }
             }
@@ -616,7 +632,7 @@ impl<'m> Run<'m> {
             return Ok(None);
         }
         // what each function that crossed at the event was just before it (for `fire`)
-        for &(k, at, before) in &found {
+        for &(k, at, before) in &c.found {
             if at <= t_event {
                 c.z[k] = before;
             }
