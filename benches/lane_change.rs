@@ -35,6 +35,7 @@ fn recording(model: &Model, info: &DiagramInfo, all: bool) -> Recording {
         log: if all { model.all_columns() } else { Vec::new() },
         log_every: 1,
         probes,
+        max_rows: None,
     }
 }
 

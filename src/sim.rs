@@ -135,6 +135,14 @@ pub struct Failure {
 
 impl std::fmt::Display for Failure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.block == "-" {
+            // a limit of the run itself, not a block's fault
+            return write!(
+                f,
+                "simulation stopped at t = {} s: {}",
+                self.t, self.message
+            );
+        }
         write!(
             f,
             "simulation failed at t = {} s in block `{}` (type `{}`): {}",
@@ -217,6 +225,9 @@ pub struct Recording {
     pub log_every: u64,
     /// Columns the metrics read, kept at every step.
     pub probes: Vec<Column>,
+    /// The most rows a recorder may hold (`--max-log-mb`); a run that needs more stops there,
+    /// failed, with what it has. `None`: no limit.
+    pub max_rows: Option<usize>,
 }
 
 /// The model as an ODE system for the solver, during the step that starts at `t_step`
@@ -258,6 +269,8 @@ pub struct Run<'m> {
     dense: Option<Box<StepInterpolant>>,
     /// The index of the next row of the output grid (`output_dt`).
     next_output: u64,
+    /// The most rows a recorder may hold.
+    max_rows: Option<usize>,
     stop_message: Option<String>,
     x: Vec<f64>,
     xd: Vec<f64>,
@@ -337,6 +350,7 @@ impl<'m> Run<'m> {
             dense: (n_crossings > 0 || settings.output_dt.is_some())
                 .then(|| Box::new(StepInterpolant::new(x.len()))),
             next_output: 1,
+            max_rows: recording.max_rows,
             stop_message: None,
             solver: new_solver(
                 settings.method,
@@ -538,6 +552,9 @@ impl<'m> Run<'m> {
     /// Records the current signals: at every `log_every`-th step and the last, and always
     /// when `event` (the rows just before and after an event).
     fn record(&mut self, event: bool) {
+        if self.recorders_full() {
+            return;
+        }
         let (step, last) = (self.done, self.reached_end() || event);
         let t = self.t;
         let signals = &self.ws.signals;
@@ -698,6 +715,10 @@ impl<'m> Run<'m> {
             d.at(g, &self.x);
             model.outputs_within(g, t_step, &d.x, &self.xd, &mut self.ws)?;
             interpolated = true;
+            let rows = self.log.len().max(self.probes.len());
+            if self.max_rows.is_some_and(|max| rows >= max) {
+                break;
+            }
             let signals = &self.ws.signals;
             self.log.record(0, true, g, signals);
             self.probes.record(0, true, g, signals);
@@ -707,6 +728,9 @@ impl<'m> Run<'m> {
         let on_end = (g - end).abs() <= 1e-12 * end.abs().max(1.0) && end <= until;
         if interpolated {
             model.outputs(until, &self.x, &self.xd, &mut self.ws)?;
+        }
+        if self.recorders_full() {
+            return Ok(());
         }
         if on_end {
             self.next_output += 1;
@@ -809,6 +833,29 @@ impl<'m> Run<'m> {
             }
             None => Ok(()),
         }
+    }
+
+    /// Whether a recorder reached its row limit; then the run fails there, keeping its rows.
+    fn recorders_full(&mut self) -> bool {
+        let Some(max) = self.max_rows else {
+            return false;
+        };
+        if self.log.len().max(self.probes.len()) < max {
+            return false;
+        }
+        if self.status.is_none() {
+            self.failure = Some(Failure {
+                block: "-".into(),
+                block_type: "-".into(),
+                signal: None,
+                t: self.t,
+                message: format!(
+                    "the recording reached its memory limit ({max} rows); log fewer signals (`--log`), use a coarser `--output-dt`, or raise `--max-log-mb`"
+                ),
+            });
+            self.status = Some(Status::Failed);
+        }
+        true
     }
 
     /// The solver's work, with the model's output evaluations at each major step counted in.

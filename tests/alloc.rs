@@ -40,6 +40,7 @@ fn loop_allocations(diagram: &str, overrides: &Overrides, log_every: u64) -> (us
         log: model.all_columns(),
         log_every,
         probes: metrics.probes.clone(),
+        max_rows: None,
     };
     let mut run = Run::new(&model, &info.solver, recording);
     let before = ALLOCATIONS.load(Ordering::SeqCst);

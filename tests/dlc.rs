@@ -31,6 +31,7 @@ fn run(o: &Overrides) -> (Outcome, Value) {
         log: model.all_columns(),
         log_every: 1,
         probes: metrics.probes.clone(),
+        max_rows: None,
     };
     let outcome = simulate(&model, &info.solver, recording, None);
     let values = metrics.evaluate(&outcome, &model);
@@ -154,6 +155,7 @@ fn a_constant_left_steer_turns_left_and_rolls_outward() {
         log: model.all_columns(),
         log_every: 1,
         probes: Vec::new(),
+        max_rows: None,
     };
     let out = simulate(&model, &info.solver, recording, None);
     let last = |name: &str| *series(&out, name).last().unwrap();

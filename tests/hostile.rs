@@ -921,3 +921,31 @@ fn a_second_interrupt_stops_a_csv_write() {
         outcome.log.len() + 1
     );
 }
+
+#[test]
+fn a_variable_step_recording_stops_at_the_memory_limit_keeping_its_rows() {
+    let p = project(&[]);
+    let r = blocksim_in(
+        p.path(),
+        &[
+            "run",
+            "diagrams/msd.yaml",
+            "--solver",
+            "rk45",
+            "--rtol",
+            "1e-10",
+            "--max-log-mb",
+            "0.002",
+            "--out",
+            "out/m",
+        ],
+    );
+    assert_eq!(r.code, 3, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("memory limit") && r.stderr.contains("--max-log-mb"),
+        "{}",
+        r.stderr
+    );
+    let csv = std::fs::read_to_string(p.path().join("out/m/signals.csv")).unwrap();
+    assert!(csv.lines().count() > 10);
+}

@@ -151,10 +151,12 @@ pub fn execute(spec: &RunSpec, interrupt: &Interrupt) -> Result<RunReport, RunEr
             dir.display()
         )));
     }
+    let bytes_per_row = 8 * (log.len() + probes.len() + 2);
     let recording = Recording {
         log,
         log_every: spec.log_every.max(1),
         probes,
+        max_rows: Some((spec.max_log_mb * 1024.0 * 1024.0 / bytes_per_row as f64) as usize),
     };
     let outcome = simulate(&model, &info.solver, recording, Some(interrupt.stop_flag()));
     if outcome.status == Status::Interrupted && outcome.steps == 0 {
@@ -346,6 +348,10 @@ fn check_memory(
     probes: usize,
     spec: &RunSpec,
 ) -> Result<(), DiagramError> {
+    if info.solver.method.is_variable_step() {
+        // rows unknown in advance: the recorders stop at the limit while the run goes
+        return Ok(());
+    }
     let steps = info.solver.steps();
     let rows_log = Recorder::rows(spec.log_every.max(1), steps) as f64;
     let rows_all = Recorder::rows(1, steps) as f64;

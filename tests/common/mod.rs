@@ -38,6 +38,7 @@ pub fn run(path: &Path, overrides: &Overrides) -> (Model, DiagramInfo, Outcome) 
         log: model.all_columns(),
         log_every: 1,
         probes: Vec::new(),
+        max_rows: None,
     };
     let outcome = simulate(&model, &info.solver, recording, None);
     (model, info, outcome)
