@@ -21,27 +21,6 @@ pub struct FailureInfo {
     pub t: f64,
 }
 
-/// The solver's work as written in `summary.json`.
-#[derive(Debug, Clone, Serialize)]
-pub struct StatsInfo {
-    /// Steps accepted.
-    pub steps_accepted: u64,
-    /// Steps rejected by the error test.
-    pub steps_rejected: u64,
-    /// Evaluations of the diagram: the method's stages plus the outputs at each major step.
-    pub rhs_evaluations: u64,
-    /// Jacobian evaluations (implicit methods).
-    pub jacobian_evaluations: u64,
-    /// LU factorizations of the iteration matrix (implicit methods).
-    pub factorizations: u64,
-    /// Events located.
-    pub events: u64,
-    /// Shortest accepted step (s).
-    pub h_min: f64,
-    /// Longest accepted step (s).
-    pub h_max: f64,
-}
-
 /// The content of `summary.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
@@ -88,7 +67,7 @@ pub struct Summary {
     /// The blocksim version that wrote this.
     pub blocksim_version: &'static str,
     /// The solver's work.
-    pub stats: StatsInfo,
+    pub stats: crate::solver::Stats,
     /// The located events: zero crossings, resets, stops.
     pub events: Vec<crate::events::EventRecord>,
     /// The sweep case (`index` and every setting in full), when the run is one.
@@ -142,16 +121,7 @@ impl Summary {
             final_values,
             metrics,
             blocksim_version: env!("CARGO_PKG_VERSION"),
-            stats: StatsInfo {
-                steps_accepted: outcome.stats.steps_accepted,
-                steps_rejected: outcome.stats.steps_rejected,
-                rhs_evaluations: outcome.stats.rhs_evaluations,
-                jacobian_evaluations: outcome.stats.jacobian_evaluations,
-                factorizations: outcome.stats.factorizations,
-                events: outcome.stats.events,
-                h_min: outcome.stats.h_min,
-                h_max: outcome.stats.h_max,
-            },
+            stats: outcome.stats,
             events: outcome.events.clone(),
             case: None,
         }

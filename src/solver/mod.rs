@@ -96,14 +96,15 @@ pub trait System {
     fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), ModelFault>;
 }
 
-/// What a solver did, for `summary.json`.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+/// What a solver did, as `summary.json`'s `stats`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct Stats {
     /// Steps accepted.
     pub steps_accepted: u64,
     /// Steps rejected by the error test.
     pub steps_rejected: u64,
-    /// Evaluations of `f` by the method (finite-difference Jacobian columns included).
+    /// Evaluations of `f` by the method (finite-difference Jacobian columns included); in a
+    /// run's summary also the outputs evaluated at each major step and event.
     pub rhs_evaluations: u64,
     /// Jacobians evaluated.
     pub jacobian_evaluations: u64,
