@@ -395,6 +395,10 @@ fn sigterm_keeps_the_rows_so_far_like_sigint() {
     assert_eq!(summary["status"], "interrupted");
     let csv = std::fs::read_to_string(p.path().join("out/t/signals.csv")).unwrap();
     assert!(csv.lines().count() > 2 && csv.ends_with('\n'));
+    assert!(
+        hidden(&p.path().join("out")).is_empty(),
+        "no staging or lock is left behind"
+    );
 }
 
 #[test]
