@@ -6,8 +6,9 @@
 //! the block, the signal and the time; everything recorded up to then is kept. An interrupt
 //! (Ctrl-C) stops the run at the current step in the same way. A variable-step method chooses
 //! its steps, ending them on breakpoints and sample hits; zero crossings cut a step back to the
-//! event (`src/sim/crossings.rs`). The buffers of a fixed-step run without events are allocated before
-//! the loop starts, so the loop allocates nothing; recordings of unknown length grow.
+//! event (`src/sim/crossings.rs`). The buffers of a fixed-step run without events are
+//! allocated before the loop starts, so the loop allocates nothing; recordings of unknown
+//! length grow.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
