@@ -57,10 +57,16 @@ impl SolverSettings {
 
     /// Whether `t_end − t0` is a whole number of steps (to 1e-9 relative).
     pub fn on_grid(&self) -> bool {
-        let ratio = (self.t_end - self.t0) / self.dt;
-        let nearest = ratio.round();
-        (ratio - nearest).abs() <= 1e-9 * nearest.max(1.0)
+        is_multiple(self.t_end - self.t0, self.dt)
     }
+}
+
+/// Whether `span` is a whole number of `step`s, to 1e-9 relative (a fixed step's grid, a sample
+/// period divided by the step).
+pub fn is_multiple(span: f64, step: f64) -> bool {
+    let ratio = span / step;
+    let nearest = ratio.round();
+    (ratio - nearest).abs() <= 1e-9 * nearest.max(1.0)
 }
 
 /// A primitive block instance of the flattened diagram.

@@ -190,25 +190,16 @@ fn check_sample_times(blocks: &[FlatBlock], solver: &SolverSettings) -> Result<(
         return Ok(());
     }
     let dt = solver.dt;
-    let divides = |x: f64| {
-        let r = x / dt;
-        (r - r.round()).abs() <= 1e-9 * r.round().max(1.0)
-    };
     for b in blocks {
         let Some((ts, offset)) = b.block.sample_time() else {
             continue;
         };
-        if divides(ts) && divides(offset) {
+        if super::is_multiple(ts, dt) && super::is_multiple(offset, dt) {
             continue;
         }
         // the largest step not above dt that divides the period (and the offset, by search)
         let mut k = (ts / dt).ceil().max(1.0);
-        while !{
-            let h = ts / k;
-            let r = offset / h;
-            (r - r.round()).abs() <= 1e-9 * r.round().max(1.0)
-        } && k < 1e6
-        {
+        while !super::is_multiple(offset, ts / k) && k < 1e6 {
             k += 1.0;
         }
         return Err(DiagramError::at(

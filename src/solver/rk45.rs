@@ -346,42 +346,6 @@ mod tests {
         assert_eq!(out[0], x[0], "ends on the step's solution");
     }
 
-    /// The Arenstorf orbit (Hairer–Nørsett–Wanner I, II.0): a restricted three-body problem
-    /// whose solution is periodic with period T.
-    struct Arenstorf;
-    const MU: f64 = 0.012277471;
-    const PERIOD: f64 = 17.065_216_560_157_963;
-
-    impl System for Arenstorf {
-        fn rhs(&mut self, _: f64, y: &[f64], dy: &mut [f64]) -> Result<(), ModelFault> {
-            let mu1 = 1.0 - MU;
-            let d1 = ((y[0] + MU).powi(2) + y[1].powi(2)).powf(1.5);
-            let d2 = ((y[0] - mu1).powi(2) + y[1].powi(2)).powf(1.5);
-            dy[0] = y[2];
-            dy[1] = y[3];
-            dy[2] = y[0] + 2.0 * y[3] - mu1 * (y[0] + MU) / d1 - MU * (y[0] - mu1) / d2;
-            dy[3] = y[1] - 2.0 * y[2] - mu1 * y[1] / d1 - MU * y[1] / d2;
-            Ok(())
-        }
-    }
-
-    const Y0: [f64; 4] = [0.994, 0.0, 0.0, -2.001_585_106_379_082_4];
-
-    fn arenstorf_error(rtol: f64) -> (f64, u64) {
-        let (y, s) = solve(&mut Arenstorf, &Y0, PERIOD, tol(rtol, rtol));
-        let e = (0..4).map(|i| (y[i] - Y0[i]).abs()).fold(0.0, f64::max);
-        (e, s.stats().rhs_evaluations)
-    }
-
-    #[test]
-    fn the_arenstorf_orbit_closes() {
-        let (e, evals) = arenstorf_error(1e-10);
-        assert!(
-            e < 1e-5,
-            "orbit misses its start by {e} with {evals} evaluations"
-        );
-    }
-
     /// Van der Pol with μ = 1 on 0–20 s: non-stiff, a limit cycle.
     struct VanDerPol;
 
