@@ -716,8 +716,8 @@ impl Model {
 
     /// Evaluates every block output at the major time `t` (the step that starts there). Without
     /// discrete states, the derivatives at this point are computed too and kept for the next
-    /// step's first stage ([`Model::rhs`] with `fresh`); a fault in them is left for that stage
-    /// to report.
+    /// step's first stage (which [`Model::rhs`] recognises by its time and state); a fault in
+    /// them is left for that stage to report.
     pub fn outputs(
         &self,
         t: f64,
@@ -1198,8 +1198,8 @@ impl Model {
         cb.block.on_event(j, &ctx, &mut x[cb.x.clone()])
     }
 
-    /// Evaluates every output at stage time `t` of the step that starts at `t_step` (the modes
-    /// and pieces of the step held): for locating an event inside a step.
+    /// Evaluates every output at stage time `t` of the step that starts at `t_step` (the
+    /// sources' pieces of the step held): for locating an event inside a step.
     pub fn outputs_within(
         &self,
         t: f64,

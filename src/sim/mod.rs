@@ -207,7 +207,7 @@ pub struct Recording {
 }
 
 /// The model as an ODE system for the solver, during the step that starts at `t_step`
-/// (sources and modes hold the piece they had there: the left-limit rule).
+/// (sources hold the piece they had there: the left-limit rule).
 struct ModelSystem<'a> {
     model: &'a Model,
     ws: &'a mut Workspace,
