@@ -132,7 +132,7 @@ pub fn execute(spec: &RunSpec, interrupt: &Interrupt) -> Result<RunReport, RunEr
         .unwrap_or_else(|| Path::new("out").join(&info.name));
     let own = match spec.folder {
         Folder::Own { force } => {
-            let reads: Vec<PathBuf> = info.files.iter().map(|(p, _)| p.clone()).collect();
+            let reads = info.read_paths();
             let policy = Policy {
                 force,
                 reads: &reads,

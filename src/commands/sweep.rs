@@ -259,7 +259,7 @@ pub fn command(spec: &SweepSpec, interrupt: &Interrupt) -> Exit {
         variants: spec.variants.clone(),
         total,
     };
-    let reads: Vec<PathBuf> = flat.info.files.iter().map(|(p, _)| p.clone()).collect();
+    let reads = flat.info.read_paths();
     let policy = Policy {
         force: spec.force,
         reads: &reads,
@@ -353,11 +353,7 @@ pub fn command(spec: &SweepSpec, interrupt: &Interrupt) -> Exit {
             sweep: Some(rows.clone()),
         })
     });
-    let written = write_tables(staging.staging(), &rows)
-        .and_then(|()| {
-            let json = serde_json::to_string_pretty(&record).map_err(std::io::Error::other)?;
-            std::fs::write(staging.staging().join("sweep.json"), json)
-        })
+    let written = write_tables(staging.staging(), &rows, &record)
         .and_then(|()| {
             page.map_or(Ok(()), |html| {
                 std::fs::write(staging.staging().join("report.html"), html)
@@ -531,9 +527,16 @@ fn header(rows: &[IndexMap<String, String>]) -> Vec<String> {
     columns
 }
 
-fn write_tables(dir: &Path, rows: &[IndexMap<String, String>]) -> std::io::Result<()> {
+/// `sweep.csv`, `sweep.md` and `sweep.json` (the record [`read_record`] reads back).
+fn write_tables(
+    dir: &Path,
+    rows: &[IndexMap<String, String>],
+    record: &SweepRecord,
+) -> std::io::Result<()> {
     write_csv(&dir.join("sweep.csv"), rows)?;
-    std::fs::write(dir.join("sweep.md"), markdown(rows))
+    std::fs::write(dir.join("sweep.md"), markdown(rows))?;
+    let json = serde_json::to_string_pretty(record).map_err(std::io::Error::other)?;
+    std::fs::write(dir.join("sweep.json"), json)
 }
 
 fn write_csv(path: &Path, rows: &[IndexMap<String, String>]) -> std::io::Result<()> {
@@ -685,9 +688,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Exit {
     let marker = serde_json::json!({"blocksim": env!("CARGO_PKG_VERSION"), "kind": "sweep-merge"});
     let written = OutDir::begin(out, &policy, &marker.to_string()).and_then(|staging| {
         let io = |e: std::io::Error| format!("cannot write `{}`: {e}", out.display());
-        write_tables(staging.staging(), &rows).map_err(io)?;
-        let json = serde_json::to_string_pretty(&record).unwrap_or_default();
-        std::fs::write(staging.staging().join("sweep.json"), json).map_err(io)?;
+        write_tables(staging.staging(), &rows, &record).map_err(io)?;
         staging.commit().map_err(io)
     });
     if let Err(m) = written {

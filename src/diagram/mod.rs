@@ -166,6 +166,13 @@ pub struct DiagramInfo {
     pub files: Vec<(PathBuf, String)>,
 }
 
+impl DiagramInfo {
+    /// The canonical paths of every file the diagram read (an output folder must hold none).
+    pub fn read_paths(&self) -> Vec<PathBuf> {
+        self.files.iter().map(|(path, _)| path.clone()).collect()
+    }
+}
+
 /// A diagram resolved into primitive blocks and wires between them.
 #[derive(Debug)]
 pub struct FlatDiagram {

@@ -114,11 +114,6 @@ impl OutDir {
         Ok(dir)
     }
 
-    /// Where to write the file `name` now.
-    pub fn file(&self, name: &str) -> PathBuf {
-        self.staging.join(name)
-    }
-
     /// The folder being written (files placed here appear in the target on commit).
     pub fn staging(&self) -> &Path {
         &self.staging
@@ -304,7 +299,7 @@ mod tests {
             "precious"
         );
         let out = begin(&target, true).unwrap();
-        std::fs::write(out.file("a.txt"), "new").unwrap();
+        std::fs::write(out.staging().join("a.txt"), "new").unwrap();
         out.commit().unwrap();
         assert!(!target.join("thesis.tex").exists() && target.join(MARKER).is_file());
         // now it is blocksim's own: replaced without --force
@@ -363,7 +358,7 @@ mod tests {
         std::fs::write(target.join("keep"), "old").unwrap();
         {
             let out = begin(&target, false).unwrap();
-            std::fs::write(out.file("new"), "x").unwrap();
+            std::fs::write(out.staging().join("new"), "x").unwrap();
         }
         assert_eq!(std::fs::read_to_string(target.join("keep")).unwrap(), "old");
         assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 1);

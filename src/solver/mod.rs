@@ -161,6 +161,29 @@ impl From<ModelFault> for StepError {
     }
 }
 
+/// The step a variable-step method tries next: its `proposed` step, at most `h_max`, stretched to
+/// `h_max` when within 10 % of it (so the stop is landed on rather than a sliver left); or,
+/// below 16 ulp of `t`, the underflow error naming the state of the largest `weight`.
+pub(crate) fn trial_step(
+    proposed: f64,
+    h_max: f64,
+    t: f64,
+    n: usize,
+    weight: impl Fn(usize) -> f64,
+) -> Result<f64, StepError> {
+    let mut h = proposed.min(h_max);
+    if h < h_max && h > 0.9 * h_max {
+        h = h_max;
+    }
+    if h <= 16.0 * f64::EPSILON * t.abs() || h < f64::MIN_POSITIVE {
+        let state = (0..n)
+            .max_by(|&a, &b| weight(a).total_cmp(&weight(b)))
+            .unwrap_or(0);
+        return Err(StepError::Underflow { t, h, state });
+    }
+    Ok(h)
+}
+
 /// An integration method with its own preallocated buffers.
 pub trait Solver: Send {
     /// The method's name (`rk4`, `euler`, `rk45`).

@@ -11,7 +11,7 @@
 // The stage formulas index up to seven vectors at once; they read as the tableau does.
 #![allow(clippy::needless_range_loop)]
 
-use super::{Solver, Stats, StepError, System, Tolerances};
+use super::{Solver, Stats, StepError, System, Tolerances, trial_step};
 
 // Nodes and coefficients (Hairer–Nørsett–Wanner I, Table II.5.2).
 const C2: f64 = 1.0 / 5.0;
@@ -196,14 +196,11 @@ impl Solver for Rk45 {
         let mut rejected = false;
         loop {
             // land on the stop when it is near, rather than leave a sliver
-            let mut h = self.h.min(h_max);
-            if h < h_max && h > 0.9 * h_max {
-                h = h_max;
-            }
-            if h <= 16.0 * f64::EPSILON * t.abs() || h < f64::MIN_POSITIVE {
-                let worst = worst_state(&self.x_new, x, |a, b| self.scale(a, b));
-                return Err(StepError::Underflow { t, h, state: worst });
-            }
+            // on underflow, the state whose last trial moved most against its tolerance
+            let trial = &self.x_new;
+            let h = trial_step(self.h, h_max, t, n, |i| {
+                ((trial[i] - x[i]) / self.scale(x[i], trial[i])).abs()
+            })?;
             let [k1, k2, k3, k4, k5, k6, k7] = &mut self.k;
             let stage = &mut self.stage;
             for i in 0..n {
@@ -281,18 +278,6 @@ impl Solver for Rk45 {
             self.h = h / (fac11 / SAFETY).min(1.0 / SHRINK_MOST);
         }
     }
-}
-
-/// The state with the largest weighted difference between the last trial step and the start:
-/// the one the error control could not satisfy.
-fn worst_state(trial: &[f64], x: &[f64], scale: impl Fn(f64, f64) -> f64) -> usize {
-    (0..x.len())
-        .max_by(|&a, &b| {
-            let wa = ((trial[a] - x[a]) / scale(x[a], trial[a])).abs();
-            let wb = ((trial[b] - x[b]) / scale(x[b], trial[b])).abs();
-            wa.total_cmp(&wb)
-        })
-        .unwrap_or(0)
 }
 
 #[cfg(test)]

@@ -27,7 +27,7 @@
 use nalgebra::{DMatrix, DVector, Dyn, LU};
 
 use super::jacobian::{FiniteDifferences, Pattern};
-use super::{Solver, Stats, StepError, System, Tolerances};
+use super::{Solver, Stats, StepError, System, Tolerances, trial_step};
 
 const SQRT2: f64 = std::f64::consts::SQRT_2;
 /// The trapezoidal stage's end, as a fraction of the step.
@@ -387,18 +387,12 @@ impl Solver for TrBdf2 {
         }
         let mut rejected = false;
         loop {
-            let mut h = self.h.min(h_max);
-            if h < h_max && h > 0.9 * h_max {
-                h = h_max;
-            }
-            if h <= 16.0 * f64::EPSILON * t.abs() || h < f64::MIN_POSITIVE {
-                let tol = self.tol;
-                let weight = |i: usize| (self.f0[i] / (tol.atol + tol.rtol * x[i].abs())).abs();
-                let state = (0..x.len())
-                    .max_by(|&a, &b| weight(a).total_cmp(&weight(b)))
-                    .unwrap_or(0);
-                return Err(StepError::Underflow { t, h, state });
-            }
+            // on underflow, the state that moves fastest against its tolerance
+            let tol = self.tol;
+            let f0 = &self.f0;
+            let h = trial_step(self.h, h_max, t, x.len(), |i| {
+                (f0[i] / (tol.atol + tol.rtol * x[i].abs())).abs()
+            })?;
             if !self.jac_valid {
                 self.jacobian(system, t, x)?;
             }
