@@ -460,3 +460,38 @@ fn lift_off_is_located_as_events_under_rk45() {
         "the rear left is off the ground {airborne} s"
     );
 }
+
+#[test]
+fn an_acting_event_block_leaves_the_fixed_step_results_and_the_track_report_whole() {
+    // a `stop` that never fires makes the rk4 run watch events, so its recordings grow:
+    // the track's input history must grow with them, past its first 1024 rows
+    let text = std::fs::read_to_string(path(DLC)).unwrap();
+    let text = text
+        .replacen(
+            "blocks:\n",
+            "blocks:\n  never: {type: constant, params: {value: 0}}\n  halt: {type: stop}\n",
+            1,
+        )
+        .replacen(
+            "connections:\n",
+            "connections:\n  - never.out -> halt.in\n",
+            1,
+        );
+    let (_dir, file) = common::temp_diagram("dlc_stop.yaml", &text);
+    let mut with_stop = overrides(&[], "passive");
+    with_stop.access.libs = vec![common::root()];
+    let (model, info) = build(&file, &with_stop).unwrap_or_else(|e| panic!("{e}"));
+    let metrics = MetricSet::new(&info, &model).unwrap();
+    let recording = Recording {
+        log: Vec::new(),
+        log_every: 1,
+        probes: metrics.probes.clone(),
+        max_rows: None,
+    };
+    let out = simulate(&model, &info.solver, recording, None);
+    assert!(out.steps > 1024);
+    let (_, plain) = run(&overrides(&[], "passive"));
+    let watched = metrics.evaluate(&out, &model);
+    assert_eq!(watched["track"], plain["track"]);
+    assert_eq!(watched["roll_peak_deg"], plain["roll_peak_deg"]);
+}

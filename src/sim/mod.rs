@@ -537,7 +537,8 @@ impl<'m> Run<'m> {
         self.log.record(step, last, t, signals);
         self.probes.record(step, last, t, signals);
         for (b, history) in &mut self.histories {
-            if self.steps != u64::MAX && history.t.len() == history.t.capacity() {
+            // a history sized for the whole run never grows (nor does a full one record more)
+            if self.log.bounded && history.t.len() == history.t.capacity() {
                 continue;
             }
             history.t.push(t);
