@@ -2,7 +2,7 @@
 //! The first asks every run to stop at its current step and keep what it has (`status:
 //! interrupted`); a second one also abandons writing, leaving the old results as they were.
 
-use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 
 /// The process's interrupt state, shared by every run and writer.
@@ -12,7 +12,6 @@ pub struct Interrupt {
     stop: Arc<AtomicBool>,
     /// Set by the second: writers stop too.
     abandon: Arc<AtomicBool>,
-    count: Arc<AtomicU32>,
 }
 
 impl Interrupt {
@@ -32,9 +31,7 @@ impl Interrupt {
 
     /// Records one signal, as the handler does.
     pub fn signal(&self) {
-        let n = self.count.fetch_add(1, Ordering::SeqCst) + 1;
-        self.stop.store(true, Ordering::SeqCst);
-        if n >= 2 {
+        if self.stop.swap(true, Ordering::SeqCst) {
             self.abandon.store(true, Ordering::SeqCst);
         }
     }
