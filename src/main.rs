@@ -120,7 +120,7 @@ struct SolverArgs {
     #[arg(long, value_name = "S", value_parser = finite)]
     dt: Option<f64>,
     /// Solver method, instead of the diagram's.
-    #[arg(long, value_parser = ["rk4", "euler", "rk45", "tr_bdf2", "stiff"])]
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(blocksim::solver::Method::NAMES))]
     solver: Option<String>,
     /// Relative tolerance of a variable-step method.
     #[arg(long, value_name = "X", value_parser = finite)]

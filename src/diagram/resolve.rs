@@ -1445,7 +1445,7 @@ fn tolerances(
             return Err(DiagramError::at(
                 loc.as_ref(),
                 format!(
-                    "`{name}` belongs to the variable-step methods (rk45, tr_bdf2); `{}` takes a fixed step `dt`",
+                    "`{name}` belongs to the variable-step methods (rk45, tr_bdf2, radau5); `{}` takes a fixed step `dt`",
                     method.name()
                 ),
             )

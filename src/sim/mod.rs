@@ -519,7 +519,7 @@ impl<'m> Run<'m> {
             StepError::Singular { t, state } => ModelFault {
                 block: self.model.state_owner(state).0,
                 signal: Some(self.model.state_name(state)),
-                message: "the implicit method's iteration matrix I − h·d·J is singular here".into(),
+                message: "singular iteration matrix: the implicit method's σ·I − J (σ its shift, about 1/h) has a zero or non-finite pivot in this state's column; the Jacobian has an eigenvalue at the shift or is not finite here (try another `initial_step` or method)".into(),
                 t,
             },
         }

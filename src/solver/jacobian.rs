@@ -4,7 +4,7 @@
 
 use nalgebra::DMatrix;
 
-use super::{StepError, System};
+use super::{StepError, System, Tolerances};
 
 /// Which rows of each column may be non-zero, and the column groups.
 #[derive(Debug, Clone)]
@@ -61,6 +61,24 @@ impl FiniteDifferences {
             f_perturbed: vec![0.0; n],
             steps: vec![0.0; n],
         }
+    }
+
+    /// `jac = ∂f/∂x` at `(t, x)` differenced against a fresh `f(t, x)` (left in `f_here`), the
+    /// perturbation floor `atol/rtol` (at least 1e-8); returns the evaluations spent, that one
+    /// included. An implicit method's carried derivative comes from its stage equation and is
+    /// only as exact as its Newton iteration, too rough to difference against.
+    pub fn fresh(
+        &mut self,
+        system: &mut dyn System,
+        t: f64,
+        x: &[f64],
+        tol: &Tolerances,
+        f_here: &mut [f64],
+        jac: &mut DMatrix<f64>,
+    ) -> Result<u64, StepError> {
+        let floor = (tol.atol / tol.rtol).max(1e-8);
+        system.rhs(t, x, f_here)?;
+        Ok(1 + self.evaluate(system, t, x, f_here, |_| floor, jac)?)
     }
 
     /// `jac = ∂f/∂x` at `(t, x)` where `f0 = f(t, x)`; returns the evaluations spent. The

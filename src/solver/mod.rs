@@ -1,5 +1,6 @@
 //! Solvers behind one [`Solver`] trait: the fixed-step methods (RK4, Euler), the
-//! variable-step Dormand–Prince 5(4) ([`Rk45`]) and the L-stable TR-BDF2 ([`TrBdf2`]).
+//! variable-step Dormand–Prince 5(4) ([`Rk45`]) and the L-stable TR-BDF2 ([`TrBdf2`]) and
+//! Radau IIA ([`Radau5`]).
 //!
 //! A solver sees only an ODE system `ẋ = f(t, x)` ([`System`]): how the model evaluates and
 //! caches is the model's business. The caller (the run loop) owns time: it tells each step how
@@ -9,11 +10,14 @@
 
 mod euler;
 pub mod jacobian;
+mod linear;
+mod radau5;
 mod rk4;
 mod rk45;
 mod trbdf2;
 
 pub use euler::Euler;
+pub use radau5::Radau5;
 pub use rk4::Rk4;
 pub use rk45::Rk45;
 pub use trbdf2::TrBdf2;
@@ -29,13 +33,17 @@ pub enum Method {
     Euler,
     /// Dormand–Prince 5(4), variable step with error control (Simulink's ode45, scipy's RK45).
     Rk45,
-    /// TR-BDF2, L-stable implicit, variable step (Simulink's ode23tb); also called `stiff`.
+    /// TR-BDF2, L-stable implicit of order 2, variable step (Simulink's ode23tb).
     TrBdf2,
+    /// Radau IIA, L-stable implicit of order 5, variable step (Hairer's RADAU5, scipy's
+    /// Radau); also called `stiff`.
+    Radau5,
 }
 
 impl Method {
     /// The names accepted in `solver.method` and `--solver`.
-    pub const NAMES: &'static [&'static str] = &["rk4", "euler", "rk45", "tr_bdf2", "stiff"];
+    pub const NAMES: &'static [&'static str] =
+        &["rk4", "euler", "rk45", "tr_bdf2", "radau5", "stiff"];
 
     /// The method called `name`.
     pub fn from_name(name: &str) -> Option<Self> {
@@ -43,8 +51,9 @@ impl Method {
             "rk4" => Some(Method::Rk4),
             "euler" => Some(Method::Euler),
             "rk45" => Some(Method::Rk45),
+            "tr_bdf2" => Some(Method::TrBdf2),
             // the recommended stiff method
-            "tr_bdf2" | "stiff" => Some(Method::TrBdf2),
+            "radau5" | "stiff" => Some(Method::Radau5),
             _ => None,
         }
     }
@@ -56,12 +65,13 @@ impl Method {
             Method::Euler => "euler",
             Method::Rk45 => "rk45",
             Method::TrBdf2 => "tr_bdf2",
+            Method::Radau5 => "radau5",
         }
     }
 
     /// Whether it chooses its own steps.
     pub fn is_variable_step(self) -> bool {
-        matches!(self, Method::Rk45 | Method::TrBdf2)
+        matches!(self, Method::Rk45 | Method::TrBdf2 | Method::Radau5)
     }
 }
 
@@ -161,6 +171,28 @@ impl From<ModelFault> for StepError {
     }
 }
 
+/// The root-mean-square of `v`, state `i` weighted by `atol + rtol·|x_i|`.
+pub(crate) fn weighted_rms(tol: &Tolerances, v: &[f64], x: &[f64]) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    let s: f64 = v
+        .iter()
+        .zip(x)
+        .map(|(vi, xi)| (vi / (tol.atol + tol.rtol * xi.abs())).powi(2))
+        .sum();
+    (s / v.len() as f64).sqrt()
+}
+
+/// An implicit method's first step: `initial_step` when given, else one that moves the state by
+/// about 1 % of its tolerance-weighted size (`f0` the derivative at the start); the error control
+/// then grows it.
+pub(crate) fn first_step_guess(tol: &Tolerances, f0: &[f64], x: &[f64]) -> f64 {
+    let size = weighted_rms(tol, f0, x);
+    let guess = if size > 0.0 { 0.01 / size } else { 1e-6 };
+    tol.initial_step.unwrap_or(guess)
+}
+
 /// The step a variable-step method tries next: its `proposed` step, at most `h_max`, stretched to
 /// `h_max` when within 10 % of it (so the stop is landed on rather than a sliver left); or,
 /// below 16 ulp of `t`, the underflow error naming the state of the largest `weight`.
@@ -224,6 +256,7 @@ pub fn new_solver(
         Method::Euler => Box::new(Euler::new(n)),
         Method::Rk45 => Box::new(Rk45::new(n, tolerances)),
         Method::TrBdf2 => Box::new(TrBdf2::new(n, tolerances, pattern)),
+        Method::Radau5 => Box::new(Radau5::new(n, tolerances, pattern)),
     }
 }
 

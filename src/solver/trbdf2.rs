@@ -24,10 +24,13 @@
 // The stage formulas index several vectors at once.
 #![allow(clippy::needless_range_loop)]
 
-use nalgebra::{DMatrix, DVector, Dyn, LU};
+use nalgebra::DMatrix;
 
 use super::jacobian::{FiniteDifferences, Pattern};
-use super::{Solver, Stats, StepError, System, Tolerances, trial_step};
+use super::linear::Factored;
+use super::{
+    Solver, Stats, StepError, System, Tolerances, first_step_guess, trial_step, weighted_rms,
+};
 
 const SQRT2: f64 = std::f64::consts::SQRT_2;
 /// The trapezoidal stage's end, as a fraction of the step.
@@ -59,9 +62,9 @@ pub struct TrBdf2 {
     jac_current: bool,
     /// Whether `jac` holds a Jacobian still worth using.
     jac_valid: bool,
-    /// LU of `W` and the `h·d` it was built for.
-    lu: Option<LU<f64, Dyn, Dyn>>,
-    lu_hd: f64,
+    /// LU of `W` and the `h·d` it was built for (`None`: not factored for this Jacobian).
+    lu: Factored<f64>,
+    lu_hd: Option<f64>,
     /// f at the step's start (the last accepted point).
     f0: Vec<f64>,
     f0_ready: bool,
@@ -91,7 +94,6 @@ struct Stages {
 #[derive(Debug, Clone)]
 struct Chord {
     delta: Vec<f64>,
-    solve: DVector<f64>,
 }
 
 impl Chord {
@@ -101,7 +103,7 @@ impl Chord {
     fn solve(
         &mut self,
         system: &mut dyn System,
-        lu: &LU<f64, Dyn, Dyn>,
+        lu: &Factored<f64>,
         t: f64,
         hd: f64,
         base: &[f64],
@@ -117,10 +119,9 @@ impl Chord {
             system.rhs(t, u, f_out)?;
             stats.rhs_evaluations += 1;
             for i in 0..n {
-                self.solve[i] = base[i] + hd * f_out[i] - u[i];
+                self.delta[i] = base[i] + hd * f_out[i] - u[i];
             }
-            lu.solve_mut(&mut self.solve);
-            self.delta.copy_from_slice(self.solve.as_slice());
+            lu.solve(&mut self.delta);
             for i in 0..n {
                 u[i] += self.delta[i];
             }
@@ -167,8 +168,8 @@ impl TrBdf2 {
             jac: DMatrix::zeros(n, n),
             jac_current: false,
             jac_valid: false,
-            lu: None,
-            lu_hd: 0.0,
+            lu: Factored::new(n),
+            lu_hd: None,
             f0: v(),
             f0_ready: false,
             stages: Stages {
@@ -178,10 +179,7 @@ impl TrBdf2 {
                 f1: v(),
                 base: v(),
                 est: v(),
-                chord: Chord {
-                    delta: v(),
-                    solve: DVector::zeros(n),
-                },
+                chord: Chord { delta: v() },
             },
             previous: None,
             previous_x: v(),
@@ -208,52 +206,26 @@ impl TrBdf2 {
         }
     }
 
-    /// The weighted RMS norm of `v`, weights `atol + rtol·|x|`.
-    fn norm(tol: &Tolerances, v: &[f64], x: &[f64]) -> f64 {
-        if v.is_empty() {
-            return 0.0;
-        }
-        let s: f64 = v
-            .iter()
-            .zip(x)
-            .map(|(vi, xi)| (vi / (tol.atol + tol.rtol * xi.abs())).powi(2))
-            .sum();
-        (s / v.len() as f64).sqrt()
-    }
-
-    /// Factors `W = I − hd·J`; a singular `W` names the state of the smallest pivot.
+    /// Factors `W = I − hd·J`.
     fn factor(&mut self, hd: f64, t: f64) -> Result<(), StepError> {
-        let n = self.jac.nrows();
-        let mut w = DMatrix::identity(n, n);
-        w -= &self.jac * hd;
-        let lu = w.lu();
         self.stats.factorizations += 1;
-        if !lu.is_invertible() {
-            let u = lu.u();
-            let state = (0..n)
-                .min_by(|&a, &b| u[(a, a)].abs().total_cmp(&u[(b, b)].abs()))
-                .unwrap_or(0);
-            return Err(StepError::Singular { t, state });
-        }
-        self.lu = Some(lu);
-        self.lu_hd = hd;
+        self.lu_hd = None;
+        self.lu.factor(1.0, hd, &self.jac, t)?;
+        self.lu_hd = Some(hd);
         Ok(())
     }
 
-    /// A fresh Jacobian at the step's start `(t, x)`, differenced against a fresh `f(t, x)`
-    /// (the carried `f₀` comes from the stage equation and is only as exact as Newton was).
+    /// A fresh Jacobian at the step's start `(t, x)`.
     fn jacobian(&mut self, system: &mut dyn System, t: f64, x: &[f64]) -> Result<(), StepError> {
-        let floor = (self.tol.atol / self.tol.rtol).max(1e-8);
         let f_here = &mut self.stages.f1;
-        system.rhs(t, x, f_here)?;
         let evals = self
             .fd
-            .evaluate(system, t, x, f_here, |_| floor, &mut self.jac)?;
-        self.stats.rhs_evaluations += evals + 1;
+            .fresh(system, t, x, &self.tol, f_here, &mut self.jac)?;
+        self.stats.rhs_evaluations += evals;
         self.stats.jacobian_evaluations += 1;
         self.jac_valid = true;
         self.jac_current = true;
-        self.lu = None;
+        self.lu_hd = None;
         Ok(())
     }
 
@@ -269,16 +241,14 @@ impl TrBdf2 {
     ) -> Result<Option<(f64, f64)>, StepError> {
         let n = x.len();
         let hd = h * D;
-        let needs_factor = match &self.lu {
+        let needs_factor = match self.lu_hd {
             None => true,
-            Some(_) => ((hd - self.lu_hd) / self.lu_hd).abs() > REFACTOR_CHANGE,
+            Some(lu_hd) => ((hd - lu_hd) / lu_hd).abs() > REFACTOR_CHANGE,
         };
         if needs_factor {
             self.factor(hd, t)?;
         }
-        let Some(lu) = &self.lu else {
-            return Ok(None);
-        };
+        let lu = &self.lu;
         let tol = self.tol;
         let mut z = std::mem::take(&mut self.stages.z);
         let mut y = std::mem::take(&mut self.stages.y);
@@ -290,7 +260,7 @@ impl TrBdf2 {
         for i in 0..n {
             s.base[i] = x[i] + hd * self.f0[i];
         }
-        let norm = |v: &[f64]| Self::norm(&tol, v, x);
+        let norm = |v: &[f64]| weighted_rms(&tol, v, x);
         let Some(r1) = s.chord.solve(
             system,
             lu,
@@ -330,10 +300,9 @@ impl TrBdf2 {
         };
         // the error estimate, filtered through W⁻¹
         for i in 0..n {
-            s.chord.solve[i] = h * (E0 * self.f0[i] + E1 * s.f_gamma[i] + E2 * s.f1[i]);
+            s.est[i] = h * (E0 * self.f0[i] + E1 * s.f_gamma[i] + E2 * s.f1[i]);
         }
-        lu.solve_mut(&mut s.chord.solve);
-        s.est.copy_from_slice(s.chord.solve.as_slice());
+        lu.solve(&mut s.est);
         let mut sum = 0.0;
         for i in 0..n {
             let scale = tol.atol + tol.rtol * x[i].abs().max(s.y[i].abs());
@@ -380,10 +349,7 @@ impl Solver for TrBdf2 {
             self.f0_ready = true;
         }
         if self.h <= 0.0 {
-            // a small first step that the error control then grows
-            let size = Self::norm(&self.tol, &self.f0, x);
-            let guess = if size > 0.0 { 0.01 / size } else { 1e-6 };
-            self.h = self.tol.initial_step.unwrap_or(guess);
+            self.h = first_step_guess(&self.tol, &self.f0, x);
         }
         let mut rejected = false;
         loop {
