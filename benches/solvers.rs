@@ -18,7 +18,13 @@ const ARENSTORF_Y0: [f64; 4] = [0.994, 0.0, 0.0, -2.001_585_106_379_082_4];
 const ARENSTORF_T: f64 = 17.065_216_560_157_963;
 
 /// A stiff reference problem: name, system, initial state, end time, atol / rtol.
-type StiffProblem = (&'static str, fn() -> Box<dyn System>, &'static [f64], f64, f64);
+type StiffProblem = (
+    &'static str,
+    fn() -> Box<dyn System>,
+    &'static [f64],
+    f64,
+    f64,
+);
 
 fn reference_problems(c: &mut Criterion) {
     let mut group = c.benchmark_group("solvers");

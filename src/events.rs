@@ -1,6 +1,8 @@
 //! Events: the zero crossings of the blocks' zero-crossing functions, located inside an accepted
-//! step on the step's cubic Hermite interpolant (from the states and derivatives at both ends,
-//! the same for every method) with the Illinois variant of regula falsi, to 1e-12 s relative.
+//! step on the method's own continuous extension (rk45's fourth-order one, radau5's collocation
+//! polynomial) or, for a method without one, the step's cubic Hermite interpolant (from the
+//! states and derivatives at both ends), with the Illinois variant of regula falsi, to 1e-12 s
+//! relative.
 //!
 //! ```text
 //!  z(t)  +  .                          the step (t, t+h] was accepted; z changed sign in it:
@@ -11,6 +13,8 @@
 //! ```
 
 use serde::Serialize;
+
+use crate::solver::Solver;
 
 /// One event, as `summary.json` lists it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -25,8 +29,9 @@ pub struct EventRecord {
     pub direction: &'static str,
 }
 
-/// The step just taken as a cubic Hermite interpolant (the states and derivatives at its two
-/// ends): where events are located and where the rows of an output grid are read.
+/// The step just taken, interpolated: where events are located and where the rows of an output
+/// grid are read. The method's own continuous extension when it has one, else the cubic
+/// Hermite polynomial through the states and derivatives at the step's two ends.
 #[derive(Debug, Clone)]
 pub struct StepInterpolant {
     /// Start of the step (s).
@@ -57,8 +62,13 @@ impl StepInterpolant {
         }
     }
 
-    /// The state at `tau` inside the step that ends at `x1`, into `self.x`.
-    pub fn at(&mut self, tau: f64, x1: &[f64]) {
+    /// The state at `tau` inside the step that ends at `x1`, into `self.x`: from the method's
+    /// own continuous extension when it has one, else the cubic Hermite polynomial through
+    /// the step's ends.
+    pub fn at(&mut self, tau: f64, x1: &[f64], method: &dyn Solver) {
+        if method.dense_output(tau, &mut self.x) {
+            return;
+        }
         let s = if self.h > 0.0 {
             (tau - self.t) / self.h
         } else {

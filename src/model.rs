@@ -53,6 +53,8 @@ pub struct CompiledBlock {
     pub x: Range<usize>,
     /// Its discrete states in the discrete state vector.
     pub xd: Range<usize>,
+    /// Its zero-crossing functions among the model's.
+    pub zc: Range<usize>,
 }
 
 impl CompiledBlock {
@@ -119,6 +121,46 @@ pub struct Workspace {
     /// reuses what it computed.
     major_t: f64,
     major_x: Vec<f64>,
+    /// The side held for the current step by each zero-crossing function (`+1`, `−1`, or `0`:
+    /// not held): [`Context::modes`]. All zero unless the run holds modes
+    /// ([`Workspace::modes_mut`]).
+    modes: Vec<f64>,
+}
+
+impl Workspace {
+    /// The modes held over the next step, one per zero-crossing function (`+1`: the side
+    /// above zero, `−1`: below, `0`: not held, evaluated freely): the run loop sets them at
+    /// each major time when it locates events; a block reads its own in [`Context::modes`].
+    pub fn modes_mut(&mut self) -> &mut [f64] {
+        &mut self.modes
+    }
+}
+
+/// Where the model is evaluated: stage time, the step's start, the states, the held modes.
+struct Point<'a> {
+    t: f64,
+    t_step: f64,
+    x: &'a [f64],
+    xd: &'a [f64],
+    modes: &'a [f64],
+}
+
+impl<'a> Point<'a> {
+    fn new(t: f64, t_step: f64, x: &'a [f64], xd: &'a [f64], modes: &'a [f64]) -> Self {
+        Self {
+            t,
+            t_step,
+            x,
+            xd,
+            modes,
+        }
+    }
+
+    /// The held modes of the functions `range`.
+    #[inline(always)]
+    fn modes(&self, range: &Range<usize>) -> &'a [f64] {
+        &self.modes[range.clone()]
+    }
 }
 
 /// One entry of an evaluation order, with every range its block call needs.
@@ -136,6 +178,8 @@ struct Task {
     ports: Range<usize>,
     x: Range<usize>,
     xd: Range<usize>,
+    /// Its zero-crossing functions (and held modes).
+    zc: Range<usize>,
     /// Writes straight into the signal buffer: all its ports, none of them read by its inputs.
     in_place: bool,
     /// Computes the block's derivatives in the same call (its inputs are all final here).
@@ -207,6 +251,10 @@ pub struct Model {
     crossing_blocks: Vec<(usize, usize, usize)>,
     /// Every zero-crossing function: its block, its index within the block, what it is.
     crossing_table: Vec<(usize, usize, crate::blocks::Crossing)>,
+    /// Whether each function is worth locating: it acts, or its block's outputs reach a state
+    /// derivative or an acting function ([`drives_dynamics`]); a kink of a block that only
+    /// feeds the log is left alone, its mode never held.
+    crossing_matters: Vec<bool>,
     /// Every task, the whole schedule.
     full: Plan,
     /// The tasks a discrete update can change: the discrete blocks and their feedthrough
@@ -341,26 +389,34 @@ impl Model {
                 dependent_ports: dep_start..group_ports.len(),
                 x: nx..nx + spec.n_states,
                 xd: nxd..nxd + spec.n_discrete,
+                zc: 0..0,
             });
             nx += spec.n_states;
             nxd += spec.n_discrete;
         }
         let mut crossing_blocks = Vec::new();
         let mut crossing_table = Vec::new();
-        for (b, cb) in blocks.iter().enumerate() {
+        for (b, cb) in blocks.iter_mut().enumerate() {
             let widths: Vec<usize> = input_slots[cb.inputs.clone()]
                 .iter()
                 .map(|slot| slot.len)
                 .collect();
             let k = cb.block.zero_crossings(&widths);
+            cb.zc = crossing_table.len()..crossing_table.len() + k;
             if k > 0 {
                 crossing_blocks.push((b, crossing_table.len(), k));
                 crossing_table.extend((0..k).map(|j| (b, j, cb.block.zero_crossing(j))));
             }
         }
+        let drives = drives_dynamics(wiring, &schedule, &crossing_table);
+        let crossing_matters = crossing_table
+            .iter()
+            .map(|&(b, _, crossing)| crossing.always || drives[b])
+            .collect();
         let model = Model {
             crossing_blocks,
             crossing_table,
+            crossing_matters,
             blocks,
             schedule,
             signals,
@@ -567,7 +623,10 @@ impl Model {
             .any(|s| s.start < out.end && out.start < s.start + s.len);
         let in_place = step.wanted == Wanted::All && !reads_own_outputs;
         let kernel = match cb.block.inline() {
-            Some(form) if in_place && cb.x.is_empty() => self.kernel(cb, form, kernels),
+            // a block with zero-crossing functions may hold a mode: it is called
+            Some(form) if in_place && cb.x.is_empty() && cb.zc.is_empty() => {
+                self.kernel(cb, form, kernels)
+            }
             _ => Kernel::Call,
         };
         Task {
@@ -580,6 +639,7 @@ impl Model {
             ports,
             x: cb.x.clone(),
             xd: cb.xd.clone(),
+            zc: cb.zc.clone(),
             in_place,
             derivatives: false,
             kernel,
@@ -695,6 +755,7 @@ impl Model {
             held: Held::Stage,
             major_t: f64::NAN,
             major_x: vec![0.0; self.n_states],
+            modes: vec![0.0; self.crossing_table.len()],
         }
     }
 
@@ -734,22 +795,21 @@ impl Model {
             signals,
             scratch,
             dx,
+            modes,
             ..
         } = ws;
+        let p = Point::new(t, t, x, xd, modes);
         let derivatives = if self.fast(
             &self.full,
-            t,
-            t,
-            x,
-            xd,
+            &p,
             signals,
             scratch,
             with_derivatives.then_some(&mut dx[..]),
         ) {
             with_derivatives
         } else {
-            self.checked_outputs(t, t, x, xd, signals, scratch)?;
-            with_derivatives && self.fast_derivatives(&self.stateful, t, t, x, xd, signals, dx)
+            self.checked_outputs(&p, signals, scratch)?;
+            with_derivatives && self.fast_derivatives(&self.stateful, &p, signals, dx)
         };
         ws.held = Held::Major { derivatives };
         Ok(())
@@ -781,35 +841,28 @@ impl Model {
             signals,
             scratch,
             dx: major,
+            modes,
             ..
         } = ws;
+        let p = Point::new(t, t_step, x, xd, modes);
         let done = match held {
             Held::Major { derivatives: true } => {
                 dx.copy_from_slice(major);
                 true
             }
             Held::Major { derivatives: false } => {
-                self.fast_derivatives(&self.stateful, t, t_step, x, xd, signals, dx)
+                self.fast_derivatives(&self.stateful, &p, signals, dx)
             }
-            Held::Updated => self.fast(
-                &self.after_update,
-                t,
-                t_step,
-                x,
-                xd,
-                signals,
-                scratch,
-                Some(dx),
-            ),
-            Held::Stage => self.fast(&self.full, t, t_step, x, xd, signals, scratch, Some(dx)),
+            Held::Updated => self.fast(&self.after_update, &p, signals, scratch, Some(dx)),
+            Held::Stage => self.fast(&self.full, &p, signals, scratch, Some(dx)),
         };
         if done {
             return Ok(());
         }
         if !matches!(held, Held::Major { .. }) {
-            self.checked_outputs(t, t_step, x, xd, signals, scratch)?;
+            self.checked_outputs(&p, signals, scratch)?;
         }
-        self.checked_derivatives(t, t_step, x, xd, signals, dx)
+        self.checked_derivatives(&p, signals, dx)
     }
 
     /// Panics when a caller's buffers do not fit the model (the evaluation relies on it).
@@ -826,14 +879,10 @@ impl Model {
     /// Runs `plan`'s tasks, then the derivatives it leaves (when `dx` is given), with checks
     /// deferred to one scan at the end. Returns whether everything was fine; if not, nothing
     /// is reported: the caller runs the reference evaluation.
-    #[allow(clippy::too_many_arguments)]
     fn fast(
         &self,
         plan: &Plan,
-        t: f64,
-        t_step: f64,
-        x: &[f64],
-        xd: &[f64],
+        p: &Point,
         signals: &mut [f64],
         scratch: &mut [f64],
         mut dx: Option<&mut [f64]>,
@@ -844,11 +893,10 @@ impl Model {
             // kernel index lies in the signal buffer (`compile`), and `signals` itself is not
             // used until the loop ends: only `base` reaches it.
             let fine = match task.kernel {
-                Kernel::Call => unsafe {
-                    self.run_task(task, t, t_step, x, xd, base, scratch, dx.as_deref_mut())
+                Kernel::Call => {
+                    unsafe { self.run_task(task, p, base, scratch, dx.as_deref_mut()) }.is_ok()
                 }
-                .is_ok(),
-                ref kernel => unsafe { self.run_kernel(kernel, xd, base) },
+                ref kernel => unsafe { self.run_kernel(kernel, p.xd, base) },
             };
             if !fine {
                 return false;
@@ -857,44 +905,37 @@ impl Model {
         match dx {
             None => all_finite(signals),
             Some(dx) => {
-                all_finite(signals)
-                    && self.fast_derivatives(&plan.derivatives, t, t_step, x, xd, signals, dx)
+                all_finite(signals) && self.fast_derivatives(&plan.derivatives, p, signals, dx)
             }
         }
     }
 
     /// The derivatives of `blocks`, then one scan of `dx`; whether all went well.
-    #[allow(clippy::too_many_arguments)]
     fn fast_derivatives(
         &self,
         blocks: &[usize],
-        t: f64,
-        t_step: f64,
-        x: &[f64],
-        xd: &[f64],
+        p: &Point,
         signals: &[f64],
         dx: &mut [f64],
     ) -> bool {
-        blocks.iter().all(|&b| {
-            self.block_derivatives(b, t, t_step, x, xd, signals, dx)
-                .is_ok()
-        }) && all_finite(dx)
+        blocks
+            .iter()
+            .all(|&b| self.block_derivatives(b, p, signals, dx).is_ok())
+            && all_finite(dx)
     }
 
     /// The reference evaluation of the outputs: every task of the schedule in order, each
     /// block's fault or first non-finite output reported as soon as it appears.
     fn checked_outputs(
         &self,
-        t: f64,
-        t_step: f64,
-        x: &[f64],
-        xd: &[f64],
+        p: &Point,
         signals: &mut [f64],
         scratch: &mut [f64],
     ) -> Result<(), ModelFault> {
+        let t = p.t;
         for task in &self.full.tasks {
             // SAFETY: as in `fast`; `signals` is read only between task calls.
-            unsafe { self.run_task(task, t, t_step, x, xd, signals.as_mut_ptr(), scratch, None) }
+            unsafe { self.run_task(task, p, signals.as_mut_ptr(), scratch, None) }
                 .map_err(|f| self.fault(task.block, None, f.message, t))?;
             for &port in &self.group_ports[task.ports.clone()] {
                 let rel = self.output_slots[task.outputs.start + port];
@@ -914,16 +955,14 @@ impl Model {
     /// non-finite derivative reported as soon as it appears.
     fn checked_derivatives(
         &self,
-        t: f64,
-        t_step: f64,
-        x: &[f64],
-        xd: &[f64],
+        p: &Point,
         signals: &[f64],
         dx: &mut [f64],
     ) -> Result<(), ModelFault> {
+        let t = p.t;
         for &b in &self.stateful {
             let cb = &self.blocks[b];
-            self.block_derivatives(b, t, t_step, x, xd, signals, dx)
+            self.block_derivatives(b, p, signals, dx)
                 .map_err(|f| self.fault(b, None, f.message, t))?;
             let d = &dx[cb.x.clone()];
             if let Some(k) = d.iter().position(|v| !v.is_finite()) {
@@ -944,15 +983,11 @@ impl Model {
     /// # Safety
     /// `base` points to a signal buffer of `n_signals` values that nothing else accesses during
     /// the call; `x`, `xd`, `scratch` and `dx` have the model's sizes (`check_lengths`).
-    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     unsafe fn run_task(
         &self,
         task: &Task,
-        t: f64,
-        t_step: f64,
-        x: &[f64],
-        xd: &[f64],
+        p: &Point,
         base: *mut f64,
         scratch: &mut [f64],
         dx: Option<&mut [f64]>,
@@ -965,11 +1000,12 @@ impl Model {
             (
                 self.blocks.get_unchecked(task.block).block.as_ref(),
                 Context {
-                    t,
-                    t_step,
-                    x: x.get_unchecked(task.x.clone()),
-                    xd: xd.get_unchecked(task.xd.clone()),
+                    t: p.t,
+                    t_step: p.t_step,
+                    x: p.x.get_unchecked(task.x.clone()),
+                    xd: p.xd.get_unchecked(task.xd.clone()),
                     u: Inputs::from_raw(base, self.input_slots.get_unchecked(task.inputs.clone())),
+                    modes: p.modes(&task.zc),
                 },
                 self.output_slots.get_unchecked(task.outputs.clone()),
             )
@@ -1098,24 +1134,21 @@ impl Model {
     }
 
     /// Block `b`'s derivatives from the current signals, into its range of `dx`.
-    #[allow(clippy::too_many_arguments)]
     fn block_derivatives(
         &self,
         b: usize,
-        t: f64,
-        t_step: f64,
-        x: &[f64],
-        xd: &[f64],
+        p: &Point,
         signals: &[f64],
         dx: &mut [f64],
     ) -> Result<(), Fault> {
         let cb = &self.blocks[b];
         let ctx = Context {
-            t,
-            t_step,
-            x: &x[cb.x.clone()],
-            xd: &xd[cb.xd.clone()],
+            t: p.t,
+            t_step: p.t_step,
+            x: &p.x[cb.x.clone()],
+            xd: &p.xd[cb.xd.clone()],
             u: Inputs::new(signals, &self.input_slots[cb.inputs.clone()]),
+            modes: p.modes(&cb.zc),
         };
         cb.block.derivatives(&ctx, &mut dx[cb.x.clone()])
     }
@@ -1163,10 +1196,17 @@ impl Model {
                 x: &x[cb.x.clone()],
                 xd: &xd[cb.xd.clone()],
                 u: Inputs::new(&ws.signals, &self.input_slots[cb.inputs.clone()]),
+                modes: &ws.modes[cb.zc.clone()],
             };
             cb.block
                 .zero_crossing_values(&ctx, &mut z[first..first + k]);
         }
+    }
+
+    /// Whether zero-crossing function `k` is worth locating (see [`Model::compile`]): it acts,
+    /// or its block's outputs reach a state derivative or an acting function.
+    pub fn crossing_matters(&self, k: usize) -> bool {
+        self.crossing_matters[k]
     }
 
     /// Zero-crossing function `k`: its block and what it is.
@@ -1194,6 +1234,7 @@ impl Model {
             x: &before,
             xd: &xd[cb.xd.clone()],
             u: Inputs::new(&ws.signals, &self.input_slots[cb.inputs.clone()]),
+            modes: &ws.modes[cb.zc.clone()],
         };
         cb.block.on_event(j, &ctx, &mut x[cb.x.clone()])
     }
@@ -1211,12 +1252,16 @@ impl Model {
         self.check_lengths(x, xd, ws);
         ws.held = Held::Stage;
         let Workspace {
-            signals, scratch, ..
+            signals,
+            scratch,
+            modes,
+            ..
         } = ws;
-        if self.fast(&self.full, t, t_step, x, xd, signals, scratch, None) {
+        let p = Point::new(t, t_step, x, xd, modes);
+        if self.fast(&self.full, &p, signals, scratch, None) {
             return Ok(());
         }
-        self.checked_outputs(t, t_step, x, xd, signals, scratch)
+        self.checked_outputs(&p, signals, scratch)
     }
 
     /// The first breakpoint of any block after `t` (`+∞` when none): where a variable-step
@@ -1251,6 +1296,7 @@ impl Model {
             signals,
             xd_scratch,
             held,
+            modes,
             ..
         } = ws;
         if let Held::Major { .. } = held {
@@ -1268,6 +1314,7 @@ impl Model {
                 x: &x[cb.x.clone()],
                 xd: &xd_scratch[..n],
                 u: Inputs::new(signals, &self.input_slots[cb.inputs.clone()]),
+                modes: &modes[cb.zc.clone()],
             };
             cb.block.update(&ctx, &mut xd[cb.xd.clone()]);
         }
@@ -1401,6 +1448,54 @@ impl Model {
 
 /// Whether every value is finite, in one pass that vectorises: `v · 0` is 0 for a finite `v`
 /// and NaN for an infinite or NaN one, and NaN survives any sum.
+/// Per block, whether its outputs reach, through direct feedthrough, a block with states (a
+/// derivative) or with an acting zero-crossing function (a reset, a stop); a block with states
+/// drives them itself. Blocks are visited in reverse schedule order, so every feedthrough
+/// consumer is known before its drivers.
+fn drives_dynamics(
+    wiring: &Wiring,
+    schedule: &[Step],
+    crossings: &[(usize, usize, crate::blocks::Crossing)],
+) -> Vec<bool> {
+    let n = wiring.specs.len();
+    let mut acting = vec![false; n];
+    for &(b, _, crossing) in crossings {
+        acting[b] |= crossing.always;
+    }
+    // consumers[b][o]: the (block, input) pairs that output o of block b drives
+    let mut consumers: Vec<Vec<Vec<(usize, usize)>>> = wiring
+        .specs
+        .iter()
+        .map(|s| vec![Vec::new(); s.outputs.len()])
+        .collect();
+    for (c, drivers) in wiring.drivers.iter().enumerate() {
+        for (i, driver) in drivers.iter().enumerate() {
+            if let Driver::Output { block, port, .. } = *driver {
+                consumers[block][port].push((c, i));
+            }
+        }
+    }
+    let sink = |c: usize| wiring.specs[c].n_states > 0 || acting[c];
+    let mut port_drives: Vec<Vec<bool>> = consumers.iter().map(|p| vec![false; p.len()]).collect();
+    let mut seen = vec![false; n];
+    for step in schedule.iter().rev() {
+        let b = step.block;
+        if std::mem::replace(&mut seen[b], true) {
+            continue;
+        }
+        for o in 0..consumers[b].len() {
+            port_drives[b][o] = consumers[b][o].iter().any(|&(c, i)| {
+                sink(c)
+                    || (0..port_drives[c].len())
+                        .any(|o2| wiring.specs[c].feedthrough.depends(o2, i) && port_drives[c][o2])
+            });
+        }
+    }
+    (0..n)
+        .map(|b| sink(b) || port_drives[b].iter().any(|&d| d))
+        .collect()
+}
+
 fn all_finite(values: &[f64]) -> bool {
     const LANES: usize = 8;
     let mut lanes = [0.0; LANES];

@@ -241,8 +241,8 @@ fn a_saturation_limit_is_located_as_a_kink() {
 }
 
 #[test]
-fn a_switch_threshold_is_located() {
-    let text = "blocksim: 1\nname: limits\nsolver: {method: rk45, t_end: 1}\nblocks:\n  one: {type: constant, params: {value: 1}}\n  x: {type: integrator}\n  c: {type: clock}\n  sw: {type: switch, params: {threshold: 0.25}}\nconnections:\n  - one.out -> x.in\n  - one.out -> sw.in1\n  - c.out -> sw.in2\n  - x.out -> sw.in3\n";
+fn a_switch_threshold_is_located_where_it_drives_a_state_and_left_alone_where_it_is_only_logged() {
+    let text = "blocksim: 1\nname: limits\nsolver: {method: rk45, t_end: 1}\nblocks:\n  one: {type: constant, params: {value: 1}}\n  x: {type: integrator}\n  c: {type: clock}\n  sw: {type: switch, params: {threshold: 0.25}}\n  y: {type: integrator}\nconnections:\n  - one.out -> x.in\n  - one.out -> sw.in1\n  - c.out -> sw.in2\n  - x.out -> sw.in3\n  - sw.out -> y.in\n";
     let (_dir, file) = common::temp_diagram("switch.yaml", text);
     let (_, _, out) = common::run(&file, &Overrides::default());
     assert_eq!(out.events.len(), 1, "{:?}", out.events);
@@ -252,4 +252,83 @@ fn a_switch_threshold_is_located() {
         "{}",
         out.events[0].t
     );
+    // y = ∫ x dt = t²/2 until 0.25, then + (t − 0.25)
+    let y = out.x[1];
+    assert!((y - (0.25f64.powi(2) / 2.0 + 0.75)).abs() < 1e-9, "{y}");
+    // the same switch feeding only the log: no event, its output still exact at every row
+    let logged_only = text
+        .replace("  - sw.out -> y.in\n", "")
+        .replace("  y: {type: integrator}\n", "");
+    let (_dir, file) = common::temp_diagram("switch.yaml", &logged_only);
+    let (_, _, out) = common::run(&file, &Overrides::default());
+    assert!(out.events.is_empty(), "{:?}", out.events);
+    let sw = common::series(&out, "sw.out");
+    for (t, v) in out.log.t.iter().zip(&sw) {
+        let exact = if *t >= 0.25 { 1.0 } else { *t };
+        assert!((v - exact).abs() < 1e-12, "at {t}: {v}");
+    }
+}
+
+/// An integrator of cos t limited to [−0.5, 0.5] from 0: it reaches the upper limit at π/6
+/// (sin t = 0.5), is held there until the input turns negative at π/2, falls as
+/// 0.5 + sin t − 1 to the lower limit at π, is held until 3π/2, and rises as sin t + 0.5 to
+/// the upper limit again at 2π.
+fn limited_integrator(solver: &str) -> blocksim::sim::Outcome {
+    let text = format!(
+        "blocksim: 1\nname: limits\nsolver: {solver}\nblocks:\n  u: {{type: sine, params: {{frequency: 0.15915494309189535, phase: 1.5707963267948966}}}}\n  x: {{type: integrator, params: {{lower: -0.5, upper: 0.5}}}}\nconnections:\n  - u.out -> x.in\n"
+    );
+    let (_dir, file) = common::temp_diagram("limits.yaml", &text);
+    common::run(&file, &Overrides::default()).2
+}
+
+#[test]
+fn an_integrators_limits_are_entered_and_left_at_the_located_instants() {
+    use std::f64::consts::PI;
+    let expected = [
+        (PI / 6.0, "x.upper", "rising"),
+        (PI / 2.0, "x.upper", "falling"),
+        (PI, "x.lower", "falling"),
+        (1.5 * PI, "x.lower", "rising"),
+        (2.0 * PI, "x.upper", "rising"),
+    ];
+    for (solver, tolerance) in [
+        ("{method: rk45, t_end: 7, rtol: 1e-8, atol: 1e-10}", 1e-8),
+        ("{method: radau5, t_end: 7, rtol: 1e-8, atol: 1e-10}", 1e-8),
+        ("{method: rk45, t_end: 7}", 1e-6),
+        (
+            "{method: rk4, dt: 0.01, t_end: 7, zero_crossing: true}",
+            1e-8,
+        ),
+    ] {
+        let out = limited_integrator(solver);
+        assert_eq!(out.status, Status::Ok, "{solver}");
+        let found: Vec<_> = out
+            .events
+            .iter()
+            .map(|e| (e.t, e.signal.as_str(), e.direction))
+            .collect();
+        assert_eq!(found.len(), expected.len(), "{solver}: {found:?}");
+        for (got, want) in found.iter().zip(&expected) {
+            println!(
+                "{solver}: {} at {:.12} (exact {:.12})",
+                got.1, got.0, want.0
+            );
+            assert_eq!((got.1, got.2), (want.1, want.2), "{solver}");
+            assert!(
+                (got.0 - want.0).abs() < tolerance,
+                "{solver}: {} at {} instead of {}",
+                got.1,
+                got.0,
+                want.0
+            );
+        }
+        // held: the output is the limit itself on every row between entering and leaving
+        let y = common::series(&out, "x.out");
+        for (ti, yi) in out.log.t.iter().zip(&y) {
+            if *ti > PI / 6.0 + 1e-6 && *ti < PI / 2.0 - 1e-6 {
+                assert_eq!(*yi, 0.5, "{solver}: at t = {ti}");
+            }
+        }
+        assert_eq!(*y.last().unwrap(), 0.5, "{solver}");
+    }
 }

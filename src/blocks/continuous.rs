@@ -140,22 +140,59 @@ impl Block for Integrator {
         }
     }
 
-    /// The reset trigger, when resettable. (The limits are not located: without modes held
-    /// within a step, the stages past a limit stop the state, and the step's interpolant would
-    /// place the crossing late.)
+    /// The reset trigger, when resettable; then per element the upper limit, when finite,
+    /// and the lower one: `x − limit` while free, and the input while held at the limit (its
+    /// sign change releases the state), so each function's side is its mode.
     fn zero_crossings(&self, _input_widths: &[usize]) -> usize {
+        let n = self.x0.len();
         usize::from(self.reset.is_some())
+            + n * (usize::from(self.upper.is_finite()) + usize::from(self.lower.is_finite()))
     }
 
     fn zero_crossing_values(&self, ctx: &Context, z: &mut [f64]) {
-        z[0] = ctx.u.port(1)[0];
+        if self.reset.is_some() {
+            z[0] = ctx.u.port(1)[0];
+        }
+        for (i, (&x, &u)) in ctx.x.iter().zip(ctx.u.port(0)).enumerate() {
+            if let Some(k) = self.upper_function(i) {
+                z[k] = if ctx.held(k) == Some(true) {
+                    u
+                } else {
+                    x - self.upper
+                };
+            }
+            if let Some(k) = self.lower_function(i) {
+                z[k] = if ctx.held(k) == Some(false) {
+                    u
+                } else {
+                    x - self.lower
+                };
+            }
+        }
     }
 
-    fn zero_crossing(&self, _k: usize) -> Crossing {
-        Crossing::acting("reset", self.reset.unwrap_or(Direction::Either))
+    fn zero_crossing(&self, k: usize) -> Crossing {
+        match self.reset {
+            Some(direction) if k == 0 => Crossing::acting("reset", direction),
+            _ if Some(k) == self.upper_function(self.element_of(k)) => {
+                Crossing::mode_change("upper")
+            }
+            _ => Crossing::mode_change("lower"),
+        }
     }
 
-    fn on_event(&self, _k: usize, ctx: &Context, x: &mut [f64]) -> EventAction {
+    /// A reset; or a limit reached (its mode was not held there): the state is put exactly
+    /// onto it, so that leaving it later starts from the limit itself.
+    fn on_event(&self, k: usize, ctx: &Context, x: &mut [f64]) -> EventAction {
+        if self.reset.is_none() || k > 0 {
+            let i = self.element_of(k);
+            if Some(k) == self.upper_function(i) && ctx.held(k) != Some(true) {
+                x[i] = self.upper;
+            } else if Some(k) == self.lower_function(i) && ctx.held(k) != Some(false) {
+                x[i] = self.lower;
+            }
+            return EventAction::Continue;
+        }
         for (i, (xi, &v)) in x.iter_mut().zip(ctx.u.port(2)).enumerate() {
             let v = if v == X0_UNCONNECTED { self.x0[i] } else { v };
             *xi = v.max(self.lower).min(self.upper);
@@ -168,8 +205,12 @@ impl Block for Integrator {
     }
 
     fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
-        for (out, &x) in y.port(0).iter_mut().zip(ctx.x) {
-            *out = x.max(self.lower).min(self.upper);
+        for (i, (out, &x)) in y.port(0).iter_mut().zip(ctx.x).enumerate() {
+            *out = match self.held_limit(ctx, i) {
+                Some(Some(limit)) => limit,
+                Some(None) => x,
+                None => x.max(self.lower).min(self.upper),
+            };
         }
         if self.reset.is_some() {
             y.port(1).copy_from_slice(ctx.x);
@@ -178,11 +219,48 @@ impl Block for Integrator {
     }
 
     fn derivatives(&self, ctx: &Context, dx: &mut [f64]) -> Result<(), Fault> {
-        for ((d, &x), &u) in dx.iter_mut().zip(ctx.x).zip(ctx.u.port(0)) {
-            let held = (x >= self.upper && u > 0.0) || (x <= self.lower && u < 0.0);
-            *d = if held { 0.0 } else { u };
+        for (i, ((d, &x), &u)) in dx.iter_mut().zip(ctx.x).zip(ctx.u.port(0)).enumerate() {
+            let stopped = match self.held_limit(ctx, i) {
+                Some(at) => at.is_some(),
+                None => (x >= self.upper && u > 0.0) || (x <= self.lower && u < 0.0),
+            };
+            *d = if stopped { 0.0 } else { u };
         }
         Ok(())
+    }
+}
+
+impl Integrator {
+    /// The zero-crossing function of element `i`'s upper limit, when it has one.
+    fn upper_function(&self, i: usize) -> Option<usize> {
+        let first = usize::from(self.reset.is_some());
+        self.upper.is_finite().then_some(first + i)
+    }
+
+    /// The zero-crossing function of element `i`'s lower limit, when it has one.
+    fn lower_function(&self, i: usize) -> Option<usize> {
+        let first =
+            usize::from(self.reset.is_some()) + self.x0.len() * usize::from(self.upper.is_finite());
+        self.lower.is_finite().then_some(first + i)
+    }
+
+    /// The element a limit function `k` belongs to.
+    fn element_of(&self, k: usize) -> usize {
+        (k - usize::from(self.reset.is_some())) % self.x0.len()
+    }
+
+    /// Element `i`'s mode when its limits' modes are held: `Some(Some(limit))` held at a
+    /// limit, `Some(None)` free between them; `None` when not held (decided from the state and
+    /// input at each evaluation, as a fixed step without `zero_crossing` does).
+    fn held_limit(&self, ctx: &Context, i: usize) -> Option<Option<f64>> {
+        let upper = self.upper_function(i).map(|k| ctx.held(k));
+        let lower = self.lower_function(i).map(|k| ctx.held(k));
+        match (upper, lower) {
+            (Some(None), _) | (_, Some(None)) | (None, None) => None,
+            (Some(Some(true)), _) => Some(Some(self.upper)),
+            (_, Some(Some(false))) => Some(Some(self.lower)),
+            _ => Some(None),
+        }
     }
 }
 
@@ -535,6 +613,36 @@ mod tests {
     use crate::blocks::sources::testing::{
         assert_near, build, derivatives, initial, outputs_at, refuses, rows,
     };
+
+    #[test]
+    fn a_limited_integrator_holds_its_limit_mode_for_the_step() {
+        use crate::blocks::sources::testing::{crossing_values, held_derivatives, held_out};
+        let b = build(&INTEGRATOR, vec![("lower", num(-1.0)), ("upper", num(1.0))]);
+        // functions: upper (x − 1 while free, the input while held there), lower (x + 1, …)
+        assert_eq!(crossing_values(&*b, &[&[2.0]], &[0.5], &[]), [-0.5, 1.5]);
+        // held at the upper limit: stopped even when the input turns back, the function is
+        // the input (its falling crossing releases the state), the output is the limit
+        let at_upper = [1.0, 1.0];
+        assert_eq!(
+            held_derivatives(&*b, &[&[-0.5]], &[0.999_999], &at_upper),
+            [0.0]
+        );
+        assert_near(
+            &crossing_values(&*b, &[&[-0.5]], &[0.999_999], &at_upper),
+            &[-0.5, 1.999_999],
+        );
+        assert_eq!(held_out(&*b, &[&[-0.5]], &[0.999_999], &at_upper), [1.0]);
+        // held free: a stage past the limit keeps integrating, unclamped
+        let free = [-1.0, 1.0];
+        assert_eq!(held_derivatives(&*b, &[&[2.0]], &[1.01], &free), [2.0]);
+        assert_eq!(held_out(&*b, &[&[2.0]], &[1.01], &free), [1.01]);
+        // held at the lower limit
+        assert_eq!(
+            held_derivatives(&*b, &[&[-3.0]], &[-1.0], &[-1.0, -1.0]),
+            [0.0]
+        );
+        assert_eq!(held_out(&*b, &[&[-3.0]], &[-1.0], &[-1.0, -1.0]), [-1.0]);
+    }
 
     #[test]
     fn integrator_starts_at_x0_and_integrates_its_input() {

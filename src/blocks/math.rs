@@ -45,10 +45,16 @@ pub(crate) trait ScalarFn: fmt::Debug + Send + Sync + 'static {
         None
     }
 
-    /// The inputs where the function is not smooth (a limit, a corner): each is a zero
-    /// crossing that ends a variable step there.
+    /// The inputs where the function is not smooth (a limit, a corner), in increasing order:
+    /// each is a zero crossing that ends a variable step there.
     fn kinks(&self) -> &[f64] {
         &[]
+    }
+
+    /// The formula of piece `piece` (the number of kinks below it) at `u`, extended past its
+    /// kinks: what a held mode evaluates. Only called for a function with kinks.
+    fn on_piece(&self, _piece: usize, u: f64) -> f64 {
+        self.apply(u).unwrap_or(f64::NAN)
     }
 }
 
@@ -84,11 +90,18 @@ impl<F: ScalarFn> Block for ElementWise<F> {
 
     fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
         let width = ctx.u.port(0).len();
+        let kinks = self.f.kinks().len();
         for (k, out) in y.port(0).iter_mut().enumerate() {
             let u = ctx.u.elem(0, k);
-            *out = self.f.apply(u).map_err(|need| {
-                Fault::new(format!("input {} is {u}: {need}", element("in", k, width)))
-            })?;
+            let held = (kinks > 0)
+                .then(|| ctx.held_piece(k * kinks, kinks))
+                .flatten();
+            *out = match held {
+                Some(piece) => self.f.on_piece(piece, u),
+                None => self.f.apply(u).map_err(|need| {
+                    Fault::new(format!("input {} is {u}: {need}", element("in", k, width)))
+                })?,
+            };
         }
         Ok(())
     }
@@ -246,6 +259,10 @@ impl Block for Fold {
     }
 
     fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        if !ctx.modes.is_empty() {
+            self.select(ctx, Some(y.port(0)), None);
+            return Ok(());
+        }
         for (k, out) in y.port(0).iter_mut().enumerate() {
             let mut acc = self.init;
             for (i, op) in self.ops.iter().enumerate() {
@@ -265,6 +282,68 @@ impl Block for Fold {
             init: self.init,
             ops: &self.ops,
         })
+    }
+
+    /// For `min` and `max`, per element, each input after the first against the choice so
+    /// far (positive: the input is taken); its side is the held choice.
+    fn zero_crossings(&self, input_widths: &[usize]) -> usize {
+        match self.selection() {
+            Some(_) => {
+                let width = input_widths.iter().copied().max().unwrap_or(1);
+                (self.ops.len() - 1) * width
+            }
+            None => 0,
+        }
+    }
+
+    fn zero_crossing_values(&self, ctx: &Context, z: &mut [f64]) {
+        if self.selection().is_some() {
+            self.select(ctx, None, Some(z));
+        }
+    }
+
+    fn zero_crossing(&self, _k: usize) -> Crossing {
+        Crossing::kink("select")
+    }
+}
+
+impl Fold {
+    /// Whether the fold selects one of its inputs: `Some(true)` for the minimum,
+    /// `Some(false)` for the maximum.
+    fn selection(&self) -> Option<bool> {
+        match self.ops.as_slice() {
+            [FoldOp::Min, ..] if self.ops.iter().all(|&op| op == FoldOp::Min) => Some(true),
+            [FoldOp::Max, ..] if self.ops.iter().all(|&op| op == FoldOp::Max) => Some(false),
+            _ => None,
+        }
+    }
+
+    /// The selection with held choices, into `out` (the output) and `z` (the choice
+    /// functions): element `k` starts from in1; input `i` is taken where its function
+    /// `(i − 1)·width + k` is held positive (free: where it beats the choice so far).
+    fn select(&self, ctx: &Context, mut out: Option<&mut [f64]>, mut z: Option<&mut [f64]>) {
+        let minimum = self.selection() == Some(true);
+        let width = (0..self.ops.len())
+            .map(|i| ctx.u.port(i).len())
+            .max()
+            .unwrap_or(1);
+        for k in 0..width {
+            let mut acc = ctx.u.elem(0, k);
+            for i in 1..self.ops.len() {
+                let u = ctx.u.elem(i, k);
+                let beats = if minimum { acc - u } else { u - acc };
+                let function = (i - 1) * width + k;
+                if let Some(z) = z.as_deref_mut() {
+                    z[function] = beats;
+                }
+                if ctx.held(function).unwrap_or(beats > 0.0) {
+                    acc = u;
+                }
+            }
+            if let Some(out) = out.as_deref_mut() {
+                out[k] = acc;
+            }
+        }
     }
 }
 
@@ -443,6 +522,8 @@ struct Unary {
     need: &'static str,
     /// Where it is not smooth.
     kinks: &'static [f64],
+    /// The formula of each piece between the kinks, extended past them.
+    pieces: &'static [fn(f64) -> f64],
 }
 
 impl ScalarFn for Unary {
@@ -456,6 +537,10 @@ impl ScalarFn for Unary {
 
     fn kinks(&self) -> &[f64] {
         self.kinks
+    }
+
+    fn on_piece(&self, piece: usize, u: f64) -> f64 {
+        (self.pieces[piece])(u)
     }
 }
 
@@ -478,6 +563,7 @@ fn total(f: fn(f64) -> f64) -> Unary {
         valid: anything,
         need: "",
         kinks: &[],
+        pieces: &[],
     }
 }
 
@@ -491,6 +577,7 @@ pub const ABS: BlockType = BlockType {
     build: |_| {
         let abs = Unary {
             kinks: &[0.0],
+            pieces: &[|u| -u, |u| u],
             ..total(f64::abs)
         };
         ElementWise::boxed(abs, ("-", "signal"), ("-", "|in|"))
@@ -508,6 +595,7 @@ pub const SIGN: BlockType = BlockType {
     build: |_| {
         let sign = Unary {
             kinks: &[0.0],
+            pieces: &[|_| -1.0, |_| 1.0],
             ..total(sign)
         };
         ElementWise::boxed(sign, ("-", "signal"), ("1", "−1, 0 or 1"))
@@ -529,6 +617,7 @@ pub const SQRT: BlockType = BlockType {
                 valid: |u| u >= 0.0,
                 need: "sqrt needs a value ≥ 0",
                 kinks: &[],
+                pieces: &[],
             },
             ("-", "radicand (≥ 0)"),
             ("-", "√in"),
@@ -568,12 +657,14 @@ pub const TRIG: BlockType = BlockType {
             valid: unit_interval,
             need: "asin needs a value in [−1, 1]",
             kinks: &[],
+            pieces: &[],
         };
         let log = Unary {
             f: f64::ln,
             valid: positive,
             need: "ln needs a value > 0",
             kinks: &[],
+            pieces: &[],
         };
         let (f, input, output) = match p.text("fn")? {
             "sin" => (total(f64::sin), angle_in, number_out),
@@ -1033,6 +1124,35 @@ mod tests {
     use super::*;
     use crate::blocks::params::{list, num, text};
     use crate::blocks::sources::testing::{build, fault, out, outputs_at, refuses, rows};
+
+    #[test]
+    fn held_modes_of_abs_sign_min_and_max() {
+        use crate::blocks::sources::testing::{crossing_values, held_out};
+        let abs = build(&ABS, vec![]);
+        assert_eq!(
+            held_out(&*abs, &[&[0.3, -0.2]], &[], &[-1.0, 1.0]),
+            [-0.3, -0.2]
+        );
+        let sign = build(&SIGN, vec![]);
+        assert_eq!(
+            held_out(&*sign, &[&[-0.2, 0.0]], &[], &[1.0, -1.0]),
+            [1.0, -1.0]
+        );
+        // max of three: functions in2 − choice, in3 − choice (positive: taken)
+        let max = build(&MAX, vec![("inputs", num(3.0))]);
+        let u: [&[f64]; 3] = [&[1.0], &[3.0], &[2.0]];
+        assert_eq!(crossing_values(&*max, &u, &[], &[]), [2.0, -1.0]);
+        assert_eq!(held_out(&*max, &u, &[], &[1.0, -1.0]), [3.0]);
+        // held at the step's start: in1 kept over in2, then in3 taken
+        assert_eq!(held_out(&*max, &u, &[], &[-1.0, 1.0]), [2.0]);
+        assert_eq!(crossing_values(&*max, &u, &[], &[-1.0, 1.0]), [2.0, 1.0]);
+        let min = build(&MIN, vec![("inputs", num(2.0))]);
+        let u: [&[f64]; 2] = [&[1.0, 5.0], &[3.0]];
+        assert_eq!(crossing_values(&*min, &u, &[], &[]), [-2.0, 2.0]);
+        assert_eq!(held_out(&*min, &u, &[], &[1.0, -1.0]), [3.0, 5.0]);
+        // sums and products have no modes
+        assert!(crossing_values(&*build(&SUM, vec![]), &[&[1.0], &[2.0]], &[], &[]).is_empty());
+    }
 
     #[test]
     fn scalar_gain_is_element_wise() {

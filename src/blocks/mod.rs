@@ -381,6 +381,32 @@ pub struct Context<'a> {
     pub xd: &'a [f64],
     /// The block's inputs.
     pub u: Inputs<'a>,
+    /// The modes held for this step, one per zero-crossing function of the block
+    /// ([`Block::zero_crossings`]): `+1` where the function was above zero at the step's start
+    /// (or crossed upward at the event it starts on), `−1` below, `0` not held. Empty when the
+    /// run holds no modes (a fixed step without `zero_crossing`). A block with modes evaluates
+    /// the piece its held sides select, extended smoothly past the kink, so that every stage
+    /// of a step sees one smooth function (Simulink's rule); see [`Context::held`].
+    pub modes: &'a [f64],
+}
+
+impl Context<'_> {
+    /// The held side of the block's zero-crossing function `k`: `Some(true)` above zero,
+    /// `Some(false)` below, `None` not held (then the block decides from its inputs).
+    pub fn held(&self, k: usize) -> Option<bool> {
+        match self.modes.get(k) {
+            Some(&m) if m > 0.0 => Some(true),
+            Some(&m) if m < 0.0 => Some(false),
+            _ => None,
+        }
+    }
+
+    /// The held piece of a piecewise function of one input whose `n` ordered kinks have the
+    /// functions `first..first + n` (each `input − kink`): how many kinks lie below the input;
+    /// `None` when one of them is not held.
+    pub fn held_piece(&self, first: usize, n: usize) -> Option<usize> {
+        (first..first + n).try_fold(0, |below, k| Some(below + usize::from(self.held(k)?)))
+    }
 }
 
 /// Which sign changes of a zero-crossing function are events.
@@ -420,9 +446,12 @@ pub struct Crossing {
     pub name: &'static str,
     /// Which sign changes are events.
     pub direction: Direction,
-    /// Whether its event calls [`Block::on_event`] (a reset, a stop); else it only marks a
-    /// kink where a variable step should end.
+    /// Whether its event calls [`Block::on_event`] (a reset, a stop, a state put onto a
+    /// limit); else it only marks a kink where a variable step should end.
     pub acts: bool,
+    /// Whether every run watches it (a fixed step without `zero_crossing` acts on it at the
+    /// step that sees it); else only a run that locates crossings does.
+    pub always: bool,
 }
 
 impl Crossing {
@@ -432,15 +461,28 @@ impl Crossing {
             name,
             direction: Direction::Either,
             acts: false,
+            always: false,
         }
     }
 
-    /// An acting event.
+    /// An acting event, watched by every run.
     pub const fn acting(name: &'static str, direction: Direction) -> Self {
         Self {
             name,
             direction,
             acts: true,
+            always: true,
+        }
+    }
+
+    /// A mode change that acts (an integrator's state put onto the limit it reaches), either
+    /// way, watched only where crossings are located.
+    pub const fn mode_change(name: &'static str) -> Self {
+        Self {
+            name,
+            direction: Direction::Either,
+            acts: true,
+            always: false,
         }
     }
 }

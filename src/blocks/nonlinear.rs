@@ -65,6 +65,10 @@ impl ScalarFn for Saturation {
     fn kinks(&self) -> &[f64] {
         &self.limits
     }
+
+    fn on_piece(&self, piece: usize, u: f64) -> f64 {
+        [self.limits[0], u, self.limits[1]][piece]
+    }
 }
 
 /// `dead_zone`: zero inside [lower, upper], shifted outside.
@@ -111,6 +115,10 @@ impl ScalarFn for DeadZone {
 
     fn kinks(&self) -> &[f64] {
         &self.zone
+    }
+
+    fn on_piece(&self, piece: usize, u: f64) -> f64 {
+        [u - self.zone[0], 0.0, u - self.zone[1]][piece]
     }
 }
 
@@ -199,9 +207,15 @@ impl Block for Switch {
     }
 
     fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        let controls = ctx.u.port(1).len();
         for (k, out) in y.port(0).iter_mut().enumerate() {
-            let port = if self.passes(ctx.u.elem(1, k)) { 0 } else { 2 };
-            *out = ctx.u.elem(port, k);
+            // a held side: above the threshold passes (for `ne`, either side of zero does)
+            let function = if controls == 1 { 0 } else { k };
+            let passes = match ctx.held(function) {
+                Some(above) => above || self.criterion == Criterion::NonZero,
+                None => self.passes(ctx.u.elem(1, k)),
+            };
+            *out = ctx.u.elem(if passes { 0 } else { 2 }, k);
         }
         Ok(())
     }
@@ -231,6 +245,27 @@ mod tests {
     use super::*;
     use crate::blocks::params::{num, text};
     use crate::blocks::sources::testing::{build, out, refuses};
+
+    #[test]
+    fn held_modes_extend_the_piece_of_the_steps_start() {
+        use crate::blocks::sources::testing::held_out;
+        // functions: per element, in − lower then in − upper
+        let sat = build(&SATURATION, vec![("lower", num(-1.0)), ("upper", num(1.0))]);
+        // held in the linear piece, an input past the limit extends it; held at the upper
+        // limit, an input back inside still gives the limit
+        assert_eq!(held_out(&*sat, &[&[1.5]], &[], &[1.0, -1.0]), [1.5]);
+        assert_eq!(held_out(&*sat, &[&[0.5]], &[], &[1.0, 1.0]), [1.0]);
+        assert_eq!(held_out(&*sat, &[&[0.5]], &[], &[-1.0, -1.0]), [-1.0]);
+        // a function not held (0) leaves the element free
+        assert_eq!(held_out(&*sat, &[&[1.5]], &[], &[1.0, 0.0]), [1.0]);
+        let dz = build(&DEAD_ZONE, vec![("lower", num(-0.5)), ("upper", num(0.5))]);
+        assert_eq!(held_out(&*dz, &[&[0.25]], &[], &[1.0, 1.0]), [-0.25]);
+        assert_eq!(held_out(&*dz, &[&[0.75]], &[], &[1.0, -1.0]), [0.0]);
+        let switch = build(&SWITCH, vec![("threshold", num(0.0))]);
+        let u: [&[f64]; 3] = [&[10.0, 11.0], &[-1.0], &[20.0, 21.0]];
+        assert_eq!(held_out(&*switch, &u, &[], &[1.0]), [10.0, 11.0]);
+        assert_eq!(held_out(&*switch, &u, &[], &[]), [20.0, 21.0]);
+    }
 
     #[test]
     fn saturation_clamps() {

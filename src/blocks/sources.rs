@@ -494,12 +494,12 @@ pub(crate) mod testing {
         (x, xd)
     }
 
-    /// Runs `f` on a context over the given inputs and states.
+    /// Runs `f` on a context over the given inputs, states and held modes.
     fn with_context<R>(
         u: &[&[f64]],
         (t, t_step): (f64, f64),
-        x: &[f64],
-        xd: &[f64],
+        (x, xd): (&[f64], &[f64]),
+        modes: &[f64],
         f: impl FnOnce(&Context) -> R,
     ) -> R {
         let signals = u.concat();
@@ -510,6 +510,7 @@ pub(crate) mod testing {
             x,
             xd,
             u: Inputs::new(&signals, &in_slots),
+            modes,
         };
         f(&ctx)
     }
@@ -522,6 +523,17 @@ pub(crate) mod testing {
         (t, t_step): (f64, f64),
         x: &[f64],
         xd: &[f64],
+    ) -> Result<Vec<Vec<f64>>, Fault> {
+        outputs_held(block, u, (t, t_step), (x, xd), &[])
+    }
+
+    /// [`outputs_at`] with the `modes` held (one per zero-crossing function).
+    fn outputs_held(
+        block: &dyn Block,
+        u: &[&[f64]],
+        (t, t_step): (f64, f64),
+        (x, xd): (&[f64], &[f64]),
+        modes: &[f64],
     ) -> Result<Vec<Vec<f64>>, Fault> {
         let spec = block.spec();
         assert_eq!(u.len(), spec.inputs.len(), "number of inputs");
@@ -549,7 +561,7 @@ pub(crate) mod testing {
         });
         let out_slots = slots(widths);
         let mut buffer = vec![f64::NAN; out_slots.iter().map(|s| s.len).sum()];
-        with_context(u, (t, t_step), x, xd, |ctx| {
+        with_context(u, (t, t_step), (x, xd), modes, |ctx| {
             block.outputs(ctx, &mut Outputs::new(&mut buffer, &out_slots, Wanted::All))
         })?;
         Ok(out_slots
@@ -591,7 +603,9 @@ pub(crate) mod testing {
         xd: &[f64],
     ) -> Result<Vec<f64>, Fault> {
         let mut dx = vec![f64::NAN; x.len()];
-        with_context(u, (t, t), x, xd, |ctx| block.derivatives(ctx, &mut dx))?;
+        with_context(u, (t, t), (x, xd), &[], |ctx| {
+            block.derivatives(ctx, &mut dx)
+        })?;
         Ok(dx)
     }
 
@@ -604,8 +618,49 @@ pub(crate) mod testing {
         xd: &[f64],
     ) -> Vec<f64> {
         let mut next = xd.to_vec();
-        with_context(u, (t, t), x, xd, |ctx| block.update(ctx, &mut next));
+        with_context(u, (t, t), (x, xd), &[], |ctx| block.update(ctx, &mut next));
         next
+    }
+
+    /// Output port 0 at t = 0 with continuous states `x` and the `modes` held.
+    pub(crate) fn held_out(block: &dyn Block, u: &[&[f64]], x: &[f64], modes: &[f64]) -> Vec<f64> {
+        let (_, xd) = initial(block);
+        outputs_held(block, u, (0.0, 0.0), (x, &xd), modes)
+            .unwrap()
+            .swap_remove(0)
+    }
+
+    /// The state derivatives at t = 0 with the `modes` held.
+    pub(crate) fn held_derivatives(
+        block: &dyn Block,
+        u: &[&[f64]],
+        x: &[f64],
+        modes: &[f64],
+    ) -> Vec<f64> {
+        let (_, xd) = initial(block);
+        let mut dx = vec![f64::NAN; x.len()];
+        with_context(u, (0.0, 0.0), (x, &xd), modes, |ctx| {
+            block.derivatives(ctx, &mut dx)
+        })
+        .unwrap();
+        dx
+    }
+
+    /// The zero-crossing functions' values (their number from the inputs' widths) with the
+    /// `modes` held.
+    pub(crate) fn crossing_values(
+        block: &dyn Block,
+        u: &[&[f64]],
+        x: &[f64],
+        modes: &[f64],
+    ) -> Vec<f64> {
+        let (_, xd) = initial(block);
+        let widths: Vec<usize> = u.iter().map(|p| p.len()).collect();
+        let mut z = vec![f64::NAN; block.zero_crossings(&widths)];
+        with_context(u, (0.0, 0.0), (x, &xd), modes, |ctx| {
+            block.zero_crossing_values(ctx, &mut z)
+        });
+        z
     }
 
     /// Asserts element-wise closeness (absolute and relative 1e-12).

@@ -37,6 +37,31 @@ pub(super) struct Crossings {
     pub(super) log: Vec<EventRecord>,
 }
 
+/// The side a function's value holds as a mode: `+1` above zero, `−1` below, `0` on it (not
+/// held: the block decides from its inputs).
+fn side(z: f64) -> f64 {
+    if z > 0.0 {
+        1.0
+    } else if z < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+impl Crossings {
+    /// Holds the modes for the next step at the sides of the values at the current point,
+    /// when this run locates crossings (otherwise no mode is ever held), for the functions it
+    /// watches (a kink of a block that only feeds the log is not held).
+    pub(super) fn hold(&self, modes: &mut [f64]) {
+        if self.locate {
+            for (k, mode) in modes.iter_mut().enumerate() {
+                *mode = if self.active[k] { side(self.z[k]) } else { 0.0 };
+            }
+        }
+    }
+}
+
 impl Run<'_> {
     /// Whether a zero-crossing function crossed in the step from `t` to `t_next` (whose
     /// outputs are evaluated): the time the step is cut back to, with the state there in
@@ -60,6 +85,7 @@ impl Run<'_> {
         if c.ends.is_empty() && (!returning || !c.locate) {
             c.fired.fill(false);
             c.z.copy_from_slice(&c.z_new);
+            c.hold(self.ws.modes_mut());
             return Ok(None);
         }
         if !c.locate {
@@ -83,7 +109,7 @@ impl Run<'_> {
             let k = c.ends[index];
             let crosses_ends = crossed(k, c.before[k], c.z_new[k]);
             let mut probe = |tau: f64| -> Result<f64, ModelFault> {
-                d.at(tau, &self.x);
+                d.at(tau, &self.x, self.solver.as_ref());
                 model.outputs_within(tau, t, &d.x, &self.xd, &mut self.ws)?;
                 model.crossings(tau, t, &d.x, &self.xd, &self.ws, &mut c.z_new);
                 Ok(c.z_new[k])
@@ -113,6 +139,7 @@ impl Run<'_> {
             // the returning functions stayed off zero: an ordinary step
             model.outputs(t_next, &self.x, &self.xd, &mut self.ws)?;
             model.crossings(t_next, t_next, &self.x, &self.xd, &self.ws, &mut c.z);
+            c.hold(self.ws.modes_mut());
             return Ok(None);
         }
         // what each function that crossed at the event was just before it (for `fire`)
@@ -122,7 +149,7 @@ impl Run<'_> {
             }
         }
         if t_event < t_next {
-            d.at(t_event, &self.x);
+            d.at(t_event, &self.x, self.solver.as_ref());
             self.x.copy_from_slice(&d.x);
         }
         model.check_states(&self.x, t_event)?;
@@ -201,6 +228,21 @@ impl Run<'_> {
         }
         if let Some(before) = previous.filter(|&p| p < t_event) {
             self.event_cap = Some(0.5 * (t_event - before));
+        }
+        if c.locate {
+            // the modes after the event: a function that fired holds the side it crossed to
+            // (it sits on zero), the others the side they are on
+            for (k, mode) in self.ws.modes_mut().iter_mut().enumerate() {
+                *mode = if !c.active[k] {
+                    0.0
+                } else if !c.fired[k] {
+                    side(c.z_new[k])
+                } else if c.z_new[k] > c.z[k] {
+                    1.0
+                } else {
+                    -1.0
+                };
+            }
         }
         model.outputs(t_event, &self.x, &self.xd, &mut self.ws)?;
         self.outputs_evaluated += 1;

@@ -268,7 +268,7 @@ impl<'m> Run<'m> {
         let steps = if variable { u64::MAX } else { settings.steps() };
         let locate = variable || settings.zero_crossing;
         let active: Vec<bool> = (0..model.n_crossings())
-            .map(|k| locate || model.crossing(k).1.acts)
+            .map(|k| locate && model.crossing_matters(k) || model.crossing(k).1.always)
             .collect();
         let n_crossings = if active.contains(&true) {
             active.len()
@@ -351,6 +351,7 @@ impl<'m> Run<'m> {
         }
         if let Some(c) = &mut run.crossings {
             model.crossings(t0, t0, &run.x, &run.xd, &run.ws, &mut c.z);
+            c.hold(run.ws.modes_mut());
         }
         run
     }
@@ -406,7 +407,7 @@ impl<'m> Run<'m> {
             let (k, t) = (self.done, self.t);
             if has_discrete {
                 model.update(t, &self.x, &mut self.xd, &mut self.ws);
-                self.solver.restart();
+                self.solver.rhs_changed();
             }
             // a fixed step is `dt` except a last one that ends exactly on `t_end` (or one that
             // returns to the grid after an event); a variable step goes at most to the next
@@ -458,7 +459,7 @@ impl<'m> Run<'m> {
                 Ok(None) => {
                     if variable && t_next == stop && lands {
                         // a source changed piece: the last stage's derivative is stale
-                        self.solver.restart();
+                        self.solver.rhs_changed();
                     }
                     self.done = k + 1;
                     self.off_grid = false;
@@ -597,7 +598,7 @@ impl<'m> Run<'m> {
             if (g - end).abs() <= 1e-12 * end.abs().max(1.0) {
                 continue;
             }
-            d.at(g, &self.x);
+            d.at(g, &self.x, self.solver.as_ref());
             model.outputs_within(g, t_step, &d.x, &self.xd, &mut self.ws)?;
             interpolated = true;
             let rows = self.log.len().max(self.probes.len());

@@ -235,9 +235,23 @@ pub trait Solver: Send {
         x: &mut [f64],
     ) -> Result<f64, StepError>;
 
-    /// Forgets what the method carries from step to step (the last derivative of a
-    /// first-same-as-last method): the system changed (a discrete update, an event).
+    /// Forgets what the method carries from step to step (the last derivative, the previous
+    /// step's polynomial to start Newton from, the step-size history): the state jumped (an
+    /// event reset it).
     fn restart(&mut self) {}
+
+    /// Forgets the derivative carried from the last step, keeping the rest: the right-hand side
+    /// jumped while the state stayed (a discrete update, a source's new piece).
+    fn rhs_changed(&mut self) {
+        self.restart();
+    }
+
+    /// The state at `t` inside the last accepted step, from the method's own continuous
+    /// extension, into `out`; `false` when it has none (the run then interpolates the step's
+    /// ends by a cubic Hermite polynomial).
+    fn dense_output(&self, _t: f64, _out: &mut [f64]) -> bool {
+        false
+    }
 
     /// The work done so far.
     fn stats(&self) -> Stats;

@@ -151,6 +151,9 @@ pub struct Radau5 {
     /// start Newton from; `None` after a restart.
     poly: [Vec<f64>; 3],
     poly_h: Option<f64>,
+    /// That step's start and the state there.
+    poly_t: f64,
+    poly_x: Vec<f64>,
     /// Newton's convergence factor carried from step to step (Hairer's `FACCON`).
     faccon: f64,
     /// The last accepted step and its error, for the predictive controller; `None` at a start.
@@ -198,6 +201,8 @@ impl Radau5 {
             complex: vec![Complex::new(0.0, 0.0); n],
             poly: [v(), v(), v()],
             poly_h: None,
+            poly_t: 0.0,
+            poly_x: v(),
             faccon: 1.0,
             last_accepted: None,
             h: 0.0,
@@ -446,6 +451,24 @@ impl Solver for Radau5 {
         self.last_accepted = None;
     }
 
+    fn rhs_changed(&mut self) {
+        self.f0_ready = false;
+    }
+
+    /// The collocation polynomial of the last accepted step (order 3 inside it, exact at its
+    /// nodes and end).
+    fn dense_output(&self, t: f64, out: &mut [f64]) -> bool {
+        let Some(h) = self.poly_h else {
+            return false;
+        };
+        let s = (t - self.poly_t) / h;
+        for (j, o) in out.iter_mut().enumerate() {
+            *o = self.poly_x[j]
+                + s * (self.poly[0][j] + s * (self.poly[1][j] + s * self.poly[2][j]));
+        }
+        true
+    }
+
     fn stats(&self) -> Stats {
         self.stats
     }
@@ -511,6 +534,8 @@ impl Solver for Radau5 {
                         }
                     }
                     self.poly_h = Some(h);
+                    self.poly_t = t;
+                    self.poly_x.copy_from_slice(x);
                     for j in 0..n {
                         x[j] += self.z[2][j];
                     }

@@ -169,6 +169,11 @@ impl Solver for Rk45 {
         self.k1_ready = false;
     }
 
+    fn dense_output(&self, t: f64, out: &mut [f64]) -> bool {
+        self.interpolate(t, out);
+        true
+    }
+
     fn stats(&self) -> Stats {
         self.stats
     }

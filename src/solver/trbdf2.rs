@@ -331,6 +331,10 @@ impl Solver for TrBdf2 {
         self.previous = None;
     }
 
+    fn rhs_changed(&mut self) {
+        self.f0_ready = false;
+    }
+
     fn stats(&self) -> Stats {
         self.stats
     }

@@ -114,7 +114,14 @@ impl Block for SpringPoly {
     }
 
     fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
-        y.set(0, self.force(ctx.u.scalar(0)));
+        let x = ctx.u.scalar(0);
+        let force = match ctx.held_piece(0, 2) {
+            Some(0) => self.unit_scale * self.low.extend(x),
+            Some(1) => self.unit_scale * horner(&self.coeffs, x),
+            Some(_) => self.unit_scale * self.high.extend(x),
+            None => self.force(x),
+        };
+        y.set(0, force);
         Ok(())
     }
 
@@ -416,6 +423,30 @@ mod tests {
     use crate::blocks::params::{list, num};
     use crate::blocks::vehicle::testing::{build, build_error, outputs};
     use crate::expr::polyroot;
+
+    #[test]
+    fn the_spring_holds_its_range_piece_for_the_step() {
+        use crate::blocks::sources::testing::held_out;
+        let b = build(
+            &SPRING_POLY,
+            vec![
+                ("coeffs", list(&[1.0, 0.0, 1.0, 0.0])),
+                ("unit_scale", num(1.0)),
+                ("x_min", num(-1.0)),
+                ("x_max", num(1.0)),
+            ],
+        );
+        // inside the range at the step's start: the polynomial itself past x_max
+        assert_eq!(
+            held_out(&*b, &[&[1.5]], &[], &[1.0, -1.0]),
+            [1.5 + 1.5f64.powi(3)]
+        );
+        // past x_max at the step's start: the tangent (value 2, slope 4 at x = 1) inside too
+        assert_eq!(
+            held_out(&*b, &[&[0.5]], &[], &[1.0, 1.0]),
+            [2.0 - 4.0 * 0.5]
+        );
+    }
 
     const M: f64 = 1715.0;
     const G: f64 = 9.81;

@@ -71,6 +71,7 @@ pub(crate) fn outputs_at(
         x,
         xd: &[],
         u: Inputs::new(&signals, &in_slots),
+        modes: &[],
     };
     block.outputs(&ctx, &mut Outputs::new(&mut buffer, &out_slots, wanted))?;
     Ok(out_slots
@@ -99,6 +100,7 @@ pub(crate) fn derivatives(
         x,
         xd: &[],
         u: Inputs::new(&signals, &in_slots),
+        modes: &[],
     };
     block.derivatives(&ctx, &mut dx)?;
     Ok(dx)

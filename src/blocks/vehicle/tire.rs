@@ -256,8 +256,14 @@ impl Block for TireVertical {
 
     fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
         let d = ctx.u.scalar(0);
-        y.set(0, self.force(d));
-        y.set(1, if d > 0.0 { 1.0 } else { 0.0 });
+        let (force, contact) = match ctx.held_piece(0, 2) {
+            Some(0) => (0.0, false),
+            Some(1) => (self.kp * d, true),
+            Some(_) => (self.kp * self.d_break + self.ka * (d - self.d_break), true),
+            None => (self.force(d), d > 0.0),
+        };
+        y.set(0, force);
+        y.set(1, if contact { 1.0 } else { 0.0 });
         Ok(())
     }
 
@@ -346,6 +352,25 @@ mod tests {
     use crate::blocks::Wanted;
     use crate::blocks::params::num;
     use crate::blocks::vehicle::testing::{build, build_error, outputs, outputs_at};
+
+    #[test]
+    fn the_vertical_tire_holds_its_contact_mode_for_the_step() {
+        use crate::blocks::sources::testing::{assert_near, held_out};
+        let b = build(
+            &TIRE_VERTICAL,
+            vec![("kp", num(2e5)), ("ka", num(3e7)), ("d_break", num(0.1))],
+        );
+        // in contact at the step's start: the spring extends below d = 0 (pulls), within a
+        // step that the engine cuts at the lift-off
+        assert_eq!(held_out(&*b, &[&[-0.001]], &[], &[1.0, -1.0]), [-200.0]);
+        // airborne at the step's start: no force though a stage touches down
+        assert_eq!(held_out(&*b, &[&[0.001]], &[], &[-1.0, -1.0]), [0.0]);
+        // past the knee
+        assert_near(
+            &held_out(&*b, &[&[0.09]], &[], &[1.0, 1.0]),
+            &[2e4 - 3e7 * 0.01],
+        );
+    }
 
     fn fy(block: &dyn Block, alpha_deg: f64, fz: f64) -> f64 {
         outputs(block, &[&[alpha_deg.to_radians()], &[fz], &[0.0]])[0][0]
