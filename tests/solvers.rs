@@ -158,17 +158,29 @@ fn tr_bdf2_is_second_order_and_l_stable() {
 
 #[test]
 fn a_finite_time_blow_up_stops_with_step_size_underflow_naming_the_state() {
-    // ẋ = x², x(0) = 1: x = 1/(1 − t) leaves every bound at t = 1
-    let text = "blocksim: 1\nname: blowup\nsolver: {method: rk45, t_end: 2}\nblocks:\n  x: {type: integrator, params: {x0: 1.0}}\n  sq: {type: product, params: {inputs: 2}}\nconnections:\n  - x.out -> sq.in1\n  - x.out -> sq.in2\n  - sq.out -> x.in\n";
-    let (_dir, file) = common::temp_diagram("blowup.yaml", text);
-    let (_, _, out) = common::run(&file, &Default::default());
-    assert_eq!(out.status, blocksim::sim::Status::Failed);
-    let f = out.failure.unwrap();
-    assert_eq!(f.block, "x");
-    assert!(f.message.contains("step size underflow"), "{}", f.message);
-    assert_eq!(f.signal.as_deref(), Some("x state 0"));
-    assert!((f.t - 1.0).abs() < 1e-4, "at {}", f.t);
-    assert!(out.log.len() > 10, "the rows so far are kept");
+    // ẋ = x², x(0) = 1: x = 1/(1 − t) leaves every bound at t = 1; `quiet` (ẏ = 1) comes first
+    // in the state vector, so naming the right state is not an accident of order
+    for method in ["rk45", "tr_bdf2", "radau5"] {
+        let text = format!(
+            "blocksim: 1\nname: blowup\nsolver: {{method: {method}, t_end: 2}}\nblocks:\n  one: {{type: constant}}\n  quiet: {{type: integrator}}\n  x: {{type: integrator, params: {{x0: 1.0}}}}\n  sq: {{type: product, params: {{inputs: 2}}}}\nconnections:\n  - one.out -> quiet.in\n  - x.out -> sq.in1\n  - x.out -> sq.in2\n  - sq.out -> x.in\n"
+        );
+        let (_dir, file) = common::temp_diagram("blowup.yaml", &text);
+        let (_, _, out) = common::run(&file, &Default::default());
+        assert_eq!(out.status, blocksim::sim::Status::Failed, "{method}");
+        let f = out.failure.unwrap();
+        assert_eq!(f.block, "x", "{method}: {}", f.message);
+        assert!(
+            f.message.contains("step size underflow"),
+            "{method}: {}",
+            f.message
+        );
+        assert_eq!(f.signal.as_deref(), Some("x state 0"), "{method}");
+        // the implicit methods' iterations leave the exact solution's branch shortly before
+        // the singularity (tr_bdf2 at 0.9975 s): the step still underflows there, named
+        let near = if method == "rk45" { 1e-4 } else { 5e-3 };
+        assert!((f.t - 1.0).abs() < near, "{method}: at {}", f.t);
+        assert!(out.log.len() > 10, "{method}: the rows so far are kept");
+    }
 }
 
 #[test]

@@ -492,11 +492,12 @@ impl Solver for Radau5 {
         }
         let mut rejected = false;
         loop {
-            // on underflow, the state that moves fastest against its tolerance
+            // on underflow, the state of the largest error estimate of the last attempt (its
+            // Newton correction when Newton failed)
             let tol = self.tol;
-            let f0 = &self.f0;
+            let est = &self.real;
             let h = trial_step(self.h, h_max, t, n, |i| {
-                (f0[i] / (tol.atol + tol.rtol * x[i].abs())).abs()
+                (est[i] / (tol.atol + tol.rtol * x[i].abs())).abs()
             })?;
             if !self.jac_valid {
                 self.jacobian(system, t, x)?;

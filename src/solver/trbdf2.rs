@@ -357,11 +357,12 @@ impl Solver for TrBdf2 {
         }
         let mut rejected = false;
         loop {
-            // on underflow, the state that moves fastest against its tolerance
+            // on underflow, the state of the largest error estimate of the last attempt whose
+            // Newton iterations converged
             let tol = self.tol;
-            let f0 = &self.f0;
+            let est = &self.stages.est;
             let h = trial_step(self.h, h_max, t, x.len(), |i| {
-                (f0[i] / (tol.atol + tol.rtol * x[i].abs())).abs()
+                (est[i] / (tol.atol + tol.rtol * x[i].abs())).abs()
             })?;
             if !self.jac_valid {
                 self.jacobian(system, t, x)?;
