@@ -350,3 +350,24 @@ fn at_matched_accuracy_the_stiff_method_needs_at_most_twice_the_best_scipy_evalu
         );
     }
 }
+
+#[test]
+fn the_stiff_methods_perturbed_evaluations_never_reach_the_log() {
+    // ẋ = −1000·(x − cos t): every step differences a Jacobian at perturbed states; the logged
+    // `g = 3·x` must be the exact image of the logged state on every row
+    for method in ["tr_bdf2", "radau5"] {
+        let text = format!(
+            "blocksim: 1\nname: perturbed\nsolver: {{method: {method}, t_end: 2}}\nblocks:\n  c: {{type: sine, params: {{frequency: 0.15915494309189535, phase: 1.5707963267948966}}}}\n  x: {{type: integrator}}\n  e: {{type: sum, params: {{signs: '+-'}}}}\n  k: {{type: gain, params: {{k: 1000}}}}\n  g: {{type: gain, params: {{k: 3}}}}\nconnections:\n  - c.out -> e.in1\n  - x.out -> e.in2\n  - e.out -> k.in\n  - k.out -> x.in\n  - x.out -> g.in\n"
+        );
+        let (_dir, file) = common::temp_diagram("perturbed.yaml", &text);
+        let (_, _, out) = common::run(&file, &Default::default());
+        assert_eq!(out.status, blocksim::sim::Status::Ok, "{method}");
+        assert!(out.stats.jacobian_evaluations > 0, "{method}");
+        let x = common::series(&out, "x.out");
+        let g = common::series(&out, "g.out");
+        assert!(x.len() > 10);
+        for (xi, gi) in x.iter().zip(&g) {
+            assert_eq!(*gi, 3.0 * xi, "{method}");
+        }
+    }
+}
