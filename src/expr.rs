@@ -50,6 +50,7 @@ pub const FUNCTIONS: &[(&str, Option<usize>, &str)] = &[
     ("tanh", Some(1), "hyperbolic tangent"),
     ("exp", Some(1), "e^x"),
     ("ln", Some(1), "natural logarithm"),
+    ("log", Some(1), "natural logarithm, as ln (as in C, Python and MATLAB)"),
     ("log10", Some(1), "base-10 logarithm"),
     ("sqrt", Some(1), "square root"),
     ("abs", Some(1), "absolute value"),
@@ -75,6 +76,30 @@ pub const FUNCTIONS: &[(&str, Option<usize>, &str)] = &[
 
 /// Named constants, looked up after the caller's own names.
 const CONSTANTS: &[(&str, f64)] = &[("pi", std::f64::consts::PI), ("e", std::f64::consts::E)];
+
+/// The expression language in a few lines: operators, constants and every function with its
+/// summary (`blocksim blocks expr` prints it).
+pub fn reference() -> String {
+    let mut text = String::from(
+        "operators: + - * / % (remainder, with the sign of the left side) ^ (power), \
+         comparisons < <= == != >= > and && || ! (true = 1, false = 0); every literal is a \
+         float\nconditional: if(c, a, b) (C's `c ? a : b` is not part of the language)\n\
+         constants:\n",
+    );
+    for (name, value) in CONSTANTS {
+        text.push_str(&format!("  {name:<10} {value}\n"));
+    }
+    text.push_str("functions:\n");
+    for (name, _, summary) in FUNCTIONS {
+        text.push_str(&format!("  {name:<10} {summary}\n"));
+    }
+    text
+}
+
+/// Whether `name` is one of the expressions' built-in constants (`pi`, `e`).
+pub fn is_constant(name: &str) -> bool {
+    CONSTANTS.iter().any(|(n, _)| *n == name)
+}
 
 #[derive(Debug, Clone, Copy)]
 enum Func {
@@ -156,6 +181,12 @@ fn parse_tree(source: &str) -> Result<Node<DefaultNumericTypes>, ExprError> {
     if operators > MAX_EXPR_OPERATORS {
         return Err(ExprError::new(format!(
             "expression `{}` has {operators} operators, more than the limit of {MAX_EXPR_OPERATORS}; split it over several parameters or blocks",
+            shown()
+        )));
+    }
+    if source.contains('?') {
+        return Err(ExprError::new(format!(
+            "`{}`: `c ? a : b` (C's conditional) is not part of the expressions; write `if(c, a, b)`, e.g. `if(u > 0, 1, 0)`",
             shown()
         )));
     }
@@ -432,10 +463,13 @@ fn compile_call(
     ops: &mut Vec<Op>,
 ) -> Result<(), ExprError> {
     let Some(&(_, arity, _)) = FUNCTIONS.iter().find(|(n, _, _)| *n == name) else {
-        return Err(ExprError::new(format!(
-            "unknown function `{name}`{}",
-            crate::suggest::did_you_mean(name, FUNCTIONS.iter().map(|f| f.0))
-        )));
+        let hint = match name {
+            "mod" | "rem" | "fmod" => {
+                "; the remainder is the operator `%` (`x % y`, with the sign of x)".to_string()
+            }
+            _ => crate::suggest::did_you_mean(name, FUNCTIONS.iter().map(|f| f.0)),
+        };
+        return Err(ExprError::new(format!("unknown function `{name}`{hint}")));
     };
     let args: Vec<_> = children.iter().flat_map(flatten_args).collect();
     let n = args.len();
@@ -468,7 +502,7 @@ fn compile_call(
         "cosh" => Func::Unary(f64::cosh),
         "tanh" => Func::Unary(f64::tanh),
         "exp" => Func::Unary(f64::exp),
-        "ln" => Func::Unary(f64::ln),
+        "ln" | "log" => Func::Unary(f64::ln),
         "log10" => Func::Unary(f64::log10),
         "sqrt" => Func::Unary(f64::sqrt),
         "abs" => Func::Unary(f64::abs),
@@ -569,6 +603,21 @@ mod tests {
                 "`{src}` was accepted"
             );
         }
+    }
+
+    #[test]
+    fn the_traps_a_new_user_met_are_named() {
+        // log is the natural logarithm, as in C, Python and MATLAB
+        assert_eq!(eval("log(e)", &[], &[]), 1.0);
+        let err = |src: &str, names: &[&str]| {
+            let lookup = |n: &str| names.iter().position(|k| *k == n);
+            Expr::compile(src, &lookup, names).unwrap_err().message
+        };
+        let ternary = err("u > 0 ? 1 : 0", &["u"]);
+        assert!(ternary.contains("if(c, a, b)"), "{ternary}");
+        let modulo = err("mod(u, 2)", &["u"]);
+        assert!(modulo.contains("`%`"), "{modulo}");
+        assert!(is_constant("e") && is_constant("pi") && !is_constant("u"));
     }
 
     #[test]

@@ -275,7 +275,13 @@ struct Lti {
     x0: Vec<f64>,
     /// Input width (B may have no rows when there is no state).
     m: usize,
+    /// What its input and output are, for the catalogue.
+    port_docs: (&'static str, &'static str),
 }
+
+/// The port docs of a state-space system and of a transfer function.
+const STATE_SPACE_PORTS: (&str, &str) = ("input vector u", "output vector y = C x + D u");
+const TRANSFER_FN_PORTS: (&str, &str) = ("input u", "output y, Y(s) = num(s)/den(s)·U(s)");
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(a, b)| a * b).sum()
@@ -309,6 +315,7 @@ impl Lti {
             d: (d0 != 0.0).then(|| vec![vec![d0]]),
             x0: vec![0.0; n],
             m: 1,
+            port_docs: TRANSFER_FN_PORTS,
         }
     }
 }
@@ -316,13 +323,8 @@ impl Lti {
 impl Block for Lti {
     fn spec(&self) -> BlockSpec {
         BlockSpec {
-            inputs: vec![PortSpec::new("in", self.m, "-", "input vector u")],
-            outputs: vec![PortSpec::new(
-                "out",
-                self.c.len(),
-                "-",
-                "output vector y = C x + D u",
-            )],
+            inputs: vec![PortSpec::new("in", self.m, "-", self.port_docs.0)],
+            outputs: vec![PortSpec::new("out", self.c.len(), "-", self.port_docs.1)],
             n_states: self.a.len(),
             n_discrete: 0,
             feedthrough: if self.d.is_some() {
@@ -371,7 +373,7 @@ pub const STATE_SPACE: BlockType = BlockType {
     family: Family::Continuous,
     summary: "A linear state-space system ẋ = A x + B u, y = C x + D u",
     doc: "n states, m inputs, p outputs: A is n×n, B n×m, C p×n, D p×m (zero when absent), \
-          x(0) = x0 (b_coef when absent). Direct feedthrough only when D has a nonzero entry.\n\
+          x(0) = x0 (zero when absent). Direct feedthrough only when D has a nonzero entry.\n\
           Ports: in (-, width m), out (-, width p).\n\
           Simulink: State-Space; bdsim: LTI_SS.",
     params: &[
@@ -406,7 +408,7 @@ pub const STATE_SPACE: BlockType = BlockType {
             "x0",
             ParamKind::Vector,
             "-",
-            "initial state, n values (b_coef when absent)",
+            "initial state, n values (zero when absent)",
         ),
     ],
     build: |p| {
@@ -475,6 +477,7 @@ pub const STATE_SPACE: BlockType = BlockType {
             d: d.filter(|d| d.iter().flatten().any(|v| *v != 0.0)),
             x0,
             m,
+            port_docs: STATE_SPACE_PORTS,
         }))
     },
 };
@@ -824,7 +827,12 @@ mod tests {
                 ("D", num(1.0)),
             ],
         );
-        assert_eq!(tf.spec(), ss.spec());
+        // the same structure (only the ports' docs differ)
+        let shape = |s: BlockSpec| {
+            let widths = |ports: &[PortSpec]| ports.iter().map(|p| p.width).collect::<Vec<_>>();
+            (widths(&s.inputs), widths(&s.outputs), s.n_states, s.feedthrough)
+        };
+        assert_eq!(shape(tf.spec()), shape(ss.spec()));
         let mut seed = 7;
         for _ in 0..20 {
             let x = [noise(&mut seed), noise(&mut seed)];

@@ -947,21 +947,21 @@ pub const EXPR: BlockType = BlockType {
     summary: "Formulas of named scalar inputs and time",
     doc: "out[i] = expr[i](inputs…, t): each name of `inputs` is a scalar input port, and the \
           expressions may read those names and the time t. Operators + − * / % ^, comparisons, \
-          && || ! and the functions of `blocksim blocks` (sin, atan2, min, if, clamp, …). A \
-          result that is not finite (NaN, ±∞) stops the run.\n\
+          && || ! and the functions and constants listed under `expressions` below (sin, \
+          atan2, min, if, clamp, …). A result that is not finite (NaN, ±∞) stops the run.\n\
           Ports: one per input name (-), out (-, width = number of expressions).\n\
           Simulink: MATLAB Fcn / Fcn; bdsim: Function.",
     params: &[
         ParamSpec::with_default(
             "inputs",
-            ParamKind::Tree,
+            ParamKind::Names,
             "",
             "[u]",
-            "names of the scalar inputs (identifiers, not `t`)",
+            "names of the scalar inputs (identifiers, not `t`, `e` or `pi`)",
         ),
         ParamSpec::required(
             "expr",
-            ParamKind::Tree,
+            ParamKind::Formulas,
             "",
             "\"2*u + 1\"",
             "an expression, or a list of them (one output element each)",
@@ -1022,6 +1022,11 @@ fn expr_inputs(value: Option<&ParamValue>) -> Result<Vec<String>, BuildError> {
         }
         if name == "t" {
             return Err(bad("`t` is the time; give the input another name".into()));
+        }
+        if crate::expr::is_constant(name) {
+            return Err(bad(format!(
+                "input name `{name}` is a built-in constant of the expressions; give the input another name"
+            )));
         }
         if names.iter().any(|n| n == name) {
             return Err(bad(format!("input name `{name}` is listed twice")));

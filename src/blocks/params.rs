@@ -37,6 +37,13 @@ pub enum ParamKind {
     /// checks the structure itself. Text that is an expression over the diagram's parameters
     /// alone (`k_rv`, `"1/7"`) is evaluated to its number; other text stays text.
     Tree,
+    /// A list of names (a single name is a list of one), taken literally: never evaluated,
+    /// never replaced by a diagram parameter's value.
+    Names,
+    /// A formula or a list of them (a number is a constant formula), compiled by the block;
+    /// the diagram's parameters it reads are substituted, and one named like an input of the
+    /// same block is a clash.
+    Formulas,
 }
 
 impl ParamKind {
@@ -51,6 +58,8 @@ impl ParamKind {
             ParamKind::Vector => "list of numbers".into(),
             ParamKind::Matrix => "matrix (list of rows)".into(),
             ParamKind::Tree => "nested lists/maps".into(),
+            ParamKind::Names => "list of names".into(),
+            ParamKind::Formulas => "expression or list of expressions".into(),
         }
     }
 }
@@ -489,6 +498,48 @@ pub fn coerce(
             scalar => number(scalar).map(ParamValue::Number),
         },
         ParamKind::Tree => Ok(evaluate_tree(value, eval)),
+        ParamKind::Names => {
+            let items = match value {
+                ParamValue::List(items) => items,
+                one => vec![one],
+            };
+            items
+                .into_iter()
+                .map(|item| match item {
+                    ParamValue::Text(s) => Ok(ParamValue::Text(s)),
+                    other => Err(BuildError::param(
+                        name,
+                        format!("`{name}` must list names, found {}", other.shape()),
+                    )),
+                })
+                .collect::<Result<_, _>>()
+                .map(ParamValue::List)
+        }
+        ParamKind::Formulas => {
+            let formula = |item: ParamValue| match item {
+                ParamValue::Text(s) => Ok(ParamValue::Text(s)),
+                ParamValue::Number(x) => Ok(ParamValue::Text(format!("{x:?}"))),
+                other => Err(BuildError::param(
+                    name,
+                    format!(
+                        "`{name}` must be an expression or a list of them, found {}",
+                        other.shape()
+                    ),
+                )),
+            };
+            match value {
+                ParamValue::List(items) if items.is_empty() => Err(BuildError::param(
+                    name,
+                    format!("`{name}` is an empty list; give at least one expression"),
+                )),
+                ParamValue::List(items) => items
+                    .into_iter()
+                    .map(formula)
+                    .collect::<Result<_, _>>()
+                    .map(ParamValue::List),
+                one => Ok(ParamValue::List(vec![formula(one)?])),
+            }
+        }
     }
 }
 

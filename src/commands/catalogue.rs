@@ -2,7 +2,7 @@
 //! (with widths and units), parameters (with kinds, units, defaults) and documentation.
 
 use super::Exit;
-use crate::blocks::{BlockType, Family, Feedthrough, ParamDefault, registry};
+use crate::blocks::{BlockType, Family, Feedthrough, ParamDefault, ParamKind, registry};
 use crate::suggest::did_you_mean;
 
 /// The catalogue listing, or one type's page.
@@ -63,6 +63,10 @@ pub fn page(t: &BlockType) -> String {
             p.kind.describe(),
             p.doc
         ));
+    }
+    if t.params.iter().any(|p| p.kind == ParamKind::Formulas) {
+        text.push_str("\nexpressions:\n");
+        text.push_str(&crate::expr::reference());
     }
     match t.example() {
         Ok(block) => {

@@ -100,5 +100,11 @@ fn kind_schema(kind: ParamKind) -> Value {
             {"type": "array", "items": {"anyOf": [number, {"type": "array", "items": number}]}}
         ]}),
         ParamKind::Tree => json!({}),
+        ParamKind::Names => json!({"anyOf": [
+            {"type": "string"}, {"type": "array", "items": {"type": "string"}}
+        ]}),
+        ParamKind::Formulas => json!({"anyOf": [
+            number, {"type": "array", "items": number, "minItems": 1}
+        ]}),
     }
 }

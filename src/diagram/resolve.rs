@@ -1157,6 +1157,48 @@ fn text_list(value: &ParamValue) -> Option<Vec<String>> {
     }
 }
 
+/// Refuses a name that a block's formulas would read two ways: one of its names (an `expr`
+/// block's `inputs`) that is also a diagram parameter, whose value would otherwise replace the
+/// input inside the formula, or a built-in constant (`e`, `pi`).
+fn check_name_clashes(
+    file: &LoadedFile,
+    params: &IndexMap<String, f64>,
+    path: &str,
+    block_type: &BlockType,
+    given: &IndexMap<String, Spanned<ParamValue>>,
+    block_loc: Option<&Loc>,
+) -> Result<()> {
+    for spec in block_type.params.iter().filter(|p| p.kind == ParamKind::Names) {
+        // the given names, or the default's (`inputs: [u]`)
+        let (names, at) = match (given.get(spec.name), spec.default) {
+            (Some(value), _) => (text_list(&value.value), file.loc(value)),
+            (None, ParamDefault::Value(text)) => (
+                parse_literal(text).ok().as_ref().and_then(text_list),
+                None,
+            ),
+            (None, _) => (None, None),
+        };
+        for name in names.unwrap_or_default() {
+            let clash = if crate::expr::is_constant(&name) {
+                format!("`{name}` is a built-in constant of the expressions")
+            } else if params.contains_key(&name) {
+                format!("`{name}` is also a diagram parameter, whose value would replace the input in the formula")
+            } else {
+                continue;
+            };
+            return Err(DiagramError::at(
+                at.as_ref().or(block_loc),
+                format!(
+                    "block `{path}` (type `{}`): `{}` names `{name}`, but {clash}",
+                    block_type.name, spec.name
+                ),
+            )
+            .with_help(format!("give the input another name, e.g. `{name}_in`")));
+        }
+    }
+    Ok(())
+}
+
 /// Builds a primitive block: checks every given parameter against the type, evaluates it in
 /// the scope, applies the command line's values, fills defaults and calls the constructor.
 fn build_block(
@@ -1184,6 +1226,7 @@ fn build_block(
     let eval = scope_eval(params);
     let mut values: Vec<(&str, ParamValue)> = Vec::new();
     let mut locs: HashMap<&str, Option<Loc>> = HashMap::new();
+    check_name_clashes(file, params, path, block_type, given, loc.as_ref())?;
     for (name, value) in given {
         let vloc = file.loc(value);
         let Some(spec) = block_type.param(name) else {
@@ -1202,7 +1245,9 @@ fn build_block(
             }));
         };
         let raw = match spec.kind {
-            ParamKind::Tree => substitute_parameters(value.value.clone(), params),
+            ParamKind::Tree | ParamKind::Formulas => {
+                substitute_parameters(value.value.clone(), params)
+            }
             _ => value.value.clone(),
         };
         let v = coerce(spec.name, spec.kind, raw, &eval).map_err(|e| {
