@@ -8,13 +8,13 @@ description: >-
 solver: {method: rk45, t_end: 10, rtol: 1e-10, atol: 1e-12}
 parameters:
   g: 9.81      # m/s², standard gravity
-  e: 0.8       # coefficient of restitution (assumed)
+  restitution: 0.8  # coefficient of restitution (assumed)
   h0: 10.0     # m, drop height
 blocks:
   gravity: {type: constant, params: {value: "-g"}}
   v: {type: integrator, params: {x0: 0.0, reset: falling}}
   x: {type: integrator, params: {x0: h0}}
-  rebound: {type: gain, params: {k: "-e"}}
+  rebound: {type: gain, params: {k: "-restitution"}}
 connections:
   - gravity.out -> v.in
   - v.out -> x.in

@@ -50,7 +50,11 @@ pub const FUNCTIONS: &[(&str, Option<usize>, &str)] = &[
     ("tanh", Some(1), "hyperbolic tangent"),
     ("exp", Some(1), "e^x"),
     ("ln", Some(1), "natural logarithm"),
-    ("log", Some(1), "natural logarithm, as ln (as in C, Python and MATLAB)"),
+    (
+        "log",
+        Some(1),
+        "natural logarithm, as ln (as in C, Python and MATLAB)",
+    ),
     ("log10", Some(1), "base-10 logarithm"),
     ("sqrt", Some(1), "square root"),
     ("abs", Some(1), "absolute value"),

@@ -830,7 +830,12 @@ mod tests {
         // the same structure (only the ports' docs differ)
         let shape = |s: BlockSpec| {
             let widths = |ports: &[PortSpec]| ports.iter().map(|p| p.width).collect::<Vec<_>>();
-            (widths(&s.inputs), widths(&s.outputs), s.n_states, s.feedthrough)
+            (
+                widths(&s.inputs),
+                widths(&s.outputs),
+                s.n_states,
+                s.feedthrough,
+            )
         };
         assert_eq!(shape(tf.spec()), shape(ss.spec()));
         let mut seed = 7;

@@ -517,6 +517,19 @@ impl Resolver {
                     format!("`{name}` is not a valid parameter name: use letters, digits and `_`"),
                 ));
             }
+            if crate::expr::is_constant(name) || name == "t" {
+                return Err(DiagramError::at(
+                    file.loc(value).as_ref(),
+                    format!(
+                        "parameter `{name}` would shadow {} in every expression; give it another name",
+                        if name == "t" {
+                            "the time `t` of `expr` blocks".to_string()
+                        } else {
+                            format!("the built-in constant `{name}`")
+                        }
+                    ),
+                ));
+            }
         }
         let mut done: IndexMap<String, f64> = IndexMap::new();
         let mut visiting: Vec<String> = Vec::new();
@@ -1168,21 +1181,26 @@ fn check_name_clashes(
     given: &IndexMap<String, Spanned<ParamValue>>,
     block_loc: Option<&Loc>,
 ) -> Result<()> {
-    for spec in block_type.params.iter().filter(|p| p.kind == ParamKind::Names) {
+    for spec in block_type
+        .params
+        .iter()
+        .filter(|p| p.kind == ParamKind::Names)
+    {
         // the given names, or the default's (`inputs: [u]`)
         let (names, at) = match (given.get(spec.name), spec.default) {
             (Some(value), _) => (text_list(&value.value), file.loc(value)),
-            (None, ParamDefault::Value(text)) => (
-                parse_literal(text).ok().as_ref().and_then(text_list),
-                None,
-            ),
+            (None, ParamDefault::Value(text)) => {
+                (parse_literal(text).ok().as_ref().and_then(text_list), None)
+            }
             (None, _) => (None, None),
         };
         for name in names.unwrap_or_default() {
             let clash = if crate::expr::is_constant(&name) {
                 format!("`{name}` is a built-in constant of the expressions")
             } else if params.contains_key(&name) {
-                format!("`{name}` is also a diagram parameter, whose value would replace the input in the formula")
+                format!(
+                    "`{name}` is also a diagram parameter, whose value would replace the input in the formula"
+                )
             } else {
                 continue;
             };
