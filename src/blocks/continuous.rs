@@ -5,8 +5,8 @@
 //! form (MATLAB's `tf2ss`). A block whose output does not read its input (D = 0, an integrator)
 //! declares no feedthrough, so it breaks algebraic loops.
 
-use super::nonlinear::ordered;
-use super::params::{BuildError, ParamKind, ParamSpec};
+use super::nonlinear::ordered_as;
+use super::params::{BuildError, ParamKind, ParamSpec, Params};
 use super::{
     Block, BlockSpec, BlockType, Context, Crossing, Direction, EventAction, Family, Fault,
     Feedthrough, Outputs, PortSpec,
@@ -14,6 +14,40 @@ use super::{
 
 /// The continuous block types.
 pub const TYPES: &[BlockType] = &[INTEGRATOR, STATE_SPACE, TRANSFER_FN, DERIVATIVE];
+
+/// The `reset` parameter of the blocks with a resettable integrator.
+pub(crate) const RESET: ParamSpec = ParamSpec::with_default(
+    "reset",
+    ParamKind::Choice(&["none", "rising", "falling", "either"]),
+    "",
+    "none",
+    "which crossings of the input `reset` through zero reset the state",
+);
+
+/// The direction of the `reset` parameter (`None`: no reset input).
+pub(crate) fn reset_direction(p: &Params) -> Result<Option<Direction>, BuildError> {
+    Ok(match p.text("reset")? {
+        "rising" => Some(Direction::Rising),
+        "falling" => Some(Direction::Falling),
+        "either" => Some(Direction::Either),
+        _ => None,
+    })
+}
+
+/// Two optional limits (±∞ when absent), checked to be ordered.
+pub(crate) fn optional_limits(
+    p: &Params,
+    lower: &str,
+    upper: &str,
+) -> Result<(f64, f64), BuildError> {
+    let limit = |name: &str, absent: f64| p.get(name).map_or(Ok(absent), |_| p.number(name));
+    let limits = (
+        limit(lower, f64::NEG_INFINITY)?,
+        limit(upper, f64::INFINITY)?,
+    );
+    ordered_as((lower, limits.0), (upper, limits.1))?;
+    Ok(limits)
+}
 
 /// `integrator`: x' = in, optionally limited.
 pub const INTEGRATOR: BlockType = BlockType {
@@ -52,13 +86,7 @@ pub const INTEGRATOR: BlockType = BlockType {
             "-",
             "upper state limit (none when absent)",
         ),
-        ParamSpec::with_default(
-            "reset",
-            ParamKind::Choice(&["none", "rising", "falling", "either"]),
-            "",
-            "none",
-            "which crossings of the input `reset` through zero reset the state to `x0`",
-        ),
+        RESET,
     ],
     build: |p| {
         let x0 = p.vector("x0")?;
@@ -68,12 +96,7 @@ pub const INTEGRATOR: BlockType = BlockType {
                 "`x0` is empty; give one initial value per state",
             ));
         }
-        let limit = |name: &str, absent: f64| p.get(name).map_or(Ok(absent), |_| p.number(name));
-        let (lower, upper) = (
-            limit("lower", f64::NEG_INFINITY)?,
-            limit("upper", f64::INFINITY)?,
-        );
-        ordered(lower, upper)?;
+        let (lower, upper) = optional_limits(p, "lower", "upper")?;
         if let Some((i, v)) = x0
             .iter()
             .enumerate()
@@ -84,12 +107,7 @@ pub const INTEGRATOR: BlockType = BlockType {
                 format!("`x0[{i}]` = {v} lies outside the limits [{lower}, {upper}]"),
             ));
         }
-        let reset = match p.text("reset")? {
-            "rising" => Some(Direction::Rising),
-            "falling" => Some(Direction::Falling),
-            "either" => Some(Direction::Either),
-            _ => None,
-        };
+        let reset = reset_direction(p)?;
         Ok(Box::new(Integrator {
             x0,
             lower,

@@ -21,6 +21,7 @@
 //! or before `t_n` (right-continuous), so the logged value at a breakpoint is the new value.
 
 pub mod continuous;
+pub mod control;
 pub mod discrete;
 pub mod fuzzy;
 pub mod math;

@@ -10,12 +10,21 @@ pub const TYPES: &[BlockType] = &[SATURATION, DEAD_ZONE, SWITCH];
 
 /// Checks that `lower ≤ upper` (both numbers), blaming `lower` otherwise.
 pub(crate) fn ordered(lower: f64, upper: f64) -> Result<(), BuildError> {
-    if lower <= upper {
+    ordered_as(("lower", lower), ("upper", upper))
+}
+
+/// Checks that the parameter `lower.0` (value `lower.1`) does not exceed `upper.0`, blaming
+/// the lower one otherwise.
+pub(crate) fn ordered_as(lower: (&str, f64), upper: (&str, f64)) -> Result<(), BuildError> {
+    if lower.1 <= upper.1 {
         Ok(())
     } else {
         Err(BuildError::param(
-            "lower",
-            format!("`lower` ({lower}) must not exceed `upper` ({upper})"),
+            lower.0,
+            format!(
+                "`{}` ({}) must not exceed `{}` ({})",
+                lower.0, lower.1, upper.0, upper.1
+            ),
         ))
     }
 }

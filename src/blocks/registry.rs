@@ -163,6 +163,7 @@ pub fn registry() -> &'static [BlockType] {
             super::nonlinear::TYPES,
             super::routing::TYPES,
             super::continuous::TYPES,
+            super::control::TYPES,
             super::discrete::TYPES,
             super::sinks::TYPES,
             super::vehicle::TYPES,

@@ -1,0 +1,87 @@
+//! The control blocks on closed loops: the PID controller's anti-windup on a DC motor with a
+//! limited voltage (`diagrams/dc_motor_pi.yaml`), against a hand-written RK4 of the same
+//! equations.
+
+mod common;
+
+use blocksim::diagram::Overrides;
+
+/// The motor and controller constants of `diagrams/dc_motor_pi.yaml`.
+const J: f64 = 0.01;
+const B: f64 = 0.1;
+const K: f64 = 0.01;
+const R: f64 = 1.0;
+const L: f64 = 0.5;
+const KP: f64 = 100.0;
+const KI: f64 = 200.0;
+const V_MAX: f64 = 12.0;
+const DT: f64 = 0.001;
+
+/// The closed loop integrated by hand with RK4 at the diagram's step: states ω, i, I (the
+/// PID's integral; its derivative filter stays zero with kd = 0); the setpoint's piece is the
+/// one at the step's start. Returns ω at every step.
+fn by_hand(clamping: bool, steps: usize) -> Vec<f64> {
+    let f = |r: f64, x: [f64; 3]| -> [f64; 3] {
+        let (w, i, integral) = (x[0], x[1], x[2]);
+        let e = r - w;
+        let v = KP * e + integral;
+        let u = v.clamp(-V_MAX, V_MAX);
+        let saturated = (v > V_MAX)
+            .then_some(true)
+            .or((v < -V_MAX).then_some(false));
+        let winds = matches!(saturated, Some(up) if (KI * e > 0.0) == up && KI * e != 0.0);
+        let di = if clamping && winds { 0.0 } else { KI * e };
+        [(K * i - B * w) / J, (u - R * i - K * w) / L, di]
+    };
+    let mut x = [0.0; 3];
+    let mut out = vec![x[0]];
+    for n in 0..steps {
+        let r = if n as f64 * DT >= 0.1 - 1e-12 {
+            1.0
+        } else {
+            0.0
+        };
+        let add =
+            |a: [f64; 3], k: [f64; 3], h: f64| [a[0] + h * k[0], a[1] + h * k[1], a[2] + h * k[2]];
+        let k1 = f(r, x);
+        let k2 = f(r, add(x, k1, DT / 2.0));
+        let k3 = f(r, add(x, k2, DT / 2.0));
+        let k4 = f(r, add(x, k3, DT));
+        for j in 0..3 {
+            x[j] += DT / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+        }
+        out.push(x[0]);
+    }
+    out
+}
+
+fn speed(anti_windup: &str) -> Vec<f64> {
+    let overrides = Overrides {
+        sets: vec![("ctl.anti_windup".into(), anti_windup.into())],
+        ..Overrides::default()
+    };
+    let (_, _, out) = common::run(&common::path("diagrams/dc_motor_pi.yaml"), &overrides);
+    common::series(&out, "motor.out")
+}
+
+#[test]
+fn clamping_anti_windup_removes_the_overshoot_that_windup_causes() {
+    let (clamped, wound) = (speed("clamping"), speed("none"));
+    for (run, clamping) in [(&clamped, true), (&wound, false)] {
+        let reference = by_hand(clamping, run.len() - 1);
+        let worst = run
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            worst < 1e-12,
+            "clamping {clamping}: {worst:e} from the hand-written RK4"
+        );
+    }
+    let peak = |w: &[f64]| w.iter().copied().fold(f64::MIN, f64::max);
+    // the voltage saturates for the first 0.3 s either way; wound up, the integral carries the
+    // speed 19 % past the setpoint
+    assert!(peak(&wound) > 1.15, "{}", peak(&wound));
+    assert!(peak(&clamped) < 1.01, "{}", peak(&clamped));
+}
