@@ -85,3 +85,30 @@ fn clamping_anti_windup_removes_the_overshoot_that_windup_causes() {
     assert!(peak(&wound) > 1.15, "{}", peak(&wound));
     assert!(peak(&clamped) < 1.01, "{}", peak(&clamped));
 }
+
+#[test]
+fn the_pi_sampled_every_10_ms_follows_the_continuous_loop() {
+    let continuous = speed("clamping");
+    let (_, _, out) = common::run(
+        &common::path("diagrams/dc_motor_pi_sampled.yaml"),
+        &Overrides::default(),
+    );
+    let sampled = common::series(&out, "motor.out");
+    let voltage = common::series(&out, "ctl.u");
+    // held between samples: the voltage changes only on the 10 ms grid
+    for (k, pair) in voltage.windows(2).enumerate() {
+        if (k + 1) % 10 != 0 {
+            assert_eq!(
+                pair[0], pair[1],
+                "the voltage moved between samples at step {k}"
+            );
+        }
+    }
+    let worst = sampled
+        .iter()
+        .zip(&continuous)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 0.02, "{worst}");
+    assert!((sampled.last().unwrap() - continuous.last().unwrap()).abs() < 1e-3);
+}

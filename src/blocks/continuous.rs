@@ -430,75 +430,102 @@ pub const STATE_SPACE: BlockType = BlockType {
         ),
     ],
     build: |p| {
-        let a = p.matrix("A")?;
-        let n = a.len();
-        if a[0].len() != n {
-            return Err(BuildError::param(
-                "A",
-                format!(
-                    "`A` is {}; it must be square (n×n, one row and column per state)",
-                    size(&a)
-                ),
-            ));
-        }
-        let b = p.matrix("B")?;
-        if b.len() != n {
-            return Err(BuildError::param(
-                "B",
-                format!(
-                    "`B` is {}, but `A` is {n}×{n}: B needs {n} rows, one per state (a column is written [[b1], [b2]])",
-                    size(&b)
-                ),
-            ));
-        }
-        let c = p.matrix("C")?;
-        if c[0].len() != n {
-            return Err(BuildError::param(
-                "C",
-                format!(
-                    "`C` is {}, but `A` is {n}×{n}: C needs {n} columns, one per state",
-                    size(&c)
-                ),
-            ));
-        }
-        let (m, rows) = (b[0].len(), c.len());
-        let d = p.get("D").map(|_| p.matrix("D")).transpose()?;
-        if let Some(d) = &d
-            && (d.len() != rows || d[0].len() != m)
-        {
-            return Err(BuildError::param(
-                "D",
-                format!(
-                    "`D` is {}, but it must be {rows}×{m} (rows of C × columns of B)",
-                    size(d)
-                ),
-            ));
-        }
-        let x0 = p
-            .get("x0")
-            .map(|_| p.vector("x0"))
-            .transpose()?
-            .unwrap_or_else(|| vec![0.0; n]);
-        if x0.len() != n {
-            return Err(BuildError::param(
-                "x0",
-                format!(
-                    "`x0` has {} values, but `A` is {n}×{n}: give one per state",
-                    x0.len()
-                ),
-            ));
-        }
+        let LtiMatrices { a, b, c, d, x0, m } = lti_matrices(p)?;
         Ok(Box::new(Lti {
             a,
             b,
             c,
-            d: d.filter(|d| d.iter().flatten().any(|v| *v != 0.0)),
+            d,
             x0,
             m,
             port_docs: STATE_SPACE_PORTS,
         }))
     },
 };
+
+/// The matrices of a state-space system from the parameters `A`, `B`, `C`, `D` and `x0`,
+/// their shapes checked (each error names the parameter and the shape it needs).
+#[derive(Debug)]
+pub(crate) struct LtiMatrices {
+    pub a: Vec<Vec<f64>>,
+    pub b: Vec<Vec<f64>>,
+    pub c: Vec<Vec<f64>>,
+    /// `None` when D is absent or zero.
+    pub d: Option<Vec<Vec<f64>>>,
+    pub x0: Vec<f64>,
+    /// The input width (the columns of B).
+    pub m: usize,
+}
+
+/// The checked matrices of `state_space` and `discrete_ss`.
+pub(crate) fn lti_matrices(p: &Params) -> Result<LtiMatrices, BuildError> {
+    let a = p.matrix("A")?;
+    let n = a.len();
+    if a[0].len() != n {
+        return Err(BuildError::param(
+            "A",
+            format!(
+                "`A` is {}; it must be square (n×n, one row and column per state)",
+                size(&a)
+            ),
+        ));
+    }
+    let b = p.matrix("B")?;
+    if b.len() != n {
+        return Err(BuildError::param(
+            "B",
+            format!(
+                "`B` is {}, but `A` is {n}×{n}: B needs {n} rows, one per state (a column is written [[b1], [b2]])",
+                size(&b)
+            ),
+        ));
+    }
+    let c = p.matrix("C")?;
+    if c[0].len() != n {
+        return Err(BuildError::param(
+            "C",
+            format!(
+                "`C` is {}, but `A` is {n}×{n}: C needs {n} columns, one per state",
+                size(&c)
+            ),
+        ));
+    }
+    let (m, rows) = (b[0].len(), c.len());
+    let d = p.get("D").map(|_| p.matrix("D")).transpose()?;
+    if let Some(d) = &d
+        && (d.len() != rows || d[0].len() != m)
+    {
+        return Err(BuildError::param(
+            "D",
+            format!(
+                "`D` is {}, but it must be {rows}×{m} (rows of C × columns of B)",
+                size(d)
+            ),
+        ));
+    }
+    let x0 = p
+        .get("x0")
+        .map(|_| p.vector("x0"))
+        .transpose()?
+        .unwrap_or_else(|| vec![0.0; n]);
+    if x0.len() != n {
+        return Err(BuildError::param(
+            "x0",
+            format!(
+                "`x0` has {} values, but `A` is {n}×{n}: give one per state",
+                x0.len()
+            ),
+        ));
+    }
+    Ok(LtiMatrices {
+        a,
+        b,
+        c,
+        d: d.filter(|d| d.iter().flatten().any(|v| *v != 0.0)),
+        x0,
+        m,
+    })
+}
 
 /// `transfer_fn`: num(s)/den(s).
 pub const TRANSFER_FN: BlockType = BlockType {

@@ -12,14 +12,16 @@
 //! filter `N·s/(s + N)` is realised by a state `F` with `D = N·(kd·e_d − F)`, `Ḟ = D`.
 
 use super::continuous::{RESET, optional_limits, reset_direction};
+use super::discrete_systems::{Integration, METHOD};
 use super::params::{BuildError, ParamKind, ParamSpec, Params};
+use super::sampled::{Discrete, OFFSET, Recurrence, SAMPLE_TIME, SampleClock};
 use super::{
     Block, BlockSpec, BlockType, Context, Crossing, Direction, EventAction, Family, Fault,
-    Feedthrough, Outputs, PortSpec,
+    Feedthrough, Inputs, Outputs, PortSpec,
 };
 
 /// The control block types.
-pub const TYPES: &[BlockType] = &[PID];
+pub const TYPES: &[BlockType] = &[PID, PID_DISCRETE];
 
 /// The parameters the PID blocks share.
 const GAINS: [ParamSpec; 10] = [
@@ -100,6 +102,78 @@ pub const PID: BlockType = BlockType {
     build: |p| Ok(Box::new(Pid::from_params(p)?)),
 };
 
+/// `pid_discrete`: the PID controller at a sample time.
+pub const PID_DISCRETE: BlockType = BlockType {
+    name: "pid_discrete",
+    family: Family::Discrete,
+    summary: "Sampled PID controller: the parallel form of `pid` with discrete integrator and filter",
+    doc: "The law of `pid` at the hits offset + k·Ts, with I = ki·α(z)·e and \
+          D = kd·N/(1 + N·α_f(z))·(c·r − y), α the integrator's rule (method) and α_f the \
+          filter's (filter_method): Ts/(z − 1) forward Euler, Ts·z/(z − 1) backward Euler, \
+          Ts/2·(z + 1)/(z − 1) trapezoidal. Output limits with clamping (the integrator holds at \
+          a hit whose output saturates and whose error pushes further) or back-calculation \
+          (solved exactly at the hit); a reset crossing between hits zeroes the integrator and \
+          the filter. The output is held between hits.\n\
+          Ports: r (-), y (-) (or e (-)); reset (-); u (-).\n\
+          Simulink: Discrete PID Controller; bdsim: —.",
+    params: &[
+        GAINS[0],
+        GAINS[1],
+        GAINS[2],
+        GAINS[3],
+        GAINS[4],
+        GAINS[5],
+        GAINS[6],
+        GAINS[7],
+        GAINS[8],
+        GAINS[9],
+        ParamSpec::with_default(
+            "inputs",
+            ParamKind::Choice(&["ry", "e"]),
+            "",
+            "ry",
+            "ry: setpoint r and measurement y; e: the error alone",
+        ),
+        RESET,
+        METHOD,
+        ParamSpec::with_default(
+            "filter_method",
+            ParamKind::Choice(&["forward_euler", "backward_euler", "trapezoidal"]),
+            "",
+            "forward_euler",
+            "rule of the derivative filter's integrator",
+        ),
+        SAMPLE_TIME,
+        OFFSET,
+    ],
+    build: |p| {
+        let clock = SampleClock::from_params(p)?;
+        let law = PidLaw::from_params(p)?;
+        // the filter is stable for every Ts only under backward Euler and trapezoidal; forward
+        // Euler needs N·Ts < 2
+        let filter_rule = Integration::from_params(p, "filter_method", clock.ts)?;
+        if filter_rule.g == 0.0 && law.kd != 0.0 && law.n * clock.ts >= 2.0 {
+            return Err(BuildError::param(
+                "n",
+                format!(
+                    "N·Ts = {} ≥ 2: the forward-Euler derivative filter is unstable; lower `n` below {} or use `filter_method: backward_euler`",
+                    law.n * clock.ts,
+                    2.0 / clock.ts
+                ),
+            ));
+        }
+        Discrete::boxed(
+            clock,
+            PidDiscrete {
+                law,
+                rule: Integration::from_params(p, "method", clock.ts)?,
+                filter: filter_rule,
+                reset: reset_direction(p)?,
+            },
+        )
+    },
+};
+
 /// How the integrator is kept from winding up.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum AntiWindup {
@@ -162,11 +236,16 @@ impl PidLaw {
     /// The errors of the three terms: proportional `b·r − y`, integral `r − y`, derivative
     /// `c·r − y`.
     pub fn errors(&self, ctx: &Context) -> (f64, f64, f64) {
+        self.errors_of(&ctx.u)
+    }
+
+    /// [`PidLaw::errors`] of the inputs `u`.
+    pub fn errors_of(&self, u: &Inputs) -> (f64, f64, f64) {
         if self.setpoint {
-            let (r, y) = (ctx.u.scalar(0), ctx.u.scalar(1));
+            let (r, y) = (u.scalar(0), u.scalar(1));
             (self.b * r - y, r - y, self.c * r - y)
         } else {
-            let e = ctx.u.scalar(0);
+            let e = u.scalar(0);
             (e, e, e)
         }
     }
@@ -318,6 +397,121 @@ impl Block for Pid {
     }
 }
 
+/// The sampled PID controller. State: the integrator's and the filter's accumulators, then
+/// (with a reset) the trigger at the last hit.
+#[derive(Debug)]
+struct PidDiscrete {
+    law: PidLaw,
+    rule: Integration,
+    filter: Integration,
+    reset: Option<Direction>,
+}
+
+/// One hit of the sampled PID: the output and what the states need.
+struct Hit {
+    u: f64,
+    /// The integrator's and the filter's inputs, and their outputs at this hit.
+    w: f64,
+    d: f64,
+    i: f64,
+    f: f64,
+}
+
+impl PidDiscrete {
+    fn hit(&self, state: &[f64], inputs: &Inputs) -> Hit {
+        let law = &self.law;
+        let (e_p, e, e_d) = law.errors_of(inputs);
+        let reset = self
+            .reset
+            .is_some_and(|direction| direction.crossed(state[2], inputs.scalar(inputs.len() - 1)));
+        let (s_i, s_f) = if reset {
+            (0.0, 0.0)
+        } else {
+            (state[0], state[1])
+        };
+        // D = N·(kd·e_d − F), F = s_f + g_f·D
+        let d = law.n * (law.kd * e_d - s_f) / (1.0 + law.n * self.filter.g);
+        let f = s_f + self.filter.g * d;
+        let v0 = law.kp * e_p + s_i + d;
+        let g = self.rule.g;
+        let trial = v0 + g * law.ki * e;
+        let limit = if trial > law.u_max {
+            Some(law.u_max)
+        } else if trial < law.u_min {
+            Some(law.u_min)
+        } else {
+            None
+        };
+        let w = match (limit, law.anti_windup) {
+            (None, _) | (Some(_), AntiWindup::None) => law.ki * e,
+            // the implicit back-calculation w = ki·e + kb·(U − v0 − g·w), solved
+            (Some(limit), AntiWindup::BackCalculation(kb)) => {
+                (law.ki * e + kb * (limit - v0)) / (1.0 + kb * g)
+            }
+            (Some(limit), AntiWindup::Clamping) => {
+                law.integrator_input(e, trial, limit, Some(limit == law.u_max))
+            }
+        };
+        let i = s_i + g * w;
+        let v = law.kp * e_p + i + d;
+        Hit {
+            u: v.clamp(law.u_min, law.u_max),
+            w,
+            d,
+            i,
+            f,
+        }
+    }
+}
+
+impl Recurrence for PidDiscrete {
+    fn inputs(&self) -> Vec<PortSpec> {
+        let mut inputs = self.law.input_ports();
+        if self.reset.is_some() {
+            inputs.push(PortSpec::scalar(
+                "reset",
+                "-",
+                "trigger: a crossing of zero between hits resets the integrator and the filter",
+            ));
+        }
+        inputs
+    }
+
+    fn output(&self) -> PortSpec {
+        PortSpec::scalar("u", "-", "control output, within the limits")
+    }
+
+    fn width(&self) -> usize {
+        1
+    }
+
+    fn feedthrough(&self) -> Feedthrough {
+        Feedthrough::All
+    }
+
+    fn n_states(&self) -> usize {
+        2 + usize::from(self.reset.is_some())
+    }
+
+    fn initial(&self, state: &mut [f64], held: &mut [f64]) {
+        state.fill(0.0);
+        held.fill(0.0);
+    }
+
+    fn at_hit(&self, state: &[f64], u: &Inputs, y: &mut [f64]) {
+        y[0] = self.hit(state, u).u;
+    }
+
+    fn advance(&self, state: &mut [f64], u: &Inputs, _y: &[f64]) {
+        let h = self.hit(state, u);
+        state[0] = h.i + self.rule.h * h.w;
+        state[1] = h.f + self.filter.h * h.d;
+        if self.reset.is_some() {
+            state[2] = u.scalar(u.len() - 1);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -409,6 +603,90 @@ mod tests {
             vec![("u_min", num(2.0)), ("u_max", num(1.0))],
             "u_min",
             "must not exceed",
+        );
+    }
+
+    #[test]
+    fn the_sampled_pid_by_hand() {
+        use crate::blocks::sources::testing::drive;
+        let sampled = |extra: Vec<(&'static str, crate::blocks::params::ParamValue)>| {
+            let mut given = vec![
+                ("kp", num(2.0)),
+                ("ki", num(3.0)),
+                ("sample_time", num(0.1)),
+            ];
+            given.extend(extra);
+            build(&PID_DISCRETE, given)
+        };
+        let unit_error = |_: f64| vec![vec![1.0], vec![0.0]];
+        let u = |b: &dyn Block, n: usize| -> Vec<f64> {
+            drive(b, 0.1, n, unit_error)
+                .into_iter()
+                .map(|v| v[0])
+                .collect()
+        };
+        // PI, forward Euler: I[k] = 0.3·k; backward Euler: 0.3·(k + 1)
+        let fe = u(&*sampled(vec![]), 4);
+        let be = u(&*sampled(vec![("method", text("backward_euler"))]), 4);
+        for k in 0..4 {
+            assert!((fe[k] - (2.0 + 0.3 * k as f64)).abs() < 1e-12, "{fe:?}");
+            assert!(
+                (be[k] - (2.0 + 0.3 * (k + 1) as f64)).abs() < 1e-12,
+                "{be:?}"
+            );
+        }
+        // the derivative filter under backward Euler: D[k] = N·(kd − F[k−1])/(1 + N·Ts)
+        let pd = u(
+            &*sampled(vec![
+                ("ki", num(0.0)),
+                ("kd", num(0.5)),
+                ("n", num(20.0)),
+                ("filter_method", text("backward_euler")),
+            ]),
+            3,
+        );
+        let mut f = 0.0;
+        for (k, uk) in pd.iter().enumerate() {
+            let d = 20.0 * (0.5 - f) / (1.0 + 20.0 * 0.1);
+            f += 0.1 * d;
+            assert!((uk - (2.0 + d)).abs() < 1e-12, "{k}: {uk} vs {}", 2.0 + d);
+        }
+        // limited at 2.5: back-calculation feeds kb·(u − v) back; clamping holds the integral
+        let limited = |anti: &str| {
+            u(
+                &*sampled(vec![
+                    ("u_max", num(2.5)),
+                    ("anti_windup", text(anti)),
+                    ("kb", num(1.0)),
+                    // an integral state shows in the output only from the next hit on
+                ]),
+                5,
+            )
+        };
+        assert_eq!(limited("back_calculation")[..3], [2.0, 2.3, 2.5]);
+        assert_eq!(limited("clamping"), [2.0, 2.3, 2.5, 2.5, 2.5]);
+        // wound up without anti-windup: the integral keeps growing past the limit, hidden by
+        // the saturation; back-calculation's integral after hit 3 is 0.6 + 0.29 + 0.261
+        let bc = sampled(vec![
+            ("u_max", num(2.5)),
+            ("anti_windup", text("back_calculation")),
+            ("kb", num(1.0)),
+        ]);
+        let (x, mut xd) = crate::blocks::sources::testing::initial(&*bc);
+        for k in 0..4 {
+            let t = k as f64 * 0.1;
+            xd = crate::blocks::sources::testing::update(&*bc, &[&[1.0], &[0.0]], t, &x, &xd);
+        }
+        assert!((xd[0] - (0.6 + 0.29 + 0.261)).abs() < 1e-12, "{}", xd[0]);
+        refuses(
+            &PID_DISCRETE,
+            vec![
+                ("kd", num(1.0)),
+                ("n", num(100.0)),
+                ("sample_time", num(0.1)),
+            ],
+            "n",
+            "unstable",
         );
     }
 }

@@ -8,6 +8,7 @@
 //! first k·Ts beyond that time (computed by multiplication, so hits do not drift).
 
 use super::params::{BuildError, ParamKind, ParamSpec, Params};
+use super::sampled::{OFFSET, SAMPLE_TIME, SampleClock};
 use super::{
     Block, BlockSpec, BlockType, Context, Family, Fault, Feedthrough, Inline, Outputs, PortSpec,
 };
@@ -22,24 +23,6 @@ const X0: ParamSpec = ParamSpec::with_default(
     "-",
     "0.0",
     "initial output (a list for a vector)",
-);
-
-/// The `sample_time` parameter of the sampled blocks.
-const SAMPLE_TIME: ParamSpec = ParamSpec::required(
-    "sample_time",
-    ParamKind::Number,
-    "s",
-    "0.1",
-    "sample period Ts (> 0)",
-);
-
-/// The `offset` parameter of the sampled blocks.
-const OFFSET: ParamSpec = ParamSpec::with_default(
-    "offset",
-    ParamKind::Number,
-    "s",
-    "0.0",
-    "time of the first sample hit (≥ 0); hits at offset + k·Ts",
 );
 
 /// The `x0` parameter, non-empty.
@@ -142,8 +125,7 @@ pub const UNIT_DELAY: BlockType = BlockType {
 
 fn sampled(p: &Params, delay: bool) -> Result<Box<dyn Block>, BuildError> {
     Ok(Box::new(Sampled {
-        ts: p.positive("sample_time")?,
-        offset: p.non_negative("offset")?,
+        clock: SampleClock::from_params(p)?,
         x0: initial_output(p)?,
         delay,
     }))
@@ -153,26 +135,9 @@ fn sampled(p: &Params, delay: bool) -> Result<Box<dyn Block>, BuildError> {
 /// (with `delay`) the input latched at the last hit, then the next hit time.
 #[derive(Debug)]
 struct Sampled {
-    ts: f64,
-    offset: f64,
+    clock: SampleClock,
     x0: Vec<f64>,
     delay: bool,
-}
-
-impl Sampled {
-    /// Whether time `t` is at or past the hit `next`.
-    fn is_hit(&self, t: f64, next: f64) -> bool {
-        t >= next - 1e-9 * self.ts
-    }
-
-    /// The first hit offset + k·Ts beyond `t`.
-    fn hit_after(&self, t: f64) -> f64 {
-        if t + 1e-9 * self.ts < self.offset {
-            return self.offset;
-        }
-        let k = ((t - self.offset + 1e-9 * self.ts) / self.ts).floor() + 1.0;
-        self.offset + k * self.ts
-    }
 }
 
 impl Block for Sampled {
@@ -206,15 +171,15 @@ impl Block for Sampled {
         if self.delay {
             xd0[n..2 * n].copy_from_slice(&self.x0);
         }
-        xd0[xd0.len() - 1] = self.offset;
+        xd0[xd0.len() - 1] = self.clock.offset;
     }
 
     fn sample_time(&self) -> Option<(f64, f64)> {
-        Some((self.ts, self.offset))
+        Some((self.clock.ts, self.clock.offset))
     }
 
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
-        Some(self.hit_after(t))
+        Some(self.clock.hit_after(t))
     }
 
     fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
@@ -223,7 +188,7 @@ impl Block for Sampled {
         let Some((&next, latched)) = rest.split_last() else {
             return Ok(());
         };
-        let value = if ctx.t == ctx.t_step && self.is_hit(ctx.t, next) {
+        let value = if ctx.t == ctx.t_step && self.clock.is_hit(ctx.t, next) {
             if self.delay { latched } else { ctx.u.port(0) }
         } else {
             held
@@ -238,7 +203,7 @@ impl Block for Sampled {
         let Some((next, latched)) = rest.split_last_mut() else {
             return;
         };
-        if !self.is_hit(ctx.t, *next) {
+        if !self.clock.is_hit(ctx.t, *next) {
             return;
         }
         if self.delay {
@@ -247,7 +212,7 @@ impl Block for Sampled {
         } else {
             held.copy_from_slice(ctx.u.port(0));
         }
-        *next = self.hit_after(ctx.t);
+        *next = self.clock.hit_after(ctx.t);
     }
 }
 

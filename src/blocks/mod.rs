@@ -23,12 +23,14 @@
 pub mod continuous;
 pub mod control;
 pub mod discrete;
+pub mod discrete_systems;
 pub mod fuzzy;
 pub mod math;
 pub mod nonlinear;
 pub mod params;
 pub mod registry;
 pub mod routing;
+pub(crate) mod sampled;
 pub mod sinks;
 pub mod sources;
 pub mod vehicle;

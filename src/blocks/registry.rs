@@ -165,6 +165,7 @@ pub fn registry() -> &'static [BlockType] {
             super::continuous::TYPES,
             super::control::TYPES,
             super::discrete::TYPES,
+            super::discrete_systems::TYPES,
             super::sinks::TYPES,
             super::vehicle::TYPES,
             super::fuzzy::TYPES,

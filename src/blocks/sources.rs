@@ -622,6 +622,28 @@ pub(crate) mod testing {
         next
     }
 
+    /// Drives a block without continuous states as the engine does at the major times
+    /// `k·dt`: output port 0 (logged), then the discrete update; `u(t)` gives one slice per
+    /// input port.
+    pub(crate) fn drive(
+        block: &dyn Block,
+        dt: f64,
+        steps: usize,
+        u: impl Fn(f64) -> Vec<Vec<f64>>,
+    ) -> Vec<Vec<f64>> {
+        let (x, mut xd) = initial(block);
+        (0..steps)
+            .map(|k| {
+                let t = k as f64 * dt;
+                let inputs = u(t);
+                let ports: Vec<&[f64]> = inputs.iter().map(Vec::as_slice).collect();
+                let logged = outputs_at(block, &ports, (t, t), &x, &xd).unwrap();
+                xd = update(block, &ports, t, &x, &xd);
+                logged[0].clone()
+            })
+            .collect()
+    }
+
     /// Output port 0 at t = 0 with continuous states `x` and the `modes` held.
     pub(crate) fn held_out(block: &dyn Block, u: &[&[f64]], x: &[f64], modes: &[f64]) -> Vec<f64> {
         let (_, xd) = initial(block);
