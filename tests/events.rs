@@ -332,3 +332,37 @@ fn an_integrators_limits_are_entered_and_left_at_the_located_instants() {
         assert_eq!(*y.last().unwrap(), 0.5, "{solver}");
     }
 }
+
+#[test]
+fn the_periodic_waves_breakpoints_make_their_integrals_exact() {
+    let (_, _, out) = common::run(
+        &common::path("diagrams/signal_generators.yaml"),
+        &Overrides::default(),
+    );
+    assert_eq!(out.status, Status::Ok);
+    // ∫ square (±1 every half second): 0.5 at each half-integer t, back to 0 at each integer
+    let t = &out.log.t;
+    let x = common::series(&out, "x_square.out");
+    for (ti, xi) in t.iter().zip(&x) {
+        let s = ti.fract();
+        let exact = if s <= 0.5 { s } else { 1.0 - s };
+        assert!(
+            (xi - exact).abs() < 1e-9,
+            "∫ square at {ti}: {xi} vs {exact}"
+        );
+    }
+    // a sawtooth and a triangle have zero mean over whole periods (2 s)
+    assert!(
+        out.x[1].abs() < 1e-9 && out.x[2].abs() < 1e-9,
+        "{:?}",
+        out.x
+    );
+    // every switch of the square wave and corner of the triangle is a step end
+    for k in 1..8 {
+        let at = k as f64 * 0.5;
+        assert!(
+            t.iter().any(|ti| (ti - at).abs() < 1e-12),
+            "no step ends at {at}"
+        );
+    }
+}

@@ -110,3 +110,43 @@ fn a_shard_appearing_twice_is_refused() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("appears in more than one shard"));
 }
+
+#[test]
+fn noise_gives_the_same_bits_in_a_rerun_and_in_any_shard() {
+    let tmp = tempfile::tempdir().unwrap();
+    let diagram = tmp.path().join("noisy.yaml");
+    std::fs::write(
+        &diagram,
+        "blocksim: 1\nname: noisy\nsolver: {method: rk4, dt: 0.01, t_end: 1}\nparameters:\n  seed: 1\nblocks:\n  w: {type: noise, params: {seed: seed, sample_time: 0.05}}\n  x: {type: integrator}\nconnections: [w.out -> x.in]\n",
+    )
+    .unwrap();
+    let dir = |name: &str| tmp.path().join(name).to_string_lossy().into_owned();
+    let diagram = diagram.to_string_lossy().into_owned();
+    let base = ["sweep", diagram.as_str(), "--set", "seed=1,2,3"];
+    let run = |extra: &[&str]| {
+        let args: Vec<&str> = base.iter().chain(extra).copied().collect();
+        blocksim(&args);
+    };
+    let (whole, again, shard) = (dir("whole"), dir("again"), dir("shard"));
+    run(&["--out", &whole, "--jobs", "2"]);
+    run(&["--out", &again, "--jobs", "1"]);
+    run(&["--out", &shard, "--shard", "2/2"]);
+    let signals = |root: &str, case: &str| {
+        std::fs::read(Path::new(root).join(case).join("signals.csv"))
+            .unwrap_or_else(|e| panic!("{root}/{case}: {e}"))
+    };
+    for case in ["000_seed-1", "001_seed-2", "002_seed-3"] {
+        assert_eq!(signals(&whole, case), signals(&again, case), "{case}");
+    }
+    let shard_cases: Vec<String> = std::fs::read_dir(&shard)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with("00"))
+        .collect();
+    assert!(!shard_cases.is_empty());
+    for case in &shard_cases {
+        assert_eq!(signals(&whole, case), signals(&shard, case), "{case}");
+    }
+    assert_ne!(signals(&whole, "000_seed-1"), signals(&whole, "001_seed-2"));
+}

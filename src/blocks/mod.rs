@@ -25,6 +25,7 @@ pub mod control;
 pub mod discrete;
 pub mod discrete_systems;
 pub mod fuzzy;
+pub mod generators;
 pub mod math;
 pub mod nonlinear;
 pub mod params;

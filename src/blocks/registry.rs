@@ -159,6 +159,7 @@ pub fn registry() -> &'static [BlockType] {
     ALL.get_or_init(|| {
         let mut all: Vec<BlockType> = [
             super::sources::TYPES,
+            super::generators::TYPES,
             super::math::TYPES,
             super::nonlinear::TYPES,
             super::routing::TYPES,

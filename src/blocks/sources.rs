@@ -27,7 +27,7 @@ pub(crate) fn reached(t: f64, breakpoint: f64) -> bool {
 }
 
 /// A scalar signal of time, turned into a source block by [`Source`].
-trait Signal: std::fmt::Debug + Send + Sync + 'static {
+pub(crate) trait Signal: std::fmt::Debug + Send + Sync + 'static {
     /// Unit of the output.
     const UNIT: &'static str;
     /// Doc of the output.
@@ -42,7 +42,7 @@ trait Signal: std::fmt::Debug + Send + Sync + 'static {
 }
 
 /// `breakpoint` when `t` has not reached it yet.
-fn ahead(t: f64, breakpoint: f64) -> Option<f64> {
+pub(crate) fn ahead(t: f64, breakpoint: f64) -> Option<f64> {
     (!reached(t, breakpoint)).then_some(breakpoint)
 }
 
@@ -65,7 +65,7 @@ impl<S: Signal> Block for Source<S> {
     }
 }
 
-fn source<S: Signal>(signal: S) -> Result<Box<dyn Block>, BuildError> {
+pub(crate) fn source<S: Signal>(signal: S) -> Result<Box<dyn Block>, BuildError> {
     Ok(Box::new(Source(signal)))
 }
 
