@@ -366,3 +366,38 @@ fn the_periodic_waves_breakpoints_make_their_integrals_exact() {
         );
     }
 }
+
+#[test]
+fn the_thermostats_relay_switches_at_its_thresholds_with_the_closed_form_periods() {
+    let (_, _, out) = common::run(
+        &common::path("diagrams/thermostat.yaml"),
+        &Overrides::default(),
+    );
+    assert_eq!(out.status, Status::Ok);
+    let tau: f64 = 1000.0;
+    // from 15 °C heating toward 30 °C until 20.5 °C, then cooling toward 5 °C until 19.5 °C, …
+    let first = tau * (15.0f64 / 9.5).ln();
+    let (heating, cooling) = (tau * (10.5f64 / 9.5).ln(), tau * (15.5f64 / 14.5).ln());
+    let t: Vec<f64> = out.events.iter().map(|e| e.t).collect();
+    assert!(t.len() > 20, "{:?}", out.events);
+    assert!((t[0] - first).abs() < 1e-7, "{}", t[0]);
+    for (k, pair) in t.windows(2).enumerate() {
+        let want = if k % 2 == 0 { cooling } else { heating };
+        assert!(
+            (pair[1] - pair[0] - want).abs() < 1e-7,
+            "phase {k}: {}",
+            pair[1] - pair[0]
+        );
+    }
+    assert!(out.events.iter().all(|e| e.signal == "heater.switch"));
+    // the room's temperature at each switch is the threshold
+    let room = common::series(&out, "room.out");
+    for (ti, temp) in out.log.t.iter().zip(&room) {
+        if t.iter().any(|te| te == ti) {
+            assert!(
+                (temp - 20.5).abs() < 1e-7 || (temp - 19.5).abs() < 1e-7,
+                "{temp} at {ti}"
+            );
+        }
+    }
+}

@@ -26,6 +26,7 @@ pub mod discrete;
 pub mod discrete_systems;
 pub mod fuzzy;
 pub mod generators;
+pub mod logic;
 pub mod math;
 pub mod nonlinear;
 pub mod params;

@@ -3,10 +3,20 @@
 
 use super::math::{ElementWise, ScalarFn};
 use super::params::{BuildError, ParamKind, ParamSpec, Params};
-use super::{Block, BlockSpec, BlockType, Context, Crossing, Family, Fault, Outputs, PortSpec};
+use super::{
+    Block, BlockSpec, BlockType, Context, Crossing, Family, Fault, Feedthrough, Outputs, PortSpec,
+};
 
 /// The nonlinear block types.
-pub const TYPES: &[BlockType] = &[SATURATION, DEAD_ZONE, SWITCH];
+pub const TYPES: &[BlockType] = &[
+    SATURATION,
+    DEAD_ZONE,
+    SWITCH,
+    COULOMB_VISCOUS_FRICTION,
+    QUANTIZER,
+    RATE_LIMITER,
+    RELAY,
+];
 
 /// Checks that `lower ≤ upper` (both numbers), blaming `lower` otherwise.
 pub(crate) fn ordered(lower: f64, upper: f64) -> Result<(), BuildError> {
@@ -249,11 +259,303 @@ impl Block for Switch {
     }
 }
 
+/// `coulomb_viscous_friction`: a friction force with a jump at zero velocity.
+pub const COULOMB_VISCOUS_FRICTION: BlockType = BlockType {
+    name: "coulomb_viscous_friction",
+    family: Family::Nonlinear,
+    summary: "Coulomb and viscous friction: sign(in)·offset + gain·in, element-wise",
+    doc: "out = sign(in)·offset + gain·in (0 at in = 0): the Coulomb level `offset` jumps at \
+          zero velocity, a zero crossing with a mode (each side's line extended within a step).\n\
+          Ports: in (-) velocity, out (-) force.\n\
+          Simulink: Coulomb and Viscous Friction; bdsim: —.",
+    params: &[
+        ParamSpec::number("offset", "-", "1.0", "Coulomb friction level (≥ 0)"),
+        ParamSpec::number("gain", "-", "0.0", "viscous friction coefficient"),
+    ],
+    build: |p| {
+        ElementWise::boxed(
+            Friction {
+                offset: p.non_negative("offset")?,
+                gain: p.number("gain")?,
+            },
+            ("-", "velocity"),
+            ("-", "friction force"),
+        )
+    },
+};
+
+#[derive(Debug)]
+struct Friction {
+    offset: f64,
+    gain: f64,
+}
+
+impl ScalarFn for Friction {
+    fn apply(&self, u: f64) -> Result<f64, &'static str> {
+        Ok(crate::expr::sign(u) * self.offset + self.gain * u)
+    }
+
+    fn kinks(&self) -> &[f64] {
+        &[0.0]
+    }
+
+    fn on_piece(&self, piece: usize, u: f64) -> f64 {
+        let side = if piece == 0 { -1.0 } else { 1.0 };
+        side * self.offset + self.gain * u
+    }
+}
+
+/// `quantizer`: rounds to a multiple of the interval.
+pub const QUANTIZER: BlockType = BlockType {
+    name: "quantizer",
+    family: Family::Nonlinear,
+    summary: "Rounds the input to a multiple of `interval`, element-wise",
+    doc: "out = interval·round(in/interval) (halves away from zero). Its steps are not zero \
+          crossings (as Simulink's Quantizer).\n\
+          Ports: in (-), out (-).\n\
+          Simulink: Quantizer; bdsim: —.",
+    params: &[ParamSpec::number(
+        "interval",
+        "-",
+        "0.5",
+        "quantization interval (> 0)",
+    )],
+    build: |p| {
+        ElementWise::boxed(
+            Quantizer(p.positive("interval")?),
+            ("-", "signal"),
+            ("-", "in rounded to the interval"),
+        )
+    },
+};
+
+#[derive(Debug)]
+struct Quantizer(f64);
+
+impl ScalarFn for Quantizer {
+    fn apply(&self, u: f64) -> Result<f64, &'static str> {
+        Ok(self.0 * (u / self.0).round())
+    }
+}
+
+/// `rate_limiter`: bounds the output's rate of change.
+pub const RATE_LIMITER: BlockType = BlockType {
+    name: "rate_limiter",
+    family: Family::Nonlinear,
+    summary: "Limits how fast the output may rise and fall",
+    doc: "out = in limited to [y_prev + falling·Δt, y_prev + rising·Δt], y_prev the output at \
+          the previous major step and Δt the time since (Simulink's rule: the rate is measured \
+          between major steps, so under a variable step the limit is on the accepted steps); the \
+          first output is the input itself.\n\
+          Ports: in (-), out (-).\n\
+          Simulink: Rate Limiter; bdsim: —.",
+    params: &[
+        ParamSpec::number("rising", "-/s", "1.0", "fastest rise (≥ 0)"),
+        ParamSpec::number("falling", "-/s", "-1.0", "fastest fall (≤ 0)"),
+    ],
+    build: |p| {
+        let falling = p.number("falling")?;
+        if falling > 0.0 {
+            return Err(BuildError::param(
+                "falling",
+                format!("`falling` is a rate of fall: it must be ≤ 0, found {falling}"),
+            ));
+        }
+        Ok(Box::new(RateLimiter {
+            rising: p.non_negative("rising")?,
+            falling,
+        }))
+    },
+};
+
+/// The rate limiter. Discrete states: the output and the time of the last major step (NaN
+/// before the first).
+#[derive(Debug)]
+struct RateLimiter {
+    rising: f64,
+    falling: f64,
+}
+
+impl RateLimiter {
+    fn limited(&self, ctx: &Context) -> f64 {
+        let (u, y_prev, t_prev) = (ctx.u.scalar(0), ctx.xd[0], ctx.xd[1]);
+        if t_prev.is_nan() {
+            return u;
+        }
+        let dt = ctx.t - t_prev;
+        u.clamp(y_prev + self.falling * dt, y_prev + self.rising * dt)
+    }
+}
+
+impl Block for RateLimiter {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec {
+            inputs: vec![PortSpec::scalar("in", "-", "signal")],
+            outputs: vec![PortSpec::scalar("out", "-", "in, rate-limited")],
+            n_states: 0,
+            n_discrete: 2,
+            feedthrough: Feedthrough::All,
+        }
+    }
+
+    fn initial_state(&self, _x0: &mut [f64], xd0: &mut [f64]) {
+        xd0[1] = f64::NAN;
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        y.set(0, self.limited(ctx));
+        Ok(())
+    }
+
+    fn update(&self, ctx: &Context, xd: &mut [f64]) {
+        xd[0] = self.limited(ctx);
+        xd[1] = ctx.t;
+    }
+}
+
+/// `relay`: on above one threshold, off below another, unchanged between.
+pub const RELAY: BlockType = BlockType {
+    name: "relay",
+    family: Family::Nonlinear,
+    summary: "A relay with hysteresis: on from in ≥ on until in ≤ off",
+    doc: "out = on_value once in ≥ on, off_value once in ≤ off (off ≤ on), unchanged while in \
+          lies between; it starts off. The state changes at major times only; the threshold that \
+          would switch it is a zero crossing, so a variable step ends exactly where it switches \
+          (and both event rows there show the new state).\n\
+          Ports: in (-), out (-).\n\
+          Simulink: Relay; bdsim: —.",
+    params: &[
+        ParamSpec::number("on", "-", "0.5", "switch-on point"),
+        ParamSpec::number("off", "-", "-0.5", "switch-off point (≤ on)"),
+        ParamSpec::number("on_value", "-", "1.0", "output while on"),
+        ParamSpec::number("off_value", "-", "0.0", "output while off"),
+    ],
+    build: |p| {
+        let (on, off) = (p.number("on")?, p.number("off")?);
+        ordered_as(("off", off), ("on", on))?;
+        Ok(Box::new(Relay {
+            on,
+            off,
+            values: [p.number("off_value")?, p.number("on_value")?],
+        }))
+    },
+};
+
+/// The relay. Discrete state: 1 while on, 0 while off.
+#[derive(Debug)]
+struct Relay {
+    on: f64,
+    off: f64,
+    /// The output while off and while on.
+    values: [f64; 2],
+}
+
+impl Relay {
+    /// The state: the stored one, switched at a major time where a threshold is reached.
+    fn state(&self, ctx: &Context) -> bool {
+        let u = ctx.u.scalar(0);
+        let stored = ctx.xd[0] != 0.0;
+        if ctx.t != ctx.t_step {
+            stored
+        } else if u >= self.on {
+            true
+        } else if u <= self.off {
+            false
+        } else {
+            stored
+        }
+    }
+}
+
+impl Block for Relay {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec {
+            inputs: vec![PortSpec::scalar("in", "-", "signal")],
+            outputs: vec![PortSpec::scalar("out", "-", "on_value or off_value")],
+            n_states: 0,
+            n_discrete: 1,
+            feedthrough: Feedthrough::All,
+        }
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        y.set(0, self.values[usize::from(self.state(ctx))]);
+        Ok(())
+    }
+
+    fn update(&self, ctx: &Context, xd: &mut [f64]) {
+        xd[0] = if self.state(ctx) { 1.0 } else { 0.0 };
+    }
+
+    /// The input against the threshold that would switch the stored state: `on` while off,
+    /// `off` while on (so only a real switch is an event).
+    fn zero_crossings(&self, _input_widths: &[usize]) -> usize {
+        1
+    }
+
+    fn zero_crossing_values(&self, ctx: &Context, z: &mut [f64]) {
+        let threshold = if ctx.xd[0] != 0.0 { self.off } else { self.on };
+        z[0] = ctx.u.scalar(0) - threshold;
+    }
+
+    fn zero_crossing(&self, _k: usize) -> Crossing {
+        Crossing::kink("switch")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::blocks::params::{num, text};
     use crate::blocks::sources::testing::{build, out, refuses};
+
+    #[test]
+    fn friction_quantizer_rate_limiter_and_relay_by_hand() {
+        use crate::blocks::sources::testing::{held_out, initial, outputs_at, update};
+        let f = build(
+            &COULOMB_VISCOUS_FRICTION,
+            vec![("offset", num(2.0)), ("gain", num(0.5))],
+        );
+        assert_eq!(out(&*f, &[&[-1.0, 0.0, 4.0]]), [-2.5, 0.0, 4.0]);
+        // held on the positive side while a stage's velocity is negative
+        assert_eq!(held_out(&*f, &[&[-0.2]], &[], &[1.0]), [1.9]);
+        let q = build(&QUANTIZER, vec![("interval", num(0.25))]);
+        assert_eq!(out(&*q, &[&[0.1, 0.13, -0.375]]), [0.0, 0.25, -0.5]);
+        // rising 2/s, falling −1/s: a step of 10 at t = 0 reaches 10 only gradually
+        let r = build(
+            &RATE_LIMITER,
+            vec![("rising", num(2.0)), ("falling", num(-1.0))],
+        );
+        let (x, mut xd) = initial(&*r);
+        let at =
+            |t: f64, u: f64, xd: &[f64]| outputs_at(&*r, &[&[u]], (t, t), &x, xd).unwrap()[0][0];
+        assert_eq!(at(0.0, 0.0, &xd), 0.0);
+        xd = update(&*r, &[&[0.0]], 0.0, &x, &xd);
+        assert_eq!(at(0.5, 10.0, &xd), 1.0);
+        xd = update(&*r, &[&[10.0]], 0.5, &x, &xd);
+        assert_eq!(at(1.0, -10.0, &xd), 0.5);
+        // the relay: on at ≥ 0.5, off at ≤ −0.5, unchanged between
+        let relay = build(&RELAY, vec![]);
+        let (x, mut xd) = initial(&*relay);
+        let mut seen = Vec::new();
+        for (t, u) in [(0.0, 0.0), (1.0, 0.6), (2.0, 0.0), (3.0, -0.5), (4.0, 0.4)] {
+            seen.push(outputs_at(&*relay, &[&[u]], (t, t), &x, &xd).unwrap()[0][0]);
+            xd = update(&*relay, &[&[u]], t, &x, &xd);
+        }
+        assert_eq!(seen, [0.0, 1.0, 1.0, 0.0, 0.0]);
+        // within a step the stored state holds, whatever a stage's input
+        assert_eq!(
+            outputs_at(&*relay, &[&[9.0]], (4.5, 4.0), &x, &xd).unwrap(),
+            [vec![0.0]]
+        );
+        refuses(
+            &RELAY,
+            vec![("on", num(0.0)), ("off", num(1.0))],
+            "off",
+            "must not exceed",
+        );
+        refuses(&RATE_LIMITER, vec![("falling", num(1.0))], "falling", "≤ 0");
+    }
 
     #[test]
     fn held_modes_extend_the_piece_of_the_steps_start() {

@@ -163,6 +163,7 @@ pub fn registry() -> &'static [BlockType] {
             super::math::TYPES,
             super::nonlinear::TYPES,
             super::routing::TYPES,
+            super::logic::TYPES,
             super::continuous::TYPES,
             super::control::TYPES,
             super::discrete::TYPES,
