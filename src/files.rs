@@ -8,6 +8,9 @@ use std::path::Path;
 /// Files larger than this are refused before parsing (a diagram is hand-written text).
 pub const MAX_FILE_BYTES: u64 = 16 << 20;
 
+/// The largest data file (`from_csv`) read whole: 1 GiB.
+pub const MAX_DATA_BYTES: u64 = 1 << 30;
+
 /// Reads the regular file at `path`, refusing anything else (a device, a pipe, a folder) and
 /// anything over `limit` bytes. Symlinks are followed, so the file they reach is checked.
 /// `what` names the file in messages (`diagram`, `shard table`).

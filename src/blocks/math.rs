@@ -10,6 +10,7 @@
 
 use std::cmp::Ordering;
 use std::fmt;
+use std::sync::atomic::{AtomicUsize, Ordering as AtomicOrdering};
 
 use super::params::{BuildError, ParamKind, ParamSpec, ParamValue, Params};
 use super::routing::numbered;
@@ -802,14 +803,21 @@ pub(crate) const EXTRAPOLATION: ParamSpec = ParamSpec::with_default(
     "beyond the ends: hold the end values, or extend the end segments",
 );
 
-/// A piecewise-linear table: strictly increasing breakpoints, one row of values per breakpoint.
+/// A piecewise-linear (or piecewise-constant) table: strictly increasing breakpoints, one row
+/// of values per breakpoint. Lookups start from the segment of the previous one, so a time
+/// that moves forward costs O(1) amortised.
 #[derive(Debug)]
 pub(crate) struct Table {
     x: Vec<f64>,
     /// Rows of `width` values, one per breakpoint, concatenated.
     y: Vec<f64>,
     width: usize,
+    /// Beyond the ends: extend the end segments (else hold the end values).
     linear: bool,
+    /// Between breakpoints: hold the value of the segment's start (else interpolate).
+    hold: bool,
+    /// The breakpoints reached at the last lookup: where the next one starts looking.
+    hint: AtomicUsize,
 }
 
 impl Table {
@@ -855,12 +863,56 @@ impl Table {
                 ),
             ));
         }
-        Ok(Table {
-            width: rows[0].len(),
-            y: rows.concat(),
-            linear: p.text("extrapolation")? == "linear",
+        Ok(Table::from_columns(
             x,
-        })
+            rows.concat(),
+            rows[0].len(),
+            p.text("extrapolation")? == "linear",
+            false,
+        ))
+    }
+
+    /// The table of breakpoints `x` (strictly increasing, checked by the caller) and the rows
+    /// `y` of `width` values each, concatenated.
+    pub(crate) fn from_columns(
+        x: Vec<f64>,
+        y: Vec<f64>,
+        width: usize,
+        linear: bool,
+        hold: bool,
+    ) -> Self {
+        Table {
+            x,
+            y,
+            width,
+            linear,
+            hold,
+            hint: AtomicUsize::new(0),
+        }
+    }
+
+    /// The first and the last breakpoint.
+    pub(crate) fn span(&self) -> (f64, f64) {
+        (self.x[0], self.x[self.x.len() - 1])
+    }
+
+    /// How many breakpoints `select` has reached: from the last lookup's answer when it, or
+    /// the next, still holds (a time moving forward), else by bisection.
+    fn passed(&self, select: f64) -> usize {
+        let n = self.x.len();
+        let holds = |h: usize| {
+            (h == 0 || reached(select, self.x[h - 1])) && (h == n || !reached(select, self.x[h]))
+        };
+        let hint = self.hint.load(AtomicOrdering::Relaxed);
+        let passed = if hint <= n && holds(hint) {
+            hint
+        } else if hint < n && holds(hint + 1) {
+            hint + 1
+        } else {
+            self.x.partition_point(|&b| reached(select, b))
+        };
+        self.hint.store(passed, AtomicOrdering::Relaxed);
+        passed
     }
 
     /// Number of values per breakpoint.
@@ -870,8 +922,7 @@ impl Table {
 
     /// The first breakpoint that `select` has not reached.
     pub(crate) fn next_breakpoint(&self, select: f64) -> Option<f64> {
-        let passed = self.x.partition_point(|&b| reached(select, b));
-        self.x.get(passed).copied()
+        self.x.get(self.passed(select)).copied()
     }
 
     /// Column `col` of the segment that contains `select`, evaluated at `at` (held or extended
@@ -879,7 +930,10 @@ impl Table {
     pub(crate) fn value(&self, select: f64, at: f64, col: usize) -> f64 {
         let n = self.x.len();
         let y = |i: usize| self.y[i * self.width + col];
-        let passed = self.x.partition_point(|&b| reached(select, b));
+        let passed = self.passed(select);
+        if self.hold {
+            return y(passed.saturating_sub(1));
+        }
         if !self.linear {
             if passed == 0 {
                 return y(0);

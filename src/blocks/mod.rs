@@ -22,6 +22,7 @@
 
 pub mod continuous;
 pub mod control;
+pub mod data;
 pub mod discrete;
 pub mod discrete_systems;
 pub mod fuzzy;

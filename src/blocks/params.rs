@@ -44,6 +44,9 @@ pub enum ParamKind {
     /// the diagram's parameters it reads are substituted, and one named like an input of the
     /// same block is a clash.
     Formulas,
+    /// A data file's path, relative to the diagram that names it; the resolver checks that it
+    /// exists within the project and hands the block its canonical path.
+    File,
 }
 
 impl ParamKind {
@@ -60,6 +63,7 @@ impl ParamKind {
             ParamKind::Tree => "nested lists/maps".into(),
             ParamKind::Names => "list of names".into(),
             ParamKind::Formulas => "expression or list of expressions".into(),
+            ParamKind::File => "file path, relative to the diagram".into(),
         }
     }
 }
@@ -498,6 +502,10 @@ pub fn coerce(
             scalar => number(scalar).map(ParamValue::Number),
         },
         ParamKind::Tree => Ok(evaluate_tree(value, eval)),
+        ParamKind::File => match value {
+            ParamValue::Text(s) if !s.is_empty() => Ok(ParamValue::Text(s)),
+            other => Err(wrong(&other)),
+        },
         ParamKind::Names => {
             let items = match value {
                 ParamValue::List(items) => items,

@@ -160,6 +160,7 @@ pub fn registry() -> &'static [BlockType] {
         let mut all: Vec<BlockType> = [
             super::sources::TYPES,
             super::generators::TYPES,
+            super::data::TYPES,
             super::math::TYPES,
             super::nonlinear::TYPES,
             super::routing::TYPES,

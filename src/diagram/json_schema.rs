@@ -100,6 +100,7 @@ fn kind_schema(kind: ParamKind) -> Value {
             {"type": "array", "items": {"anyOf": [number, {"type": "array", "items": number}]}}
         ]}),
         ParamKind::Tree => json!({}),
+        ParamKind::File => json!({"type": "string", "minLength": 1}),
         ParamKind::Names => json!({"anyOf": [
             {"type": "string"}, {"type": "array", "items": {"type": "string"}}
         ]}),

@@ -82,6 +82,8 @@ pub struct FlatBlock {
     pub block: Box<dyn Block>,
     /// Where its entry is written.
     pub loc: Option<Loc>,
+    /// The data files its parameters name (canonical paths).
+    pub data_files: Vec<std::path::PathBuf>,
 }
 
 /// The driving end of a wire: an output port of a primitive block, maybe one element of it.

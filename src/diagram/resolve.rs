@@ -127,7 +127,13 @@ pub fn resolve_loaded(top: Arc<LoadedFile>, overrides: &Overrides) -> Result<Fla
             )
         })
         .collect();
+    for path in &r.data_files {
+        let bytes = crate::files::read_limited(path, crate::files::MAX_DATA_BYTES, "data file")
+            .map_err(DiagramError::general)?;
+        files.push((path.clone(), crate::files::content_hash(&bytes)));
+    }
     files.sort();
+    files.dedup();
     let solver = solver_settings(&top, &scope.params, overrides)?;
     check_sample_times(&r.blocks, &solver)?;
     let d = &top.diagram;
@@ -310,8 +316,11 @@ struct Resolver {
     top_parameters: Vec<String>,
     stack: Vec<PathBuf>,
     cache: HashMap<PathBuf, Arc<LoadedFile>>,
-    /// Folders `use:` files may come from (canonical), the project first; empty = anywhere.
+    /// Folders `use:` files and data files may come from (canonical), the project first;
+    /// empty = anywhere.
     roots: Vec<PathBuf>,
+    /// The data files the blocks read (canonical paths, `from_csv`).
+    data_files: Vec<PathBuf>,
     max_blocks: usize,
 }
 
@@ -395,6 +404,7 @@ impl Resolver {
                     .collect()
             },
             max_blocks: overrides.max_blocks.unwrap_or(DEFAULT_MAX_BLOCKS),
+            data_files: Vec::new(),
         })
     }
 
@@ -1009,7 +1019,9 @@ impl Resolver {
                 cli.push((name.to_string(), pair.value.clone()));
             }
         }
-        build_block(file, params, path, kind, given, &cli, loc)
+        let block = build_block(file, params, path, kind, given, &cli, loc, &self.roots)?;
+        self.data_files.extend(block.data_files.iter().cloned());
+        Ok(block)
     }
 
     /// Builds a primitive without registering it or consuming `--set` (variant port checks).
@@ -1022,7 +1034,7 @@ impl Resolver {
         given: &IndexMap<String, Spanned<ParamValue>>,
         loc: Option<Loc>,
     ) -> Result<FlatBlock> {
-        build_block(file, params, path, kind, given, &[], loc)
+        build_block(file, params, path, kind, given, &[], loc, &self.roots)
     }
 
     /// Refuses command-line names that matched nothing, and bindings naming no variant block.
@@ -1170,6 +1182,48 @@ fn text_list(value: &ParamValue) -> Option<Vec<String>> {
     }
 }
 
+/// The canonical path of a data file named (relative to the diagram's folder) by `value`, which
+/// must exist as a regular file within the project or a `--lib` folder (unless
+/// `--allow-outside`).
+fn data_file(
+    file: &LoadedFile,
+    roots: &[PathBuf],
+    value: &ParamValue,
+    loc: Option<&Loc>,
+) -> Result<PathBuf> {
+    let Some(text) = value.as_text() else {
+        return Err(DiagramError::at(loc, "a file path must be text"));
+    };
+    let joined = file.dir.join(text);
+    let found = std::fs::canonicalize(&joined).map_err(|e| {
+        DiagramError::at(
+            loc,
+            format!("data file `{text}` (`{}`): {e}", joined.display()),
+        )
+    })?;
+    if !found.is_file() {
+        return Err(DiagramError::at(
+            loc,
+            format!(
+                "data file `{text}` (`{}`) is not a regular file",
+                found.display()
+            ),
+        ));
+    }
+    if !roots.is_empty() && !roots.iter().any(|r| found.starts_with(r)) {
+        return Err(DiagramError::at(
+            loc,
+            format!(
+                "data file `{text}` is `{}`, outside the project `{}`",
+                found.display(),
+                roots[0].display()
+            ),
+        )
+        .with_help("data files are read only from the diagram's project and `--lib` folders; move the file there or pass `--allow-outside`"));
+    }
+    Ok(found)
+}
+
 /// Refuses a name that a block's formulas would read two ways: one of its names (an `expr`
 /// block's `inputs`) that is also a diagram parameter, whose value would otherwise replace the
 /// input inside the formula, or a built-in constant (`e`, `pi`).
@@ -1219,6 +1273,7 @@ fn check_name_clashes(
 
 /// Builds a primitive block: checks every given parameter against the type, evaluates it in
 /// the scope, applies the command line's values, fills defaults and calls the constructor.
+#[allow(clippy::too_many_arguments)]
 fn build_block(
     file: &LoadedFile,
     params: &IndexMap<String, f64>,
@@ -1227,7 +1282,9 @@ fn build_block(
     given: &IndexMap<String, Spanned<ParamValue>>,
     cli: &[(String, String)],
     loc: Option<Loc>,
+    roots: &[PathBuf],
 ) -> Result<FlatBlock> {
+    let mut data_files = Vec::new();
     let type_loc = file.loc(kind);
     let block_type: &'static BlockType = find_block_type(&kind.value).ok_or_else(|| {
         DiagramError::at(
@@ -1265,6 +1322,11 @@ fn build_block(
         let raw = match spec.kind {
             ParamKind::Tree | ParamKind::Formulas => {
                 substitute_parameters(value.value.clone(), params)
+            }
+            ParamKind::File => {
+                let found = data_file(file, roots, &value.value, vloc.as_ref())?;
+                data_files.push(found.clone());
+                ParamValue::Text(found.to_string_lossy().into_owned())
             }
             _ => value.value.clone(),
         };
@@ -1333,6 +1395,7 @@ fn build_block(
         params: full,
         block,
         loc,
+        data_files,
     })
 }
 
