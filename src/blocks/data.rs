@@ -33,7 +33,7 @@ pub const FROM_CSV: BlockType = BlockType {
             "file",
             ParamKind::File,
             "",
-            "data.csv",
+            "diagrams/data/speed_profile.csv",
             "the CSV file, relative to the diagram's folder",
         ),
         ParamSpec::optional(

@@ -7,7 +7,7 @@ use indexmap::IndexMap;
 
 use super::Block;
 use super::params::{
-    BuildError, ParamDefault, ParamSpec, ParamValue, Params, coerce, parse_literal,
+    BuildError, ParamDefault, ParamKind, ParamSpec, ParamValue, Params, coerce, parse_literal,
 };
 
 /// The role of a block type, for the catalogue and the diagram picture's colours.
@@ -105,6 +105,13 @@ impl BlockType {
             let raw = match (given.shift_remove(spec.name), spec.default) {
                 (Some(v), _) => v,
                 (None, ParamDefault::Value(text)) => parse_default(spec, text)?,
+                // an example data file is one shipped with blocksim's sources
+                (None, ParamDefault::Required { example })
+                    if use_examples && spec.kind == ParamKind::File =>
+                {
+                    let shipped = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(example);
+                    ParamValue::Text(shipped.to_string_lossy().into_owned())
+                }
                 (None, ParamDefault::Required { example }) if use_examples => {
                     parse_default(spec, example)?
                 }
