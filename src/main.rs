@@ -29,6 +29,9 @@ enum Command {
         /// A block type to document.
         #[arg(value_name = "TYPE")]
         name: Option<String>,
+        /// The whole catalogue as one Markdown page (docs/blocks.md).
+        #[arg(long, conflicts_with = "name")]
+        markdown: bool,
     },
     /// Every loggable signal of the flattened diagram.
     Signals(DiagramArgs),
@@ -297,7 +300,10 @@ fn main() -> ExitCode {
                 .unwrap_or_default(),
         ),
         Command::Check(d) => commands::check(&d.diagram, &d.overrides()),
-        Command::Blocks { name } => commands::catalogue::blocks(name.as_deref()),
+        Command::Blocks { markdown: true, .. } => {
+            commands::Exit::stdout(0, commands::catalogue::markdown())
+        }
+        Command::Blocks { name, .. } => commands::catalogue::blocks(name.as_deref()),
         Command::Signals(d) => commands::signals(&d.diagram, &d.overrides()),
         Command::Graph { diagram, format } => {
             commands::graph(&diagram.diagram, &diagram.overrides(), &format)

@@ -98,3 +98,22 @@ fn graph_writes_dot_with_subsystem_clusters_and_labelled_wires() {
         assert!(err.contains("Graphviz's `dot` is not installed"), "{err}");
     }
 }
+
+#[test]
+fn docs_blocks_md_is_the_generated_catalogue() {
+    let (code, generated, _) = blocksim(&["blocks", "--markdown"]);
+    assert_eq!(code, 0);
+    let shipped = std::fs::read_to_string(common::path("docs/blocks.md")).unwrap();
+    assert!(
+        shipped == generated,
+        "docs/blocks.md is stale: run `cargo run --release -- blocks --markdown > docs/blocks.md`"
+    );
+    // every registered type has its section
+    for t in blocksim::blocks::registry() {
+        assert!(
+            shipped.contains(&format!("\n### {}\n", t.name)),
+            "{}",
+            t.name
+        );
+    }
+}

@@ -22,6 +22,28 @@ pub fn blocks(name: Option<&str>) -> Exit {
     }
 }
 
+/// The whole catalogue as one Markdown page (`docs/blocks.md`): an index by family, then every
+/// type's page.
+pub fn markdown() -> String {
+    let mut text = String::from(
+        "# Block catalogue\n\nEvery block type, generated from the registry by `blocksim blocks --markdown` \
+         (`tests/cli.rs` checks that this page is current). Units in brackets; `-` is the unit \
+         of whatever signal is wired in.\n",
+    );
+    let mut family: Option<Family> = None;
+    for t in registry() {
+        if family != Some(t.family) {
+            text.push_str(&format!("\n## {}\n\n", t.family));
+            family = Some(t.family);
+        }
+        text.push_str(&format!("- [`{}`](#{}): {}\n", t.name, t.name, t.summary));
+    }
+    for t in registry() {
+        text.push_str(&format!("\n### {}\n\n```text\n{}```\n", t.name, page(t)));
+    }
+    text
+}
+
 fn listing() -> String {
     let mut text = String::new();
     let mut family: Option<Family> = None;
