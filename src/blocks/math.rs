@@ -23,7 +23,8 @@ use crate::expr::{Expr, horner, sign};
 
 /// The math block types.
 pub const TYPES: &[BlockType] = &[
-    GAIN, SUM, PRODUCT, DIVIDE, ABS, SIGN, SQRT, TRIG, ATAN2, MIN, MAX, POLYNOMIAL, LOOKUP_1D, EXPR,
+    GAIN, SUM, PRODUCT, DIVIDE, ABS, SIGN, SQRT, TRIG, ATAN2, MIN, MAX, POLYNOMIAL, LOOKUP_1D,
+    LOOKUP_2D, EXPR,
 ];
 
 /// How a fault names element `k` of input `port` of width `width`: `` `in` `` or `` `in[2]` ``.
@@ -991,6 +992,126 @@ impl ScalarFn for Lookup {
     }
 }
 
+/// `lookup_2d`: a bilinear table of two inputs.
+pub const LOOKUP_2D: BlockType = BlockType {
+    name: "lookup_2d",
+    family: Family::Math,
+    summary: "A bilinear table of two inputs on a grid, element-wise",
+    doc: "out = bilinear interpolation of `table` (one row per `row` breakpoint, one column per \
+          `col` breakpoint) at (in1, in2), element by element (width-1 inputs broadcast); beyond \
+          the grid's edges the edge values are held or, with `extrapolation: linear`, the edge \
+          cells extended.\n\
+          Ports: in1 (-) along the rows, in2 (-) along the columns, out (-).\n\
+          Simulink: 2-D Lookup Table (linear interpolation); bdsim: —.",
+    params: &[
+        ParamSpec::required(
+            "row",
+            ParamKind::Vector,
+            "-",
+            "[0, 1]",
+            "breakpoints of in1, strictly increasing (at least two)",
+        ),
+        ParamSpec::required(
+            "col",
+            ParamKind::Vector,
+            "-",
+            "[0, 1, 2]",
+            "breakpoints of in2, strictly increasing (at least two)",
+        ),
+        ParamSpec::required(
+            "table",
+            ParamKind::Matrix,
+            "-",
+            "[[0, 1, 2], [10, 11, 12]]",
+            "values: one row per `row` breakpoint, one column per `col` breakpoint",
+        ),
+        EXTRAPOLATION,
+    ],
+    build: |p| {
+        let axis = |name: &str| -> Result<Vec<f64>, BuildError> {
+            let x = p.vector(name)?;
+            let increasing = x.windows(2).all(|w| w[0] < w[1]);
+            if x.len() < 2 || !increasing {
+                return Err(BuildError::param(
+                    name,
+                    format!("`{name}` must hold at least two strictly increasing breakpoints"),
+                ));
+            }
+            Ok(x)
+        };
+        let (row, col) = (axis("row")?, axis("col")?);
+        let table = p.matrix("table")?;
+        if table.len() != row.len() || table[0].len() != col.len() {
+            return Err(BuildError::param(
+                "table",
+                format!(
+                    "`table` is {}×{}, but `row` has {} and `col` {} breakpoints: it must be {}×{}",
+                    table.len(),
+                    table[0].len(),
+                    row.len(),
+                    col.len(),
+                    row.len(),
+                    col.len()
+                ),
+            ));
+        }
+        Ok(Box::new(Lookup2d {
+            row,
+            col,
+            table,
+            linear: p.text("extrapolation")? == "linear",
+        }))
+    },
+};
+
+#[derive(Debug)]
+struct Lookup2d {
+    row: Vec<f64>,
+    col: Vec<f64>,
+    table: Vec<Vec<f64>>,
+    linear: bool,
+}
+
+impl Lookup2d {
+    /// The cell along `axis` that holds `u`, and the fraction across it (clamped to the cell
+    /// unless extrapolating linearly).
+    fn cell(&self, axis: &[f64], u: f64) -> (usize, f64) {
+        let i = axis
+            .partition_point(|&b| b <= u)
+            .saturating_sub(1)
+            .min(axis.len() - 2);
+        let s = (u - axis[i]) / (axis[i + 1] - axis[i]);
+        (i, if self.linear { s } else { s.clamp(0.0, 1.0) })
+    }
+
+    fn value(&self, u1: f64, u2: f64) -> f64 {
+        let ((i, s), (j, r)) = (self.cell(&self.row, u1), self.cell(&self.col, u2));
+        let t = &self.table;
+        let low = t[i][j] + r * (t[i][j + 1] - t[i][j]);
+        let high = t[i + 1][j] + r * (t[i + 1][j + 1] - t[i + 1][j]);
+        low + s * (high - low)
+    }
+}
+
+impl Block for Lookup2d {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec::function(
+            vec![
+                PortSpec::inherit("in1", "-", "argument along the rows"),
+                PortSpec::inherit("in2", "-", "argument along the columns"),
+            ],
+            vec![PortSpec::inherit("out", "-", "the table's value")],
+        )
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        for (k, out) in y.port(0).iter_mut().enumerate() {
+            *out = self.value(ctx.u.elem(0, k), ctx.u.elem(1, k));
+        }
+        Ok(())
+    }
+}
+
 /// Most inputs an `expr` block may have (its variables, with `t`, live on the stack).
 const MAX_EXPR_INPUTS: usize = 63;
 
@@ -1183,6 +1304,37 @@ mod tests {
     use super::*;
     use crate::blocks::params::{list, num, text};
     use crate::blocks::sources::testing::{build, fault, out, outputs_at, refuses, rows};
+
+    #[test]
+    fn lookup_2d_is_bilinear_and_extrapolates_like_lookup_1d() {
+        let table = |extrapolation: &str| {
+            build(
+                &LOOKUP_2D,
+                vec![
+                    ("row", list(&[0.0, 1.0])),
+                    ("col", list(&[0.0, 1.0, 3.0])),
+                    ("table", rows(&[&[0.0, 1.0, 5.0], &[10.0, 11.0, 15.0]])),
+                    ("extrapolation", text(extrapolation)),
+                ],
+            )
+        };
+        let held = table("hold");
+        // the table is 10·r + c on the grid (c ↦ 1 at 1, 5 at 3): bilinear inside
+        assert_eq!(out(&*held, &[&[0.5, 0.25], &[2.0, 0.5]]), [8.0, 3.0]);
+        // beyond the edges: the edge values held, or the edge cells extended
+        assert_eq!(out(&*held, &[&[2.0], &[-1.0]]), [10.0]);
+        assert_eq!(out(&*table("linear"), &[&[2.0], &[-1.0]]), [19.0]);
+        refuses(
+            &LOOKUP_2D,
+            vec![
+                ("row", list(&[0.0, 1.0])),
+                ("col", list(&[0.0, 1.0])),
+                ("table", rows(&[&[1.0, 2.0]])),
+            ],
+            "table",
+            "must be 2×2",
+        );
+    }
 
     #[test]
     fn held_modes_of_abs_sign_min_and_max() {
