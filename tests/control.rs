@@ -112,3 +112,27 @@ fn the_pi_sampled_every_10_ms_follows_the_continuous_loop() {
     assert!(worst < 0.02, "{worst}");
     assert!((sampled.last().unwrap() - continuous.last().unwrap()).abs() < 1e-3);
 }
+
+#[test]
+fn a_transport_delay_solves_the_classic_delay_equation_by_the_method_of_steps() {
+    let (_, _, out) = common::run(
+        &common::path("diagrams/delay_dde.yaml"),
+        &Overrides::default(),
+    );
+    assert_eq!(out.status, blocksim::sim::Status::Ok);
+    let x = common::series(&out, "x.out");
+    for (t, xi) in out.log.t.iter().zip(&x) {
+        let exact = if *t <= 1.0 {
+            1.0 - t
+        } else {
+            1.0 - t + (t - 1.0).powi(2) / 2.0
+        };
+        // exact to rounding, but for the cubic that reads the history across its kink at
+        // t = 1 (x'' jumps there) in the last steps: a 2e-8 error at t = 2
+        assert!((xi - exact).abs() < 1e-7, "x({t}) = {xi}, exact {exact}");
+        if *t < 1.95 {
+            assert!((xi - exact).abs() < 1e-12, "x({t}) = {xi}, exact {exact}");
+        }
+    }
+    assert!((x.last().unwrap() + 0.5).abs() < 1e-7);
+}

@@ -23,6 +23,7 @@
 pub mod continuous;
 pub mod control;
 pub mod data;
+pub mod delay;
 pub mod discrete;
 pub mod discrete_systems;
 pub mod fuzzy;

@@ -174,6 +174,7 @@ pub fn registry() -> &'static [BlockType] {
             super::logic::TYPES,
             super::continuous::TYPES,
             super::control::TYPES,
+            super::delay::TYPES,
             super::discrete::TYPES,
             super::discrete_systems::TYPES,
             super::sinks::TYPES,
