@@ -136,3 +136,33 @@ fn a_transport_delay_solves_the_classic_delay_equation_by_the_method_of_steps() 
     }
     assert!((x.last().unwrap() + 0.5).abs() < 1e-7);
 }
+
+#[test]
+fn the_block_tour_runs_under_every_method() {
+    let path = common::path("diagrams/block_tour.yaml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let fixed = text.replace(
+        "solver: {method: rk45, t_end: 6, rtol: 1e-8, atol: 1e-10, max_step: 0.01}",
+        "solver: {method: rk4, dt: 0.001, t_end: 6}",
+    );
+    let (_dir, rk4_file) = common::temp_diagram("tour.yaml", &fixed);
+    let radau = Overrides {
+        method: Some("radau5".into()),
+        ..Overrides::default()
+    };
+    let mut positions = Vec::new();
+    for (file, overrides) in [
+        (path.clone(), Overrides::default()),
+        (path.clone(), radau),
+        (rk4_file.clone(), Overrides::default()),
+    ] {
+        let (_, _, out) = common::run(&file, &overrides);
+        assert_eq!(out.status, blocksim::sim::Status::Ok, "{}", file.display());
+        assert!(out.x.iter().all(|v| v.is_finite()));
+        positions.push(*common::series(&out, "x.out").last().unwrap());
+    }
+    // the major-step rules make the trajectories step-dependent, within a centimetre here
+    for p in &positions {
+        assert!((p - positions[0]).abs() < 0.01, "{positions:?}");
+    }
+}

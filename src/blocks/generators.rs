@@ -7,13 +7,14 @@
 
 use std::f64::consts::TAU;
 
+use super::math::Table;
 use super::params::{BuildError, ParamKind, ParamSpec, Params};
 use super::sampled::{Discrete, OFFSET, Recurrence, SAMPLE_TIME, SampleClock};
 use super::sources::{Signal, reached, source};
 use super::{BlockType, Family, Feedthrough, Inputs, PortSpec};
 
 /// The generator block types.
-pub const TYPES: &[BlockType] = &[SQUARE, SAWTOOTH, TRIANGLE, CHIRP, NOISE];
+pub const TYPES: &[BlockType] = &[SQUARE, SAWTOOTH, TRIANGLE, CHIRP, NOISE, REPEATING_TABLE];
 
 /// The parameters of the periodic waves.
 const WAVE: [ParamSpec; 4] = [
@@ -217,6 +218,86 @@ impl Signal for Chirp {
     }
 }
 
+/// `repeating_table`: a piecewise-linear cycle through (time, value) points, repeated.
+pub const REPEATING_TABLE: BlockType = BlockType {
+    name: "repeating_table",
+    family: Family::Sources,
+    summary: "A piecewise-linear cycle through (time, value) points, repeated every last time",
+    doc: "out = the linear interpolation of `values` over `time` (from 0, strictly increasing) \
+          at t modulo the period, the last time; every point of every cycle is a breakpoint \
+          and the left-limit rule picks the segment. A cycle that should join up ends with \
+          the first value.\n\
+          Port: out (-).\n\
+          Simulink: Repeating Sequence; bdsim: —.",
+    params: &[
+        ParamSpec::required(
+            "time",
+            ParamKind::Vector,
+            "s",
+            "[0, 1, 2]",
+            "times in one cycle: 0 first, strictly increasing; the last is the period",
+        ),
+        ParamSpec::required(
+            "values",
+            ParamKind::Vector,
+            "-",
+            "[0, 1, 0]",
+            "value at each time",
+        ),
+    ],
+    build: |p| {
+        let time = p.vector("time")?;
+        if time.first() != Some(&0.0) {
+            return Err(BuildError::param(
+                "time",
+                "`time` must start at 0 (the cycle's start)",
+            ));
+        }
+        let values = p.vector("values")?.into_iter().map(|v| vec![v]).collect();
+        let table = Table::checked(time, "time", "values", values, false)?;
+        source(Repeating {
+            period: table.span().1,
+            table,
+        })
+    },
+};
+
+#[derive(Debug)]
+struct Repeating {
+    table: Table,
+    period: f64,
+}
+
+impl Repeating {
+    /// The cycle `t` lies in (a time within the tolerance of a cycle's start is in it).
+    fn cycle(&self, t: f64) -> f64 {
+        let c = (t / self.period).floor();
+        if reached(t, (c + 1.0) * self.period) {
+            c + 1.0
+        } else {
+            c
+        }
+    }
+}
+
+impl Signal for Repeating {
+    const UNIT: &'static str = "-";
+    const DOC: &'static str = "the table's value in the current cycle";
+
+    fn value(&self, t: f64, t_step: f64) -> f64 {
+        let start = self.cycle(t_step) * self.period;
+        self.table.value(t_step - start, t - start, 0)
+    }
+
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        let start = self.cycle(t) * self.period;
+        Some(match self.table.next_breakpoint(t - start) {
+            Some(b) if b < self.period => start + b,
+            _ => start + self.period,
+        })
+    }
+}
+
 /// `noise`: a new random sample at every hit, held between hits.
 pub const NOISE: BlockType = BlockType {
     name: "noise",
@@ -393,6 +474,33 @@ mod tests {
             vec![("frequency", num(0.0))],
             "frequency",
             "positive",
+        );
+    }
+
+    #[test]
+    fn the_repeating_table_cycles() {
+        let b = build(
+            &REPEATING_TABLE,
+            vec![
+                ("time", crate::blocks::params::list(&[0.0, 1.0, 2.0])),
+                ("values", crate::blocks::params::list(&[0.0, 2.0, 0.0])),
+            ],
+        );
+        assert_eq!(out_at(&*b, 0.5, 0.5), [1.0]);
+        assert_eq!(out_at(&*b, 2.5, 2.5), [1.0]);
+        assert_eq!(out_at(&*b, 5.5, 5.5), [1.0]);
+        // the segment of the step's start, extended past the cycle's end
+        assert!((out_at(&*b, 4.1, 3.9)[0] - (-0.2)).abs() < 1e-12);
+        assert_eq!(b.next_breakpoint(2.5), Some(3.0));
+        assert_eq!(b.next_breakpoint(3.5), Some(4.0));
+        refuses(
+            &REPEATING_TABLE,
+            vec![
+                ("time", crate::blocks::params::list(&[1.0, 2.0])),
+                ("values", crate::blocks::params::list(&[0.0, 1.0])),
+            ],
+            "time",
+            "start at 0",
         );
     }
 

@@ -830,7 +830,19 @@ impl Table {
         y_name: &str,
         rows: Vec<Vec<f64>>,
     ) -> Result<Self, BuildError> {
-        let x = p.vector(x_name)?;
+        let linear = p.text("extrapolation")? == "linear";
+        Self::checked(p.vector(x_name)?, x_name, y_name, rows, linear)
+    }
+
+    /// The table of breakpoints `x` and `rows`, checked (at least two strictly increasing
+    /// breakpoints, one row per breakpoint; errors blame the parameters `x_name` and `y_name`).
+    pub(crate) fn checked(
+        x: Vec<f64>,
+        x_name: &str,
+        y_name: &str,
+        rows: Vec<Vec<f64>>,
+        linear: bool,
+    ) -> Result<Self, BuildError> {
         if x.len() < 2 {
             return Err(BuildError::param(
                 x_name,
@@ -868,7 +880,7 @@ impl Table {
             x,
             rows.concat(),
             rows[0].len(),
-            p.text("extrapolation")? == "linear",
+            linear,
             false,
         ))
     }

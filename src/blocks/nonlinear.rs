@@ -16,6 +16,8 @@ pub const TYPES: &[BlockType] = &[
     QUANTIZER,
     RATE_LIMITER,
     RELAY,
+    BACKLASH,
+    HIT_CROSSING,
 ];
 
 /// Checks that `lower ≤ upper` (both numbers), blaming `lower` otherwise.
@@ -503,11 +505,193 @@ impl Block for Relay {
     }
 }
 
+/// `backlash`: play between an input and an output that it drives.
+pub const BACKLASH: BlockType = BlockType {
+    name: "backlash",
+    family: Family::Nonlinear,
+    summary: "Backlash (play of `width`): the output moves only when the input pushes it",
+    doc: "out = y_prev limited to [in − width/2, in + width/2], y_prev the output at the previous \
+          major step: inside the play the output stays, at its edges the input drags it along \
+          (Simulink's rule, major step to major step); the first output is `initial`.\n\
+          Ports: in (-), out (-).\n\
+          Simulink: Backlash; bdsim: —.",
+    params: &[
+        ParamSpec::number("width", "-", "1.0", "total play (≥ 0)"),
+        ParamSpec::number("initial", "-", "0.0", "output at the start"),
+    ],
+    build: |p| {
+        Ok(Box::new(Backlash {
+            half: p.non_negative("width")? / 2.0,
+            initial: p.number("initial")?,
+        }))
+    },
+};
+
+/// Backlash. Discrete state: the output at the last major step.
+#[derive(Debug)]
+struct Backlash {
+    half: f64,
+    initial: f64,
+}
+
+impl Backlash {
+    fn engaged(&self, ctx: &Context) -> f64 {
+        let u = ctx.u.scalar(0);
+        ctx.xd[0].clamp(u - self.half, u + self.half)
+    }
+}
+
+impl Block for Backlash {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec {
+            inputs: vec![PortSpec::scalar("in", "-", "driving position")],
+            outputs: vec![PortSpec::scalar("out", "-", "driven position")],
+            n_states: 0,
+            n_discrete: 1,
+            feedthrough: Feedthrough::All,
+        }
+    }
+
+    fn initial_state(&self, _x0: &mut [f64], xd0: &mut [f64]) {
+        xd0[0] = self.initial;
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        y.set(0, self.engaged(ctx));
+        Ok(())
+    }
+
+    fn update(&self, ctx: &Context, xd: &mut [f64]) {
+        xd[0] = self.engaged(ctx);
+    }
+}
+
+/// `hit_crossing`: 1 at the instant the input crosses a level.
+pub const HIT_CROSSING: BlockType = BlockType {
+    name: "hit_crossing",
+    family: Family::Nonlinear,
+    summary: "1 at the major time where the input crosses `offset` (rising, falling or either), else 0",
+    doc: "out = 1 at a major time where in − offset has changed sign (in the chosen direction) \
+          since the previous major step, or sits on zero; 0 at every other time. The crossing is \
+          a zero crossing, so under a variable step (or `zero_crossing: true`) that major time \
+          is the located instant itself.\n\
+          Ports: in (-), out (1).\n\
+          Simulink: Hit Crossing; bdsim: —.",
+    params: &[
+        ParamSpec::number("offset", "-", "0.0", "the level watched"),
+        ParamSpec::with_default(
+            "direction",
+            ParamKind::Choice(&["rising", "falling", "either"]),
+            "",
+            "either",
+            "which crossings count",
+        ),
+    ],
+    build: |p| {
+        let direction = match p.text("direction")? {
+            "rising" => super::Direction::Rising,
+            "falling" => super::Direction::Falling,
+            _ => super::Direction::Either,
+        };
+        Ok(Box::new(HitCrossing {
+            offset: p.number("offset")?,
+            direction,
+        }))
+    },
+};
+
+/// Hit crossing. Discrete state: in − offset at the last major step (NaN before the first).
+#[derive(Debug)]
+struct HitCrossing {
+    offset: f64,
+    direction: super::Direction,
+}
+
+impl HitCrossing {
+    fn hit(&self, ctx: &Context) -> bool {
+        let (before, now) = (ctx.xd[0], ctx.u.scalar(0) - self.offset);
+        ctx.t == ctx.t_step
+            && !before.is_nan()
+            && (now == 0.0 || self.direction.crossed(before, now))
+    }
+}
+
+impl Block for HitCrossing {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec {
+            inputs: vec![PortSpec::scalar("in", "-", "signal")],
+            outputs: vec![PortSpec::scalar("out", "1", "1 at the crossing, else 0")],
+            n_states: 0,
+            n_discrete: 1,
+            feedthrough: Feedthrough::All,
+        }
+    }
+
+    fn initial_state(&self, _x0: &mut [f64], xd0: &mut [f64]) {
+        xd0[0] = f64::NAN;
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        y.set(0, if self.hit(ctx) { 1.0 } else { 0.0 });
+        Ok(())
+    }
+
+    fn update(&self, ctx: &Context, xd: &mut [f64]) {
+        xd[0] = ctx.u.scalar(0) - self.offset;
+    }
+
+    fn zero_crossings(&self, _input_widths: &[usize]) -> usize {
+        1
+    }
+
+    fn zero_crossing_values(&self, ctx: &Context, z: &mut [f64]) {
+        z[0] = ctx.u.scalar(0) - self.offset;
+    }
+
+    fn zero_crossing(&self, _k: usize) -> Crossing {
+        Crossing {
+            name: "hit",
+            direction: self.direction,
+            acts: false,
+            always: false,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::blocks::params::{num, text};
     use crate::blocks::sources::testing::{build, out, refuses};
+
+    #[test]
+    fn backlash_and_hit_crossing_by_hand() {
+        use crate::blocks::params::text;
+        use crate::blocks::sources::testing::{initial, outputs_at, update};
+        // play 1: the output follows only past ±0.5
+        let b = build(&BACKLASH, vec![("width", num(1.0))]);
+        let (x, mut xd) = initial(&*b);
+        let mut seen = Vec::new();
+        for (k, u) in [0.0, 0.4, 1.0, 0.7, 0.0, -1.0].into_iter().enumerate() {
+            let t = k as f64;
+            seen.push(outputs_at(&*b, &[&[u]], (t, t), &x, &xd).unwrap()[0][0]);
+            xd = update(&*b, &[&[u]], t, &x, &xd);
+        }
+        assert_eq!(seen, [0.0, 0.0, 0.5, 0.5, 0.5, -0.5]);
+        let h = build(
+            &HIT_CROSSING,
+            vec![("offset", num(1.0)), ("direction", text("rising"))],
+        );
+        let (x, mut xd) = initial(&*h);
+        let mut hits = Vec::new();
+        for (k, u) in [0.0, 0.5, 1.5, 2.0, 0.5, 1.0].into_iter().enumerate() {
+            let t = k as f64;
+            hits.push(outputs_at(&*h, &[&[u]], (t, t), &x, &xd).unwrap()[0][0]);
+            xd = update(&*h, &[&[u]], t, &x, &xd);
+        }
+        // rising through 1 between t = 1 and 2; falling at 4 does not count; on 1 at t = 5
+        assert_eq!(hits, [0.0, 0.0, 1.0, 0.0, 0.0, 1.0]);
+    }
 
     #[test]
     fn friction_quantizer_rate_limiter_and_relay_by_hand() {
