@@ -401,3 +401,19 @@ fn the_thermostats_relay_switches_at_its_thresholds_with_the_closed_form_periods
         }
     }
 }
+
+#[test]
+fn a_coulomb_slide_ends_at_the_closed_form_instant_where_the_sign_model_turns_zeno() {
+    // m v' = −F_c·sign(v), v(0) = 1 m/s, F_c = 2 N, m = 1 kg: v = 1 − 2t until 0.5 s; there
+    // the sign model cannot stick, and the run stops naming the friction block
+    let text = "blocksim: 1\nname: slide\nsolver: {method: rk45, t_end: 1}\nblocks:\n  v: {type: integrator, params: {x0: 1.0}}\n  friction: {type: coulomb_viscous_friction, params: {offset: 2.0}}\n  decel: {type: gain, params: {k: -1}}\nconnections:\n  - v.out -> friction.in\n  - friction.out -> decel.in\n  - decel.out -> v.in\n";
+    let (_dir, file) = common::temp_diagram("slide.yaml", text);
+    let (_, _, out) = common::run(&file, &Overrides::default());
+    assert_eq!(out.events[0].signal, "friction.kink");
+    assert!((out.events[0].t - 0.5).abs() < 1e-12, "{}", out.events[0].t);
+    assert_eq!(out.status, Status::Failed);
+    let f = out.failure.unwrap();
+    assert_eq!(f.block, "friction");
+    assert!(f.message.contains("Zeno"), "{}", f.message);
+    assert!((f.t - 0.5).abs() < 1e-9, "{}", f.t);
+}

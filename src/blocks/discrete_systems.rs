@@ -1,7 +1,7 @@
 //! Sampled linear systems and the discrete integrator: `discrete_tf` (num/den in z⁻¹),
-//! `discrete_ss` (x[k+1] = A x[k] + B u[k]) and `discrete_integrator` (forward Euler, backward
-//! Euler or trapezoidal, with limits and a reset), each a [`Recurrence`] at the hits of its
-//! sample clock.
+//! `discrete_ss` (`x[k+1] = A x[k] + B u[k]`) and `discrete_integrator` (forward Euler,
+//! backward Euler or trapezoidal, with limits and a reset), each a recurrence
+//! (`sampled::Recurrence`) at the hits of its sample clock.
 
 use super::continuous::{RESET, lti_matrices, optional_limits, reset_direction};
 use super::params::{BuildError, ParamKind, ParamSpec, Params};
@@ -149,7 +149,7 @@ impl Recurrence for DiscreteTf {
     }
 }
 
-/// `discrete_ss`: x[k+1] = A x[k] + B u[k], y[k] = C x[k] + D u[k].
+/// `discrete_ss`: `x[k+1] = A x[k] + B u[k]`, `y[k] = C x[k] + D u[k]`.
 pub const DISCRETE_SS: BlockType = BlockType {
     name: "discrete_ss",
     family: Family::Discrete,
