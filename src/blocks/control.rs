@@ -12,7 +12,7 @@
 //! filter `N·s/(s + N)` is realised by a state `F` with `D = N·(kd·e_d − F)`, `Ḟ = D`.
 
 use super::continuous::{RESET, optional_limits, reset_direction};
-use super::discrete_systems::{Integration, METHOD};
+use super::discrete_systems::{FILTER_METHOD, Integration, METHOD};
 use super::params::{BuildError, ParamKind, ParamSpec, Params};
 use super::sampled::{Discrete, OFFSET, Recurrence, SAMPLE_TIME, SampleClock};
 use super::{
@@ -23,45 +23,58 @@ use super::{
 /// The control block types.
 pub const TYPES: &[BlockType] = &[PID, PID_DISCRETE];
 
-/// The parameters the PID blocks share.
-const GAINS: [ParamSpec; 10] = [
+/// The parameters of `pid`, followed by `$extra` (what the sampled variant adds).
+macro_rules! pid_params {
+    ($($extra:expr),* $(,)?) => {
+        &[
     ParamSpec::number("kp", "-", "1.0", "proportional gain"),
-    ParamSpec::number("ki", "1/s", "0.0", "integral gain"),
-    ParamSpec::number("kd", "s", "0.0", "derivative gain"),
-    ParamSpec::number(
-        "n",
-        "1/s",
-        "100.0",
-        "derivative filter coefficient N (> 0): D = kd·N·s/(s + N)",
-    ),
-    ParamSpec::number("b", "1", "1.0", "setpoint weight of the proportional term"),
-    ParamSpec::number("c", "1", "1.0", "setpoint weight of the derivative term"),
-    ParamSpec::optional(
-        "u_min",
-        ParamKind::Number,
-        "-",
-        "lower output limit (none when absent)",
-    ),
-    ParamSpec::optional(
-        "u_max",
-        ParamKind::Number,
-        "-",
-        "upper output limit (none when absent)",
-    ),
-    ParamSpec::with_default(
-        "anti_windup",
-        ParamKind::Choice(&["none", "clamping", "back_calculation"]),
-        "",
-        "clamping",
-        "what keeps the integrator from winding up while the output is limited",
-    ),
-    ParamSpec::number(
-        "kb",
-        "1/s",
-        "1.0",
-        "back-calculation gain (with anti_windup: back_calculation)",
-    ),
-];
+            ParamSpec::number("ki", "1/s", "0.0", "integral gain"),
+            ParamSpec::number("kd", "s", "0.0", "derivative gain"),
+            ParamSpec::number(
+                "n",
+                "1/s",
+                "100.0",
+                "derivative filter coefficient N (> 0): D = kd·N·s/(s + N)",
+            ),
+            ParamSpec::number("b", "1", "1.0", "setpoint weight of the proportional term"),
+            ParamSpec::number("c", "1", "1.0", "setpoint weight of the derivative term"),
+            ParamSpec::optional(
+                "u_min",
+                ParamKind::Number,
+                "-",
+                "lower output limit (none when absent)",
+            ),
+            ParamSpec::optional(
+                "u_max",
+                ParamKind::Number,
+                "-",
+                "upper output limit (none when absent)",
+            ),
+            ParamSpec::with_default(
+                "anti_windup",
+                ParamKind::Choice(&["none", "clamping", "back_calculation"]),
+                "",
+                "clamping",
+                "what keeps the integrator from winding up while the output is limited",
+            ),
+            ParamSpec::number(
+                "kb",
+                "1/s",
+                "1.0",
+                "back-calculation gain (with anti_windup: back_calculation)",
+            ),
+            ParamSpec::with_default(
+                "inputs",
+                ParamKind::Choice(&["ry", "e"]),
+                "",
+                "ry",
+                "ry: setpoint r and measurement y; e: the error alone",
+            ),
+            RESET,
+            $($extra),*
+        ]
+    };
+}
 
 /// `pid`: the continuous PID controller.
 pub const PID: BlockType = BlockType {
@@ -79,26 +92,7 @@ pub const PID: BlockType = BlockType {
           u (-) the limited output.\n\
           Simulink: PID Controller (Parallel, Filtered derivative, Setpoint weighting, Output \
           saturation, Anti-windup clamping / back-calculation, External reset); bdsim: PID.",
-    params: &[
-        GAINS[0],
-        GAINS[1],
-        GAINS[2],
-        GAINS[3],
-        GAINS[4],
-        GAINS[5],
-        GAINS[6],
-        GAINS[7],
-        GAINS[8],
-        GAINS[9],
-        ParamSpec::with_default(
-            "inputs",
-            ParamKind::Choice(&["ry", "e"]),
-            "",
-            "ry",
-            "ry: setpoint r and measurement y; e: the error alone",
-        ),
-        RESET,
-    ],
+    params: pid_params!(),
     build: |p| Ok(Box::new(Pid::from_params(p)?)),
 };
 
@@ -116,36 +110,7 @@ pub const PID_DISCRETE: BlockType = BlockType {
           the filter. The output is held between hits.\n\
           Ports: r (-), y (-) (or e (-)); reset (-); u (-).\n\
           Simulink: Discrete PID Controller; bdsim: —.",
-    params: &[
-        GAINS[0],
-        GAINS[1],
-        GAINS[2],
-        GAINS[3],
-        GAINS[4],
-        GAINS[5],
-        GAINS[6],
-        GAINS[7],
-        GAINS[8],
-        GAINS[9],
-        ParamSpec::with_default(
-            "inputs",
-            ParamKind::Choice(&["ry", "e"]),
-            "",
-            "ry",
-            "ry: setpoint r and measurement y; e: the error alone",
-        ),
-        RESET,
-        METHOD,
-        ParamSpec::with_default(
-            "filter_method",
-            ParamKind::Choice(&["forward_euler", "backward_euler", "trapezoidal"]),
-            "",
-            "forward_euler",
-            "rule of the derivative filter's integrator",
-        ),
-        SAMPLE_TIME,
-        OFFSET,
-    ],
+    params: pid_params!(METHOD, FILTER_METHOD, SAMPLE_TIME, OFFSET,),
     build: |p| {
         let clock = SampleClock::from_params(p)?;
         let law = PidLaw::from_params(p)?;

@@ -11,13 +11,25 @@ use super::{BlockType, Direction, Family, Feedthrough, Inputs, PortSpec};
 /// The sampled-system block types.
 pub const TYPES: &[BlockType] = &[DISCRETE_TF, DISCRETE_SS, DISCRETE_INTEGRATOR];
 
+/// The integration rules of the sampled blocks.
+const RULES: &[&str] = &["forward_euler", "backward_euler", "trapezoidal"];
+
 /// The `method` parameter of the discrete integrators.
 pub(crate) const METHOD: ParamSpec = ParamSpec::with_default(
     "method",
-    ParamKind::Choice(&["forward_euler", "backward_euler", "trapezoidal"]),
+    ParamKind::Choice(RULES),
     "",
     "forward_euler",
     "integration rule: Ts/(z − 1), Ts·z/(z − 1) or Ts/2·(z + 1)/(z − 1)",
+);
+
+/// The `filter_method` parameter of `pid_discrete`'s derivative filter.
+pub(crate) const FILTER_METHOD: ParamSpec = ParamSpec::with_default(
+    "filter_method",
+    ParamKind::Choice(RULES),
+    "",
+    "forward_euler",
+    "rule of the derivative filter's integrator",
 );
 
 /// How a sampled block integrates `u`: `y[k] = s + g·u[k]`, then `s ← y[k] + h·u[k]`, with
