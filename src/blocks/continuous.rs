@@ -385,6 +385,29 @@ fn size(m: &[Vec<f64>]) -> String {
     format!("{}×{}", m.len(), m.first().map_or(0, Vec::len))
 }
 
+/// The output matrix of the state-space blocks.
+pub(crate) const LTI_C: ParamSpec = ParamSpec::required(
+    "C",
+    ParamKind::Matrix,
+    "-",
+    "[[1, 0]]",
+    "output matrix, p×n",
+);
+/// The feedthrough matrix of the state-space blocks.
+pub(crate) const LTI_D: ParamSpec = ParamSpec::optional(
+    "D",
+    ParamKind::Matrix,
+    "-",
+    "feedthrough matrix, p×m (zero when absent)",
+);
+/// The initial state of the state-space blocks.
+pub(crate) const LTI_X0: ParamSpec = ParamSpec::optional(
+    "x0",
+    ParamKind::Vector,
+    "-",
+    "initial state, n values (zero when absent)",
+);
+
 /// `state_space`: ẋ = A x + B u, y = C x + D u.
 pub const STATE_SPACE: BlockType = BlockType {
     name: "state_space",
@@ -409,25 +432,9 @@ pub const STATE_SPACE: BlockType = BlockType {
             "[[0], [1]]",
             "input matrix, n×m",
         ),
-        ParamSpec::required(
-            "C",
-            ParamKind::Matrix,
-            "-",
-            "[[1, 0]]",
-            "output matrix, p×n",
-        ),
-        ParamSpec::optional(
-            "D",
-            ParamKind::Matrix,
-            "-",
-            "feedthrough matrix, p×m (zero when absent)",
-        ),
-        ParamSpec::optional(
-            "x0",
-            ParamKind::Vector,
-            "-",
-            "initial state, n values (zero when absent)",
-        ),
+        LTI_C,
+        LTI_D,
+        LTI_X0,
     ],
     build: |p| {
         let LtiMatrices { a, b, c, d, x0, m } = lti_matrices(p)?;

@@ -3,7 +3,9 @@
 //! backward Euler or trapezoidal, with limits and a reset), each a recurrence
 //! (`sampled::Recurrence`) at the hits of its sample clock.
 
-use super::continuous::{RESET, lti_matrices, optional_limits, reset_direction};
+use super::continuous::{
+    LTI_C, LTI_D, LTI_X0, RESET, lti_matrices, optional_limits, reset_direction,
+};
 use super::params::{BuildError, ParamKind, ParamSpec, Params};
 use super::sampled::{Discrete, OFFSET, Recurrence, SAMPLE_TIME, SampleClock};
 use super::{BlockType, Direction, Family, Feedthrough, Inputs, PortSpec};
@@ -186,25 +188,9 @@ pub const DISCRETE_SS: BlockType = BlockType {
             "[[0.005], [0.1]]",
             "input matrix, n×m",
         ),
-        ParamSpec::required(
-            "C",
-            ParamKind::Matrix,
-            "-",
-            "[[1, 0]]",
-            "output matrix, p×n",
-        ),
-        ParamSpec::optional(
-            "D",
-            ParamKind::Matrix,
-            "-",
-            "feedthrough matrix, p×m (zero when absent)",
-        ),
-        ParamSpec::optional(
-            "x0",
-            ParamKind::Vector,
-            "-",
-            "initial state, n values (zero when absent)",
-        ),
+        LTI_C,
+        LTI_D,
+        LTI_X0,
         SAMPLE_TIME,
         OFFSET,
     ],
