@@ -5,7 +5,8 @@
 //! draw the x–y plots, search the tree, no console error) must report `SELFTEST OK`.
 //!
 //! Without Chromium (`chromium`, `chromium-browser` or `google-chrome` on `PATH`) the tests print
-//! "skipped: no Chromium" and pass. With `BLOCKSIM_SCREENSHOT=1` they also save `docs/report.png`
+//! "skipped: no Chromium" and pass on a developer's machine; in CI (`CI=true`, where `.ci/run`
+//! installs Chromium) they fail instead, so they cannot pass by skipping. With `BLOCKSIM_SCREENSHOT=1` they also save `docs/report.png`
 //! and `docs/report_sweep.png`.
 
 use std::fs::File;
@@ -21,13 +22,17 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// The first Chromium on `PATH`.
+/// The first Chromium on `PATH`; none is a failure in CI (`CI=true`).
 fn chromium() -> Option<PathBuf> {
-    let path = std::env::var_os("PATH")?;
-    ["chromium", "chromium-browser", "google-chrome"]
+    let path = std::env::var_os("PATH").unwrap_or_default();
+    let found = ["chromium", "chromium-browser", "google-chrome"]
         .iter()
         .flat_map(|name| std::env::split_paths(&path).map(move |dir| dir.join(name)))
-        .find(|p| p.is_file())
+        .find(|p| p.is_file());
+    if found.is_none() && std::env::var("CI").is_ok_and(|v| v == "true") {
+        panic!("CI=true but no Chromium on PATH: .ci/run installs it (apt-get install chromium)");
+    }
+    found
 }
 
 /// Runs the CLI from the repository root; it must succeed.
