@@ -43,6 +43,49 @@ impl Pattern {
     }
 }
 
+/// An implicit method's Jacobian: differenced when asked, kept while it serves (Radau5's and
+/// CVODE's policy; each method decides when it stops serving).
+#[derive(Debug, Clone)]
+pub(crate) struct KeptJacobian {
+    fd: FiniteDifferences,
+    /// ∂f/∂x.
+    pub jac: DMatrix<f64>,
+    /// Whether `jac` was taken at the current step's start.
+    pub current: bool,
+    /// Whether `jac` is still worth using.
+    pub valid: bool,
+}
+
+impl KeptJacobian {
+    /// Buffers for `n` states with the sparsity `pattern` (rows of each column; `None`: dense).
+    pub fn new(n: usize, pattern: Option<Vec<Vec<usize>>>) -> Self {
+        Self {
+            fd: FiniteDifferences::new(n, Pattern::new(n, pattern)),
+            jac: DMatrix::zeros(n, n),
+            current: false,
+            valid: false,
+        }
+    }
+
+    /// A fresh Jacobian at `(t, x)`, its evaluations counted in `stats`; `scratch` (n values)
+    /// holds f(t, x) on return.
+    pub fn refresh(
+        &mut self,
+        system: &mut dyn System,
+        t: f64,
+        x: &[f64],
+        tol: &Tolerances,
+        scratch: &mut [f64],
+        stats: &mut super::Stats,
+    ) -> Result<(), StepError> {
+        stats.rhs_evaluations += self.fd.fresh(system, t, x, tol, scratch, &mut self.jac)?;
+        stats.jacobian_evaluations += 1;
+        self.valid = true;
+        self.current = true;
+        Ok(())
+    }
+}
+
 /// Buffers for evaluating Jacobians by forward differences.
 #[derive(Debug, Clone)]
 pub struct FiniteDifferences {

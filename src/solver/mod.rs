@@ -193,6 +193,45 @@ pub(crate) fn first_step_guess(tol: &Tolerances, f0: &[f64], x: &[f64]) -> f64 {
     tol.initial_step.unwrap_or(guess)
 }
 
+/// The start of an implicit method's step from `(t, x)`: the derivative `f0` there unless it is
+/// carried (`f0_ready`), and a first step `h` unless there is one.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn start_step(
+    system: &mut dyn System,
+    t: f64,
+    x: &[f64],
+    tol: &Tolerances,
+    f0: &mut [f64],
+    f0_ready: &mut bool,
+    h: &mut f64,
+    stats: &mut Stats,
+) -> Result<(), StepError> {
+    if !*f0_ready {
+        system.rhs(t, x, f0)?;
+        stats.rhs_evaluations += 1;
+        *f0_ready = true;
+    }
+    if *h <= 0.0 {
+        *h = first_step_guess(tol, f0, x);
+    }
+    Ok(())
+}
+
+/// [`trial_step`] for an implicit method: on underflow it names the state of the largest
+/// weighted error estimate `est` of the last attempt.
+pub(crate) fn trial_by_estimate(
+    proposed: f64,
+    h_max: f64,
+    t: f64,
+    x: &[f64],
+    est: &[f64],
+    tol: &Tolerances,
+) -> Result<f64, StepError> {
+    trial_step(proposed, h_max, t, x.len(), |i| {
+        (est[i] / (tol.atol + tol.rtol * x[i].abs())).abs()
+    })
+}
+
 /// The step a variable-step method tries next: its `proposed` step, at most `h_max`, stretched to
 /// `h_max` when within 10 % of it (so the stop is landed on rather than a sliver left); or,
 /// below 16 ulp of `t`, the underflow error naming the state of the largest `weight`.

@@ -23,11 +23,11 @@
 // The stage formulas index several vectors at once.
 #![allow(clippy::needless_range_loop)]
 
-use nalgebra::{Complex, DMatrix, Matrix3, Vector3};
+use nalgebra::{Complex, Matrix3, Vector3};
 
-use super::jacobian::{FiniteDifferences, Pattern};
+use super::jacobian::KeptJacobian;
 use super::linear::Factored;
-use super::{Solver, Stats, StepError, System, Tolerances, first_step_guess, trial_step};
+use super::{Solver, Stats, StepError, System, Tolerances, start_step, trial_by_estimate};
 
 /// Most Newton iterations per step (Hairer's `NIT`).
 const MAX_NEWTON: usize = 7;
@@ -125,12 +125,7 @@ impl Tableau {
 pub struct Radau5 {
     tol: Tolerances,
     tab: Tableau,
-    fd: FiniteDifferences,
-    jac: DMatrix<f64>,
-    /// Whether `jac` is the Jacobian at the current step's start.
-    jac_current: bool,
-    /// Whether `jac` holds a Jacobian still worth using.
-    jac_valid: bool,
+    kept: KeptJacobian,
     /// The LU of `γ/h·I − J` and of `μ/h·I − J`, and the `h` they were built for (`None`:
     /// not factored for this Jacobian).
     lu_real: Factored<f64>,
@@ -183,10 +178,7 @@ impl Radau5 {
         Self {
             tol,
             tab: Tableau::new(),
-            fd: FiniteDifferences::new(n, Pattern::new(n, pattern)),
-            jac: DMatrix::zeros(n, n),
-            jac_current: false,
-            jac_valid: false,
+            kept: KeptJacobian::new(n, pattern),
             lu_real: Factored::new(n),
             lu_complex: Factored::new(n),
             lu_h: None,
@@ -212,13 +204,8 @@ impl Radau5 {
 
     /// A fresh Jacobian at the step's start `(t, x)`.
     fn jacobian(&mut self, system: &mut dyn System, t: f64, x: &[f64]) -> Result<(), StepError> {
-        let evals = self
-            .fd
-            .fresh(system, t, x, &self.tol, &mut self.point, &mut self.jac)?;
-        self.stats.rhs_evaluations += evals;
-        self.stats.jacobian_evaluations += 1;
-        self.jac_valid = true;
-        self.jac_current = true;
+        self.kept
+            .refresh(system, t, x, &self.tol, &mut self.point, &mut self.stats)?;
         self.lu_h = None;
         Ok(())
     }
@@ -289,8 +276,8 @@ impl Radau5 {
         if self.lu_h != Some(h) {
             self.stats.factorizations += 1;
             self.lu_h = None;
-            self.lu_real.factor(gamma, 1.0, &self.jac, t)?;
-            self.lu_complex.factor(mu, 1.0, &self.jac, t)?;
+            self.lu_real.factor(gamma, 1.0, &self.kept.jac, t)?;
+            self.lu_complex.factor(mu, 1.0, &self.kept.jac, t)?;
             self.lu_h = Some(h);
         }
         for i in 0..n {
@@ -446,7 +433,7 @@ impl Solver for Radau5 {
 
     fn restart(&mut self) {
         self.f0_ready = false;
-        self.jac_current = false;
+        self.kept.current = false;
         self.poly_h = None;
         self.last_accepted = None;
     }
@@ -482,24 +469,22 @@ impl Solver for Radau5 {
     ) -> Result<f64, StepError> {
         let n = x.len();
         let h_max = h_max.min(self.tol.max_step);
-        if !self.f0_ready {
-            system.rhs(t, x, &mut self.f0)?;
-            self.stats.rhs_evaluations += 1;
-            self.f0_ready = true;
-        }
-        if self.h <= 0.0 {
-            self.h = first_step_guess(&self.tol, &self.f0, x);
-        }
+        start_step(
+            system,
+            t,
+            x,
+            &self.tol,
+            &mut self.f0,
+            &mut self.f0_ready,
+            &mut self.h,
+            &mut self.stats,
+        )?;
         let mut rejected = false;
         loop {
-            // on underflow, the state of the largest error estimate of the last attempt (its
-            // Newton correction when Newton failed)
-            let tol = self.tol;
-            let est = &self.real;
-            let h = trial_step(self.h, h_max, t, n, |i| {
-                (est[i] / (tol.atol + tol.rtol * x[i].abs())).abs()
-            })?;
-            if !self.jac_valid {
+            // on underflow: the largest error estimate of the last attempt (its Newton
+            // correction when Newton failed)
+            let h = trial_by_estimate(self.h, h_max, t, x, &self.real, &self.tol)?;
+            if !self.kept.valid {
                 self.jacobian(system, t, x)?;
             }
             let first = self.last_accepted.is_none();
@@ -508,8 +493,8 @@ impl Solver for Radau5 {
                     self.stats.steps_rejected += 1;
                     rejected = true;
                     self.h = h * factor;
-                    if diverged && !self.jac_current {
-                        self.jac_valid = false;
+                    if diverged && !self.kept.current {
+                        self.kept.valid = false;
                     }
                 }
                 Attempt::Converged {
@@ -542,9 +527,9 @@ impl Solver for Radau5 {
                     }
                     system.rhs(t + h, x, &mut self.f0)?;
                     self.stats.rhs_evaluations += 1;
-                    self.jac_current = false;
+                    self.kept.current = false;
                     if iterations > 2 && rate > FAST_RATE {
-                        self.jac_valid = false;
+                        self.kept.valid = false;
                     }
                     // a small growth keeps the step and its factorization
                     self.h = if (1.0..=KEEP_STEP).contains(&(h_new / h)) {

@@ -24,12 +24,10 @@
 // The stage formulas index several vectors at once.
 #![allow(clippy::needless_range_loop)]
 
-use nalgebra::DMatrix;
-
-use super::jacobian::{FiniteDifferences, Pattern};
+use super::jacobian::KeptJacobian;
 use super::linear::Factored;
 use super::{
-    Solver, Stats, StepError, System, Tolerances, first_step_guess, trial_step, weighted_rms,
+    Solver, Stats, StepError, System, Tolerances, start_step, trial_by_estimate, weighted_rms,
 };
 
 const SQRT2: f64 = std::f64::consts::SQRT_2;
@@ -56,12 +54,7 @@ const REFACTOR_CHANGE: f64 = 0.2;
 #[derive(Debug, Clone)]
 pub struct TrBdf2 {
     tol: Tolerances,
-    fd: FiniteDifferences,
-    jac: DMatrix<f64>,
-    /// Whether `jac` is the Jacobian at the current step's start.
-    jac_current: bool,
-    /// Whether `jac` holds a Jacobian still worth using.
-    jac_valid: bool,
+    kept: KeptJacobian,
     /// LU of `W` and the `h·d` it was built for (`None`: not factored for this Jacobian).
     lu: Factored<f64>,
     lu_hd: Option<f64>,
@@ -164,10 +157,7 @@ impl TrBdf2 {
         let v = || vec![0.0; n];
         Self {
             tol,
-            fd: FiniteDifferences::new(n, Pattern::new(n, pattern)),
-            jac: DMatrix::zeros(n, n),
-            jac_current: false,
-            jac_valid: false,
+            kept: KeptJacobian::new(n, pattern),
             lu: Factored::new(n),
             lu_hd: None,
             f0: v(),
@@ -210,7 +200,7 @@ impl TrBdf2 {
     fn factor(&mut self, hd: f64, t: f64) -> Result<(), StepError> {
         self.stats.factorizations += 1;
         self.lu_hd = None;
-        self.lu.factor(1.0, hd, &self.jac, t)?;
+        self.lu.factor(1.0, hd, &self.kept.jac, t)?;
         self.lu_hd = Some(hd);
         Ok(())
     }
@@ -218,13 +208,8 @@ impl TrBdf2 {
     /// A fresh Jacobian at the step's start `(t, x)`.
     fn jacobian(&mut self, system: &mut dyn System, t: f64, x: &[f64]) -> Result<(), StepError> {
         let f_here = &mut self.stages.f1;
-        let evals = self
-            .fd
-            .fresh(system, t, x, &self.tol, f_here, &mut self.jac)?;
-        self.stats.rhs_evaluations += evals;
-        self.stats.jacobian_evaluations += 1;
-        self.jac_valid = true;
-        self.jac_current = true;
+        self.kept
+            .refresh(system, t, x, &self.tol, f_here, &mut self.stats)?;
         self.lu_hd = None;
         Ok(())
     }
@@ -327,7 +312,7 @@ impl Solver for TrBdf2 {
 
     fn restart(&mut self) {
         self.f0_ready = false;
-        self.jac_current = false;
+        self.kept.current = false;
         self.previous = None;
     }
 
@@ -347,24 +332,22 @@ impl Solver for TrBdf2 {
         x: &mut [f64],
     ) -> Result<f64, StepError> {
         let h_max = h_max.min(self.tol.max_step);
-        if !self.f0_ready {
-            system.rhs(t, x, &mut self.f0)?;
-            self.stats.rhs_evaluations += 1;
-            self.f0_ready = true;
-        }
-        if self.h <= 0.0 {
-            self.h = first_step_guess(&self.tol, &self.f0, x);
-        }
+        start_step(
+            system,
+            t,
+            x,
+            &self.tol,
+            &mut self.f0,
+            &mut self.f0_ready,
+            &mut self.h,
+            &mut self.stats,
+        )?;
         let mut rejected = false;
         loop {
-            // on underflow, the state of the largest error estimate of the last attempt whose
-            // Newton iterations converged
-            let tol = self.tol;
-            let est = &self.stages.est;
-            let h = trial_step(self.h, h_max, t, x.len(), |i| {
-                (est[i] / (tol.atol + tol.rtol * x[i].abs())).abs()
-            })?;
-            if !self.jac_valid {
+            // on underflow: the largest error estimate of the last attempt whose Newton
+            // iterations converged
+            let h = trial_by_estimate(self.h, h_max, t, x, &self.stages.est, &self.tol)?;
+            if !self.kept.valid {
                 self.jacobian(system, t, x)?;
             }
             let t_new = if h == h_max { t + h_max } else { t + h };
@@ -373,10 +356,10 @@ impl Solver for TrBdf2 {
                     // Newton failed: a fresh Jacobian first, then a shorter step
                     self.stats.steps_rejected += 1;
                     rejected = true;
-                    if self.jac_current {
+                    if self.kept.current {
                         self.h = h * 0.3;
                     } else {
-                        self.jac_valid = false;
+                        self.kept.valid = false;
                     }
                 }
                 Some((err, rate)) if err <= 1.0 => {
@@ -391,9 +374,9 @@ impl Solver for TrBdf2 {
                     } else {
                         h * grow
                     };
-                    self.jac_current = false;
+                    self.kept.current = false;
                     if rate > SLOW_RATE {
-                        self.jac_valid = false;
+                        self.kept.valid = false;
                     }
                     self.stats.accept(h);
                     return Ok(h);
