@@ -196,6 +196,134 @@ pub fn find_block_type(name: &str) -> Option<&'static BlockType> {
 mod tests {
     use super::*;
 
+    /// Every registered type's example, evaluated as the engine would over generated inputs
+    /// and states: `Some((outputs, derivatives))`, or `None` when the block refuses them (a
+    /// domain fault).
+    fn evaluate(
+        block: &dyn crate::blocks::Block,
+        inputs: &[Vec<f64>],
+        x: &[f64],
+        xd: &[f64],
+    ) -> Option<(Vec<f64>, Vec<f64>)> {
+        use crate::blocks::{Context, Inputs, Outputs, Slot, Wanted, Width};
+        let spec = block.spec();
+        let signals: Vec<f64> = inputs.concat();
+        let mut start = 0;
+        let in_slots: Vec<Slot> = inputs
+            .iter()
+            .map(|u| {
+                let slot = Slot {
+                    start,
+                    len: u.len(),
+                };
+                start += u.len();
+                slot
+            })
+            .collect();
+        let widest = inputs.iter().map(Vec::len).max().unwrap_or(1);
+        let mut start = 0;
+        let out_slots: Vec<Slot> = spec
+            .outputs
+            .iter()
+            .map(|p| {
+                let len = match p.width {
+                    Width::Fixed(n) => n,
+                    Width::Inherit => widest,
+                };
+                let slot = Slot { start, len };
+                start += len;
+                slot
+            })
+            .collect();
+        let mut y = vec![f64::NAN; start];
+        let mut dx = vec![f64::NAN; spec.n_states];
+        let ctx = Context {
+            t: 0.3,
+            t_step: 0.3,
+            x,
+            xd,
+            u: Inputs::new(&signals, &in_slots),
+            modes: &[],
+        };
+        block
+            .outputs(&ctx, &mut Outputs::new(&mut y, &out_slots, Wanted::All))
+            .ok()?;
+        block.derivatives(&ctx, &mut dx).ok()?;
+        Some((y, dx))
+    }
+
+    #[test]
+    fn every_type_keeps_its_declared_contract() {
+        use crate::blocks::Width;
+        // deterministic inputs in a range every block's domain accepts (sqrt, log, acos, an
+        // index that rounds to 1)
+        let mut seed = 12345u64;
+        let mut next = move |lo: f64, hi: f64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        for t in registry() {
+            let block = t.example().unwrap_or_else(|e| panic!("{}: {e}", t.name));
+            let spec = block.spec();
+            let width = |w: Width| match w {
+                Width::Fixed(n) => n,
+                Width::Inherit => 2,
+            };
+            let mut x = vec![0.0; spec.n_states];
+            let mut xd = vec![0.0; spec.n_discrete];
+            block.initial_state(&mut x, &mut xd);
+            let inputs: Vec<Vec<f64>> = spec
+                .inputs
+                .iter()
+                .map(|p| (0..width(p.width)).map(|_| next(0.6, 0.95)).collect())
+                .collect();
+            let Some((y, dx)) = evaluate(&*block, &inputs, &x, &xd) else {
+                panic!("{}: refuses inputs in 0.6…0.95", t.name);
+            };
+            // every derivative is written, every output too
+            assert!(
+                dx.iter().all(|v| !v.is_nan()),
+                "{}: a derivative left unwritten: {dx:?}",
+                t.name
+            );
+            assert!(
+                y.iter().all(|v| !v.is_nan()),
+                "{}: an output left unwritten: {y:?}",
+                t.name
+            );
+            // an output declared without feedthrough from an input does not move with it
+            for (i, port) in spec.inputs.iter().enumerate() {
+                let mut moved = inputs.clone();
+                for v in &mut moved[i] {
+                    *v = next(0.6, 0.95);
+                }
+                let Some((y2, _)) = evaluate(&*block, &moved, &x, &xd) else {
+                    continue;
+                };
+                let mut offset = 0;
+                for (o, out) in spec.outputs.iter().enumerate() {
+                    let len = match out.width {
+                        Width::Fixed(n) => n,
+                        Width::Inherit => inputs.iter().map(Vec::len).max().unwrap_or(1),
+                    };
+                    if !spec.feedthrough.depends(o, i) {
+                        assert_eq!(
+                            y[offset..offset + len],
+                            y2[offset..offset + len],
+                            "{}: output `{}` moved with input `{}`, declared without feedthrough",
+                            t.name,
+                            out.name,
+                            port.name
+                        );
+                    }
+                    offset += len;
+                }
+            }
+        }
+    }
+
     #[test]
     fn names_are_unique() {
         let mut names: Vec<&str> = registry().iter().map(|t| t.name).collect();
