@@ -198,14 +198,9 @@ impl PidLaw {
         }
     }
 
-    /// The errors of the three terms: proportional `b·r − y`, integral `r − y`, derivative
-    /// `c·r − y`.
-    pub fn errors(&self, ctx: &Context) -> (f64, f64, f64) {
-        self.errors_of(&ctx.u)
-    }
-
-    /// [`PidLaw::errors`] of the inputs `u`.
-    pub fn errors_of(&self, u: &Inputs) -> (f64, f64, f64) {
+    /// The errors of the three terms from the inputs `u`: proportional `b·r − y`, integral
+    /// `r − y`, derivative `c·r − y`.
+    pub fn errors(&self, u: &Inputs) -> (f64, f64, f64) {
         if self.setpoint {
             let (r, y) = (u.scalar(0), u.scalar(1));
             (self.b * r - y, r - y, self.c * r - y)
@@ -268,9 +263,15 @@ impl Pid {
         usize::from(self.reset.is_some())
     }
 
+    /// The integrator's and the filter's derivatives.
+    fn derivatives_of(&self, t: &Terms, dx: &mut [f64]) {
+        dx[0] = self.law.integrator_input(t.e, t.v, t.u, t.saturated);
+        dx[1] = t.d;
+    }
+
     fn terms(&self, ctx: &Context) -> Terms {
         let law = &self.law;
-        let (e_p, e, e_d) = law.errors(ctx);
+        let (e_p, e, e_d) = law.errors(&ctx.u);
         let d = law.n * (law.kd * e_d - ctx.x[1]);
         let v = law.kp * e_p + ctx.x[0] + d;
         // functions: v − u_max, v − u_min (their held sides select the output's piece)
@@ -323,9 +324,20 @@ impl Block for Pid {
     }
 
     fn derivatives(&self, ctx: &Context, dx: &mut [f64]) -> Result<(), Fault> {
-        let t = self.terms(ctx);
-        dx[0] = self.law.integrator_input(t.e, t.v, t.u, t.saturated);
-        dx[1] = t.d;
+        self.derivatives_of(&self.terms(ctx), dx);
+        Ok(())
+    }
+
+    /// Both from one evaluation of the terms.
+    fn outputs_and_derivatives(
+        &self,
+        ctx: &Context,
+        y: &mut Outputs,
+        dx: &mut [f64],
+    ) -> Result<(), Fault> {
+        let terms = self.terms(ctx);
+        y.set(0, terms.u);
+        self.derivatives_of(&terms, dx);
         Ok(())
     }
 
@@ -385,7 +397,7 @@ struct Hit {
 impl PidDiscrete {
     fn hit(&self, state: &[f64], inputs: &Inputs) -> Hit {
         let law = &self.law;
-        let (e_p, e, e_d) = law.errors_of(inputs);
+        let (e_p, e, e_d) = law.errors(inputs);
         let reset = self
             .reset
             .is_some_and(|direction| direction.crossed(state[2], inputs.scalar(inputs.len() - 1)));

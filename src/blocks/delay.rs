@@ -42,9 +42,10 @@ pub const TRANSPORT_DELAY: BlockType = BlockType {
         BUFFER,
     ],
     build: |p| {
+        let delay = p.positive("delay")?;
         Ok(Box::new(Delay {
-            fixed: Some(p.positive("delay")?),
-            max_delay: p.positive("delay")?,
+            fixed: Some(delay),
+            max_delay: delay,
             history: History::from_params(p)?,
         }))
     },
@@ -108,14 +109,19 @@ impl History {
     /// oldest sample still held.
     fn at(&self, xd: &[f64], at: f64) -> Result<f64, f64> {
         let recorded = xd[0] as usize;
-        if recorded == 0 || at < self.sample(xd, recorded, 0).0 && recorded <= self.size {
+        if recorded == 0 {
             return Ok(self.initial);
         }
-        let held = recorded.min(self.size);
         let oldest = self.sample(xd, recorded, 0).0;
         if at < oldest {
-            return Err(oldest);
+            // before the run's first sample, or before the history still held
+            return if recorded <= self.size {
+                Ok(self.initial)
+            } else {
+                Err(oldest)
+            };
         }
+        let held = recorded.min(self.size);
         // the first sample at or after `at` (bisection over the held samples, by time)
         let (mut lo, mut hi) = (0, held);
         while lo < hi {
