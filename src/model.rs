@@ -623,8 +623,12 @@ impl Model {
             .any(|s| s.start < out.end && out.start < s.start + s.len);
         let in_place = step.wanted == Wanted::All && !reads_own_outputs;
         let kernel = match cb.block.inline() {
-            // a block with zero-crossing functions may hold a mode: it is called
-            Some(form) if in_place && cb.x.is_empty() && cb.zc.is_empty() => {
+            // a block that may hold a mode (a zero-crossing function worth locating) is called
+            Some(form)
+                if in_place
+                    && cb.x.is_empty()
+                    && !cb.zc.clone().any(|k| self.crossing_matters[k]) =>
+            {
                 self.kernel(cb, form, kernels)
             }
             _ => Kernel::Call,
@@ -871,7 +875,8 @@ impl Model {
             x.len() == self.n_states
                 && xd.len() == self.n_discrete
                 && ws.signals.len() == self.n_signals
-                && ws.scratch.len() == self.scratch_len,
+                && ws.scratch.len() == self.scratch_len
+                && ws.modes.len() == self.crossing_table.len(),
             "state or workspace of the wrong size for this model"
         );
     }
@@ -992,8 +997,9 @@ impl Model {
         scratch: &mut [f64],
         dx: Option<&mut [f64]>,
     ) -> Result<(), Fault> {
-        // SAFETY: `compile` built every range of a task within the model's vectors and states,
-        // and the caller's buffers have the model's sizes, so no index below is out of bounds.
+        // SAFETY: `compile` built every range of a task within the model's vectors, states and
+        // zero-crossing functions, and the caller's buffers (the held modes too) have the
+        // model's sizes, so no index below is out of bounds.
         // The input slots lie in the signal buffer; an in-place task's inputs do not overlap
         // its outputs (`task`), so what the block reads and what it writes are disjoint.
         let (block, ctx, slots) = unsafe {
@@ -1005,7 +1011,7 @@ impl Model {
                     x: p.x.get_unchecked(task.x.clone()),
                     xd: p.xd.get_unchecked(task.xd.clone()),
                     u: Inputs::from_raw(base, self.input_slots.get_unchecked(task.inputs.clone())),
-                    modes: p.modes(&task.zc),
+                    modes: p.modes.get_unchecked(task.zc.clone()),
                 },
                 self.output_slots.get_unchecked(task.outputs.clone()),
             )
