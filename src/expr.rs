@@ -126,6 +126,15 @@ enum Op {
     Call(Func, usize),
 }
 
+/// What a variable name of an expression stands for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Binding {
+    /// The value at this index of the slice given to [`Expr::eval`] (an input, the time).
+    Slot(usize),
+    /// A value fixed when the expression is compiled (a diagram parameter).
+    Value(f64),
+}
+
 /// A compiled expression: evaluate it with [`Expr::eval`] against a slice of variable values.
 #[derive(Debug, Clone)]
 pub struct Expr {
@@ -199,12 +208,13 @@ fn parse_tree(source: &str) -> Result<Node<DefaultNumericTypes>, ExprError> {
 }
 
 impl Expr {
-    /// Compiles `source`; `lookup` maps a variable name to its index in the slice later given
-    /// to [`Expr::eval`], or `None` when the name is unknown (then the constants are tried).
-    /// `known` lists the names that exist, for the suggestion in an unknown-name error.
+    /// Compiles `source`; `lookup` binds a variable name to a slot of the slice later given to
+    /// [`Expr::eval`] or to a fixed value, or returns `None` when the name is unknown (then the
+    /// constants are tried). `known` lists the names that exist, for the suggestion in an
+    /// unknown-name error.
     pub fn compile(
         source: &str,
-        lookup: &dyn Fn(&str) -> Option<usize>,
+        lookup: &dyn Fn(&str) -> Option<Binding>,
         known: &[&str],
     ) -> Result<Expr, ExprError> {
         let tree = parse_tree(source)?;
@@ -234,7 +244,7 @@ impl Expr {
 
     /// Compiles and evaluates an expression that reads no variables but the given names.
     pub fn evaluate(source: &str, names: &[&str], values: &[f64]) -> Result<f64, ExprError> {
-        let lookup = |n: &str| names.iter().position(|k| *k == n);
+        let lookup = |n: &str| names.iter().position(|k| *k == n).map(Binding::Slot);
         let expr = Expr::compile(source, &lookup, names)?;
         Ok(expr.eval(values))
     }
@@ -366,7 +376,7 @@ fn max_depth(ops: &[Op]) -> Option<usize> {
 
 fn compile_node(
     node: &Node<DefaultNumericTypes>,
-    lookup: &dyn Fn(&str) -> Option<usize>,
+    lookup: &dyn Fn(&str) -> Option<Binding>,
     known: &[&str],
     ops: &mut Vec<Op>,
 ) -> Result<(), ExprError> {
@@ -434,11 +444,13 @@ fn constant(value: &Value<DefaultNumericTypes>) -> Result<f64, ExprError> {
 
 fn variable(
     name: &str,
-    lookup: &dyn Fn(&str) -> Option<usize>,
+    lookup: &dyn Fn(&str) -> Option<Binding>,
     known: &[&str],
 ) -> Result<Op, ExprError> {
-    if let Some(i) = lookup(name) {
-        return Ok(Op::Var(i));
+    match lookup(name) {
+        Some(Binding::Slot(i)) => return Ok(Op::Var(i)),
+        Some(Binding::Value(x)) => return Ok(Op::Const(x)),
+        None => {}
     }
     if let Some((_, c)) = CONSTANTS.iter().find(|(n, _)| *n == name) {
         return Ok(Op::Const(*c));
@@ -462,7 +474,7 @@ fn flatten_args(node: &Node<DefaultNumericTypes>) -> Vec<&Node<DefaultNumericTyp
 fn compile_call(
     name: &str,
     children: &[Node<DefaultNumericTypes>],
-    lookup: &dyn Fn(&str) -> Option<usize>,
+    lookup: &dyn Fn(&str) -> Option<Binding>,
     known: &[&str],
     ops: &mut Vec<Op>,
 ) -> Result<(), ExprError> {
@@ -614,7 +626,7 @@ mod tests {
         // log is the natural logarithm, as in C, Python and MATLAB
         assert_eq!(eval("log(e)", &[], &[]), 1.0);
         let err = |src: &str, names: &[&str]| {
-            let lookup = |n: &str| names.iter().position(|k| *k == n);
+            let lookup = |n: &str| names.iter().position(|k| *k == n).map(Binding::Slot);
             Expr::compile(src, &lookup, names).unwrap_err().message
         };
         let ternary = err("u > 0 ? 1 : 0", &["u"]);

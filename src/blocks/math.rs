@@ -19,7 +19,7 @@ use super::{
     Block, BlockSpec, BlockType, Context, Crossing, Family, Fault, Inline, Inputs, Outputs,
     PortSpec,
 };
-use crate::expr::{Expr, horner, sign};
+use crate::expr::{Binding, Expr, horner, sign};
 
 /// The math block types.
 pub const TYPES: &[BlockType] = &[
@@ -1156,14 +1156,22 @@ pub const EXPR: BlockType = BlockType {
     ],
     build: |p| {
         let names = expr_inputs(p.get("inputs"))?;
+        // inputs and t are read at run time; the diagram's parameters are bound as values
         let lookup = |n: &str| {
             if n == "t" {
-                Some(names.len())
+                Some(Binding::Slot(names.len()))
+            } else if let Some(i) = names.iter().position(|k| k == n) {
+                Some(Binding::Slot(i))
             } else {
-                names.iter().position(|k| k == n)
+                p.scope().get(n).copied().map(Binding::Value)
             }
         };
-        let known: Vec<&str> = names.iter().map(String::as_str).chain(["t"]).collect();
+        let known: Vec<&str> = names
+            .iter()
+            .map(String::as_str)
+            .chain(["t"])
+            .chain(p.scope().keys().map(String::as_str))
+            .collect();
         let exprs = expr_sources(p.get("expr"))?
             .iter()
             .map(|src| {
@@ -1608,6 +1616,21 @@ mod tests {
         assert_eq!(y, [vec![6.5, 3.0, 4.0]]);
         let default = build(&EXPR, vec![("expr", text("2*u + 1"))]);
         assert_eq!(out(&*default, &[&[1.5]]), [4.0]);
+    }
+
+    #[test]
+    fn expr_binds_the_diagram_parameters_as_values_and_keeps_its_text() {
+        let scoped = |formula: &str| {
+            let p = EXPR
+                .params_with(vec![("expr", text(formula))], false)
+                .unwrap()
+                .with_scope([("g".to_string(), 2.0), ("g0".to_string(), 0.0)].into());
+            (EXPR.build)(&p).unwrap()
+        };
+        assert_eq!(out(&*scoped("g*u + max(u, g)"), &[&[3.0]]), [9.0]);
+        // the formula is compiled as written: a fault quotes it, not a rewritten text
+        let msg = fault(&*scoped("u/g0"), &[&[1.0]]);
+        assert!(msg.contains("`u/g0` evaluates to inf"), "{msg}");
     }
 
     #[test]

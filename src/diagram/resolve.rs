@@ -29,7 +29,7 @@ use super::{
 use crate::blocks::params::{BuildError, coerce, parse_literal};
 use crate::blocks::{BlockType, ParamDefault, ParamKind, ParamValue, find_block_type, registry};
 use crate::error::{DiagramError, Loc, Result};
-use crate::expr::{Expr, variables};
+use crate::expr::{self, Expr, variables};
 use crate::suggest::did_you_mean;
 
 /// The most steps a run may take; more is refused before the run starts.
@@ -630,6 +630,7 @@ impl Resolver {
                         .iter()
                         .position(|d| *d == n)
                         .filter(|_| names.contains(&n))
+                        .map(expr::Binding::Slot)
                 };
                 let expr = Expr::compile(&src, &lookup, names).map_err(|e| {
                     located(if from_cli {
@@ -1124,53 +1125,6 @@ fn scope_eval(
     }
 }
 
-/// In a nested (tree) parameter, text that is an expression reading the diagram's parameters
-/// beside names of its own (an `expr` block's `"f / mass - g"`) gets the parameters' values
-/// written in, so the block sees `"f / (457.0) - (9.81)"`. Other text is left alone.
-fn substitute_parameters(value: ParamValue, params: &IndexMap<String, f64>) -> ParamValue {
-    match value {
-        ParamValue::Text(src) => {
-            let Ok(names) = variables(&src) else {
-                return ParamValue::Text(src);
-            };
-            if !names.iter().any(|n| params.contains_key(n)) {
-                return ParamValue::Text(src);
-            }
-            let mut out = String::with_capacity(src.len());
-            let mut rest = src.as_str();
-            while let Some(start) = rest.find(|c: char| c.is_ascii_alphabetic() || c == '_') {
-                out.push_str(&rest[..start]);
-                let tail = &rest[start..];
-                let len = tail
-                    .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '.'))
-                    .unwrap_or(tail.len());
-                let (word, after) = tail.split_at(len);
-                let is_call = after.trim_start().starts_with('(');
-                let literal = rest[..start].ends_with(|c: char| c.is_ascii_digit() || c == '.');
-                match params.get(word) {
-                    Some(v) if !is_call && !literal => out.push_str(&format!("({v:?})")),
-                    _ => out.push_str(word),
-                }
-                rest = after;
-            }
-            out.push_str(rest);
-            ParamValue::Text(out)
-        }
-        ParamValue::List(items) => ParamValue::List(
-            items
-                .into_iter()
-                .map(|v| substitute_parameters(v, params))
-                .collect(),
-        ),
-        ParamValue::Map(map) => ParamValue::Map(
-            map.into_iter()
-                .map(|(k, v)| (k, substitute_parameters(v, params)))
-                .collect(),
-        ),
-        other => other,
-    }
-}
-
 fn text_list(value: &ParamValue) -> Option<Vec<String>> {
     match value {
         ParamValue::Text(s) => Some(vec![s.clone()]),
@@ -1320,9 +1274,6 @@ fn build_block(
             }));
         };
         let raw = match spec.kind {
-            ParamKind::Tree | ParamKind::Formulas => {
-                substitute_parameters(value.value.clone(), params)
-            }
             ParamKind::File => {
                 let found = data_file(file, roots, &value.value, vloc.as_ref())?;
                 data_files.push(found.clone());
@@ -1387,7 +1338,10 @@ fn build_block(
             format!("block `{path}` (type `{}`): {}", block_type.name, e.message),
         )
     };
-    let full = block_type.params_with(values, false).map_err(blame)?;
+    let full = block_type
+        .params_with(values, false)
+        .map_err(blame)?
+        .with_scope(params.clone());
     let block = (block_type.build)(&full).map_err(blame)?;
     Ok(FlatBlock {
         path: path.to_string(),

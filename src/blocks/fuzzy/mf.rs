@@ -1,7 +1,43 @@
 //! Membership functions of fuzzy inputs, written in a diagram as `[shape, numbers…]`:
 //! `[tri, a, b, c]`, `[trap, a, b, c, d]`, `[gauss, sigma, c]`.
 
-use crate::blocks::params::ParamValue;
+use serde::de::{Deserialize, Deserializer, SeqAccess, Visitor};
+
+use crate::blocks::params::tree::Numeric;
+
+/// A membership function as written, `[shape, numbers…]`; the numbers may be expressions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MfDecl {
+    /// `tri`, `trap` or `gauss`.
+    pub shape: String,
+    /// The numbers after the shape.
+    pub points: Vec<Numeric>,
+}
+
+impl<'de> Deserialize<'de> for MfDecl {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct MfVisitor;
+        impl<'de> Visitor<'de> for MfVisitor {
+            type Value = MfDecl;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(
+                    "a list [shape, numbers…] such as [tri, -1, 0, 1] (shape tri, trap or gauss)",
+                )
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<MfDecl, A::Error> {
+                let shape: String = seq
+                    .next_element()?
+                    .ok_or_else(|| serde::de::Error::invalid_length(0, &self))?;
+                let mut points = Vec::new();
+                while let Some(point) = seq.next_element()? {
+                    points.push(point);
+                }
+                Ok(MfDecl { shape, points })
+            }
+        }
+        deserializer.deserialize_seq(MfVisitor)
+    }
+}
 
 /// A membership function: the degree (0…1) to which a value belongs to a fuzzy set.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -28,34 +64,9 @@ pub enum Membership {
 }
 
 impl Membership {
-    /// Reads `[tri, a, b, c]`, `[trap, a, b, c, d]` or `[gauss, sigma, c]`; the message says
-    /// what is wrong with it (the caller adds where it is).
-    pub fn parse(value: &ParamValue) -> Result<Self, String> {
-        let items = match value {
-            ParamValue::List(items) if !items.is_empty() => items,
-            other => {
-                return Err(format!(
-                    "must be a list [shape, numbers…] such as [tri, -1, 0, 1], found {}",
-                    other.shape()
-                ));
-            }
-        };
-        let shape = items[0].as_text().ok_or_else(|| {
-            format!(
-                "must start with its shape (tri, trap or gauss), found {}",
-                items[0].shape()
-            )
-        })?;
-        let points = items[1..]
-            .iter()
-            .map(|v| match v {
-                ParamValue::Number(x) if x.is_finite() => Ok(*x),
-                ParamValue::Text(s) => Err(format!(
-                    "has the non-numeric point `{s}`: membership-function points must be literal numbers"
-                )),
-                other => Err(format!("has a point that is {}, not a finite number", other.shape())),
-            })
-            .collect::<Result<Vec<f64>, String>>()?;
+    /// The membership function of `shape` (tri, trap or gauss) through `points`; the message
+    /// says what is wrong with them (the caller adds where they are).
+    pub fn new(shape: &str, points: &[f64]) -> Result<Self, String> {
         let expect = |n: usize, form: &str| {
             if points.len() == n {
                 Ok(())
@@ -138,10 +149,20 @@ impl Membership {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::blocks::params::parse_literal;
+    use crate::blocks::params::tree::read_tree;
+    use crate::blocks::params::{Params, parse_literal};
 
+    /// The MF written `yaml`, its numbers evaluated with `half` = 0.5 in scope.
     fn mf(yaml: &str) -> Result<Membership, String> {
-        Membership::parse(&parse_literal(yaml).unwrap())
+        let p = Params::from_pairs([("mf", parse_literal(yaml).unwrap())])
+            .with_scope([("half".to_string(), 0.5)].into_iter().collect());
+        let decl: MfDecl = read_tree(&p, "mf").map_err(|e| e.message)?;
+        let points: Vec<f64> = decl
+            .points
+            .iter()
+            .map(|x| x.value(&p, "mf"))
+            .collect::<Result<_, _>>()?;
+        Membership::new(&decl.shape, &points)
     }
 
     #[test]
@@ -172,6 +193,11 @@ mod tests {
             ],
             [1.0, 0.5, 0.0]
         );
+        assert_eq!(
+            mf("[tri, 0, half, 1]"),
+            mf("[tri, 0, 0.5, 1]"),
+            "points are numbers"
+        );
         let gauss = mf("[gauss, 0.5, 1]").unwrap();
         assert_eq!(gauss.degree(1.0), 1.0);
         assert!((gauss.degree(1.5) - (-0.5f64).exp()).abs() < 1e-15);
@@ -185,10 +211,11 @@ mod tests {
             ("[tri, 0, 1]", "takes 3"),
             ("[trap, 0, 1, 2]", "takes 4"),
             ("[gauss, 0, 1]", "sigma > 0"),
-            ("[tri, 0, 1/2, 1]", "non-numeric point `1/2`"),
+            ("[tri, 0, half/0, 1]", "must be a finite number"),
+            ("[tri, 0, q, 1]", "unknown name `q`"),
             ("[triangle, 0, 1, 2]", "did you mean"),
-            ("[1, 2, 3]", "shape"),
-            ("0.5", "list"),
+            ("[1, 2, 3]", "expected a string"),
+            ("0.5", "[shape, numbers…]"),
         ] {
             let err = mf(yaml).unwrap_err();
             assert!(err.contains(needle), "{yaml}: {err}");

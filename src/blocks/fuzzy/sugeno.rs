@@ -2,13 +2,15 @@
 //! output singletons and rules all come from the diagram's YAML.
 
 use indexmap::IndexMap;
+use serde::Deserialize;
 
+use crate::blocks::params::tree::{Numeric, Ordered, read_tree};
 use crate::blocks::params::{BuildError, ParamKind, ParamSpec, ParamValue, Params};
 use crate::blocks::registry::{BlockType, Family};
 use crate::blocks::{Block, BlockSpec, Context, Fault, Outputs, PortSpec};
 use crate::suggest::did_you_mean;
 
-use super::mf::Membership;
+use super::mf::{Membership, MfDecl};
 
 /// The most inputs a FIS may have (its membership degrees live in a fixed stack array).
 pub const MAX_INPUTS: usize = 8;
@@ -138,16 +140,16 @@ pub struct Sugeno {
 impl Sugeno {
     /// The FIS from the parameters `fuzzy_sugeno` takes.
     pub fn from_params(p: &Params) -> Result<Self, BuildError> {
-        let inputs = parse_inputs(tree(p, "inputs")?)?;
-        let outputs = parse_outputs(tree(p, "outputs")?)?;
-        let rules = tree(p, "rules")?;
+        let inputs = read_inputs(p)?;
+        let outputs = read_outputs(p)?;
+        let rules: ParamValue = read_tree(p, "rules")?;
         let mut table = RuleTable {
             inputs: &inputs,
             outputs: &outputs,
             antecedents: Vec::new(),
             consequents: Vec::new(),
         };
-        table.parse(rules)?;
+        table.parse(&rules)?;
         let (antecedents, consequents) = (table.antecedents, table.consequents);
         let offsets: Vec<usize> = inputs
             .iter()
@@ -304,11 +306,6 @@ fn build_fuzzy_sugeno(p: &Params) -> Result<Box<dyn Block>, BuildError> {
     Ok(Box::new(Sugeno::from_params(p)?))
 }
 
-fn tree<'a>(p: &'a Params, name: &str) -> Result<&'a ParamValue, BuildError> {
-    p.get(name)
-        .ok_or_else(|| BuildError::param(name, format!("parameter `{name}` is missing")))
-}
-
 /// A name usable as a rule token: non-empty, no whitespace, not a reserved word.
 fn check_name(param: &str, what: &str, name: &str) -> Result<(), BuildError> {
     if name.is_empty() || name.chars().any(char::is_whitespace) || name.contains("->") {
@@ -326,137 +323,92 @@ fn check_name(param: &str, what: &str, name: &str) -> Result<(), BuildError> {
     }
 }
 
-fn number_in(param: &str, at: &str, v: &ParamValue) -> Result<f64, BuildError> {
-    match v {
-        ParamValue::Number(x) if x.is_finite() => Ok(*x),
-        other => Err(BuildError::param(
-            param,
-            format!(
-                "{at} must be a literal finite number, found {}",
-                other.shape()
-            ),
-        )),
-    }
+/// One input as written under `inputs`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct InputDecl {
+    name: String,
+    gain: Option<Numeric>,
+    range: Option<[Numeric; 2]>,
+    mfs: Ordered<MfDecl>,
 }
 
-fn parse_inputs(value: &ParamValue) -> Result<Vec<FisInput>, BuildError> {
-    const KEYS: [&str; 4] = ["name", "gain", "range", "mfs"];
+/// The inputs from `inputs`: names checked, numbers evaluated, MFs built.
+fn read_inputs(p: &Params) -> Result<Vec<FisInput>, BuildError> {
     let err = |msg: String| BuildError::param("inputs", msg);
-    let items = match value {
-        ParamValue::List(items) if !items.is_empty() && items.len() <= MAX_INPUTS => items,
-        ParamValue::List(items) => {
-            return Err(err(format!(
-                "`inputs` must list 1 to {MAX_INPUTS} inputs, found {}",
-                items.len()
-            )));
-        }
-        other => {
-            return Err(err(format!(
-                "`inputs` must be a list of input maps, found {}",
-                other.shape()
-            )));
-        }
-    };
-    let mut inputs: Vec<FisInput> = Vec::new();
-    for (k, item) in items.iter().enumerate() {
-        let map = match item {
-            ParamValue::Map(map) => map,
-            other => {
-                return Err(err(format!(
-                    "inputs[{k}] must be a map {{name, gain, range, mfs}}, found {}",
-                    other.shape()
-                )));
-            }
-        };
-        if let Some(key) = map.keys().find(|key| !KEYS.contains(&key.as_str())) {
-            return Err(err(format!(
-                "inputs[{k}] has the unknown key `{key}`{}",
-                did_you_mean(key, KEYS)
-            )));
-        }
-        let name = match map.get("name") {
-            Some(ParamValue::Text(s)) => s.clone(),
-            Some(ParamValue::Number(x)) => x.to_string(),
-            _ => return Err(err(format!("inputs[{k}] needs a `name`"))),
-        };
+    let decls: Vec<InputDecl> = read_tree(p, "inputs")?;
+    if decls.is_empty() || decls.len() > MAX_INPUTS {
+        return Err(err(format!(
+            "`inputs` must list 1 to {MAX_INPUTS} inputs, found {}",
+            decls.len()
+        )));
+    }
+    let mut inputs: Vec<FisInput> = Vec::with_capacity(decls.len());
+    for (k, decl) in decls.into_iter().enumerate() {
+        let name = decl.name;
         check_name("inputs", "input name", &name)?;
         if inputs.iter().any(|i| i.name == name) {
             return Err(err(format!("inputs[{k}]: the name `{name}` is used twice")));
         }
-        let at = format!("inputs[{k}] (`{name}`)");
-        let gain = match map.get("gain") {
-            Some(v) => number_in("inputs", &format!("{at}: `gain`"), v)?,
-            None => 1.0,
-        };
-        let (low, high) = match map.get("range") {
+        let number =
+            |x: &Numeric, field: &str| x.value(p, &format!("inputs[{k}].{field}")).map_err(err);
+        let gain = decl.gain.as_ref().map_or(Ok(1.0), |g| number(g, "gain"))?;
+        let (low, high) = match &decl.range {
             None => (f64::NEG_INFINITY, f64::INFINITY),
-            Some(ParamValue::List(r)) if r.len() == 2 => {
-                let lo = number_in("inputs", &format!("{at}: `range[0]`"), &r[0])?;
-                let hi = number_in("inputs", &format!("{at}: `range[1]`"), &r[1])?;
+            Some([lo, hi]) => {
+                let (lo, hi) = (number(lo, "range[0]")?, number(hi, "range[1]")?);
                 if lo >= hi {
                     return Err(err(format!(
-                        "{at}: `range` must be [lo, hi] with lo < hi, found [{lo}, {hi}]"
+                        "inputs[{k}] (`{name}`): `range` must be [lo, hi] with lo < hi, found [{lo}, {hi}]"
                     )));
                 }
                 (lo, hi)
             }
-            Some(_) => return Err(err(format!("{at}: `range` must be a list [lo, hi]"))),
         };
-        let mf_map = match map.get("mfs") {
-            Some(ParamValue::Map(m)) if !m.is_empty() && m.len() <= MAX_MFS => m,
-            Some(ParamValue::Map(m)) => {
-                return Err(err(format!(
-                    "{at}: `mfs` must hold 1 to {MAX_MFS} membership functions, found {}",
-                    m.len()
-                )));
-            }
-            _ => {
-                return Err(err(format!(
-                    "{at} needs `mfs`, a map NAME: [shape, numbers…]"
-                )));
-            }
-        };
-        let mut mf_names = Vec::new();
-        let mut mfs = Vec::new();
-        for (mf_name, spec) in mf_map {
-            check_name("inputs", &format!("{at}: MF name"), mf_name)?;
-            let mf =
-                Membership::parse(spec).map_err(|e| err(format!("{at}: MF `{mf_name}` {e}")))?;
-            mf_names.push(mf_name.clone());
-            mfs.push(mf);
+        if decl.mfs.is_empty() || decl.mfs.len() > MAX_MFS {
+            return Err(err(format!(
+                "inputs[{k}] (`{name}`): `mfs` must hold 1 to {MAX_MFS} membership functions, found {}",
+                decl.mfs.len()
+            )));
+        }
+        let mut mfs = Vec::with_capacity(decl.mfs.len());
+        for (mf_name, mf) in &decl.mfs {
+            let at = format!("inputs[{k}].mfs.{mf_name}");
+            check_name(
+                "inputs",
+                &format!("inputs[{k}] (`{name}`): MF name"),
+                mf_name,
+            )?;
+            let points = (mf.points.iter().enumerate())
+                .map(|(i, x)| number(x, &format!("mfs.{mf_name}[{}]", i + 1)))
+                .collect::<Result<Vec<f64>, _>>()?;
+            mfs.push(Membership::new(&mf.shape, &points).map_err(|e| err(format!("`{at}`: {e}")))?);
         }
         inputs.push(FisInput {
             name,
             gain,
             low,
             high,
-            mf_names,
+            mf_names: decl.mfs.into_keys().collect(),
             mfs,
         });
     }
     Ok(inputs)
 }
 
-fn parse_outputs(value: &ParamValue) -> Result<IndexMap<String, f64>, BuildError> {
-    let map = match value {
-        ParamValue::Map(map) if !map.is_empty() => map,
-        other => {
-            return Err(BuildError::param(
-                "outputs",
-                format!(
-                    "`outputs` must be a non-empty map NAME: value, found {}",
-                    other.shape()
-                ),
-            ));
-        }
-    };
-    map.iter()
-        .map(|(name, v)| {
-            check_name("outputs", "output name", name)?;
-            Ok((
-                name.clone(),
-                number_in("outputs", &format!("output `{name}`"), v)?,
-            ))
+/// The singletons from `outputs`, in file order.
+fn read_outputs(p: &Params) -> Result<IndexMap<String, f64>, BuildError> {
+    let err = |msg: String| BuildError::param("outputs", msg);
+    let decls: Ordered<Numeric> = read_tree(p, "outputs")?;
+    if decls.is_empty() {
+        return Err(err("`outputs` must be a non-empty map NAME: value".into()));
+    }
+    decls
+        .into_iter()
+        .map(|(name, x)| {
+            check_name("outputs", "output name", &name)?;
+            let z = x.value(p, &format!("outputs.{name}")).map_err(err)?;
+            Ok((name, z))
         })
         .collect()
 }
@@ -929,7 +881,7 @@ mod tests {
                     ("rules", yaml("[I1]")),
                 ],
                 "inputs",
-                "inputs[0] (`X`): MF `N` `tri` points must be sorted",
+                "`inputs[0].mfs.N`: `tri` points must be sorted",
             ),
             (
                 vec![
@@ -938,7 +890,7 @@ mod tests {
                     ("rules", yaml("[I1]")),
                 ],
                 "inputs",
-                "non-numeric point `a`",
+                "`inputs[0].mfs.N[1]`: unknown name `a`",
             ),
             (
                 vec![
@@ -950,7 +902,7 @@ mod tests {
                     ("rules", yaml("[I1]")),
                 ],
                 "inputs",
-                "unknown key `gian`; did you mean `gain`?",
+                "`inputs[0].gian`: unknown field `gian`, expected one of `name`, `gain`, `range`, `mfs`",
             ),
             (
                 vec![
@@ -971,7 +923,7 @@ mod tests {
                     ("rules", yaml(PAPER_RULES)),
                 ],
                 "outputs",
-                "output `I2` must be a literal finite number",
+                "`outputs.I2`: unknown name `x`",
             ),
         ];
         for (given, param, needle) in cases {

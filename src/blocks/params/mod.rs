@@ -4,6 +4,8 @@
 
 use indexmap::IndexMap;
 
+pub mod tree;
+
 /// The most ports or elements one block may have (counted before anything is allocated):
 /// a block with more is almost surely a typing error, and a real model that needs more splits
 /// the signal over several blocks (`mux`).
@@ -33,16 +35,16 @@ pub enum ParamKind {
     Vector,
     /// A list of rows of equal length (a number is 1×1, a flat list is one row).
     Matrix,
-    /// Nested lists and maps of numbers and text (fuzzy rule tables and the like); the block
-    /// checks the structure itself. Text that is an expression over the diagram's parameters
-    /// alone (`k_rv`, `"1/7"`) is evaluated to its number; other text stays text.
+    /// Nested lists and maps (fuzzy rule tables and the like), read by the block into a typed
+    /// structure: a number there may be an expression over the diagram's parameters exactly
+    /// where the structure expects a number; text elsewhere stays text.
     Tree,
     /// A list of names (a single name is a list of one), taken literally: never evaluated,
     /// never replaced by a diagram parameter's value.
     Names,
-    /// A formula or a list of them (a number is a constant formula), compiled by the block;
-    /// the diagram's parameters it reads are substituted, and one named like an input of the
-    /// same block is a clash.
+    /// A formula or a list of them (a number is a constant formula), compiled by the block,
+    /// which binds the diagram's parameters in its scope as variables of the formula (never by
+    /// rewriting its text); a parameter named like an input of the same block is a clash.
     Formulas,
     /// A data file's path, relative to the diagram that names it; the resolver checks that it
     /// exists within the project and hands the block its canonical path.
@@ -237,19 +239,33 @@ impl BuildError {
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Params {
     values: IndexMap<String, ParamValue>,
+    /// The diagram parameters in the block's scope: the variables its formulas
+    /// ([`ParamKind::Formulas`]) and the numbers inside its tables ([`ParamKind::Tree`]) may read.
+    scope: IndexMap<String, f64>,
 }
 
 impl Params {
     /// Parameters from name–value pairs.
     pub fn new(values: IndexMap<String, ParamValue>) -> Self {
-        Self { values }
+        Self {
+            values,
+            scope: IndexMap::new(),
+        }
     }
 
     /// Parameters from literal pairs, for tests and for building blocks in code.
     pub fn from_pairs<'a>(pairs: impl IntoIterator<Item = (&'a str, ParamValue)>) -> Self {
-        Self {
-            values: pairs.into_iter().map(|(k, v)| (k.to_string(), v)).collect(),
-        }
+        Self::new(pairs.into_iter().map(|(k, v)| (k.to_string(), v)).collect())
+    }
+
+    /// The same parameters with `scope` as the diagram parameters the block may read.
+    pub fn with_scope(self, scope: IndexMap<String, f64>) -> Self {
+        Self { scope, ..self }
+    }
+
+    /// The diagram parameters in the block's scope, by name.
+    pub fn scope(&self) -> &IndexMap<String, f64> {
+        &self.scope
     }
 
     /// The raw value, if present.
@@ -501,7 +517,9 @@ pub fn coerce(
                 .map(ParamValue::List),
             scalar => number(scalar).map(ParamValue::Number),
         },
-        ParamKind::Tree => Ok(evaluate_tree(value, eval)),
+        // the block reads its table itself: the numbers in it are evaluated where the table's
+        // type says a number stands, against the scope (`Params::scope`), and nowhere else
+        ParamKind::Tree => Ok(value),
         ParamKind::File => match value {
             ParamValue::Text(s) if !s.is_empty() => Ok(ParamValue::Text(s)),
             other => Err(wrong(&other)),
@@ -548,29 +566,6 @@ pub fn coerce(
                 one => Ok(ParamValue::List(vec![formula(one)?])),
             }
         }
-    }
-}
-
-/// Inside a [`ParamKind::Tree`], text that is an expression over the diagram's parameters alone
-/// (`k_rv`, `"1/7"`) becomes its number; any other text (names, rule lines) stays text.
-fn evaluate_tree(
-    value: ParamValue,
-    eval: &dyn Fn(&str) -> Result<f64, crate::expr::ExprError>,
-) -> ParamValue {
-    match value {
-        ParamValue::Text(src) => match eval(&src) {
-            Ok(x) if x.is_finite() => ParamValue::Number(x),
-            _ => ParamValue::Text(src),
-        },
-        ParamValue::List(items) => {
-            ParamValue::List(items.into_iter().map(|v| evaluate_tree(v, eval)).collect())
-        }
-        ParamValue::Map(map) => ParamValue::Map(
-            map.into_iter()
-                .map(|(k, v)| (k, evaluate_tree(v, eval)))
-                .collect(),
-        ),
-        other => other,
     }
 }
 
