@@ -416,15 +416,16 @@ impl Context<'_> {
     }
 }
 
-/// Which sign changes of a zero-crossing function are events.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Direction {
-    /// From negative to positive.
-    Rising,
-    /// From positive to negative.
-    Falling,
-    /// Either way.
-    Either,
+crate::param_choice! {
+    /// Which sign changes of a zero-crossing function are events.
+    pub enum Direction {
+        /// From negative to positive.
+        Rising = "rising",
+        /// From positive to negative.
+        Falling = "falling",
+        /// Either way.
+        Either = "either",
+    }
 }
 
 impl Direction {

@@ -2,7 +2,8 @@
 //! widths and direct feedthrough.
 
 use super::math::{ElementWise, ScalarFn};
-use super::params::{BuildError, ParamKind, ParamSpec, Params};
+use super::params::BuildError;
+use super::params::typed::{NonNegative, Positive};
 use super::{
     Block, BlockSpec, BlockType, Context, Crossing, Family, Fault, Feedthrough, Outputs, PortSpec,
 };
@@ -41,11 +42,12 @@ pub(crate) fn ordered_as(lower: (&str, f64), upper: (&str, f64)) -> Result<(), B
     }
 }
 
-/// The `lower` and `upper` parameters, checked to be ordered.
-fn limits(p: &Params) -> Result<(f64, f64), BuildError> {
-    let (lower, upper) = (p.number("lower")?, p.number("upper")?);
-    ordered(lower, upper)?;
-    Ok((lower, upper))
+crate::block_params! {
+    /// The parameters of `saturation`.
+    struct SaturationParams {
+        lower: f64 = -1.0, "-", "lower limit";
+        upper: f64 = 1.0, "-", "upper limit (≥ lower)";
+    }
 }
 
 /// `saturation`: clamps to [lower, upper].
@@ -56,12 +58,10 @@ pub const SATURATION: BlockType = BlockType {
     doc: "out = min(max(in, lower), upper) element-wise.\n\
           Ports: in (-), out (-).\n\
           Simulink: Saturation; bdsim: Clip.",
-    params: &[
-        ParamSpec::number("lower", "-", "-1.0", "lower limit"),
-        ParamSpec::number("upper", "-", "1.0", "upper limit (≥ lower)"),
-    ],
+    params: SaturationParams::SPECS,
     build: |p| {
-        let (lower, upper) = limits(p)?;
+        let SaturationParams { lower, upper } = SaturationParams::read(p)?;
+        ordered(lower, upper)?;
         ElementWise::boxed(
             Saturation {
                 limits: [lower, upper],
@@ -92,6 +92,14 @@ impl ScalarFn for Saturation {
     }
 }
 
+crate::block_params! {
+    /// The parameters of `dead_zone`.
+    struct DeadZoneParams {
+        lower: f64 = -0.5, "-", "start of the dead zone";
+        upper: f64 = 0.5, "-", "end of the dead zone (≥ lower)";
+    }
+}
+
 /// `dead_zone`: zero inside [lower, upper], shifted outside.
 pub const DEAD_ZONE: BlockType = BlockType {
     name: "dead_zone",
@@ -100,12 +108,10 @@ pub const DEAD_ZONE: BlockType = BlockType {
     doc: "out = in − upper where in > upper, in − lower where in < lower, 0 in between.\n\
           Ports: in (-), out (-).\n\
           Simulink: Dead Zone; bdsim: —.",
-    params: &[
-        ParamSpec::number("lower", "-", "-0.5", "start of the dead zone"),
-        ParamSpec::number("upper", "-", "0.5", "end of the dead zone (≥ lower)"),
-    ],
+    params: DeadZoneParams::SPECS,
     build: |p| {
-        let (lower, upper) = limits(p)?;
+        let DeadZoneParams { lower, upper } = DeadZoneParams::read(p)?;
+        ordered(lower, upper)?;
         ElementWise::boxed(
             DeadZone {
                 zone: [lower, upper],
@@ -143,12 +149,17 @@ impl ScalarFn for DeadZone {
     }
 }
 
-/// How `switch` tests its control input.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Criterion {
-    AtLeast,
-    Above,
-    NonZero,
+crate::param_choice! {
+    /// How `switch` tests its control input.
+    enum Criterion { AtLeast = "ge", Above = "gt", NonZero = "ne" }
+}
+
+crate::block_params! {
+    /// The parameters of `switch`.
+    struct SwitchParams {
+        criterion: Criterion = ge, "", "test of in2: ge (≥ threshold), gt (> threshold), ne (≠ 0)";
+        threshold: f64 = 0.0, "-", "threshold for ge and gt, in the unit of in2";
+    }
 }
 
 /// `switch`: in1 or in3 by a test of in2.
@@ -161,36 +172,15 @@ pub const SWITCH: BlockType = BlockType {
           Ports: in1 (-) passed when the test holds, in2 (-) control, in3 (-) passed otherwise, \
           out (-).\n\
           Simulink: Switch (u2 >= Threshold, u2 > Threshold, u2 ~= 0); bdsim: Switch.",
-    params: &[
-        ParamSpec::with_default(
-            "criterion",
-            ParamKind::Choice(&["ge", "gt", "ne"]),
-            "",
-            "ge",
-            "test of in2: ge (≥ threshold), gt (> threshold), ne (≠ 0)",
-        ),
-        ParamSpec::number(
-            "threshold",
-            "-",
-            "0.0",
-            "threshold for ge and gt, in the unit of in2",
-        ),
-    ],
+    params: SwitchParams::SPECS,
     build: |p| {
-        let criterion = match p.text("criterion")? {
-            "ge" => Criterion::AtLeast,
-            "gt" => Criterion::Above,
-            "ne" => Criterion::NonZero,
-            other => {
-                return Err(BuildError::param(
-                    "criterion",
-                    format!("`criterion` must be ge, gt or ne, found `{other}`"),
-                ));
-            }
-        };
+        let SwitchParams {
+            criterion,
+            threshold,
+        } = SwitchParams::read(p)?;
         Ok(Box::new(Switch {
             criterion,
-            threshold: p.number("threshold")?,
+            threshold,
         }))
     },
 };
@@ -261,6 +251,14 @@ impl Block for Switch {
     }
 }
 
+crate::block_params! {
+    /// The parameters of `coulomb_viscous_friction`.
+    struct FrictionParams {
+        offset: NonNegative = 1.0, "-", "Coulomb friction level (≥ 0)";
+        gain: f64 = 0.0, "-", "viscous friction coefficient";
+    }
+}
+
 /// `coulomb_viscous_friction`: a friction force with a jump at zero velocity.
 pub const COULOMB_VISCOUS_FRICTION: BlockType = BlockType {
     name: "coulomb_viscous_friction",
@@ -270,16 +268,14 @@ pub const COULOMB_VISCOUS_FRICTION: BlockType = BlockType {
           zero velocity, a zero crossing with a mode (each side's line extended within a step).\n\
           Ports: in (-) velocity, out (-) force.\n\
           Simulink: Coulomb and Viscous Friction; bdsim: —.",
-    params: &[
-        ParamSpec::number("offset", "-", "1.0", "Coulomb friction level (≥ 0)"),
-        ParamSpec::number("gain", "-", "0.0", "viscous friction coefficient"),
-    ],
+    params: FrictionParams::SPECS,
     build: |p| {
+        let FrictionParams {
+            offset: NonNegative(offset),
+            gain,
+        } = FrictionParams::read(p)?;
         ElementWise::boxed(
-            Friction {
-                offset: p.non_negative("offset")?,
-                gain: p.number("gain")?,
-            },
+            Friction { offset, gain },
             ("-", "velocity"),
             ("-", "friction force"),
         )
@@ -307,6 +303,13 @@ impl ScalarFn for Friction {
     }
 }
 
+crate::block_params! {
+    /// The parameters of `quantizer`.
+    struct QuantizerParams {
+        interval: Positive = 0.5, "-", "quantization interval (> 0)";
+    }
+}
+
 /// `quantizer`: rounds to a multiple of the interval.
 pub const QUANTIZER: BlockType = BlockType {
     name: "quantizer",
@@ -316,15 +319,11 @@ pub const QUANTIZER: BlockType = BlockType {
           crossings (as Simulink's Quantizer).\n\
           Ports: in (-), out (-).\n\
           Simulink: Quantizer; bdsim: —.",
-    params: &[ParamSpec::number(
-        "interval",
-        "-",
-        "0.5",
-        "quantization interval (> 0)",
-    )],
+    params: QuantizerParams::SPECS,
     build: |p| {
+        let Positive(interval) = QuantizerParams::read(p)?.interval;
         ElementWise::boxed(
-            Quantizer(p.positive("interval")?),
+            Quantizer(interval),
             ("-", "signal"),
             ("-", "in rounded to the interval"),
         )
@@ -340,6 +339,14 @@ impl ScalarFn for Quantizer {
     }
 }
 
+crate::block_params! {
+    /// The parameters of `rate_limiter`.
+    struct RateLimiterParams {
+        rising: NonNegative = 1.0, "-/s", "fastest rise (≥ 0)";
+        falling: f64 = -1.0, "-/s", "fastest fall (≤ 0)";
+    }
+}
+
 /// `rate_limiter`: bounds the output's rate of change.
 pub const RATE_LIMITER: BlockType = BlockType {
     name: "rate_limiter",
@@ -351,22 +358,19 @@ pub const RATE_LIMITER: BlockType = BlockType {
           first output is the input itself.\n\
           Ports: in (-), out (-).\n\
           Simulink: Rate Limiter; bdsim: —.",
-    params: &[
-        ParamSpec::number("rising", "-/s", "1.0", "fastest rise (≥ 0)"),
-        ParamSpec::number("falling", "-/s", "-1.0", "fastest fall (≤ 0)"),
-    ],
+    params: RateLimiterParams::SPECS,
     build: |p| {
-        let falling = p.number("falling")?;
+        let RateLimiterParams {
+            rising: NonNegative(rising),
+            falling,
+        } = RateLimiterParams::read(p)?;
         if falling > 0.0 {
             return Err(BuildError::param(
                 "falling",
                 format!("`falling` is a rate of fall: it must be ≤ 0, found {falling}"),
             ));
         }
-        Ok(Box::new(RateLimiter {
-            rising: p.non_negative("rising")?,
-            falling,
-        }))
+        Ok(Box::new(RateLimiter { rising, falling }))
     },
 };
 
@@ -415,6 +419,16 @@ impl Block for RateLimiter {
     }
 }
 
+crate::block_params! {
+    /// The parameters of `relay`.
+    struct RelayParams {
+        on: f64 = 0.5, "-", "switch-on point";
+        off: f64 = -0.5, "-", "switch-off point (≤ on)";
+        on_value: f64 = 1.0, "-", "output while on";
+        off_value: f64 = 0.0, "-", "output while off";
+    }
+}
+
 /// `relay`: on above one threshold, off below another, unchanged between.
 pub const RELAY: BlockType = BlockType {
     name: "relay",
@@ -426,19 +440,19 @@ pub const RELAY: BlockType = BlockType {
           (and both event rows there show the new state).\n\
           Ports: in (-), out (-).\n\
           Simulink: Relay; bdsim: —.",
-    params: &[
-        ParamSpec::number("on", "-", "0.5", "switch-on point"),
-        ParamSpec::number("off", "-", "-0.5", "switch-off point (≤ on)"),
-        ParamSpec::number("on_value", "-", "1.0", "output while on"),
-        ParamSpec::number("off_value", "-", "0.0", "output while off"),
-    ],
+    params: RelayParams::SPECS,
     build: |p| {
-        let (on, off) = (p.number("on")?, p.number("off")?);
+        let RelayParams {
+            on,
+            off,
+            on_value,
+            off_value,
+        } = RelayParams::read(p)?;
         ordered_as(("off", off), ("on", on))?;
         Ok(Box::new(Relay {
             on,
             off,
-            values: [p.number("off_value")?, p.number("on_value")?],
+            values: [off_value, on_value],
         }))
     },
 };
@@ -505,6 +519,14 @@ impl Block for Relay {
     }
 }
 
+crate::block_params! {
+    /// The parameters of `backlash`.
+    struct BacklashParams {
+        width: NonNegative = 1.0, "-", "total play (≥ 0)";
+        initial: f64 = 0.0, "-", "output at the start";
+    }
+}
+
 /// `backlash`: play between an input and an output that it drives.
 pub const BACKLASH: BlockType = BlockType {
     name: "backlash",
@@ -515,14 +537,15 @@ pub const BACKLASH: BlockType = BlockType {
           (Simulink's rule, major step to major step); the first output is `initial`.\n\
           Ports: in (-), out (-).\n\
           Simulink: Backlash; bdsim: —.",
-    params: &[
-        ParamSpec::number("width", "-", "1.0", "total play (≥ 0)"),
-        ParamSpec::number("initial", "-", "0.0", "output at the start"),
-    ],
+    params: BacklashParams::SPECS,
     build: |p| {
+        let BacklashParams {
+            width: NonNegative(width),
+            initial,
+        } = BacklashParams::read(p)?;
         Ok(Box::new(Backlash {
-            half: p.non_negative("width")? / 2.0,
-            initial: p.number("initial")?,
+            half: width / 2.0,
+            initial,
         }))
     },
 };
@@ -566,6 +589,14 @@ impl Block for Backlash {
     }
 }
 
+crate::block_params! {
+    /// The parameters of `hit_crossing`.
+    struct HitCrossingParams {
+        offset: f64 = 0.0, "-", "the level watched";
+        direction: super::Direction = either, "", "which crossings count";
+    }
+}
+
 /// `hit_crossing`: 1 at the instant the input crosses a level.
 pub const HIT_CROSSING: BlockType = BlockType {
     name: "hit_crossing",
@@ -577,26 +608,10 @@ pub const HIT_CROSSING: BlockType = BlockType {
           is the located instant itself.\n\
           Ports: in (-), out (1).\n\
           Simulink: Hit Crossing; bdsim: —.",
-    params: &[
-        ParamSpec::number("offset", "-", "0.0", "the level watched"),
-        ParamSpec::with_default(
-            "direction",
-            ParamKind::Choice(&["rising", "falling", "either"]),
-            "",
-            "either",
-            "which crossings count",
-        ),
-    ],
+    params: HitCrossingParams::SPECS,
     build: |p| {
-        let direction = match p.text("direction")? {
-            "rising" => super::Direction::Rising,
-            "falling" => super::Direction::Falling,
-            _ => super::Direction::Either,
-        };
-        Ok(Box::new(HitCrossing {
-            offset: p.number("offset")?,
-            direction,
-        }))
+        let HitCrossingParams { offset, direction } = HitCrossingParams::read(p)?;
+        Ok(Box::new(HitCrossing { offset, direction }))
     },
 };
 

@@ -5,6 +5,7 @@
 use indexmap::IndexMap;
 
 pub mod tree;
+pub mod typed;
 
 /// The most ports or elements one block may have (counted before anything is allocated):
 /// a block with more is almost surely a typing error, and a real model that needs more splits
