@@ -552,8 +552,9 @@ impl Model {
     }
 
     /// Asserts that every index `task` gives the evaluation lies in the model's vectors and
-    /// buffers: what the unchecked indexing of [`Model::run_task`] and
-    /// [`Model::run_kernel`] relies on.
+    /// buffers, and that an in-place task reads no signal it writes: what the unchecked
+    /// indexing and the raw output slice of [`Model::run_task`] and [`Model::run_kernel`]
+    /// rely on.
     fn check_bounds(&self, task: &Task) {
         let within = |start: usize, len: usize, size: usize| {
             start.checked_add(len).is_some_and(|end| end <= size)
@@ -605,6 +606,26 @@ impl Model {
                 && task.out_len <= self.scratch_len
                 && kernel_fits,
             "task of block {} out of the model's bounds",
+            task.block
+        );
+        // what an in-place task (or its kernel) reads and what it writes are disjoint: the
+        // unchecked evaluation hands the block both at once
+        let disjoint =
+            |a: usize, a_len: usize, b: usize, b_len: usize| a + a_len <= b || b + b_len <= a;
+        let out = (task.out_start, task.out_len);
+        let reads_apart = self.input_slots[task.inputs.clone()]
+            .iter()
+            .all(|s| disjoint(s.start, s.len, out.0, out.1));
+        let copies_apart = match &task.kernel {
+            Kernel::Copy { pieces } => self.kernels.copies[pieces.clone()]
+                .iter()
+                .all(|&(from, _, len)| disjoint(from, len, out.0, out.1)),
+            Kernel::Scale { from, len, .. } => disjoint(*from, *len, out.0, out.1),
+            _ => true,
+        };
+        assert!(
+            !task.in_place || (reads_apart && copies_apart),
+            "in-place task of block {} reads its own outputs",
             task.block
         );
     }

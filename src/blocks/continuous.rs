@@ -6,7 +6,8 @@
 //! declares no feedthrough, so it breaks algebraic loops.
 
 use super::nonlinear::ordered_as;
-use super::params::{BuildError, ParamKind, ParamSpec, Params};
+use super::params::BuildError;
+use super::params::typed::{Count, Matrix, Positive};
 use super::{
     Block, BlockSpec, BlockType, Context, Crossing, Direction, EventAction, Family, Fault,
     Feedthrough, Outputs, PortSpec,
@@ -15,38 +16,51 @@ use super::{
 /// The continuous block types.
 pub const TYPES: &[BlockType] = &[INTEGRATOR, STATE_SPACE, TRANSFER_FN, DERIVATIVE];
 
-/// The `reset` parameter of the blocks with a resettable integrator.
-pub(crate) const RESET: ParamSpec = ParamSpec::with_default(
-    "reset",
-    ParamKind::Choice(&["none", "rising", "falling", "either"]),
-    "",
-    "none",
-    "which crossings of the input `reset` through zero reset the state",
-);
-
-/// The direction of the `reset` parameter (`None`: no reset input).
-pub(crate) fn reset_direction(p: &Params) -> Result<Option<Direction>, BuildError> {
-    Ok(match p.text("reset")? {
-        "rising" => Some(Direction::Rising),
-        "falling" => Some(Direction::Falling),
-        "either" => Some(Direction::Either),
-        _ => None,
-    })
+crate::param_choice! {
+    /// Which crossings of a resettable integrator's input `reset` through zero reset it.
+    pub(crate) enum Reset { None = "none", Rising = "rising", Falling = "falling", Either = "either" }
 }
 
-/// Two optional limits (±∞ when absent), checked to be ordered.
-pub(crate) fn optional_limits(
-    p: &Params,
-    lower: &str,
-    upper: &str,
+impl Reset {
+    /// The crossing direction that resets (`None`: no reset input).
+    pub(crate) fn direction(self) -> Option<Direction> {
+        match self {
+            Reset::None => None,
+            Reset::Rising => Some(Direction::Rising),
+            Reset::Falling => Some(Direction::Falling),
+            Reset::Either => Some(Direction::Either),
+        }
+    }
+}
+
+crate::block_params! {
+    /// The `reset` parameter of the blocks with a resettable integrator.
+    pub(crate) struct ResetParams {
+        reset: Reset = none, "", "which crossings of the input `reset` through zero reset the state";
+    }
+}
+
+/// Two optional limits `(name, value)` (±∞ when absent), checked to be ordered.
+pub(crate) fn ordered_limits(
+    lower: (&str, Option<f64>),
+    upper: (&str, Option<f64>),
 ) -> Result<(f64, f64), BuildError> {
-    let limit = |name: &str, absent: f64| p.get(name).map_or(Ok(absent), |_| p.number(name));
     let limits = (
-        limit(lower, f64::NEG_INFINITY)?,
-        limit(upper, f64::INFINITY)?,
+        lower.1.unwrap_or(f64::NEG_INFINITY),
+        upper.1.unwrap_or(f64::INFINITY),
     );
-    ordered_as((lower, limits.0), (upper, limits.1))?;
+    ordered_as((lower.0, limits.0), (upper.0, limits.1))?;
     Ok(limits)
+}
+
+crate::block_params! {
+    /// The parameters of `integrator`.
+    struct IntegratorParams {
+        x0: Vec<f64> = 0.0, "-", "initial state (a list for a vector)";
+        lower: Option<f64>, "-", "lower state limit (none when absent)";
+        upper: Option<f64>, "-", "upper state limit (none when absent)";
+        ..reset: ResetParams;
+    }
 }
 
 /// `integrator`: x' = in, optionally limited.
@@ -66,37 +80,17 @@ pub const INTEGRATOR: BlockType = BlockType {
           the state within the limits, state (-) the state.\n\
           Simulink: Integrator (Limit output, External reset, Show state port); bdsim: \
           Integrator(min, max).",
-    params: &[
-        ParamSpec::with_default(
-            "x0",
-            ParamKind::Vector,
-            "-",
-            "0.0",
-            "initial state (a list for a vector)",
-        ),
-        ParamSpec::optional(
-            "lower",
-            ParamKind::Number,
-            "-",
-            "lower state limit (none when absent)",
-        ),
-        ParamSpec::optional(
-            "upper",
-            ParamKind::Number,
-            "-",
-            "upper state limit (none when absent)",
-        ),
-        RESET,
-    ],
+    params: IntegratorParams::SPECS,
     build: |p| {
-        let x0 = p.vector("x0")?;
+        let q = IntegratorParams::read(p)?;
+        let x0 = q.x0;
         if x0.is_empty() {
             return Err(BuildError::param(
                 "x0",
                 "`x0` is empty; give one initial value per state",
             ));
         }
-        let (lower, upper) = optional_limits(p, "lower", "upper")?;
+        let (lower, upper) = ordered_limits(("lower", q.lower), ("upper", q.upper))?;
         if let Some((i, v)) = x0
             .iter()
             .enumerate()
@@ -107,7 +101,7 @@ pub const INTEGRATOR: BlockType = BlockType {
                 format!("`x0[{i}]` = {v} lies outside the limits [{lower}, {upper}]"),
             ));
         }
-        let reset = reset_direction(p)?;
+        let reset = q.reset.reset.direction();
         Ok(Box::new(Integrator {
             x0,
             lower,
@@ -385,28 +379,24 @@ fn size(m: &[Vec<f64>]) -> String {
     format!("{}×{}", m.len(), m.first().map_or(0, Vec::len))
 }
 
-/// The output matrix of the state-space blocks.
-pub(crate) const LTI_C: ParamSpec = ParamSpec::required(
-    "C",
-    ParamKind::Matrix,
-    "-",
-    "[[1, 0]]",
-    "output matrix, p×n",
-);
-/// The feedthrough matrix of the state-space blocks.
-pub(crate) const LTI_D: ParamSpec = ParamSpec::optional(
-    "D",
-    ParamKind::Matrix,
-    "-",
-    "feedthrough matrix, p×m (zero when absent)",
-);
-/// The initial state of the state-space blocks.
-pub(crate) const LTI_X0: ParamSpec = ParamSpec::optional(
-    "x0",
-    ParamKind::Vector,
-    "-",
-    "initial state, n values (zero when absent)",
-);
+crate::block_params! {
+    /// The output side of the state-space blocks (`state_space`, `discrete_ss`), after their own
+    /// `A` and `B`.
+    pub(crate) struct LtiOutputParams {
+        c ("C"): Matrix, example [[1, 0]], "-", "output matrix, p×n";
+        d ("D"): Option<Matrix>, "-", "feedthrough matrix, p×m (zero when absent)";
+        x0: Option<Vec<f64>>, "-", "initial state, n values (zero when absent)";
+    }
+}
+
+crate::block_params! {
+    /// The parameters of `state_space`.
+    struct StateSpaceParams {
+        a ("A"): Matrix, example [[0, 1], [-4, -0.4]], "-", "state matrix, n×n";
+        b ("B"): Matrix, example [[0], [1]], "-", "input matrix, n×m";
+        ..output: LtiOutputParams;
+    }
+}
 
 /// `state_space`: ẋ = A x + B u, y = C x + D u.
 pub const STATE_SPACE: BlockType = BlockType {
@@ -417,27 +407,10 @@ pub const STATE_SPACE: BlockType = BlockType {
           x(0) = x0 (zero when absent). Direct feedthrough only when D has a nonzero entry.\n\
           Ports: in (-, width m), out (-, width p).\n\
           Simulink: State-Space; bdsim: LTI_SS.",
-    params: &[
-        ParamSpec::required(
-            "A",
-            ParamKind::Matrix,
-            "-",
-            "[[0, 1], [-4, -0.4]]",
-            "state matrix, n×n",
-        ),
-        ParamSpec::required(
-            "B",
-            ParamKind::Matrix,
-            "-",
-            "[[0], [1]]",
-            "input matrix, n×m",
-        ),
-        LTI_C,
-        LTI_D,
-        LTI_X0,
-    ],
+    params: StateSpaceParams::SPECS,
     build: |p| {
-        let LtiMatrices { a, b, c, d, x0, m } = lti_matrices(p)?;
+        let q = StateSpaceParams::read(p)?;
+        let LtiMatrices { a, b, c, d, x0, m } = LtiMatrices::checked(q.a.0, q.b.0, q.output)?;
         Ok(Box::new(Lti {
             a,
             b,
@@ -465,73 +438,82 @@ pub(crate) struct LtiMatrices {
 }
 
 /// The checked matrices of `state_space` and `discrete_ss`.
-pub(crate) fn lti_matrices(p: &Params) -> Result<LtiMatrices, BuildError> {
-    let a = p.matrix("A")?;
-    let n = a.len();
-    if a[0].len() != n {
-        return Err(BuildError::param(
-            "A",
-            format!(
-                "`A` is {}; it must be square (n×n, one row and column per state)",
-                size(&a)
-            ),
-        ));
+impl LtiMatrices {
+    /// The system of `a`, `b` and the output side, the shapes checked.
+    pub(crate) fn checked(
+        a: Vec<Vec<f64>>,
+        b: Vec<Vec<f64>>,
+        output: LtiOutputParams,
+    ) -> Result<LtiMatrices, BuildError> {
+        let n = a.len();
+        if a[0].len() != n {
+            return Err(BuildError::param(
+                "A",
+                format!(
+                    "`A` is {}; it must be square (n×n, one row and column per state)",
+                    size(&a)
+                ),
+            ));
+        }
+        if b.len() != n {
+            return Err(BuildError::param(
+                "B",
+                format!(
+                    "`B` is {}, but `A` is {n}×{n}: B needs {n} rows, one per state (a column is written [[b1], [b2]])",
+                    size(&b)
+                ),
+            ));
+        }
+        let c = output.c.0;
+        if c[0].len() != n {
+            return Err(BuildError::param(
+                "C",
+                format!(
+                    "`C` is {}, but `A` is {n}×{n}: C needs {n} columns, one per state",
+                    size(&c)
+                ),
+            ));
+        }
+        let (m, rows) = (b[0].len(), c.len());
+        let d = output.d.map(|d| d.0);
+        if let Some(d) = &d
+            && (d.len() != rows || d[0].len() != m)
+        {
+            return Err(BuildError::param(
+                "D",
+                format!(
+                    "`D` is {}, but it must be {rows}×{m} (rows of C × columns of B)",
+                    size(d)
+                ),
+            ));
+        }
+        let x0 = output.x0.unwrap_or_else(|| vec![0.0; n]);
+        if x0.len() != n {
+            return Err(BuildError::param(
+                "x0",
+                format!(
+                    "`x0` has {} values, but `A` is {n}×{n}: give one per state",
+                    x0.len()
+                ),
+            ));
+        }
+        Ok(LtiMatrices {
+            a,
+            b,
+            c,
+            d: d.filter(|d| d.iter().flatten().any(|v| *v != 0.0)),
+            x0,
+            m,
+        })
     }
-    let b = p.matrix("B")?;
-    if b.len() != n {
-        return Err(BuildError::param(
-            "B",
-            format!(
-                "`B` is {}, but `A` is {n}×{n}: B needs {n} rows, one per state (a column is written [[b1], [b2]])",
-                size(&b)
-            ),
-        ));
+}
+
+crate::block_params! {
+    /// The parameters of `transfer_fn`.
+    struct TransferFnParams {
+        num: Vec<f64>, example [4], "-", "numerator coefficients, highest power first";
+        den: Vec<f64>, example [1, 0.4, 4], "-", "denominator coefficients, highest power first (den[0] ≠ 0)";
     }
-    let c = p.matrix("C")?;
-    if c[0].len() != n {
-        return Err(BuildError::param(
-            "C",
-            format!(
-                "`C` is {}, but `A` is {n}×{n}: C needs {n} columns, one per state",
-                size(&c)
-            ),
-        ));
-    }
-    let (m, rows) = (b[0].len(), c.len());
-    let d = p.get("D").map(|_| p.matrix("D")).transpose()?;
-    if let Some(d) = &d
-        && (d.len() != rows || d[0].len() != m)
-    {
-        return Err(BuildError::param(
-            "D",
-            format!(
-                "`D` is {}, but it must be {rows}×{m} (rows of C × columns of B)",
-                size(d)
-            ),
-        ));
-    }
-    let x0 = p
-        .get("x0")
-        .map(|_| p.vector("x0"))
-        .transpose()?
-        .unwrap_or_else(|| vec![0.0; n]);
-    if x0.len() != n {
-        return Err(BuildError::param(
-            "x0",
-            format!(
-                "`x0` has {} values, but `A` is {n}×{n}: give one per state",
-                x0.len()
-            ),
-        ));
-    }
-    Ok(LtiMatrices {
-        a,
-        b,
-        c,
-        d: d.filter(|d| d.iter().flatten().any(|v| *v != 0.0)),
-        x0,
-        m,
-    })
 }
 
 /// `transfer_fn`: num(s)/den(s).
@@ -544,24 +526,9 @@ pub const TRANSFER_FN: BlockType = BlockType {
           Direct feedthrough only when m = n (then y has the term b₀/a₀·u).\n\
           Ports: in (-), out (-).\n\
           Simulink: Transfer Fcn; bdsim: LTI_SISO.",
-    params: &[
-        ParamSpec::required(
-            "num",
-            ParamKind::Vector,
-            "-",
-            "[4]",
-            "numerator coefficients, highest power first",
-        ),
-        ParamSpec::required(
-            "den",
-            ParamKind::Vector,
-            "-",
-            "[1, 0.4, 4]",
-            "denominator coefficients, highest power first (den[0] ≠ 0)",
-        ),
-    ],
+    params: TransferFnParams::SPECS,
     build: |p| {
-        let (num, den) = (p.vector("num")?, p.vector("den")?);
+        let TransferFnParams { num, den } = TransferFnParams::read(p)?;
         if den.first().is_none_or(|c| *c == 0.0) {
             return Err(BuildError::param(
                 "den",
@@ -590,6 +557,14 @@ pub const TRANSFER_FN: BlockType = BlockType {
     },
 };
 
+crate::block_params! {
+    /// The parameters of `derivative`.
+    struct DerivativeParams {
+        tau: Positive = 0.01, "s", "filter time constant τ (> 0)";
+        width: Count<1> = 1, "1", "number of elements";
+    }
+}
+
 /// `derivative`: filtered derivative s/(τs + 1).
 pub const DERIVATIVE: BlockType = BlockType {
     name: "derivative",
@@ -601,15 +576,13 @@ pub const DERIVATIVE: BlockType = BlockType {
           Ports: in (-), out (-/s).\n\
           Simulink: Derivative (with its filter coefficient 1/τ) or Transfer Fcn s/(τs+1); \
           bdsim: —.",
-    params: &[
-        ParamSpec::number("tau", "s", "0.01", "filter time constant τ (> 0)"),
-        ParamSpec::with_default("width", ParamKind::Integer, "1", "1", "number of elements"),
-    ],
+    params: DerivativeParams::SPECS,
     build: |p| {
-        Ok(Box::new(Derivative {
-            tau: p.positive("tau")?,
-            width: p.count("width", 1)?,
-        }))
+        let DerivativeParams {
+            tau: Positive(tau),
+            width: Count(width),
+        } = DerivativeParams::read(p)?;
+        Ok(Box::new(Derivative { tau, width }))
     },
 };
 

@@ -11,10 +11,11 @@
 //! `back_calculation` feeds `kb·(u − v)` back into the integrator's input. The derivative's
 //! filter `N·s/(s + N)` is realised by a state `F` with `D = N·(kd·e_d − F)`, `Ḟ = D`.
 
-use super::continuous::{RESET, optional_limits, reset_direction};
-use super::discrete_systems::{FILTER_METHOD, Integration, METHOD};
-use super::params::{BuildError, ParamKind, ParamSpec, Params};
-use super::sampled::{Discrete, OFFSET, Recurrence, SAMPLE_TIME, SampleClock};
+use super::continuous::{ResetParams, ordered_limits};
+use super::discrete_systems::{Integration, IntegrationRule};
+use super::params::BuildError;
+use super::params::typed::{NonNegative, Positive};
+use super::sampled::{ClockParams, Discrete, Recurrence, SampleClock};
 use super::{
     Block, BlockSpec, BlockType, Context, Crossing, Direction, EventAction, Family, Fault,
     Feedthrough, Inputs, Outputs, PortSpec,
@@ -23,57 +24,44 @@ use super::{
 /// The control block types.
 pub const TYPES: &[BlockType] = &[PID, PID_DISCRETE];
 
-/// The parameters of `pid`, followed by `$extra` (what the sampled variant adds).
-macro_rules! pid_params {
-    ($($extra:expr),* $(,)?) => {
-        &[
-    ParamSpec::number("kp", "-", "1.0", "proportional gain"),
-            ParamSpec::number("ki", "1/s", "0.0", "integral gain"),
-            ParamSpec::number("kd", "s", "0.0", "derivative gain"),
-            ParamSpec::number(
-                "n",
-                "1/s",
-                "100.0",
-                "derivative filter coefficient N (> 0): D = kd·N·s/(s + N)",
-            ),
-            ParamSpec::number("b", "1", "1.0", "setpoint weight of the proportional term"),
-            ParamSpec::number("c", "1", "1.0", "setpoint weight of the derivative term"),
-            ParamSpec::optional(
-                "u_min",
-                ParamKind::Number,
-                "-",
-                "lower output limit (none when absent)",
-            ),
-            ParamSpec::optional(
-                "u_max",
-                ParamKind::Number,
-                "-",
-                "upper output limit (none when absent)",
-            ),
-            ParamSpec::with_default(
-                "anti_windup",
-                ParamKind::Choice(&["none", "clamping", "back_calculation"]),
-                "",
-                "clamping",
-                "what keeps the integrator from winding up while the output is limited",
-            ),
-            ParamSpec::number(
-                "kb",
-                "1/s",
-                "1.0",
-                "back-calculation gain (with anti_windup: back_calculation)",
-            ),
-            ParamSpec::with_default(
-                "inputs",
-                ParamKind::Choice(&["ry", "e"]),
-                "",
-                "ry",
-                "ry: setpoint r and measurement y; e: the error alone",
-            ),
-            RESET,
-            $($extra),*
-        ]
-    };
+crate::param_choice! {
+    /// What keeps a PID controller's integrator from winding up while the output is limited.
+    enum WindupRule { None = "none", Clamping = "clamping", BackCalculation = "back_calculation" }
+}
+
+crate::param_choice! {
+    /// The inputs of a PID controller.
+    enum PidInputs {
+        /// The setpoint r and the measurement y.
+        SetpointMeasurement = "ry",
+        /// The error e alone.
+        Error = "e",
+    }
+}
+
+crate::block_params! {
+    /// The law both PID controllers share (`pid`, `pid_discrete`).
+    struct PidLawParams {
+        kp: f64 = 1.0, "-", "proportional gain";
+        ki: f64 = 0.0, "1/s", "integral gain";
+        kd: f64 = 0.0, "s", "derivative gain";
+        n: Positive = 100.0, "1/s", "derivative filter coefficient N (> 0): D = kd·N·s/(s + N)";
+        b: f64 = 1.0, "1", "setpoint weight of the proportional term";
+        c: f64 = 1.0, "1", "setpoint weight of the derivative term";
+        u_min: Option<f64>, "-", "lower output limit (none when absent)";
+        u_max: Option<f64>, "-", "upper output limit (none when absent)";
+        anti_windup: WindupRule = clamping, "", "what keeps the integrator from winding up while the output is limited";
+        kb: NonNegative = 1.0, "1/s", "back-calculation gain (with anti_windup: back_calculation)";
+        inputs: PidInputs = ry, "", "ry: setpoint r and measurement y; e: the error alone";
+    }
+}
+
+crate::block_params! {
+    /// The parameters of `pid`.
+    struct PidParams {
+        ..law: PidLawParams;
+        ..reset: ResetParams;
+    }
 }
 
 /// `pid`: the continuous PID controller.
@@ -92,9 +80,33 @@ pub const PID: BlockType = BlockType {
           u (-) the limited output.\n\
           Simulink: PID Controller (Parallel, Filtered derivative, Setpoint weighting, Output \
           saturation, Anti-windup clamping / back-calculation, External reset); bdsim: PID.",
-    params: pid_params!(),
-    build: |p| Ok(Box::new(Pid::from_params(p)?)),
+    params: PidParams::SPECS,
+    build: |p| {
+        let PidParams { law, reset } = PidParams::read(p)?;
+        Ok(Box::new(Pid {
+            law: PidLaw::new(law)?,
+            reset: reset.reset.direction(),
+        }))
+    },
 };
+
+crate::block_params! {
+    /// The integration rules of `pid_discrete` (after the law, before the clock).
+    struct PidRulesParams {
+        method: IntegrationRule = forward_euler, "", "integration rule: Ts/(z − 1), Ts·z/(z − 1) or Ts/2·(z + 1)/(z − 1)";
+        filter_method: IntegrationRule = forward_euler, "", "rule of the derivative filter's integrator";
+    }
+}
+
+crate::block_params! {
+    /// The parameters of `pid_discrete`.
+    struct PidDiscreteParams {
+        ..law: PidLawParams;
+        ..reset: ResetParams;
+        ..rules: PidRulesParams;
+        ..clock: ClockParams;
+    }
+}
 
 /// `pid_discrete`: the PID controller at a sample time.
 pub const PID_DISCRETE: BlockType = BlockType {
@@ -110,13 +122,19 @@ pub const PID_DISCRETE: BlockType = BlockType {
           the filter. The output is held between hits.\n\
           Ports: r (-), y (-) (or e (-)); reset (-); u (-).\n\
           Simulink: Discrete PID Controller; bdsim: —.",
-    params: pid_params!(METHOD, FILTER_METHOD, SAMPLE_TIME, OFFSET,),
+    params: PidDiscreteParams::SPECS,
     build: |p| {
-        let clock = SampleClock::from_params(p)?;
-        let law = PidLaw::from_params(p)?;
+        let PidDiscreteParams {
+            law,
+            reset,
+            rules,
+            clock,
+        } = PidDiscreteParams::read(p)?;
+        let clock = SampleClock::from(clock);
+        let law = PidLaw::new(law)?;
         // the filter is stable for every Ts only under backward Euler and trapezoidal; forward
         // Euler needs N·Ts < 2
-        let filter_rule = Integration::from_params(p, "filter_method", clock.ts)?;
+        let filter_rule = Integration::new(rules.filter_method, clock.ts);
         if filter_rule.g == 0.0 && law.kd != 0.0 && law.n * clock.ts >= 2.0 {
             return Err(BuildError::param(
                 "n",
@@ -131,9 +149,9 @@ pub const PID_DISCRETE: BlockType = BlockType {
             clock,
             PidDiscrete {
                 law,
-                rule: Integration::from_params(p, "method", clock.ts)?,
+                rule: Integration::new(rules.method, clock.ts),
                 filter: filter_rule,
-                reset: reset_direction(p)?,
+                reset: reset.reset.direction(),
             },
         )
     },
@@ -164,25 +182,25 @@ pub(crate) struct PidLaw {
 }
 
 impl PidLaw {
-    /// The law from the shared parameters.
-    pub fn from_params(p: &Params) -> Result<Self, BuildError> {
-        let (u_min, u_max) = optional_limits(p, "u_min", "u_max")?;
-        let anti_windup = match p.text("anti_windup")? {
-            "none" => AntiWindup::None,
-            "back_calculation" => AntiWindup::BackCalculation(p.non_negative("kb")?),
-            _ => AntiWindup::Clamping,
+    /// The law from the shared parameters, the limits checked to be ordered.
+    fn new(q: PidLawParams) -> Result<Self, BuildError> {
+        let (u_min, u_max) = ordered_limits(("u_min", q.u_min), ("u_max", q.u_max))?;
+        let anti_windup = match q.anti_windup {
+            WindupRule::None => AntiWindup::None,
+            WindupRule::BackCalculation => AntiWindup::BackCalculation(q.kb.0),
+            WindupRule::Clamping => AntiWindup::Clamping,
         };
         Ok(Self {
-            kp: p.number("kp")?,
-            ki: p.number("ki")?,
-            kd: p.number("kd")?,
-            n: p.positive("n")?,
-            b: p.number("b")?,
-            c: p.number("c")?,
+            kp: q.kp,
+            ki: q.ki,
+            kd: q.kd,
+            n: q.n.0,
+            b: q.b,
+            c: q.c,
             u_min,
             u_max,
             anti_windup,
-            setpoint: p.text("inputs")? == "ry",
+            setpoint: q.inputs == PidInputs::SetpointMeasurement,
         })
     }
 
@@ -251,13 +269,6 @@ struct Terms {
 }
 
 impl Pid {
-    fn from_params(p: &Params) -> Result<Self, BuildError> {
-        Ok(Self {
-            law: PidLaw::from_params(p)?,
-            reset: reset_direction(p)?,
-        })
-    }
-
     /// The first of the limits' zero-crossing functions (after the reset trigger).
     fn first_limit(&self) -> usize {
         usize::from(self.reset.is_some())

@@ -3,7 +3,8 @@
 //! rule and breakpoints.
 
 use super::math::Table;
-use super::params::{BuildError, ParamKind, ParamSpec, ParamValue, Params};
+use super::params::typed::{DataFile, Names};
+use super::params::{BuildError, Params};
 use super::sources::{TIME_TOL, reached};
 use super::{Block, BlockSpec, BlockType, Context, Family, Fault, Outputs, PortSpec};
 use crate::suggest::did_you_mean;
@@ -28,44 +29,30 @@ pub const FROM_CSV: BlockType = BlockType {
           column.\n\
           Port: out (-, one element per column).\n\
           Simulink: From Spreadsheet / From File; bdsim: —.",
-    params: &[
-        ParamSpec::required(
-            "file",
-            ParamKind::File,
-            "",
-            "diagrams/data/speed_profile.csv",
-            "the CSV file, relative to the diagram's folder",
-        ),
-        ParamSpec::optional(
-            "columns",
-            ParamKind::Names,
-            "",
-            "the columns to output, in order (absent: every column but the time)",
-        ),
-        ParamSpec::with_default(
-            "time",
-            ParamKind::Text,
-            "",
-            "t",
-            "the time column's header (s)",
-        ),
-        ParamSpec::with_default(
-            "interpolation",
-            ParamKind::Choice(&["linear", "zoh"]),
-            "",
-            "linear",
-            "between rows: linear, or zero-order hold",
-        ),
-        ParamSpec::with_default(
-            "extrapolation",
-            ParamKind::Choice(&["hold", "linear", "error"]),
-            "",
-            "hold",
-            "outside the data's time span: hold the end values, extend the end segments, or stop the run",
-        ),
-    ],
+    params: FromCsvParams::SPECS,
     build: build_from_csv,
 };
+
+crate::param_choice! {
+    /// Between the rows of a data file.
+    enum Interpolation { Linear = "linear", Zoh = "zoh" }
+}
+
+crate::param_choice! {
+    /// Outside a data file's time span.
+    enum OutOfSpan { Hold = "hold", Linear = "linear", Error = "error" }
+}
+
+crate::block_params! {
+    /// The parameters of `from_csv`.
+    struct FromCsvParams {
+        file: DataFile, example_yaml "diagrams/data/speed_profile.csv", "", "the CSV file, relative to the diagram's folder";
+        columns: Option<Names>, "", "the columns to output, in order (absent: every column but the time)";
+        time: String = t, "", "the time column's header (s)";
+        interpolation: Interpolation = linear, "", "between rows: linear, or zero-order hold";
+        extrapolation: OutOfSpan = hold, "", "outside the data's time span: hold the end values, extend the end segments, or stop the run";
+    }
+}
 
 /// The columns read from a file: the time and the chosen values, row by row.
 #[derive(Debug)]
@@ -170,40 +157,29 @@ fn read_columns(
 }
 
 fn build_from_csv(p: &Params) -> Result<Box<dyn Block>, BuildError> {
-    let path = p.text("file")?;
-    let shown = std::path::Path::new(path)
-        .file_name()
-        .map_or_else(|| path.to_string(), |n| n.to_string_lossy().into_owned());
-    let bytes = crate::files::read_limited(
-        std::path::Path::new(path),
-        crate::files::MAX_DATA_BYTES,
-        "data file",
-    )
-    .map_err(|e| BuildError::param("file", e))?;
-    let wanted: Option<Vec<String>> = match p.get("columns") {
-        Some(ParamValue::List(items)) => Some(
-            items
-                .iter()
-                .filter_map(|n| n.as_text().map(str::to_string))
-                .collect(),
-        ),
-        _ => None,
-    };
-    let columns = read_columns(&bytes, &shown, p.text("time")?, wanted.as_deref())
+    let q = FromCsvParams::read(p)?;
+    let path = q.file.0;
+    let shown = path.file_name().map_or_else(
+        || path.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    );
+    let bytes = crate::files::read_limited(&path, crate::files::MAX_DATA_BYTES, "data file")
         .map_err(|e| BuildError::param("file", e))?;
-    let extrapolation = p.text("extrapolation")?;
+    let wanted = q.columns.map(|names| names.0);
+    let columns = read_columns(&bytes, &shown, &q.time, wanted.as_deref())
+        .map_err(|e| BuildError::param("file", e))?;
     let width = columns.names.len();
     Ok(Box::new(FromCsv {
         table: Table::from_columns(
             columns.time,
             columns.values,
             width,
-            extrapolation == "linear",
-            p.text("interpolation")? == "zoh",
+            q.extrapolation == OutOfSpan::Linear,
+            q.interpolation == Interpolation::Zoh,
         ),
         names: columns.names,
         file: shown,
-        strict: extrapolation == "error",
+        strict: q.extrapolation == OutOfSpan::Error,
     }))
 }
 

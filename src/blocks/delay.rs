@@ -3,26 +3,27 @@
 //! discrete states and interpolated by the cubic through the four nearest samples (fourth
 //! order, as RK4; exact at the major steps when the delay is a whole number of fixed steps).
 
-use super::params::{BuildError, ParamKind, ParamSpec, Params};
+use super::params::typed::{Count, Positive};
 use super::{Block, BlockSpec, BlockType, Context, Family, Fault, Feedthrough, Outputs, PortSpec};
 
 /// The delay block types.
 pub const TYPES: &[BlockType] = &[TRANSPORT_DELAY, VARIABLE_DELAY];
 
-/// The parameters both delays share.
-const INITIAL: ParamSpec = ParamSpec::number(
-    "initial",
-    "-",
-    "0.0",
-    "output until the delayed time reaches the start of the run",
-);
-const BUFFER: ParamSpec = ParamSpec::with_default(
-    "buffer_size",
-    ParamKind::Integer,
-    "1",
-    "4096",
-    "major steps the history holds (≥ 4); a delay spanning more stops the run, naming this",
-);
+crate::block_params! {
+    /// The parameters both delays share (`..history: HistoryParams;`).
+    struct HistoryParams {
+        initial: f64 = 0.0, "-", "output until the delayed time reaches the start of the run";
+        buffer_size: Count<4> = 4096, "1", "major steps the history holds (≥ 4); a delay spanning more stops the run, naming this";
+    }
+}
+
+crate::block_params! {
+    /// The parameters of `transport_delay`.
+    struct TransportDelayParams {
+        delay: Positive, example 0.5, "s", "the delay (> 0)";
+        ..history: HistoryParams;
+    }
+}
 
 /// `transport_delay`: out(t) = in(t − delay).
 pub const TRANSPORT_DELAY: BlockType = BlockType {
@@ -36,20 +37,27 @@ pub const TRANSPORT_DELAY: BlockType = BlockType {
           algebraic loops); a delay shorter than a step reads the cubic past the last sample.\n\
           Ports: in (-), out (-).\n\
           Simulink: Transport Delay; bdsim: —.",
-    params: &[
-        ParamSpec::required("delay", ParamKind::Number, "s", "0.5", "the delay (> 0)"),
-        INITIAL,
-        BUFFER,
-    ],
+    params: TransportDelayParams::SPECS,
     build: |p| {
-        let delay = p.positive("delay")?;
+        let TransportDelayParams {
+            delay: Positive(delay),
+            history,
+        } = TransportDelayParams::read(p)?;
         Ok(Box::new(Delay {
             fixed: Some(delay),
             max_delay: delay,
-            history: History::from_params(p)?,
+            history: History::from(history),
         }))
     },
 };
+
+crate::block_params! {
+    /// The parameters of `variable_delay`.
+    struct VariableDelayParams {
+        max_delay: Positive, example 1.0, "s", "the longest delay (> 0)";
+        ..history: HistoryParams;
+    }
+}
 
 /// `variable_delay`: out(t) = in(t − delay(t)).
 pub const VARIABLE_DELAY: BlockType = BlockType {
@@ -61,22 +69,16 @@ pub const VARIABLE_DELAY: BlockType = BlockType {
           output reads `delay` directly (feedthrough), `in` not.\n\
           Ports: in (-), delay (s); out (-).\n\
           Simulink: Variable Transport Delay; bdsim: —.",
-    params: &[
-        ParamSpec::required(
-            "max_delay",
-            ParamKind::Number,
-            "s",
-            "1.0",
-            "the longest delay (> 0)",
-        ),
-        INITIAL,
-        BUFFER,
-    ],
+    params: VariableDelayParams::SPECS,
     build: |p| {
+        let VariableDelayParams {
+            max_delay: Positive(max_delay),
+            history,
+        } = VariableDelayParams::read(p)?;
         Ok(Box::new(Delay {
             fixed: None,
-            max_delay: p.positive("max_delay")?,
-            history: History::from_params(p)?,
+            max_delay,
+            history: History::from(history),
         }))
     },
 };
@@ -89,14 +91,16 @@ struct History {
     initial: f64,
 }
 
-impl History {
-    fn from_params(p: &Params) -> Result<Self, BuildError> {
-        Ok(Self {
-            size: p.count("buffer_size", 4)?,
-            initial: p.number("initial")?,
-        })
+impl From<HistoryParams> for History {
+    fn from(q: HistoryParams) -> Self {
+        Self {
+            size: q.buffer_size.0,
+            initial: q.initial,
+        }
     }
+}
 
+impl History {
     /// Sample `k` (0 = the oldest still held) of the `held` ones as (t, u).
     fn sample(&self, xd: &[f64], recorded: usize, k: usize) -> (f64, f64) {
         let held = recorded.min(self.size);

@@ -7,8 +7,8 @@
 //! step grid acts at the first major time after it. The update then moves the next hit to the
 //! first k·Ts beyond that time (computed by multiplication, so hits do not drift).
 
-use super::params::{BuildError, ParamKind, ParamSpec, Params};
-use super::sampled::{OFFSET, SAMPLE_TIME, SampleClock};
+use super::params::{BuildError, Params};
+use super::sampled::{ClockParams, SampleClock};
 use super::{
     Block, BlockSpec, BlockType, Context, Family, Fault, Feedthrough, Inline, Outputs, PortSpec,
 };
@@ -16,18 +16,24 @@ use super::{
 /// The discrete block types.
 pub const TYPES: &[BlockType] = &[MEMORY, ZOH, UNIT_DELAY];
 
-/// The `x0` parameter of the discrete blocks.
-const X0: ParamSpec = ParamSpec::with_default(
-    "x0",
-    ParamKind::Vector,
-    "-",
-    "0.0",
-    "initial output (a list for a vector)",
-);
+crate::block_params! {
+    /// The `x0` parameter of the discrete blocks.
+    struct InitialOutput {
+        x0: Vec<f64> = 0.0, "-", "initial output (a list for a vector)";
+    }
+}
+
+crate::block_params! {
+    /// The parameters of `zoh` and `unit_delay`.
+    struct SampledParams {
+        ..clock: ClockParams;
+        ..initial: InitialOutput;
+    }
+}
 
 /// The `x0` parameter, non-empty.
-fn initial_output(p: &Params) -> Result<Vec<f64>, BuildError> {
-    let x0 = p.vector("x0")?;
+fn initial_output(initial: InitialOutput) -> Result<Vec<f64>, BuildError> {
+    let x0 = initial.x0;
     if x0.is_empty() {
         return Err(BuildError::param(
             "x0",
@@ -46,10 +52,10 @@ pub const MEMORY: BlockType = BlockType {
           it reads in(t_n). No direct feedthrough: it breaks algebraic loops.\n\
           Ports: in (-), out (-), width len(x0).\n\
           Simulink: Memory; bdsim: —.",
-    params: &[X0],
+    params: InitialOutput::SPECS,
     build: |p| {
         Ok(Box::new(Memory {
-            x0: initial_output(p)?,
+            x0: initial_output(InitialOutput::read(p)?)?,
         }))
     },
 };
@@ -106,7 +112,7 @@ pub const ZOH: BlockType = BlockType {
           is the held value before it.\n\
           Ports: in (-), out (-), width len(x0).\n\
           Simulink: Zero-Order Hold; bdsim: ZOH.",
-    params: &[SAMPLE_TIME, OFFSET, X0],
+    params: SampledParams::SPECS,
     build: |p| sampled(p, false),
 };
 
@@ -119,14 +125,15 @@ pub const UNIT_DELAY: BlockType = BlockType {
           (sample hits as for `zoh`). No direct feedthrough: it breaks algebraic loops.\n\
           Ports: in (-), out (-), width len(x0).\n\
           Simulink: Unit Delay; bdsim: —.",
-    params: &[SAMPLE_TIME, OFFSET, X0],
+    params: SampledParams::SPECS,
     build: |p| sampled(p, true),
 };
 
 fn sampled(p: &Params, delay: bool) -> Result<Box<dyn Block>, BuildError> {
+    let q = SampledParams::read(p)?;
     Ok(Box::new(Sampled {
-        clock: SampleClock::from_params(p)?,
-        x0: initial_output(p)?,
+        clock: SampleClock::from(q.clock),
+        x0: initial_output(q.initial)?,
         delay,
     }))
 }

@@ -3,36 +3,23 @@
 //! backward Euler or trapezoidal, with limits and a reset), each a recurrence
 //! (`sampled::Recurrence`) at the hits of its sample clock.
 
-use super::continuous::{
-    LTI_C, LTI_D, LTI_X0, RESET, lti_matrices, optional_limits, reset_direction,
-};
-use super::params::{BuildError, ParamKind, ParamSpec, Params};
-use super::sampled::{Discrete, OFFSET, Recurrence, SAMPLE_TIME, SampleClock};
+use super::continuous::{LtiMatrices, LtiOutputParams, ResetParams, ordered_limits};
+use super::params::BuildError;
+use super::params::typed::Matrix;
+use super::sampled::{ClockParams, Discrete, Recurrence, SampleClock};
 use super::{BlockType, Direction, Family, Feedthrough, Inputs, PortSpec};
 
 /// The sampled-system block types.
 pub const TYPES: &[BlockType] = &[DISCRETE_TF, DISCRETE_SS, DISCRETE_INTEGRATOR];
 
-/// The integration rules of the sampled blocks.
-const RULES: &[&str] = &["forward_euler", "backward_euler", "trapezoidal"];
-
-/// The `method` parameter of the discrete integrators.
-pub(crate) const METHOD: ParamSpec = ParamSpec::with_default(
-    "method",
-    ParamKind::Choice(RULES),
-    "",
-    "forward_euler",
-    "integration rule: Ts/(z − 1), Ts·z/(z − 1) or Ts/2·(z + 1)/(z − 1)",
-);
-
-/// The `filter_method` parameter of `pid_discrete`'s derivative filter.
-pub(crate) const FILTER_METHOD: ParamSpec = ParamSpec::with_default(
-    "filter_method",
-    ParamKind::Choice(RULES),
-    "",
-    "forward_euler",
-    "rule of the derivative filter's integrator",
-);
+crate::param_choice! {
+    /// The integration rule of a sampled block (`method`, `filter_method`).
+    pub(crate) enum IntegrationRule {
+        ForwardEuler = "forward_euler",
+        BackwardEuler = "backward_euler",
+        Trapezoidal = "trapezoidal",
+    }
+}
 
 /// How a sampled block integrates `u`: `y[k] = s + g·u[k]`, then `s ← y[k] + h·u[k]`, with
 /// (g, h) = (0, Ts) forward Euler, (Ts, 0) backward Euler, (Ts/2, Ts/2) trapezoidal.
@@ -45,14 +32,23 @@ pub(crate) struct Integration {
 }
 
 impl Integration {
-    /// The rule of the parameter `name` (`method`, `filter_method`) at the period `ts`.
-    pub fn from_params(p: &Params, name: &str, ts: f64) -> Result<Self, BuildError> {
-        let (g, h) = match p.text(name)? {
-            "backward_euler" => (ts, 0.0),
-            "trapezoidal" => (ts / 2.0, ts / 2.0),
-            _ => (0.0, ts),
+    /// The weights of `rule` at the period `ts`.
+    pub fn new(rule: IntegrationRule, ts: f64) -> Self {
+        let (g, h) = match rule {
+            IntegrationRule::BackwardEuler => (ts, 0.0),
+            IntegrationRule::Trapezoidal => (ts / 2.0, ts / 2.0),
+            IntegrationRule::ForwardEuler => (0.0, ts),
         };
-        Ok(Self { g, h })
+        Self { g, h }
+    }
+}
+
+crate::block_params! {
+    /// The parameters of `discrete_tf`.
+    struct DiscreteTfParams {
+        num: Vec<f64>, example [0, 0.5], "-", "numerator coefficients of z⁰, z⁻¹, z⁻², …";
+        den: Vec<f64>, example [1, -0.5], "-", "denominator coefficients of z⁰, z⁻¹, … (den[0] ≠ 0)";
+        ..clock: ClockParams;
     }
 }
 
@@ -66,26 +62,9 @@ pub const DISCRETE_TF: BlockType = BlockType {
           state), held between hits. Direct feedthrough only when b₀ ≠ 0.\n\
           Ports: in (-), out (-).\n\
           Simulink: Discrete Filter (coefficients in ascending powers of z⁻¹); bdsim: —.",
-    params: &[
-        ParamSpec::required(
-            "num",
-            ParamKind::Vector,
-            "-",
-            "[0, 0.5]",
-            "numerator coefficients of z⁰, z⁻¹, z⁻², …",
-        ),
-        ParamSpec::required(
-            "den",
-            ParamKind::Vector,
-            "-",
-            "[1, -0.5]",
-            "denominator coefficients of z⁰, z⁻¹, … (den[0] ≠ 0)",
-        ),
-        SAMPLE_TIME,
-        OFFSET,
-    ],
+    params: DiscreteTfParams::SPECS,
     build: |p| {
-        let (num, den) = (p.vector("num")?, p.vector("den")?);
+        let DiscreteTfParams { num, den, clock } = DiscreteTfParams::read(p)?;
         if num.is_empty() {
             return Err(BuildError::param(
                 "num",
@@ -102,7 +81,7 @@ pub const DISCRETE_TF: BlockType = BlockType {
         let padded =
             |c: &[f64]| -> Vec<f64> { (0..n).map(|i| c.get(i).map_or(0.0, |v| v / a0)).collect() };
         Discrete::boxed(
-            SampleClock::from_params(p)?,
+            SampleClock::from(clock),
             DiscreteTf {
                 b: padded(&num),
                 a: padded(&den),
@@ -163,6 +142,16 @@ impl Recurrence for DiscreteTf {
     }
 }
 
+crate::block_params! {
+    /// The parameters of `discrete_ss`.
+    struct DiscreteSsParams {
+        a ("A"): Matrix, example [[1, 0.1], [0, 1]], "-", "state matrix, n×n";
+        b ("B"): Matrix, example [[0.005], [0.1]], "-", "input matrix, n×m";
+        ..output: LtiOutputParams;
+        ..clock: ClockParams;
+    }
+}
+
 /// `discrete_ss`: `x[k+1] = A x[k] + B u[k]`, `y[k] = C x[k] + D u[k]`.
 pub const DISCRETE_SS: BlockType = BlockType {
     name: "discrete_ss",
@@ -173,36 +162,22 @@ pub const DISCRETE_SS: BlockType = BlockType {
           feedthrough only when D has a nonzero entry.\n\
           Ports: in (-, width m), out (-, width p).\n\
           Simulink: Discrete State-Space; bdsim: —.",
-    params: &[
-        ParamSpec::required(
-            "A",
-            ParamKind::Matrix,
-            "-",
-            "[[1, 0.1], [0, 1]]",
-            "state matrix, n×n",
-        ),
-        ParamSpec::required(
-            "B",
-            ParamKind::Matrix,
-            "-",
-            "[[0.005], [0.1]]",
-            "input matrix, n×m",
-        ),
-        LTI_C,
-        LTI_D,
-        LTI_X0,
-        SAMPLE_TIME,
-        OFFSET,
-    ],
+    params: DiscreteSsParams::SPECS,
     build: |p| {
-        let lti = lti_matrices(p)?;
-        Discrete::boxed(SampleClock::from_params(p)?, DiscreteSs(lti))
+        let DiscreteSsParams {
+            a: Matrix(a),
+            b: Matrix(b),
+            output,
+            clock,
+        } = DiscreteSsParams::read(p)?;
+        let lti = LtiMatrices::checked(a, b, output)?;
+        Discrete::boxed(SampleClock::from(clock), DiscreteSs(lti))
     },
 };
 
 /// A sampled state-space system.
 #[derive(Debug)]
-struct DiscreteSs(super::continuous::LtiMatrices);
+struct DiscreteSs(LtiMatrices);
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(a, b)| a * b).sum()
@@ -237,6 +212,7 @@ impl Recurrence for DiscreteSs {
     fn initial(&self, state: &mut [f64], held: &mut [f64]) {
         let n = self.0.a.len();
         state[..n].copy_from_slice(&self.0.x0);
+        state[n..].fill(0.0);
         for (y, c) in held.iter_mut().zip(&self.0.c) {
             *y = dot(c, &state[..n]);
         }
@@ -260,6 +236,19 @@ impl Recurrence for DiscreteSs {
     }
 }
 
+crate::block_params! {
+    /// The parameters of `discrete_integrator`.
+    struct DiscreteIntegratorParams {
+        gain: f64 = 1.0, "-", "gain K";
+        method: IntegrationRule = forward_euler, "", "integration rule: Ts/(z − 1), Ts·z/(z − 1) or Ts/2·(z + 1)/(z − 1)";
+        x0: Vec<f64> = 0.0, "-", "initial output (a list for a vector)";
+        lower: Option<f64>, "-", "lower output limit (none when absent)";
+        upper: Option<f64>, "-", "upper output limit (none when absent)";
+        ..reset: ResetParams;
+        ..clock: ClockParams;
+    }
+}
+
 /// `discrete_integrator`: K·Ts-weighted accumulation of its input.
 pub const DISCRETE_INTEGRATOR: BlockType = BlockType {
     name: "discrete_integrator",
@@ -275,51 +264,34 @@ pub const DISCRETE_INTEGRATOR: BlockType = BlockType {
           Ports: in (-), reset (-) trigger; out (-), width len(x0).\n\
           Simulink: Discrete-Time Integrator (Integrator method, Limit output, External reset); \
           bdsim: —.",
-    params: &[
-        ParamSpec::number("gain", "-", "1.0", "gain K"),
-        METHOD,
-        ParamSpec::with_default(
-            "x0",
-            ParamKind::Vector,
-            "-",
-            "0.0",
-            "initial output (a list for a vector)",
-        ),
-        ParamSpec::optional(
-            "lower",
-            ParamKind::Number,
-            "-",
-            "lower output limit (none when absent)",
-        ),
-        ParamSpec::optional(
-            "upper",
-            ParamKind::Number,
-            "-",
-            "upper output limit (none when absent)",
-        ),
-        RESET,
-        SAMPLE_TIME,
-        OFFSET,
-    ],
+    params: DiscreteIntegratorParams::SPECS,
     build: |p| {
-        let clock = SampleClock::from_params(p)?;
-        let x0 = p.vector("x0")?;
+        let DiscreteIntegratorParams {
+            gain,
+            method,
+            x0,
+            lower,
+            upper,
+            reset,
+            clock,
+        } = DiscreteIntegratorParams::read(p)?;
+        let clock = SampleClock::from(clock);
         if x0.is_empty() {
             return Err(BuildError::param(
                 "x0",
                 "`x0` is empty; give one initial state per element",
             ));
         }
-        let (lower, upper) = optional_limits(p, "lower", "upper")?;
+        let (lower, upper) = ordered_limits(("lower", lower), ("upper", upper))?;
         Discrete::boxed(
             clock,
             DiscreteIntegrator {
-                gain: p.number("gain")?,
-                rule: Integration::from_params(p, "method", clock.ts)?,
+                gain,
+                rule: Integration::new(method, clock.ts),
                 x0,
                 lower,
                 upper,
-                reset: reset_direction(p)?,
+                reset: reset.reset.direction(),
             },
         )
     },

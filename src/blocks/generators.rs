@@ -7,22 +7,25 @@
 
 use std::f64::consts::TAU;
 
-use super::math::Table;
-use super::params::{BuildError, ParamKind, ParamSpec, Params};
-use super::sampled::{Discrete, OFFSET, Recurrence, SAMPLE_TIME, SampleClock};
+use super::math::{Extrapolation, Table};
+use super::params::typed::{NonNegative, ParamType, Positive};
+use super::params::{BuildError, ParamKind, Params};
+use super::sampled::{ClockParams, Discrete, Recurrence, SampleClock};
 use super::sources::{Signal, reached, source};
 use super::{BlockType, Family, Feedthrough, Inputs, PortSpec};
 
 /// The generator block types.
 pub const TYPES: &[BlockType] = &[SQUARE, SAWTOOTH, TRIANGLE, CHIRP, NOISE, REPEATING_TABLE];
 
-/// The parameters of the periodic waves.
-const WAVE: [ParamSpec; 4] = [
-    ParamSpec::number("amplitude", "-", "1.0", "peak deviation from `bias`"),
-    ParamSpec::number("frequency", "Hz", "1.0", "frequency f (> 0)"),
-    ParamSpec::number("phase", "1", "0.0", "phase at t = 0, in cycles (0…1)"),
-    ParamSpec::number("bias", "-", "0.0", "offset added to the wave"),
-];
+crate::block_params! {
+    /// The parameters of the periodic waves.
+    struct WaveParams {
+        amplitude: f64 = 1.0, "-", "peak deviation from `bias`";
+        frequency: Positive = 1.0, "Hz", "frequency f (> 0)";
+        phase: f64 = 0.0, "1", "phase at t = 0, in cycles (0…1)";
+        bias: f64 = 0.0, "-", "offset added to the wave";
+    }
+}
 
 /// `square`: ±amplitude, switching every half period.
 pub const SQUARE: BlockType = BlockType {
@@ -34,7 +37,7 @@ pub const SQUARE: BlockType = BlockType {
           switch is a breakpoint.\n\
           Port: out (-).\n\
           Simulink: Signal Generator (square); bdsim: WaveForm(wave='square').",
-    params: &WAVE,
+    params: WaveParams::SPECS,
     build: |p| wave(p, Shape::Square),
 };
 
@@ -48,7 +51,7 @@ pub const SAWTOOTH: BlockType = BlockType {
           ramp).\n\
           Port: out (-).\n\
           Simulink: Signal Generator (sawtooth); bdsim: —.",
-    params: &WAVE,
+    params: WaveParams::SPECS,
     build: |p| wave(p, Shape::Sawtooth),
 };
 
@@ -61,7 +64,7 @@ pub const TRIANGLE: BlockType = BlockType {
           0.5 and falls back by 1 (cycle position f·t + phase); its corners are breakpoints.\n\
           Port: out (-).\n\
           Simulink: Repeating Sequence (triangle); bdsim: WaveForm(wave='triangle').",
-    params: &WAVE,
+    params: WaveParams::SPECS,
     build: |p| wave(p, Shape::Triangle),
 };
 
@@ -74,12 +77,18 @@ enum Shape {
 }
 
 fn wave(p: &Params, shape: Shape) -> Result<Box<dyn super::Block>, BuildError> {
+    let WaveParams {
+        amplitude,
+        frequency: Positive(frequency),
+        phase,
+        bias,
+    } = WaveParams::read(p)?;
     source(Wave {
         shape,
-        amplitude: p.number("amplitude")?,
-        frequency: p.positive("frequency")?,
-        phase: p.number("phase")?,
-        bias: p.number("bias")?,
+        amplitude,
+        frequency,
+        phase,
+        bias,
     })
 }
 
@@ -148,6 +157,24 @@ impl Signal for Wave {
     }
 }
 
+crate::param_choice! {
+    /// How `chirp`'s frequency moves from f0 to f1.
+    enum Sweep { Linear = "linear", Exponential = "exponential" }
+}
+
+crate::block_params! {
+    /// The parameters of `chirp`.
+    struct ChirpParams {
+        amplitude: f64 = 1.0, "-", "peak deviation from `bias`";
+        f0: Positive = 0.1, "Hz", "frequency at t = 0 (> 0)";
+        f1: Positive = 10.0, "Hz", "frequency at t1 (> 0)";
+        t1: Positive = 10.0, "s", "time the sweep reaches f1 (> 0)";
+        sweep: Sweep = linear, "", "how the frequency moves from f0 to f1";
+        phase: f64 = 0.0, "rad", "phase at t = 0";
+        bias: f64 = 0.0, "-", "offset added to the sine";
+    }
+}
+
 /// `chirp`: a sine whose frequency sweeps from f0 at t = 0 to f1 at t1.
 pub const CHIRP: BlockType = BlockType {
     name: "chirp",
@@ -158,30 +185,17 @@ pub const CHIRP: BlockType = BlockType {
           past t1 (smooth).\n\
           Port: out (-).\n\
           Simulink: Chirp Signal (linear); bdsim: —.",
-    params: &[
-        ParamSpec::number("amplitude", "-", "1.0", "peak deviation from `bias`"),
-        ParamSpec::number("f0", "Hz", "0.1", "frequency at t = 0 (> 0)"),
-        ParamSpec::number("f1", "Hz", "10.0", "frequency at t1 (> 0)"),
-        ParamSpec::number("t1", "s", "10.0", "time the sweep reaches f1 (> 0)"),
-        ParamSpec::with_default(
-            "sweep",
-            ParamKind::Choice(&["linear", "exponential"]),
-            "",
-            "linear",
-            "how the frequency moves from f0 to f1",
-        ),
-        ParamSpec::number("phase", "rad", "0.0", "phase at t = 0"),
-        ParamSpec::number("bias", "-", "0.0", "offset added to the sine"),
-    ],
+    params: ChirpParams::SPECS,
     build: |p| {
+        let q = ChirpParams::read(p)?;
         source(Chirp {
-            amplitude: p.number("amplitude")?,
-            f0: p.positive("f0")?,
-            f1: p.positive("f1")?,
-            t1: p.positive("t1")?,
-            exponential: p.text("sweep")? == "exponential",
-            phase: p.number("phase")?,
-            bias: p.number("bias")?,
+            amplitude: q.amplitude,
+            f0: q.f0.0,
+            f1: q.f1.0,
+            t1: q.t1.0,
+            exponential: q.sweep == Sweep::Exponential,
+            phase: q.phase,
+            bias: q.bias,
         })
     },
 };
@@ -218,6 +232,14 @@ impl Signal for Chirp {
     }
 }
 
+crate::block_params! {
+    /// The parameters of `repeating_table`.
+    struct RepeatingTableParams {
+        time: Vec<f64>, example [0, 1, 2], "s", "times in one cycle: 0 first, strictly increasing; the last is the period";
+        values: Vec<f64>, example [0, 1, 0], "-", "value at each time";
+    }
+}
+
 /// `repeating_table`: a piecewise-linear cycle through (time, value) points, repeated.
 pub const REPEATING_TABLE: BlockType = BlockType {
     name: "repeating_table",
@@ -229,32 +251,17 @@ pub const REPEATING_TABLE: BlockType = BlockType {
           the first value.\n\
           Port: out (-).\n\
           Simulink: Repeating Sequence; bdsim: —.",
-    params: &[
-        ParamSpec::required(
-            "time",
-            ParamKind::Vector,
-            "s",
-            "[0, 1, 2]",
-            "times in one cycle: 0 first, strictly increasing; the last is the period",
-        ),
-        ParamSpec::required(
-            "values",
-            ParamKind::Vector,
-            "-",
-            "[0, 1, 0]",
-            "value at each time",
-        ),
-    ],
+    params: RepeatingTableParams::SPECS,
     build: |p| {
-        let time = p.vector("time")?;
+        let RepeatingTableParams { time, values } = RepeatingTableParams::read(p)?;
         if time.first() != Some(&0.0) {
             return Err(BuildError::param(
                 "time",
                 "`time` must start at 0 (the cycle's start)",
             ));
         }
-        let values = p.vector("values")?.into_iter().map(|v| vec![v]).collect();
-        let table = Table::checked(time, "time", "values", values, false)?;
+        let values = values.into_iter().map(|v| vec![v]).collect();
+        let table = Table::checked(time, "time", "values", values, Extrapolation::Hold)?;
         source(Repeating {
             period: table.span().1,
             table,
@@ -298,6 +305,42 @@ impl Signal for Repeating {
     }
 }
 
+crate::param_choice! {
+    /// The distribution of `noise`'s samples.
+    enum Distribution { Gaussian = "gaussian", Uniform = "uniform" }
+}
+
+/// A random generator's seed: a whole number from 0 to 2⁵³ (exact as a YAML number).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Seed(u64);
+
+impl ParamType for Seed {
+    const KIND: ParamKind = ParamKind::Integer;
+    fn read(p: &Params, name: &str) -> Result<Self, BuildError> {
+        let seed = p.number(name)?;
+        if (0.0..=9.007_199_254_740_992e15).contains(&seed) {
+            Ok(Seed(seed as u64))
+        } else {
+            Err(BuildError::param(
+                name,
+                format!("`{name}` must be a whole number from 0 to 2⁵³, found {seed}"),
+            ))
+        }
+    }
+}
+
+crate::block_params! {
+    /// The parameters of `noise`.
+    struct NoiseParams {
+        distribution: Distribution = gaussian, "", "the samples' distribution";
+        mean: f64 = 0.0, "-", "mean of the samples";
+        std: NonNegative = 1.0, "-", "standard deviation of the samples (≥ 0)";
+        power: Option<NonNegative>, "-²·s", "noise power (PSD, ≥ 0): std = √(power/Ts), band-limited white noise";
+        seed: Seed = 0, "", "seed (0 … 2⁵³): the same seed gives the same samples";
+        ..clock: ClockParams;
+    }
+}
+
 /// `noise`: a new random sample at every hit, held between hits.
 pub const NOISE: BlockType = BlockType {
     name: "noise",
@@ -312,52 +355,21 @@ pub const NOISE: BlockType = BlockType {
           machine; derive the seed from a swept parameter for independent cases.\n\
           Port: out (-).\n\
           Simulink: Random Number, Uniform Random Number, Band-Limited White Noise; bdsim: —.",
-    params: &[
-        ParamSpec::with_default(
-            "distribution",
-            ParamKind::Choice(&["gaussian", "uniform"]),
-            "",
-            "gaussian",
-            "the samples' distribution",
-        ),
-        ParamSpec::number("mean", "-", "0.0", "mean of the samples"),
-        ParamSpec::number("std", "-", "1.0", "standard deviation of the samples (≥ 0)"),
-        ParamSpec::optional(
-            "power",
-            ParamKind::Number,
-            "-²·s",
-            "noise power (PSD, ≥ 0): std = √(power/Ts), band-limited white noise",
-        ),
-        ParamSpec::with_default(
-            "seed",
-            ParamKind::Integer,
-            "",
-            "0",
-            "seed (0 … 2⁵³): the same seed gives the same samples",
-        ),
-        SAMPLE_TIME,
-        OFFSET,
-    ],
+    params: NoiseParams::SPECS,
     build: |p| {
-        let clock = SampleClock::from_params(p)?;
-        let seed = p.number("seed")?;
-        if !(0.0..=9.007_199_254_740_992e15).contains(&seed) {
-            return Err(BuildError::param(
-                "seed",
-                format!("`seed` must be a whole number from 0 to 2⁵³, found {seed}"),
-            ));
-        }
-        let std = match p.get("power") {
-            Some(_) => (p.non_negative("power")? / clock.ts).sqrt(),
-            None => p.non_negative("std")?,
+        let q = NoiseParams::read(p)?;
+        let clock = SampleClock::from(q.clock);
+        let std = match q.power {
+            Some(NonNegative(power)) => (power / clock.ts).sqrt(),
+            None => q.std.0,
         };
         Discrete::boxed(
             clock,
             Noise {
-                gaussian: p.text("distribution")? == "gaussian",
-                mean: p.number("mean")?,
+                gaussian: q.distribution == Distribution::Gaussian,
+                mean: q.mean,
                 std,
-                seed: seed as u64,
+                seed: q.seed.0,
             },
         )
     },

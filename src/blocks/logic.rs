@@ -3,22 +3,25 @@
 //! index). Truth values are 1 and 0; an input is true where it is non-zero. Element-wise,
 //! width-1 inputs broadcast.
 
-use super::params::{BuildError, ParamKind, ParamSpec, Params};
+use super::params::typed::Count;
+use super::params::{BuildError, Params};
 use super::routing::numbered;
 use super::{Block, BlockSpec, BlockType, Context, Crossing, Family, Fault, Outputs, PortSpec};
 
 /// The logic block types.
 pub const TYPES: &[BlockType] = &[COMPARE, LOGIC, MULTIPORT_SWITCH];
 
-/// A relation between two numbers.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Relation {
-    Lt,
-    Le,
-    Eq,
-    Ne,
-    Ge,
-    Gt,
+crate::param_choice! {
+    /// A relation between two numbers.
+    enum Relation { Lt = "lt", Le = "le", Eq = "eq", Ne = "ne", Ge = "ge", Gt = "gt" }
+}
+
+crate::block_params! {
+    /// The parameters of `compare`.
+    struct CompareParams {
+        op: Relation = gt, "", "the relation: <, ≤, =, ≠, ≥, >";
+        constant: Option<f64>, "-", "the right-hand side (absent: the input in2)";
+    }
 }
 
 impl Relation {
@@ -59,34 +62,12 @@ pub const COMPARE: BlockType = BlockType {
           crossing with a mode, so a variable step ends where the result changes.\n\
           Ports: in1 (-), in2 (-) without `constant`; out (1).\n\
           Simulink: Compare To Constant / Relational Operator; bdsim: —.",
-    params: &[
-        ParamSpec::with_default(
-            "op",
-            ParamKind::Choice(&["lt", "le", "eq", "ne", "ge", "gt"]),
-            "",
-            "gt",
-            "the relation: <, ≤, =, ≠, ≥, >",
-        ),
-        ParamSpec::optional(
-            "constant",
-            ParamKind::Number,
-            "-",
-            "the right-hand side (absent: the input in2)",
-        ),
-    ],
+    params: CompareParams::SPECS,
     build: |p| {
-        let relation = match p.text("op")? {
-            "lt" => Relation::Lt,
-            "le" => Relation::Le,
-            "eq" => Relation::Eq,
-            "ne" => Relation::Ne,
-            "ge" => Relation::Ge,
-            _ => Relation::Gt,
-        };
-        let constant = p
-            .get("constant")
-            .map(|_| p.number("constant"))
-            .transpose()?;
+        let CompareParams {
+            op: relation,
+            constant,
+        } = CompareParams::read(p)?;
         Ok(Box::new(Compare { relation, constant }))
     },
 };
@@ -150,15 +131,17 @@ impl Block for Compare {
     }
 }
 
-/// A logical operator.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Operator {
-    And,
-    Or,
-    Xor,
-    Nand,
-    Nor,
-    Not,
+crate::param_choice! {
+    /// A logical operator.
+    enum Operator { And = "and", Or = "or", Xor = "xor", Nand = "nand", Nor = "nor", Not = "not" }
+}
+
+crate::block_params! {
+    /// The parameters of `logic`.
+    struct LogicParams {
+        op: Operator = and, "", "the operator";
+        inputs: Option<Count<1>>, "1", "number of inputs (≥ 2, 2 when absent; not: 1)";
+    }
 }
 
 /// `logic`: and, or, xor, nand, nor of its inputs, or not of one.
@@ -170,43 +153,25 @@ pub const LOGIC: BlockType = BlockType {
           else 0; xor is true where an odd number of inputs is; not takes one input.\n\
           Ports: in1..inN (-); out (1).\n\
           Simulink: Logical Operator; bdsim: —.",
-    params: &[
-        ParamSpec::with_default(
-            "op",
-            ParamKind::Choice(&["and", "or", "xor", "nand", "nor", "not"]),
-            "",
-            "and",
-            "the operator",
-        ),
-        ParamSpec::optional(
-            "inputs",
-            ParamKind::Integer,
-            "1",
-            "number of inputs (≥ 2, 2 when absent; not: 1)",
-        ),
-    ],
+    params: LogicParams::SPECS,
     build: build_logic,
 };
 
 fn build_logic(p: &Params) -> Result<Box<dyn Block>, BuildError> {
-    let op = match p.text("op")? {
-        "or" => Operator::Or,
-        "xor" => Operator::Xor,
-        "nand" => Operator::Nand,
-        "nor" => Operator::Nor,
-        "not" => Operator::Not,
-        _ => Operator::And,
-    };
-    let given = p.get("inputs").is_some();
-    let inputs = if op == Operator::Not {
-        if given && p.count("inputs", 1)? != 1 {
+    let LogicParams { op, inputs } = LogicParams::read(p)?;
+    let inputs = match (op, inputs) {
+        (Operator::Not, None | Some(Count(1))) => 1,
+        (Operator::Not, Some(_)) => {
             return Err(BuildError::param("inputs", "`not` takes exactly one input"));
         }
-        1
-    } else if given {
-        p.count("inputs", 2)?
-    } else {
-        2
+        (_, None) => 2,
+        (_, Some(Count(n))) if n >= 2 => n,
+        (_, Some(Count(n))) => {
+            return Err(BuildError::param(
+                "inputs",
+                format!("`inputs` must be a whole number ≥ 2, found {n}"),
+            ));
+        }
     };
     Ok(Box::new(Logic { op, inputs }))
 }
@@ -250,6 +215,13 @@ impl Block for Logic {
     }
 }
 
+crate::block_params! {
+    /// The parameters of `multiport_switch`.
+    struct MultiportSwitchParams {
+        inputs: Count<2> = 2, "1", "number of data inputs N (≥ 2)";
+    }
+}
+
 /// `multiport_switch`: one of N inputs, chosen by a 1-based index.
 pub const MULTIPORT_SWITCH: BlockType = BlockType {
     name: "multiport_switch",
@@ -260,17 +232,10 @@ pub const MULTIPORT_SWITCH: BlockType = BlockType {
           so a variable step ends where the choice changes.\n\
           Ports: control (1) the index; in1..inN (-) the data; out (-).\n\
           Simulink: Multiport Switch (one-based contiguous); bdsim: —.",
-    params: &[ParamSpec::with_default(
-        "inputs",
-        ParamKind::Integer,
-        "1",
-        "2",
-        "number of data inputs N (≥ 2)",
-    )],
+    params: MultiportSwitchParams::SPECS,
     build: |p| {
-        Ok(Box::new(MultiportSwitch {
-            inputs: p.count("inputs", 2)?,
-        }))
+        let Count(inputs) = MultiportSwitchParams::read(p)?.inputs;
+        Ok(Box::new(MultiportSwitch { inputs }))
     },
 };
 

@@ -12,7 +12,8 @@ use std::cmp::Ordering;
 use std::fmt;
 use std::sync::atomic::{AtomicUsize, Ordering as AtomicOrdering};
 
-use super::params::{BuildError, ParamKind, ParamSpec, ParamValue, Params};
+use super::params::typed::{Count, Formulas, Matrix, Names, ParamType};
+use super::params::{BuildError, ParamKind, ParamValue, Params};
 use super::routing::numbered;
 use super::sources::reached;
 use super::{
@@ -130,6 +131,13 @@ impl<F: ScalarFn> Block for ElementWise<F> {
     }
 }
 
+crate::block_params! {
+    /// The parameters of `gain`.
+    struct GainParams {
+        k: Matrix = 1.0, "-", "gain: a number, or a matrix (list of rows) for out = k·in";
+    }
+}
+
 /// `gain`: scalar or matrix gain.
 pub const GAIN: BlockType = BlockType {
     name: "gain",
@@ -139,15 +147,9 @@ pub const GAIN: BlockType = BlockType {
           mapping an input of width m to an output of width n.\n\
           Ports: in (-), out (-).\n\
           Simulink: Gain (Element-wise / Matrix(K*u)); bdsim: Gain.",
-    params: &[ParamSpec::with_default(
-        "k",
-        ParamKind::Matrix,
-        "-",
-        "1.0",
-        "gain: a number, or a matrix (list of rows) for out = k·in",
-    )],
+    params: GainParams::SPECS,
     build: |p| {
-        let k = p.matrix("k")?;
+        let Matrix(k) = GainParams::read(p)?.k;
         if let [row] = k.as_slice()
             && let [k] = row.as_slice()
         {
@@ -370,14 +372,12 @@ fn fold(
     }))
 }
 
-/// The `inputs` parameter of the n-ary folds.
-const INPUTS: ParamSpec = ParamSpec::with_default(
-    "inputs",
-    ParamKind::Integer,
-    "1",
-    "2",
-    "number of inputs in1..inN (≥ 2)",
-);
+crate::block_params! {
+    /// The parameters of the n-ary folds (`product`, `min`, `max`).
+    struct FoldParams {
+        inputs: Count<2> = 2, "1", "number of inputs in1..inN (≥ 2)";
+    }
+}
 
 /// A fold of `op` over the `inputs` inputs.
 fn repeated(
@@ -387,8 +387,15 @@ fn repeated(
     input_doc: &'static str,
     output_doc: &'static str,
 ) -> Result<Box<dyn Block>, BuildError> {
-    let n = p.count("inputs", 2)?;
+    let Count(n) = FoldParams::read(p)?.inputs;
     fold(init, vec![op; n], input_doc, output_doc)
+}
+
+crate::block_params! {
+    /// The parameters of `sum`.
+    struct SumParams {
+        signs: String = "++", "", "one `+` or `-` per input, in order (`|` ignored)";
+    }
 }
 
 /// `sum`: signed sum of in1..inN.
@@ -400,15 +407,9 @@ pub const SUM: BlockType = BlockType {
           ignored, as spacing); width-1 inputs broadcast.\n\
           Ports: in1..inN (-), out (-).\n\
           Simulink: Sum (List of signs); bdsim: Sum.",
-    params: &[ParamSpec::with_default(
-        "signs",
-        ParamKind::Text,
-        "",
-        "\"++\"",
-        "one `+` or `-` per input, in order (`|` ignored)",
-    )],
+    params: SumParams::SPECS,
     build: |p| {
-        let signs = p.text("signs")?;
+        let SumParams { signs } = SumParams::read(p)?;
         let ops = signs
             .chars()
             .filter(|c| *c != '|')
@@ -452,7 +453,7 @@ pub const PRODUCT: BlockType = BlockType {
     doc: "out = in1·in2·…·inN element-wise; width-1 inputs broadcast.\n\
           Ports: in1..inN (-), out (-).\n\
           Simulink: Product (Element-wise); bdsim: Prod.",
-    params: &[INPUTS],
+    params: FoldParams::SPECS,
     build: |p| repeated(p, 1.0, FoldOp::Mul, "factor", "the product"),
 };
 
@@ -483,7 +484,7 @@ pub const MIN: BlockType = BlockType {
     doc: "out = min(in1, …, inN) element-wise; width-1 inputs broadcast.\n\
           Ports: in1..inN (-), out (-).\n\
           Simulink: MinMax (min); bdsim: —.",
-    params: &[INPUTS],
+    params: FoldParams::SPECS,
     build: |p| {
         repeated(
             p,
@@ -503,7 +504,7 @@ pub const MAX: BlockType = BlockType {
     doc: "out = max(in1, …, inN) element-wise; width-1 inputs broadcast.\n\
           Ports: in1..inN (-), out (-).\n\
           Simulink: MinMax (max); bdsim: —.",
-    params: &[INPUTS],
+    params: FoldParams::SPECS,
     build: |p| {
         repeated(
             p,
@@ -627,10 +628,20 @@ pub const SQRT: BlockType = BlockType {
     },
 };
 
-/// The functions `trig` offers.
-const TRIG_FNS: &[&str] = &[
-    "sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh", "exp", "ln", "log10",
-];
+crate::param_choice! {
+    /// The functions `trig` offers.
+    enum TrigFn {
+        Sin = "sin", Cos = "cos", Tan = "tan", Asin = "asin", Acos = "acos", Atan = "atan",
+        Sinh = "sinh", Cosh = "cosh", Tanh = "tanh", Exp = "exp", Ln = "ln", Log10 = "log10",
+    }
+}
+
+crate::block_params! {
+    /// The parameters of `trig`.
+    struct TrigParams {
+        function ("fn"): TrigFn = sin, "", "the function applied to every element";
+    }
+}
 
 /// `trig`: an elementary function chosen by name.
 pub const TRIG: BlockType = BlockType {
@@ -642,13 +653,7 @@ pub const TRIG: BlockType = BlockType {
           a value ≤ 0 stop the run.\n\
           Ports: in, out (units by function).\n\
           Simulink: Trigonometric Function / Math Function; bdsim: Function.",
-    params: &[ParamSpec::with_default(
-        "fn",
-        ParamKind::Choice(TRIG_FNS),
-        "",
-        "sin",
-        "the function applied to every element",
-    )],
+    params: TrigParams::SPECS,
     build: |p| {
         let angle_in = ("rad", "angle");
         let angle_out = ("rad", "angle");
@@ -668,12 +673,12 @@ pub const TRIG: BlockType = BlockType {
             kinks: &[],
             pieces: &[],
         };
-        let (f, input, output) = match p.text("fn")? {
-            "sin" => (total(f64::sin), angle_in, number_out),
-            "cos" => (total(f64::cos), angle_in, number_out),
-            "tan" => (total(f64::tan), angle_in, number_out),
-            "asin" => (arc, number_in, angle_out),
-            "acos" => (
+        let (f, input, output) = match TrigParams::read(p)?.function {
+            TrigFn::Sin => (total(f64::sin), angle_in, number_out),
+            TrigFn::Cos => (total(f64::cos), angle_in, number_out),
+            TrigFn::Tan => (total(f64::tan), angle_in, number_out),
+            TrigFn::Asin => (arc, number_in, angle_out),
+            TrigFn::Acos => (
                 Unary {
                     f: f64::acos,
                     need: "acos needs a value in [−1, 1]",
@@ -682,13 +687,13 @@ pub const TRIG: BlockType = BlockType {
                 number_in,
                 angle_out,
             ),
-            "atan" => (total(f64::atan), number_in, angle_out),
-            "sinh" => (total(f64::sinh), number_in, number_out),
-            "cosh" => (total(f64::cosh), number_in, number_out),
-            "tanh" => (total(f64::tanh), number_in, number_out),
-            "exp" => (total(f64::exp), number_in, number_out),
-            "ln" => (log, number_in, number_out),
-            "log10" => (
+            TrigFn::Atan => (total(f64::atan), number_in, angle_out),
+            TrigFn::Sinh => (total(f64::sinh), number_in, number_out),
+            TrigFn::Cosh => (total(f64::cosh), number_in, number_out),
+            TrigFn::Tanh => (total(f64::tanh), number_in, number_out),
+            TrigFn::Exp => (total(f64::exp), number_in, number_out),
+            TrigFn::Ln => (log, number_in, number_out),
+            TrigFn::Log10 => (
                 Unary {
                     f: f64::log10,
                     need: "log10 needs a value > 0",
@@ -697,15 +702,6 @@ pub const TRIG: BlockType = BlockType {
                 number_in,
                 number_out,
             ),
-            other => {
-                return Err(BuildError::param(
-                    "fn",
-                    format!(
-                        "`fn` must be one of {}, found `{other}`",
-                        TRIG_FNS.join(", ")
-                    ),
-                ));
-            }
         };
         ElementWise::boxed(f, input, output)
     },
@@ -758,6 +754,13 @@ impl Block for Atan2 {
     }
 }
 
+crate::block_params! {
+    /// The parameters of `polynomial`.
+    struct PolynomialParams {
+        coeffs: Vec<f64>, example [1, 0, 0], "-", "coefficients, highest power first";
+    }
+}
+
 /// `polynomial`: p(in) by Horner's rule.
 pub const POLYNOMIAL: BlockType = BlockType {
     name: "polynomial",
@@ -767,15 +770,9 @@ pub const POLYNOMIAL: BlockType = BlockType {
           evaluated by Horner's rule).\n\
           Ports: in (-), out (-).\n\
           Simulink: Polynomial; bdsim: Function(numpy.polyval).",
-    params: &[ParamSpec::required(
-        "coeffs",
-        ParamKind::Vector,
-        "-",
-        "[1, 0, 0]",
-        "coefficients, highest power first",
-    )],
+    params: PolynomialParams::SPECS,
     build: |p| {
-        let coeffs = p.vector("coeffs")?;
+        let PolynomialParams { coeffs } = PolynomialParams::read(p)?;
         if coeffs.is_empty() {
             return Err(BuildError::param(
                 "coeffs",
@@ -795,14 +792,30 @@ impl ScalarFn for Polynomial {
     }
 }
 
-/// The `extrapolation` parameter of the tables (`lookup_1d`, `from_table`).
-pub(crate) const EXTRAPOLATION: ParamSpec = ParamSpec::with_default(
-    "extrapolation",
-    ParamKind::Choice(&["hold", "linear"]),
-    "",
-    "hold",
-    "beyond the ends: hold the end values, or extend the end segments",
-);
+crate::param_choice! {
+    /// The `extrapolation` parameter of the tables (`lookup_1d`, `lookup_2d`, `from_table`):
+    /// beyond the ends, hold the end values or extend the end segments.
+    pub(crate) enum Extrapolation { Hold = "hold", Linear = "linear" }
+}
+
+/// The values of a table parameter as rows, one per breakpoint: a flat list (or a number) is
+/// one value per breakpoint, a list of lists one row per breakpoint.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Rows(pub Vec<Vec<f64>>);
+
+impl ParamType for Rows {
+    const KIND: ParamKind = ParamKind::Matrix;
+    fn read(p: &Params, name: &str) -> Result<Self, BuildError> {
+        match p.get(name) {
+            Some(ParamValue::List(items))
+                if items.iter().any(|v| matches!(v, ParamValue::List(_))) =>
+            {
+                p.matrix(name).map(Rows)
+            }
+            _ => Ok(Rows(p.vector(name)?.into_iter().map(|v| vec![v]).collect())),
+        }
+    }
+}
 
 /// A piecewise-linear (or piecewise-constant) table: strictly increasing breakpoints, one row
 /// of values per breakpoint. Lookups start from the segment of the previous one, so a time
@@ -822,18 +835,6 @@ pub(crate) struct Table {
 }
 
 impl Table {
-    /// The table of breakpoints `p[x_name]` and `rows` (from `p[y_name]`), extrapolated per
-    /// `p["extrapolation"]`.
-    pub(crate) fn new(
-        p: &Params,
-        x_name: &str,
-        y_name: &str,
-        rows: Vec<Vec<f64>>,
-    ) -> Result<Self, BuildError> {
-        let linear = p.text("extrapolation")? == "linear";
-        Self::checked(p.vector(x_name)?, x_name, y_name, rows, linear)
-    }
-
     /// The table of breakpoints `x` and `rows`, checked (at least two strictly increasing
     /// breakpoints, one row per breakpoint; errors blame the parameters `x_name` and `y_name`).
     pub(crate) fn checked(
@@ -841,7 +842,7 @@ impl Table {
         x_name: &str,
         y_name: &str,
         rows: Vec<Vec<f64>>,
-        linear: bool,
+        extrapolation: Extrapolation,
     ) -> Result<Self, BuildError> {
         if x.len() < 2 {
             return Err(BuildError::param(
@@ -880,7 +881,7 @@ impl Table {
             x,
             rows.concat(),
             rows[0].len(),
-            linear,
+            extrapolation == Extrapolation::Linear,
             false,
         ))
     }
@@ -961,6 +962,15 @@ impl Table {
     }
 }
 
+crate::block_params! {
+    /// The parameters of `lookup_1d`.
+    struct Lookup1dParams {
+        x: Vec<f64>, example [0, 1, 2], "-", "breakpoints, strictly increasing (at least two)";
+        y: Vec<f64>, example [0, 1, 4], "-", "value at each breakpoint";
+        extrapolation: Extrapolation = hold, "", "beyond the ends: hold the end values, or extend the end segments";
+    }
+}
+
 /// `lookup_1d`: a piecewise-linear function of the input.
 pub const LOOKUP_1D: BlockType = BlockType {
     name: "lookup_1d",
@@ -971,26 +981,15 @@ pub const LOOKUP_1D: BlockType = BlockType {
           segment is extended.\n\
           Ports: in (-), out (-).\n\
           Simulink: 1-D Lookup Table (linear interpolation); bdsim: Interpolate.",
-    params: &[
-        ParamSpec::required(
-            "x",
-            ParamKind::Vector,
-            "-",
-            "[0, 1, 2]",
-            "breakpoints, strictly increasing (at least two)",
-        ),
-        ParamSpec::required(
-            "y",
-            ParamKind::Vector,
-            "-",
-            "[0, 1, 4]",
-            "value at each breakpoint",
-        ),
-        EXTRAPOLATION,
-    ],
+    params: Lookup1dParams::SPECS,
     build: |p| {
-        let rows = p.vector("y")?.into_iter().map(|v| vec![v]).collect();
-        let table = Table::new(p, "x", "y", rows)?;
+        let Lookup1dParams {
+            x,
+            y,
+            extrapolation,
+        } = Lookup1dParams::read(p)?;
+        let rows = y.into_iter().map(|v| vec![v]).collect();
+        let table = Table::checked(x, "x", "y", rows, extrapolation)?;
         ElementWise::boxed(Lookup(table), ("-", "table argument"), ("-", "table value"))
     },
 };
@@ -1001,6 +1000,16 @@ struct Lookup(Table);
 impl ScalarFn for Lookup {
     fn apply(&self, u: f64) -> Result<f64, &'static str> {
         Ok(self.0.value(u, u, 0))
+    }
+}
+
+crate::block_params! {
+    /// The parameters of `lookup_2d`.
+    struct Lookup2dParams {
+        row: Vec<f64>, example [0, 1], "-", "breakpoints of in1, strictly increasing (at least two)";
+        col: Vec<f64>, example [0, 1, 2], "-", "breakpoints of in2, strictly increasing (at least two)";
+        table: Matrix, example [[0, 1, 2], [10, 11, 12]], "-", "values: one row per `row` breakpoint, one column per `col` breakpoint";
+        extrapolation: Extrapolation = hold, "", "beyond the ends: hold the end values, or extend the end segments";
     }
 }
 
@@ -1015,33 +1024,15 @@ pub const LOOKUP_2D: BlockType = BlockType {
           cells extended.\n\
           Ports: in1 (-) along the rows, in2 (-) along the columns, out (-).\n\
           Simulink: 2-D Lookup Table (linear interpolation); bdsim: —.",
-    params: &[
-        ParamSpec::required(
-            "row",
-            ParamKind::Vector,
-            "-",
-            "[0, 1]",
-            "breakpoints of in1, strictly increasing (at least two)",
-        ),
-        ParamSpec::required(
-            "col",
-            ParamKind::Vector,
-            "-",
-            "[0, 1, 2]",
-            "breakpoints of in2, strictly increasing (at least two)",
-        ),
-        ParamSpec::required(
-            "table",
-            ParamKind::Matrix,
-            "-",
-            "[[0, 1, 2], [10, 11, 12]]",
-            "values: one row per `row` breakpoint, one column per `col` breakpoint",
-        ),
-        EXTRAPOLATION,
-    ],
+    params: Lookup2dParams::SPECS,
     build: |p| {
-        let axis = |name: &str| -> Result<Vec<f64>, BuildError> {
-            let x = p.vector(name)?;
+        let Lookup2dParams {
+            row,
+            col,
+            table: Matrix(table),
+            extrapolation,
+        } = Lookup2dParams::read(p)?;
+        let axis = |name: &str, x: Vec<f64>| -> Result<Vec<f64>, BuildError> {
             let increasing = x.windows(2).all(|w| w[0] < w[1]);
             if x.len() < 2 || !increasing {
                 return Err(BuildError::param(
@@ -1051,8 +1042,7 @@ pub const LOOKUP_2D: BlockType = BlockType {
             }
             Ok(x)
         };
-        let (row, col) = (axis("row")?, axis("col")?);
-        let table = p.matrix("table")?;
+        let (row, col) = (axis("row", row)?, axis("col", col)?);
         if table.len() != row.len() || table[0].len() != col.len() {
             return Err(BuildError::param(
                 "table",
@@ -1071,7 +1061,7 @@ pub const LOOKUP_2D: BlockType = BlockType {
             row,
             col,
             table,
-            linear: p.text("extrapolation")? == "linear",
+            linear: extrapolation == Extrapolation::Linear,
         }))
     },
 };
@@ -1127,6 +1117,14 @@ impl Block for Lookup2d {
 /// Most inputs an `expr` block may have (its variables, with `t`, live on the stack).
 const MAX_EXPR_INPUTS: usize = 63;
 
+crate::block_params! {
+    /// The parameters of `expr`.
+    struct ExprParams {
+        inputs: Names = [u], "", "names of the scalar inputs (identifiers, not `t`, `e` or `pi`)";
+        expr: Formulas, example "2*u + 1", "", "an expression, or a list of them (one output element each)";
+    }
+}
+
 /// `expr`: formulas over named scalar inputs and t.
 pub const EXPR: BlockType = BlockType {
     name: "expr",
@@ -1138,24 +1136,13 @@ pub const EXPR: BlockType = BlockType {
           atan2, min, if, clamp, …). A result that is not finite (NaN, ±∞) stops the run.\n\
           Ports: one per input name (-), out (-, width = number of expressions).\n\
           Simulink: MATLAB Fcn / Fcn; bdsim: Function.",
-    params: &[
-        ParamSpec::with_default(
-            "inputs",
-            ParamKind::Names,
-            "",
-            "[u]",
-            "names of the scalar inputs (identifiers, not `t`, `e` or `pi`)",
-        ),
-        ParamSpec::required(
-            "expr",
-            ParamKind::Formulas,
-            "",
-            "\"2*u + 1\"",
-            "an expression, or a list of them (one output element each)",
-        ),
-    ],
+    params: ExprParams::SPECS,
     build: |p| {
-        let names = expr_inputs(p.get("inputs"))?;
+        let ExprParams {
+            inputs: Names(inputs),
+            expr: Formulas(formulas),
+        } = ExprParams::read(p)?;
+        let names = expr_inputs(inputs)?;
         // inputs and t are read at run time; the diagram's parameters are bound as values
         let lookup = |n: &str| {
             if n == "t" {
@@ -1172,7 +1159,7 @@ pub const EXPR: BlockType = BlockType {
             .chain(["t"])
             .chain(p.scope().keys().map(String::as_str))
             .collect();
-        let exprs = expr_sources(p.get("expr"))?
+        let exprs = formulas
             .iter()
             .map(|src| {
                 Expr::compile(src, &lookup, &known)
@@ -1183,28 +1170,13 @@ pub const EXPR: BlockType = BlockType {
     },
 };
 
-/// The input names of an `expr` block: a list of identifiers (or one).
-fn expr_inputs(value: Option<&ParamValue>) -> Result<Vec<String>, BuildError> {
+/// The input names of an `expr` block, checked to be identifiers, not `t` or a constant, and
+/// distinct.
+fn expr_inputs(given: Vec<String>) -> Result<Vec<String>, BuildError> {
     let bad = |msg: String| BuildError::param("inputs", msg);
-    let items = match value {
-        Some(ParamValue::List(items)) => items.as_slice(),
-        Some(one @ ParamValue::Text(_)) => std::slice::from_ref(one),
-        Some(other) => {
-            return Err(bad(format!(
-                "`inputs` must be a list of names, found {}",
-                other.shape()
-            )));
-        }
-        None => &[],
-    };
-    let mut names: Vec<String> = Vec::with_capacity(items.len());
-    for item in items {
-        let Some(name) = item.as_text() else {
-            return Err(bad(format!(
-                "`inputs` must list names, found {}",
-                item.shape()
-            )));
-        };
+    let mut names: Vec<String> = Vec::with_capacity(given.len());
+    for name in &given {
+        let name = name.as_str();
         let mut chars = name.chars();
         let identifier = chars
             .next()
@@ -1235,30 +1207,6 @@ fn expr_inputs(value: Option<&ParamValue>) -> Result<Vec<String>, BuildError> {
         )));
     }
     Ok(names)
-}
-
-/// The expression texts of an `expr` block: one, or a non-empty list (numbers are constants).
-fn expr_sources(value: Option<&ParamValue>) -> Result<Vec<String>, BuildError> {
-    let one = |v: &ParamValue| match v {
-        ParamValue::Text(s) => Ok(s.clone()),
-        ParamValue::Number(x) => Ok(x.to_string()),
-        other => Err(BuildError::param(
-            "expr",
-            format!(
-                "`expr` must be an expression or a list of them, found {}",
-                other.shape()
-            ),
-        )),
-    };
-    match value {
-        Some(ParamValue::List(items)) if items.is_empty() => Err(BuildError::param(
-            "expr",
-            "`expr` is an empty list; give at least one expression",
-        )),
-        Some(ParamValue::List(items)) => items.iter().map(one).collect(),
-        Some(v) => Ok(vec![one(v)?]),
-        None => Err(BuildError::param("expr", "`expr` is missing")),
-    }
 }
 
 #[derive(Debug)]

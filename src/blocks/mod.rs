@@ -552,15 +552,29 @@ pub trait Block: Send + Sync + fmt::Debug {
         Ok(())
     }
 
-    /// Initial continuous (`x0`) and discrete (`xd0`) states; both are zeroed before the call.
-    fn initial_state(&self, _x0: &mut [f64], _xd0: &mut [f64]) {}
+    /// Initial continuous (`x0`) and discrete (`xd0`) states. A block with states sets every
+    /// element: what the buffers held before is unspecified (the engine zeroes them, the
+    /// registry's contract test fills them with NaN and with zeros and compares).
+    fn initial_state(&self, x0: &mut [f64], xd0: &mut [f64]) {
+        x0.fill(0.0);
+        xd0.fill(0.0);
+    }
 
     /// Computes the outputs `y = g(t, x, xd, u)`; called at every solver stage.
     fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault>;
 
-    /// Computes the state derivatives `dx = f(t, x, xd, u)`; called at every solver stage.
-    fn derivatives(&self, _ctx: &Context, _dx: &mut [f64]) -> Result<(), Fault> {
-        Ok(())
+    /// Computes the state derivatives `dx = f(t, x, xd, u)`; called at every solver stage. A
+    /// block with continuous states must override it: the default refuses to run such a block
+    /// (Drake's rule) rather than give its states zero derivatives.
+    fn derivatives(&self, _ctx: &Context, dx: &mut [f64]) -> Result<(), Fault> {
+        if dx.is_empty() {
+            Ok(())
+        } else {
+            Err(Fault::new(format!(
+                "the block declares {} continuous state(s) but computes no derivatives (its type does not implement `Block::derivatives`)",
+                dx.len()
+            )))
+        }
     }
 
     /// Computes the outputs and the derivatives in one call: what [`Block::outputs`] then

@@ -405,7 +405,7 @@ impl Block for RateLimiter {
     }
 
     fn initial_state(&self, _x0: &mut [f64], xd0: &mut [f64]) {
-        xd0[1] = f64::NAN;
+        xd0.copy_from_slice(&[0.0, f64::NAN]);
     }
 
     fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {

@@ -252,9 +252,12 @@ mod tests {
         Some((y, dx))
     }
 
-    #[test]
-    fn every_type_keeps_its_declared_contract() {
-        use crate::blocks::Width;
+    /// What `block` does against what it declares, over generated inputs: every state element
+    /// set by `initial_state`, every output and derivative written, an output declared without
+    /// feedthrough from an input unmoved by it, and an inline form equal to `outputs`. The
+    /// violations found, as messages.
+    fn contract_violations(block: &dyn crate::blocks::Block) -> Vec<String> {
+        use crate::blocks::{Inline, Width};
         // deterministic inputs in a range every block's domain accepts (sqrt, log, acos, an
         // index that rounds to 1)
         let mut seed = 12345u64;
@@ -264,63 +267,153 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
         };
+        let mut found = Vec::new();
+        let spec = block.spec();
+        let width = |w: Width| match w {
+            Width::Fixed(n) => n,
+            Width::Inherit => 2,
+        };
+        // the initial state does not depend on what the buffers held before
+        let initial = |fill: f64| {
+            let mut x = vec![fill; spec.n_states];
+            let mut xd = vec![fill; spec.n_discrete];
+            block.initial_state(&mut x, &mut xd);
+            (x, xd)
+        };
+        let (x, xd) = initial(0.0);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let (x_nan, xd_nan) = initial(f64::NAN);
+        if bits(&x) != bits(&x_nan) || bits(&xd) != bits(&xd_nan) {
+            found.push(format!(
+                "initial_state leaves elements unset: {x:?} {xd:?} from zeros, {x_nan:?} {xd_nan:?} from NaN"
+            ));
+        }
+        let inputs: Vec<Vec<f64>> = spec
+            .inputs
+            .iter()
+            .map(|p| (0..width(p.width)).map(|_| next(0.6, 0.95)).collect())
+            .collect();
+        let Some((y, dx)) = evaluate(block, &inputs, &x, &xd) else {
+            return vec!["refuses inputs in 0.6…0.95 (or computes no derivatives)".into()];
+        };
+        if dx.iter().any(|v| v.is_nan()) {
+            found.push(format!("a derivative left unwritten: {dx:?}"));
+        }
+        if y.iter().any(|v| v.is_nan()) {
+            found.push(format!("an output left unwritten: {y:?}"));
+        }
+        let widest = inputs.iter().map(Vec::len).max().unwrap_or(1);
+        let out_len = |w: Width| match w {
+            Width::Fixed(n) => n,
+            Width::Inherit => widest,
+        };
+        for (i, port) in spec.inputs.iter().enumerate() {
+            let mut moved = inputs.clone();
+            for v in &mut moved[i] {
+                *v = next(0.6, 0.95);
+            }
+            let Some((y2, _)) = evaluate(block, &moved, &x, &xd) else {
+                continue;
+            };
+            let mut offset = 0;
+            for (o, out) in spec.outputs.iter().enumerate() {
+                let len = out_len(out.width);
+                if !spec.feedthrough.depends(o, i)
+                    && y[offset..offset + len] != y2[offset..offset + len]
+                {
+                    found.push(format!(
+                        "output `{}` moved with input `{}`, declared without feedthrough",
+                        out.name, port.name
+                    ));
+                }
+                offset += len;
+            }
+        }
+        // the inline form computes what `outputs` computes (element-wise, inputs broadcast)
+        let expected: Option<Vec<f64>> = block.inline().map(|form| match form {
+            Inline::Fold { init, ops } => (0..y.len())
+                .map(|k| {
+                    ops.iter().zip(&inputs).fold(init, |acc, (op, u)| {
+                        op.apply(acc, u[k % u.len()]).unwrap_or(f64::NAN)
+                    })
+                })
+                .collect(),
+            Inline::Scale(gain) => inputs[0].iter().map(|u| gain * u).collect(),
+            Inline::Concat => inputs.concat(),
+            Inline::Values(values) => values.to_vec(),
+            Inline::DiscreteState => xd.clone(),
+        });
+        if let Some(expected) = expected
+            && bits(&expected) != bits(&y)
+        {
+            found.push(format!(
+                "the inline form gives {expected:?}, `outputs` gives {y:?}"
+            ));
+        }
+        found
+    }
+
+    #[test]
+    fn every_type_keeps_its_declared_contract() {
         for t in registry() {
             let block = t.example().unwrap_or_else(|e| panic!("{}: {e}", t.name));
-            let spec = block.spec();
-            let width = |w: Width| match w {
-                Width::Fixed(n) => n,
-                Width::Inherit => 2,
-            };
-            let mut x = vec![0.0; spec.n_states];
-            let mut xd = vec![0.0; spec.n_discrete];
-            block.initial_state(&mut x, &mut xd);
-            let inputs: Vec<Vec<f64>> = spec
-                .inputs
-                .iter()
-                .map(|p| (0..width(p.width)).map(|_| next(0.6, 0.95)).collect())
-                .collect();
-            let Some((y, dx)) = evaluate(&*block, &inputs, &x, &xd) else {
-                panic!("{}: refuses inputs in 0.6…0.95", t.name);
-            };
-            // every derivative is written, every output too
-            assert!(
-                dx.iter().all(|v| !v.is_nan()),
-                "{}: a derivative left unwritten: {dx:?}",
-                t.name
-            );
-            assert!(
-                y.iter().all(|v| !v.is_nan()),
-                "{}: an output left unwritten: {y:?}",
-                t.name
-            );
-            // an output declared without feedthrough from an input does not move with it
-            for (i, port) in spec.inputs.iter().enumerate() {
-                let mut moved = inputs.clone();
-                for v in &mut moved[i] {
-                    *v = next(0.6, 0.95);
-                }
-                let Some((y2, _)) = evaluate(&*block, &moved, &x, &xd) else {
-                    continue;
-                };
-                let mut offset = 0;
-                for (o, out) in spec.outputs.iter().enumerate() {
-                    let len = match out.width {
-                        Width::Fixed(n) => n,
-                        Width::Inherit => inputs.iter().map(Vec::len).max().unwrap_or(1),
-                    };
-                    if !spec.feedthrough.depends(o, i) {
-                        assert_eq!(
-                            y[offset..offset + len],
-                            y2[offset..offset + len],
-                            "{}: output `{}` moved with input `{}`, declared without feedthrough",
-                            t.name,
-                            out.name,
-                            port.name
-                        );
-                    }
-                    offset += len;
-                }
+            let found = contract_violations(&*block);
+            assert!(found.is_empty(), "{}: {}", t.name, found.join("; "));
+        }
+    }
+
+    /// A block that breaks each clause of the contract in turn.
+    #[derive(Debug)]
+    struct Broken(&'static str);
+
+    impl crate::blocks::Block for Broken {
+        fn spec(&self) -> crate::blocks::BlockSpec {
+            use crate::blocks::{BlockSpec, Feedthrough, PortSpec};
+            BlockSpec {
+                inputs: vec![PortSpec::scalar("in", "-", "")],
+                outputs: vec![PortSpec::scalar("out", "-", "")],
+                n_states: usize::from(self.0 == "no derivatives"),
+                n_discrete: usize::from(self.0 == "unset state"),
+                feedthrough: if self.0 == "hidden feedthrough" {
+                    Feedthrough::None
+                } else {
+                    Feedthrough::All
+                },
             }
+        }
+        fn outputs(
+            &self,
+            ctx: &crate::blocks::Context,
+            y: &mut crate::blocks::Outputs,
+        ) -> Result<(), crate::blocks::Fault> {
+            if self.0 != "unwritten output" {
+                y.set(0, 2.0 * ctx.u.scalar(0));
+            }
+            Ok(())
+        }
+        fn inline(&self) -> Option<crate::blocks::Inline<'_>> {
+            (self.0 == "wrong inline").then_some(crate::blocks::Inline::Scale(3.0))
+        }
+        fn initial_state(&self, x0: &mut [f64], xd0: &mut [f64]) {
+            if self.0 != "unset state" {
+                x0.fill(0.0);
+                xd0.fill(0.0);
+            }
+        }
+    }
+
+    #[test]
+    fn the_contract_check_catches_each_breach() {
+        assert!(contract_violations(&Broken("none")).is_empty());
+        for (breach, words) in [
+            ("no derivatives", "computes no derivatives"),
+            ("unset state", "initial_state leaves elements unset"),
+            ("hidden feedthrough", "declared without feedthrough"),
+            ("unwritten output", "an output left unwritten"),
+            ("wrong inline", "the inline form gives"),
+        ] {
+            let found = contract_violations(&Broken(breach)).join("; ");
+            assert!(found.contains(words), "{breach}: {found}");
         }
     }
 

@@ -1,7 +1,8 @@
 //! Primitive blocks: routing, vector plumbing (concatenate, split, pick elements). Direct
 //! feedthrough, no state; the values pass through unchanged.
 
-use super::params::{BuildError, ParamKind, ParamSpec, Params};
+use super::params::typed::ParamType;
+use super::params::{BuildError, ParamKind, Params};
 use super::{Block, BlockSpec, BlockType, Context, Family, Fault, Inline, Outputs, PortSpec};
 
 /// The routing block types.
@@ -12,14 +13,30 @@ pub(crate) fn numbered(prefix: &str, i: usize) -> String {
     format!("{prefix}{}", i + 1)
 }
 
-/// The `widths` parameter of `mux` and `demux`.
-const WIDTHS: ParamSpec = ParamSpec::with_default(
-    "widths",
-    ParamKind::Vector,
-    "1",
-    "[1, 1]",
-    "width of each part, in order (positive whole numbers)",
-);
+/// A non-empty list of whole numbers, each at least `MIN` (widths, indices).
+#[derive(Debug, Clone, PartialEq)]
+struct WholeNumbers<const MIN: usize>(Vec<usize>);
+
+impl<const MIN: usize> ParamType for WholeNumbers<MIN> {
+    const KIND: ParamKind = ParamKind::Vector;
+    fn read(p: &Params, name: &str) -> Result<Self, BuildError> {
+        whole_numbers(p, name, MIN).map(WholeNumbers)
+    }
+}
+
+crate::block_params! {
+    /// The parameters of `mux` and `demux`.
+    struct WidthsParams {
+        widths: WholeNumbers<1> = [1, 1], "1", "width of each part, in order (positive whole numbers)";
+    }
+}
+
+crate::block_params! {
+    /// The parameters of `selector`.
+    struct SelectorParams {
+        indices: WholeNumbers<0>, example [0], "1", "0-based indices of the elements to pick, in output order";
+    }
+}
 
 /// A list parameter of whole numbers, each at least `min`, non-empty.
 fn whole_numbers(p: &Params, name: &str, min: usize) -> Result<Vec<usize>, BuildError> {
@@ -54,10 +71,10 @@ pub const MUX: BlockType = BlockType {
     doc: "out = [in1, in2, …, inN], input i of width widths[i]; the output width is their sum.\n\
           Ports: in1..inN (-), out (-).\n\
           Simulink: Mux; bdsim: Mux.",
-    params: &[WIDTHS],
+    params: WidthsParams::SPECS,
     build: |p| {
         Ok(Box::new(Mux {
-            widths: whole_numbers(p, "widths", 1)?,
+            widths: WidthsParams::read(p)?.widths.0,
         }))
     },
 };
@@ -107,10 +124,10 @@ pub const DEMUX: BlockType = BlockType {
     doc: "[out1, out2, …, outN] = in, output i of width widths[i]; the input width is their sum.\n\
           Ports: in (-), out1..outN (-).\n\
           Simulink: Demux; bdsim: DeMux.",
-    params: &[WIDTHS],
+    params: WidthsParams::SPECS,
     build: |p| {
         Ok(Box::new(Demux {
-            widths: whole_numbers(p, "widths", 1)?,
+            widths: WidthsParams::read(p)?.widths.0,
         }))
     },
 };
@@ -160,16 +177,10 @@ pub const SELECTOR: BlockType = BlockType {
           and must exceed every index.\n\
           Ports: in (-), out (-, width len(indices)).\n\
           Simulink: Selector (zero-based index); bdsim: Index.",
-    params: &[ParamSpec::required(
-        "indices",
-        ParamKind::Vector,
-        "1",
-        "[0]",
-        "0-based indices of the elements to pick, in output order",
-    )],
+    params: SelectorParams::SPECS,
     build: |p| {
         Ok(Box::new(Selector {
-            indices: whole_numbers(p, "indices", 0)?,
+            indices: SelectorParams::read(p)?.indices.0,
         }))
     },
 };

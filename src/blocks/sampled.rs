@@ -10,26 +10,17 @@
 
 use std::fmt;
 
-use super::params::{BuildError, ParamKind, ParamSpec, Params};
+use super::params::BuildError;
+use super::params::typed::{NonNegative, Positive};
 use super::{Block, BlockSpec, Context, Fault, Feedthrough, Inputs, Outputs, PortSpec};
 
-/// The `sample_time` parameter of the sampled blocks.
-pub(crate) const SAMPLE_TIME: ParamSpec = ParamSpec::required(
-    "sample_time",
-    ParamKind::Number,
-    "s",
-    "0.1",
-    "sample period Ts (> 0)",
-);
-
-/// The `offset` parameter of the sampled blocks.
-pub(crate) const OFFSET: ParamSpec = ParamSpec::with_default(
-    "offset",
-    ParamKind::Number,
-    "s",
-    "0.0",
-    "time of the first sample hit (≥ 0); hits at offset + k·Ts",
-);
+crate::block_params! {
+    /// The sample clock's parameters, embedded by every sampled block (`..clock: ClockParams;`).
+    pub(crate) struct ClockParams {
+        sample_time: Positive, example 0.1, "s", "sample period Ts (> 0)";
+        offset: NonNegative = 0.0, "s", "time of the first sample hit (≥ 0); hits at offset + k·Ts";
+    }
+}
 
 /// The sample hits `offset + k·Ts` of a discrete block.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,15 +31,16 @@ pub(crate) struct SampleClock {
     pub offset: f64,
 }
 
-impl SampleClock {
-    /// The clock of the `sample_time` and `offset` parameters.
-    pub fn from_params(p: &Params) -> Result<Self, BuildError> {
-        Ok(Self {
-            ts: p.positive("sample_time")?,
-            offset: p.non_negative("offset")?,
-        })
+impl From<ClockParams> for SampleClock {
+    fn from(p: ClockParams) -> Self {
+        Self {
+            ts: p.sample_time.0,
+            offset: p.offset.0,
+        }
     }
+}
 
+impl SampleClock {
     /// Whether time `t` is at or past the hit `next`.
     pub fn is_hit(&self, t: f64, next: f64) -> bool {
         t >= next - 1e-9 * self.ts

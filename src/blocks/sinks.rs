@@ -1,7 +1,7 @@
 //! Primitive blocks: sinks, signal ends with no outputs. The engine logs what is wired to a
 //! `scope` (it recognises the type name); the blocks themselves compute nothing.
 
-use super::params::{ParamKind, ParamSpec};
+use super::params::typed::Count;
 use super::routing::numbered;
 use super::{
     Block, BlockSpec, BlockType, Context, Crossing, Direction, EventAction, Family, Fault, Outputs,
@@ -10,6 +10,27 @@ use super::{
 
 /// The sinks block types.
 pub const TYPES: &[BlockType] = &[SCOPE, TERMINATOR, STOP, ASSERT];
+
+crate::block_params! {
+    /// The parameters of `stop`.
+    struct StopParams {
+        message: String = "stopped by the diagram", "", "why the run ended, for summary.json";
+    }
+}
+
+crate::block_params! {
+    /// The parameters of `assert`.
+    struct AssertParams {
+        message: String = "assertion failed", "", "what the assertion checks, for the error";
+    }
+}
+
+crate::block_params! {
+    /// The parameters of `scope`.
+    struct ScopeParams {
+        inputs: Count<1> = 1, "1", "number of inputs in1..inN (≥ 1)";
+    }
+}
 
 /// `stop`: ends the run when its input becomes non-zero.
 pub const STOP: BlockType = BlockType {
@@ -21,16 +42,10 @@ pub const STOP: BlockType = BlockType {
           with status `stopped` and `message`.\n\
           Port: in (-).\n\
           Simulink: Stop Simulation.",
-    params: &[ParamSpec::with_default(
-        "message",
-        ParamKind::Text,
-        "",
-        "\"stopped by the diagram\"",
-        "why the run ended, for summary.json",
-    )],
+    params: StopParams::SPECS,
     build: |p| {
         Ok(Box::new(Condition {
-            message: p.text("message")?.to_string(),
+            message: StopParams::read(p)?.message,
             fires_when_zero: false,
         }))
     },
@@ -45,16 +60,10 @@ pub const ASSERT: BlockType = BlockType {
           with status `failed` and `message`; the rows so far are kept.\n\
           Port: in (-).\n\
           Simulink: Assertion.",
-    params: &[ParamSpec::with_default(
-        "message",
-        ParamKind::Text,
-        "",
-        "\"assertion failed\"",
-        "what the assertion checks, for the error",
-    )],
+    params: AssertParams::SPECS,
     build: |p| {
         Ok(Box::new(Condition {
-            message: p.text("message")?.to_string(),
+            message: AssertParams::read(p)?.message,
             fires_when_zero: true,
         }))
     },
@@ -115,15 +124,9 @@ pub const SCOPE: BlockType = BlockType {
     doc: "The engine records in1..inN (any widths) in the run's signals; nothing is computed.\n\
           Ports: in1..inN (-).\n\
           Simulink: Scope; bdsim: Scope.",
-    params: &[ParamSpec::with_default(
-        "inputs",
-        ParamKind::Integer,
-        "1",
-        "1",
-        "number of inputs in1..inN (≥ 1)",
-    )],
+    params: ScopeParams::SPECS,
     build: |p| {
-        let n = p.count("inputs", 1)?;
+        let Count(n) = ScopeParams::read(p)?.inputs;
         Ok(Box::new(Sink {
             inputs: (0..n).map(|i| numbered("in", i)).collect(),
             doc: "signal to log",

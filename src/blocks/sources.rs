@@ -9,8 +9,9 @@
 
 use std::f64::consts::TAU;
 
-use super::math::{EXTRAPOLATION, Table};
-use super::params::{BuildError, ParamKind, ParamSpec, ParamValue, Params};
+use super::math::{Extrapolation, Rows, Table};
+use super::params::BuildError;
+use super::params::typed::{NonNegative, Positive};
 use super::{Block, BlockSpec, BlockType, Context, Family, Fault, Inline, Outputs, PortSpec};
 
 /// The sources block types.
@@ -69,6 +70,13 @@ pub(crate) fn source<S: Signal>(signal: S) -> Result<Box<dyn Block>, BuildError>
     Ok(Box::new(Source(signal)))
 }
 
+crate::block_params! {
+    /// The parameters of `constant`.
+    struct ConstantParams {
+        value: Vec<f64> = 1.0, "-", "the value output at all times (a list for a vector signal)";
+    }
+}
+
 /// `constant`: a fixed scalar or vector.
 pub const CONSTANT: BlockType = BlockType {
     name: "constant",
@@ -77,15 +85,9 @@ pub const CONSTANT: BlockType = BlockType {
     doc: "out = value; the output width is the length of `value`.\n\
           Port: out (-, width len(value)).\n\
           Simulink: Constant; bdsim: Constant.",
-    params: &[ParamSpec::with_default(
-        "value",
-        ParamKind::Vector,
-        "-",
-        "1.0",
-        "the value output at all times (a list for a vector signal)",
-    )],
+    params: ConstantParams::SPECS,
     build: |p| {
-        let value = p.vector("value")?;
+        let ConstantParams { value } = ConstantParams::read(p)?;
         if value.is_empty() {
             return Err(BuildError::param(
                 "value",
@@ -121,6 +123,15 @@ impl Block for Constant {
     }
 }
 
+crate::block_params! {
+    /// The parameters of `step`.
+    struct StepParams {
+        time: f64 = 1.0, "s", "time of the step";
+        before: f64 = 0.0, "-", "value before the step";
+        after: f64 = 1.0, "-", "value from the step on";
+    }
+}
+
 /// `step`: jumps from `before` to `after` at `time`.
 pub const STEP: BlockType = BlockType {
     name: "step",
@@ -130,16 +141,17 @@ pub const STEP: BlockType = BlockType {
           (left-limit rule: the value is held through a solver step).\n\
           Port: out (-).\n\
           Simulink: Step (Step time, Initial value, Final value); bdsim: Step.",
-    params: &[
-        ParamSpec::number("time", "s", "1.0", "time of the step"),
-        ParamSpec::number("before", "-", "0.0", "value before the step"),
-        ParamSpec::number("after", "-", "1.0", "value from the step on"),
-    ],
+    params: StepParams::SPECS,
     build: |p| {
+        let StepParams {
+            time,
+            before,
+            after,
+        } = StepParams::read(p)?;
         source(Step {
-            time: p.number("time")?,
-            before: p.number("before")?,
-            after: p.number("after")?,
+            time,
+            before,
+            after,
         })
     },
 };
@@ -168,6 +180,15 @@ impl Signal for Step {
     }
 }
 
+crate::block_params! {
+    /// The parameters of `ramp`.
+    struct RampParams {
+        slope: f64 = 1.0, "-/s", "rate of rise after `start`";
+        start: f64 = 0.0, "s", "time the ramp begins";
+        initial: f64 = 0.0, "-", "value before and at `start`";
+    }
+}
+
 /// `ramp`: constant, then rising with `slope` from `start`.
 pub const RAMP: BlockType = BlockType {
     name: "ramp",
@@ -177,16 +198,17 @@ pub const RAMP: BlockType = BlockType {
           t_step and evaluated at t, so a step that begins before `start` stays flat.\n\
           Port: out (-).\n\
           Simulink: Ramp (Slope, Start time, Initial output); bdsim: Ramp.",
-    params: &[
-        ParamSpec::number("slope", "-/s", "1.0", "rate of rise after `start`"),
-        ParamSpec::number("start", "s", "0.0", "time the ramp begins"),
-        ParamSpec::number("initial", "-", "0.0", "value before and at `start`"),
-    ],
+    params: RampParams::SPECS,
     build: |p| {
+        let RampParams {
+            slope,
+            start,
+            initial,
+        } = RampParams::read(p)?;
         source(Ramp {
-            slope: p.number("slope")?,
-            start: p.number("start")?,
-            initial: p.number("initial")?,
+            slope,
+            start,
+            initial,
         })
     },
 };
@@ -214,6 +236,16 @@ impl Signal for Ramp {
     }
 }
 
+crate::block_params! {
+    /// The parameters of `sine`.
+    struct SineParams {
+        amplitude: f64 = 1.0, "-", "peak deviation from `bias`";
+        frequency: f64 = 1.0, "Hz", "frequency f";
+        phase: f64 = 0.0, "rad", "phase at t = 0";
+        bias: f64 = 0.0, "-", "offset added to the sinusoid";
+    }
+}
+
 /// `sine`: a sinusoid.
 pub const SINE: BlockType = BlockType {
     name: "sine",
@@ -222,18 +254,19 @@ pub const SINE: BlockType = BlockType {
     doc: "out = bias + amplitude·sin(2π f t + phase), evaluated at the stage time (smooth).\n\
           Port: out (-).\n\
           Simulink: Sine Wave (time based); bdsim: WaveForm(wave='sine').",
-    params: &[
-        ParamSpec::number("amplitude", "-", "1.0", "peak deviation from `bias`"),
-        ParamSpec::number("frequency", "Hz", "1.0", "frequency f"),
-        ParamSpec::number("phase", "rad", "0.0", "phase at t = 0"),
-        ParamSpec::number("bias", "-", "0.0", "offset added to the sinusoid"),
-    ],
+    params: SineParams::SPECS,
     build: |p| {
+        let SineParams {
+            amplitude,
+            frequency,
+            phase,
+            bias,
+        } = SineParams::read(p)?;
         source(Sine {
-            amplitude: p.number("amplitude")?,
-            omega: TAU * p.number("frequency")?,
-            phase: p.number("phase")?,
-            bias: p.number("bias")?,
+            amplitude,
+            omega: TAU * frequency,
+            phase,
+            bias,
         })
     },
 };
@@ -256,6 +289,16 @@ impl Signal for Sine {
     }
 }
 
+crate::block_params! {
+    /// The parameters of `pulse`.
+    struct PulseParams {
+        amplitude: f64 = 1.0, "-", "value while high";
+        period: Positive = 1.0, "s", "length of one cycle (> 0)";
+        duty: f64 = 0.5, "1", "fraction of the period that is high (0 < duty < 1)";
+        delay: NonNegative = 0.0, "s", "time of the first rising edge (≥ 0)";
+    }
+}
+
 /// `pulse`: a rectangular pulse train.
 pub const PULSE: BlockType = BlockType {
     name: "pulse",
@@ -267,19 +310,14 @@ pub const PULSE: BlockType = BlockType {
           Port: out (-).\n\
           Simulink: Pulse Generator (time based; Amplitude, Period, Pulse width in %, Phase \
           delay); bdsim: WaveForm(wave='square').",
-    params: &[
-        ParamSpec::number("amplitude", "-", "1.0", "value while high"),
-        ParamSpec::number("period", "s", "1.0", "length of one cycle (> 0)"),
-        ParamSpec::number(
-            "duty",
-            "1",
-            "0.5",
-            "fraction of the period that is high (0 < duty < 1)",
-        ),
-        ParamSpec::number("delay", "s", "0.0", "time of the first rising edge (≥ 0)"),
-    ],
+    params: PulseParams::SPECS,
     build: |p| {
-        let duty = p.number("duty")?;
+        let PulseParams {
+            amplitude,
+            period: Positive(period),
+            duty,
+            delay: NonNegative(delay),
+        } = PulseParams::read(p)?;
         if !(duty > 0.0 && duty < 1.0) {
             return Err(BuildError::param(
                 "duty",
@@ -289,10 +327,10 @@ pub const PULSE: BlockType = BlockType {
             ));
         }
         source(Pulse {
-            amplitude: p.number("amplitude")?,
-            period: p.positive("period")?,
+            amplitude,
+            period,
             duty,
-            delay: p.non_negative("delay")?,
+            delay,
         })
     },
 };
@@ -363,6 +401,15 @@ impl Signal for Clock {
     }
 }
 
+crate::block_params! {
+    /// The parameters of `from_table`.
+    struct FromTableParams {
+        time: Vec<f64>, example [0, 1, 2], "s", "time points, strictly increasing (at least two)";
+        values: Rows, example [0, 1, 0], "-", "value at each time point: a list, or one row per time point for a vector output";
+        extrapolation: Extrapolation = hold, "", "beyond the ends: hold the end values, or extend the end segments";
+    }
+}
+
 /// `from_table`: a piecewise-linear signal through (time, value) points.
 pub const FROM_TABLE: BlockType = BlockType {
     name: "from_table",
@@ -376,40 +423,17 @@ pub const FROM_TABLE: BlockType = BlockType {
           row per time point (vector output of the row length).\n\
           Port: out (-, width 1 or the row length).\n\
           Simulink: From Workspace / 1-D Lookup Table of time; bdsim: Piecewise.",
-    params: &[
-        ParamSpec::required(
-            "time",
-            ParamKind::Vector,
-            "s",
-            "[0, 1, 2]",
-            "time points, strictly increasing (at least two)",
-        ),
-        ParamSpec::required(
-            "values",
-            ParamKind::Matrix,
-            "-",
-            "[0, 1, 0]",
-            "value at each time point: a list, or one row per time point for a vector output",
-        ),
-        EXTRAPOLATION,
-    ],
+    params: FromTableParams::SPECS,
     build: |p| {
-        let rows = table_rows(p, "values")?;
-        let table = Table::new(p, "time", "values", rows)?;
+        let FromTableParams {
+            time,
+            values: Rows(rows),
+            extrapolation,
+        } = FromTableParams::read(p)?;
+        let table = Table::checked(time, "time", "values", rows, extrapolation)?;
         Ok(Box::new(FromTable { table }))
     },
 };
-
-/// The rows of a table parameter: a flat list (or number) is one value per point, a list of
-/// lists one row per point.
-fn table_rows(p: &Params, name: &str) -> Result<Vec<Vec<f64>>, BuildError> {
-    match p.get(name) {
-        Some(ParamValue::List(items)) if items.iter().any(|v| matches!(v, ParamValue::List(_))) => {
-            p.matrix(name)
-        }
-        _ => Ok(p.vector(name)?.into_iter().map(|v| vec![v]).collect()),
-    }
-}
 
 #[derive(Debug)]
 struct FromTable {
@@ -701,7 +725,7 @@ pub(crate) mod testing {
 mod tests {
     use super::testing::{build, out_at, refuses, rows};
     use super::*;
-    use crate::blocks::params::{list, num, text};
+    use crate::blocks::params::{ParamValue, list, num, text};
 
     #[test]
     fn constant_outputs_its_value_and_width() {

@@ -4,8 +4,9 @@
 use indexmap::IndexMap;
 use serde::Deserialize;
 
-use crate::blocks::params::tree::{Numeric, Ordered, read_tree};
-use crate::blocks::params::{BuildError, ParamKind, ParamSpec, ParamValue, Params};
+use crate::blocks::params::tree::{Numeric, Ordered};
+use crate::blocks::params::typed::Tree;
+use crate::blocks::params::{BuildError, ParamValue, Params};
 use crate::blocks::registry::{BlockType, Family};
 use crate::blocks::{Block, BlockSpec, Context, Fault, Outputs, PortSpec};
 use crate::suggest::did_you_mean;
@@ -28,6 +29,34 @@ const PAPER_RULES: &str = "[\
 [[I4, I1, I1], [I1, I1, I1], [I1, I1, I4]], \
 [[I2, I1, I1], [I1, I1, I1], [I3, I4, I5]]]";
 
+crate::param_choice! {
+    /// The AND operator.
+    enum And { Prod = "prod", Min = "min" }
+}
+
+crate::param_choice! {
+    /// The defuzzification.
+    enum Defuzz { WeightedAverage = "wtaver", WeightedSum = "wtsum" }
+}
+
+crate::param_choice! {
+    /// How the FIS inputs arrive.
+    enum InputPorts { Scalars = "scalars", Vector = "vector" }
+}
+
+crate::block_params! {
+    /// The parameters of `fuzzy_sugeno`.
+    struct SugenoParams {
+        inputs: Tree<Vec<InputDecl>>, example_yaml PAPER_INPUTS, "", "the inputs: name, gain, range and membership functions [P: the paper's controller as example; MFs A]";
+        outputs: Tree<Ordered<Numeric>>, example_yaml PAPER_OUTPUTS, "", "output singletons, name: value [P]";
+        rules: Tree<ParamValue>, example_yaml PAPER_RULES, "", "rule list or nested rule table [P, Table 2]";
+        and: And = prod, "", "AND operator of the antecedents [S, MATLAB default]";
+        defuzz: Defuzz = wtaver, "", "defuzzification: weighted average or weighted sum [S, MATLAB default]";
+        ports: InputPorts = scalars, "", "inputs as scalar ports in1…inN or one vector port `in`";
+        default_output: f64 = 0, "1", "output when no rule fires [A]";
+    }
+}
+
 /// `fuzzy_sugeno`: zero-order Sugeno inference.
 pub const FUZZY_SUGENO: BlockType = BlockType {
     name: "fuzzy_sugeno",
@@ -46,51 +75,7 @@ name per input in input order, `*` or `any` = don't care), or a table nested one
 input, rules[i1][i2]…[iN] = OUT for the MFs in declaration order (`-` = no rule). At most 8 \
 inputs of at most 8 MFs each. Ports: in1…inN (ports: scalars) or one input `in` of width N \
 (ports: vector); output `out`. MATLAB's defaults (prod, wtaver) are the paper's.",
-    params: &[
-        ParamSpec::required(
-            "inputs",
-            ParamKind::Tree,
-            "",
-            PAPER_INPUTS,
-            "the inputs: name, gain, range and membership functions [P: the paper's controller as example; MFs A]",
-        ),
-        ParamSpec::required(
-            "outputs",
-            ParamKind::Tree,
-            "",
-            PAPER_OUTPUTS,
-            "output singletons, name: value [P]",
-        ),
-        ParamSpec::required(
-            "rules",
-            ParamKind::Tree,
-            "",
-            PAPER_RULES,
-            "rule list or nested rule table [P, Table 2]",
-        ),
-        ParamSpec::with_default(
-            "and",
-            ParamKind::Choice(&["prod", "min"]),
-            "",
-            "prod",
-            "AND operator of the antecedents [S, MATLAB default]",
-        ),
-        ParamSpec::with_default(
-            "defuzz",
-            ParamKind::Choice(&["wtaver", "wtsum"]),
-            "",
-            "wtaver",
-            "defuzzification: weighted average or weighted sum [S, MATLAB default]",
-        ),
-        ParamSpec::with_default(
-            "ports",
-            ParamKind::Choice(&["scalars", "vector"]),
-            "",
-            "scalars",
-            "inputs as scalar ports in1…inN or one vector port `in`",
-        ),
-        ParamSpec::number("default_output", "1", "0", "output when no rule fires [A]"),
-    ],
+    params: SugenoParams::SPECS,
     build: build_fuzzy_sugeno,
 };
 
@@ -106,13 +91,6 @@ struct FisInput {
     high: f64,
     mf_names: Vec<String>,
     mfs: Vec<Membership>,
-}
-
-/// The AND operator.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum And {
-    Prod,
-    Min,
 }
 
 /// A zero-order Sugeno FIS (see [`FUZZY_SUGENO`]); rules stored flat, evaluated without
@@ -140,9 +118,18 @@ pub struct Sugeno {
 impl Sugeno {
     /// The FIS from the parameters `fuzzy_sugeno` takes.
     pub fn from_params(p: &Params) -> Result<Self, BuildError> {
-        let inputs = read_inputs(p)?;
-        let outputs = read_outputs(p)?;
-        let rules: ParamValue = read_tree(p, "rules")?;
+        let SugenoParams {
+            inputs: Tree(inputs),
+            outputs: Tree(outputs),
+            rules: Tree(rules),
+            and,
+            defuzz,
+            ports,
+            default_output,
+        } = SugenoParams::read(p)?;
+        // the numbers in the tables are evaluated in the block's scope
+        let inputs = read_inputs(inputs, p)?;
+        let outputs = read_outputs(outputs, p)?;
         let mut table = RuleTable {
             inputs: &inputs,
             outputs: &outputs,
@@ -171,7 +158,6 @@ impl Sugeno {
         }
         let arity = (terms.len() == inputs.len() * term_ends.len()).then_some(inputs.len());
         let n_degrees = inputs.iter().map(|i| i.mfs.len()).sum();
-        let default_output = p.number("default_output")?;
         if !default_output.is_finite() {
             return Err(BuildError::param(
                 "default_output",
@@ -185,13 +171,9 @@ impl Sugeno {
             arity,
             n_degrees,
             consequents,
-            and: if p.text("and")? == "min" {
-                And::Min
-            } else {
-                And::Prod
-            },
-            weighted_average: p.text("defuzz")? == "wtaver",
-            vector_port: p.text("ports")? == "vector",
+            and,
+            weighted_average: defuzz == Defuzz::WeightedAverage,
+            vector_port: ports == InputPorts::Vector,
             default_output,
         })
     }
@@ -324,7 +306,7 @@ fn check_name(param: &str, what: &str, name: &str) -> Result<(), BuildError> {
 }
 
 /// One input as written under `inputs`.
-#[derive(Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct InputDecl {
     name: String,
@@ -333,10 +315,9 @@ struct InputDecl {
     mfs: Ordered<MfDecl>,
 }
 
-/// The inputs from `inputs`: names checked, numbers evaluated, MFs built.
-fn read_inputs(p: &Params) -> Result<Vec<FisInput>, BuildError> {
+/// The inputs from `inputs`: names checked, numbers evaluated in `p`'s scope, MFs built.
+fn read_inputs(decls: Vec<InputDecl>, p: &Params) -> Result<Vec<FisInput>, BuildError> {
     let err = |msg: String| BuildError::param("inputs", msg);
-    let decls: Vec<InputDecl> = read_tree(p, "inputs")?;
     if decls.is_empty() || decls.len() > MAX_INPUTS {
         return Err(err(format!(
             "`inputs` must list 1 to {MAX_INPUTS} inputs, found {}",
@@ -396,10 +377,9 @@ fn read_inputs(p: &Params) -> Result<Vec<FisInput>, BuildError> {
     Ok(inputs)
 }
 
-/// The singletons from `outputs`, in file order.
-fn read_outputs(p: &Params) -> Result<IndexMap<String, f64>, BuildError> {
+/// The singletons from `outputs`, in file order, evaluated in `p`'s scope.
+fn read_outputs(decls: Ordered<Numeric>, p: &Params) -> Result<IndexMap<String, f64>, BuildError> {
     let err = |msg: String| BuildError::param("outputs", msg);
-    let decls: Ordered<Numeric> = read_tree(p, "outputs")?;
     if decls.is_empty() {
         return Err(err("`outputs` must be a non-empty map NAME: value".into()));
     }

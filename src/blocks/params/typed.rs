@@ -17,7 +17,8 @@
 //! A field is `name: Type = default, unit, doc;` (the default's tokens are its YAML text),
 //! `name: Type, example VALUE, unit, doc;` for a required parameter (`example_yaml TEXT` when
 //! the example is a `&str` constant), or `name: Option<T>, unit, doc;` for one that may be
-//! left out. `..name: OtherParams;` embeds another declaration (a sample clock) whose
+//! left out. `field ("name"): …` gives the parameter a name that is not a Rust identifier
+//! (`fn`). `..name: OtherParams;` embeds another declaration (a sample clock) whose
 //! parameters follow the struct's own.
 
 use std::path::PathBuf;
@@ -206,7 +207,7 @@ macro_rules! block_params {
         $(#[$meta:meta])*
         $vis:vis struct $name:ident {
             $(
-                $field:ident : $ty:ty
+                $field:ident $(($param:literal))? : $ty:ty
                 $(= $default:expr)?
                 $(, example $example:expr)?
                 $(, example_yaml $example_yaml:expr)?
@@ -232,7 +233,7 @@ macro_rules! block_params {
             /// The struct's own parameters.
             const OWN: &'static [$crate::blocks::params::ParamSpec] = &[$(
                 $crate::blocks::params::ParamSpec {
-                    name: stringify!($field),
+                    name: $crate::block_params!(@name $field $($param)?),
                     kind: <$ty as $crate::blocks::params::typed::ParamType>::KIND,
                     unit: $unit,
                     default: $crate::block_params!(
@@ -256,13 +257,19 @@ macro_rules! block_params {
                     $(
                         $field: <$ty as $crate::blocks::params::typed::ParamType>::read(
                             p,
-                            stringify!($field),
+                            $crate::block_params!(@name $field $($param)?),
                         )?,
                     )*
                     $($embedded: <$embedded_ty>::read(p)?,)*
                 })
             }
         }
+    };
+    (@name $field:ident) => {
+        stringify!($field)
+    };
+    (@name $field:ident $param:literal) => {
+        $param
     };
     (@default [$default:expr] [] []) => {
         $crate::blocks::params::ParamDefault::Value(stringify!($default))
@@ -343,7 +350,10 @@ mod tests {
         assert_eq!(names, ["lower", "table", "mode", "limit", "width", "ts"]);
         assert_eq!(Example::SPECS[0].default, ParamDefault::Value("-1.0"));
         assert_eq!(Example::SPECS[1].default, ParamDefault::Value("[1, 0.5]"));
-        assert_eq!(Example::SPECS[2].kind, ParamKind::Choice(&["fast", "exact"]));
+        assert_eq!(
+            Example::SPECS[2].kind,
+            ParamKind::Choice(&["fast", "exact"])
+        );
         assert_eq!(Example::SPECS[3].default, ParamDefault::Absent);
         assert_eq!(Example::SPECS[4].kind, ParamKind::Integer);
         assert_eq!(

@@ -5,13 +5,38 @@
 use nalgebra::{Matrix3, SMatrix, SVector};
 use nalgebra::{Rotation3, Vector3};
 
-use crate::blocks::params::{BuildError, ParamKind, ParamSpec, Params};
+use crate::blocks::params::typed::{NonNegative, Positive};
+use crate::blocks::params::{BuildError, Params};
 use crate::blocks::registry::{BlockType, Family};
 use crate::blocks::{
     Block, BlockSpec, Context, Fault, Feedthrough, Inputs, Outputs, PortSpec, Wanted,
 };
 
-use super::finite;
+use super::Finite;
+
+crate::block_params! {
+    /// The parameters of `chassis_6dof`.
+    pub struct ChassisParams {
+        mass: Positive = 1715, "kg", "sprung mass [P]";
+        ix: Positive = 638, "kg*m^2", "roll moment of inertia about the CG [P]";
+        iy: Positive = 3865, "kg*m^2", "pitch moment of inertia about the CG [P]";
+        iz: Positive = 4035, "kg*m^2", "yaw moment of inertia about the CG [P]";
+        a1: Positive = 1.652, "m", "CG to front axle [P]";
+        a2: Positive = 1.885, "m", "CG to rear axle, a positive distance [P]";
+        b1: Positive = 0.7, "m", "CG to the left wheels [P]";
+        b2: Positive = 0.7, "m", "CG to the right wheels, a positive distance [P]";
+        h: NonNegative = 0.6, "m", "CG height above the tire contact points (at z = −h in the body frame) [P]";
+        g: NonNegative = 9.81, "m/s^2", "gravitational acceleration along −z [S, ISO 8855]";
+        speed: Finite = 0, "m/s", "initial forward speed V0 along the initial heading [A]";
+        x0: Finite = 0, "m", "initial CG x, inertial [A]";
+        y0: Finite = 0, "m", "initial CG y, inertial [A]";
+        z0: Finite = 0, "m", "initial CG z, inertial [A]";
+        roll0: Finite = 0, "rad", "initial roll φ [A]";
+        pitch0: Finite = 0, "rad", "initial pitch θ [A]";
+        yaw0: Finite = 0, "rad", "initial yaw ψ [A]";
+        speed_hold: bool = false, "", "hold the speed with a force along the heading; false = coast as the paper does [A]";
+    }
+}
 
 /// `chassis_6dof`: the vehicle body as a 6-DOF rigid body.
 pub const CHASSIS_6DOF: BlockType = BlockType {
@@ -42,72 +67,7 @@ contact point in the yaw frame, u_i = Rz(ψ)ᵀ v_it), contact_position (inertia
 contact point), speed (horizontal). Outputs that read the inputs: anchor_az (vertical \
 acceleration of each anchor), lateral_accel (yaw-frame lateral acceleration of the CG, Σ F_yi/m), \
 accel (inertial CG acceleration).",
-    params: &[
-        ParamSpec::number("mass", "kg", "1715", "sprung mass [P]"),
-        ParamSpec::number(
-            "ix",
-            "kg*m^2",
-            "638",
-            "roll moment of inertia about the CG [P]",
-        ),
-        ParamSpec::number(
-            "iy",
-            "kg*m^2",
-            "3865",
-            "pitch moment of inertia about the CG [P]",
-        ),
-        ParamSpec::number(
-            "iz",
-            "kg*m^2",
-            "4035",
-            "yaw moment of inertia about the CG [P]",
-        ),
-        ParamSpec::number("a1", "m", "1.652", "CG to front axle [P]"),
-        ParamSpec::number(
-            "a2",
-            "m",
-            "1.885",
-            "CG to rear axle, a positive distance [P]",
-        ),
-        ParamSpec::number("b1", "m", "0.7", "CG to the left wheels [P]"),
-        ParamSpec::number(
-            "b2",
-            "m",
-            "0.7",
-            "CG to the right wheels, a positive distance [P]",
-        ),
-        ParamSpec::number(
-            "h",
-            "m",
-            "0.6",
-            "CG height above the tire contact points (at z = −h in the body frame) [P]",
-        ),
-        ParamSpec::number(
-            "g",
-            "m/s^2",
-            "9.81",
-            "gravitational acceleration along −z [S, ISO 8855]",
-        ),
-        ParamSpec::number(
-            "speed",
-            "m/s",
-            "0",
-            "initial forward speed V0 along the initial heading [A]",
-        ),
-        ParamSpec::number("x0", "m", "0", "initial CG x, inertial [A]"),
-        ParamSpec::number("y0", "m", "0", "initial CG y, inertial [A]"),
-        ParamSpec::number("z0", "m", "0", "initial CG z, inertial [A]"),
-        ParamSpec::number("roll0", "rad", "0", "initial roll φ [A]"),
-        ParamSpec::number("pitch0", "rad", "0", "initial pitch θ [A]"),
-        ParamSpec::number("yaw0", "rad", "0", "initial yaw ψ [A]"),
-        ParamSpec::with_default(
-            "speed_hold",
-            ParamKind::Bool,
-            "",
-            "false",
-            "hold the speed with a force along the heading; false = coast as the paper does [A]",
-        ),
-    ],
+    params: ChassisParams::SPECS,
     build: build_chassis_6dof,
 };
 
@@ -228,34 +188,45 @@ fn euler_rates(roll: f64, pitch: f64, w: &Vector3<f64>) -> Result<Vector3<f64>, 
 
 impl Chassis {
     /// The chassis from the parameters `chassis_6dof` takes.
-    pub fn from_params(p: &Params) -> Result<Self, BuildError> {
-        let (a1, a2, b1, b2) = (
-            p.positive("a1")?,
-            p.positive("a2")?,
-            p.positive("b1")?,
-            p.positive("b2")?,
-        );
-        let h = p.non_negative("h")?;
+    pub fn new(q: ChassisParams) -> Result<Self, BuildError> {
+        let ChassisParams {
+            mass: Positive(mass),
+            ix: Positive(ix),
+            iy: Positive(iy),
+            iz: Positive(iz),
+            a1: Positive(a1),
+            a2: Positive(a2),
+            b1: Positive(b1),
+            b2: Positive(b2),
+            h: NonNegative(h),
+            g: NonNegative(g),
+            speed: Finite(speed),
+            x0: Finite(x0),
+            y0: Finite(y0),
+            z0: Finite(z0),
+            roll0: Finite(roll0),
+            pitch0: Finite(pitch0),
+            yaw0: Finite(yaw0),
+            speed_hold,
+        } = q;
         let corners = [(a1, b1), (a1, -b2), (-a2, b1), (-a2, -b2)];
-        let pitch0 = finite(p, "pitch0")?;
         if pitch0.cos().abs() < 1e-6 {
             return Err(BuildError::param(
                 "pitch0",
                 "`pitch0` at ±90° puts the Euler angles in gimbal lock",
             ));
         }
-        let (speed, yaw0) = (finite(p, "speed")?, finite(p, "yaw0")?);
         let mut initial = [0.0; 12];
-        initial[POS..VEL].copy_from_slice(&[finite(p, "x0")?, finite(p, "y0")?, finite(p, "z0")?]);
+        initial[POS..VEL].copy_from_slice(&[x0, y0, z0]);
         initial[VEL..EULER].copy_from_slice(&[speed * yaw0.cos(), speed * yaw0.sin(), 0.0]);
-        initial[EULER..OMEGA].copy_from_slice(&[finite(p, "roll0")?, pitch0, yaw0]);
+        initial[EULER..OMEGA].copy_from_slice(&[roll0, pitch0, yaw0]);
         Ok(Self {
-            mass: p.positive("mass")?,
-            inertia: Vector3::new(p.positive("ix")?, p.positive("iy")?, p.positive("iz")?),
-            g: p.non_negative("g")?,
+            mass,
+            inertia: Vector3::new(ix, iy, iz),
+            g,
             anchors: corners.map(|(x, y)| Vector3::new(x, y, 0.0)),
             contacts: corners.map(|(x, y)| Vector3::new(x, y, -h)),
-            speed_hold: p.flag("speed_hold")?,
+            speed_hold,
             initial,
         })
     }
@@ -461,7 +432,7 @@ impl Chassis {
 }
 
 fn build_chassis_6dof(p: &Params) -> Result<Box<dyn Block>, BuildError> {
-    Ok(Box::new(Chassis::from_params(p)?))
+    Ok(Box::new(Chassis::new(ChassisParams::read(p)?)?))
 }
 
 #[cfg(test)]
@@ -481,7 +452,8 @@ mod tests {
     }
 
     fn chassis(given: Vec<(&str, ParamValue)>) -> Chassis {
-        Chassis::from_params(&CHASSIS_6DOF.params_with(given, false).unwrap()).unwrap()
+        let params = CHASSIS_6DOF.params_with(given, false).unwrap();
+        Chassis::new(ChassisParams::read(&params).unwrap()).unwrap()
     }
 
     #[test]

@@ -15,7 +15,8 @@ pub mod wheel;
 pub(crate) mod testing;
 
 use super::BlockType;
-use super::params::{BuildError, Params};
+use super::params::typed::ParamType;
+use super::params::{BuildError, ParamKind, Params};
 
 /// The vehicle block types.
 pub const TYPES: &[BlockType] = &[
@@ -33,15 +34,21 @@ pub const TYPES: &[BlockType] = &[
     track::ISO3888_TRACK,
 ];
 
-/// A number parameter that must be finite (positions, offsets, coefficients of any sign).
-pub(crate) fn finite(p: &Params, name: &str) -> Result<f64, BuildError> {
-    let x = p.number(name)?;
-    if x.is_finite() {
-        Ok(x)
-    } else {
-        Err(BuildError::param(
-            name,
-            format!("`{name}` must be a finite number, found {x}"),
-        ))
+/// A number that must be finite (positions, offsets, coefficients of any sign).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Finite(pub f64);
+
+impl ParamType for Finite {
+    const KIND: ParamKind = ParamKind::Number;
+    fn read(p: &Params, name: &str) -> Result<Self, BuildError> {
+        let x = p.number(name)?;
+        if x.is_finite() {
+            Ok(Finite(x))
+        } else {
+            Err(BuildError::param(
+                name,
+                format!("`{name}` must be a finite number, found {x}"),
+            ))
+        }
     }
 }

@@ -2,12 +2,21 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
-use crate::blocks::params::{BuildError, ParamKind, ParamSpec, Params};
+use crate::blocks::params::typed::{NonNegative, Positive};
+use crate::blocks::params::{BuildError, Params};
 use crate::blocks::registry::{BlockType, Family};
 use crate::blocks::sources::reached;
 use crate::blocks::{Block, BlockSpec, Context, Fault, Outputs, PortSpec};
 
-use super::finite;
+use super::Finite;
+
+crate::block_params! {
+    /// The parameters of `ackermann`.
+    struct AckermannParams {
+        track: Positive = 1.4, "m", "distance between the left and right steered wheels [P]";
+        wheelbase: Positive = 3.537, "m", "distance between the axles, a1 + a2 [P]";
+    }
+}
 
 /// `ackermann`: left and right road-wheel angles from the average steer angle.
 pub const ACKERMANN: BlockType = BlockType {
@@ -23,20 +32,7 @@ same formulas hold for δ < 0 (the right wheel is then the inner one). Computed 
 t = tan δ, so δ = 0 gives exactly 0:\n\
   δ_left = atan(t/(1 − k t)),  δ_right = atan(t/(1 + k t))\n\
 The block faults when |δ| ≥ 90° or the inner wheel would pass 90° (1 ∓ k t ≤ 0).",
-    params: &[
-        ParamSpec::number(
-            "track",
-            "m",
-            "1.4",
-            "distance between the left and right steered wheels [P]",
-        ),
-        ParamSpec::number(
-            "wheelbase",
-            "m",
-            "3.537",
-            "distance between the axles, a1 + a2 [P]",
-        ),
-    ],
+    params: AckermannParams::SPECS,
     build: build_ackermann,
 };
 
@@ -91,9 +87,25 @@ impl Block for Ackermann {
 }
 
 fn build_ackermann(p: &Params) -> Result<Box<dyn Block>, BuildError> {
+    let AckermannParams {
+        track: Positive(track),
+        wheelbase: Positive(wheelbase),
+    } = AckermannParams::read(p)?;
     Ok(Box::new(Ackermann {
-        k: p.positive("track")? / (2.0 * p.positive("wheelbase")?),
+        k: track / (2.0 * wheelbase),
     }))
+}
+
+crate::block_params! {
+    /// The parameters of `steer_lane_change`.
+    pub struct LaneChangeParams {
+        t0: Finite = 6, "s", "start of the first lobe [P]";
+        amplitude: Finite = 0.0874409955249159, "rad", "peak road-wheel angle A of the first lane change (5.01°) [A, fitted at 40 km/h]";
+        period: Positive = 1.543, "s", "duration Δt of each lobe of the first lane change [A, fitted at 40 km/h]";
+        dwell: NonNegative = 1.668, "s", "straight-ahead time T_dwell between the two lane changes [A, fitted at 40 km/h]";
+        amplitude2: Option<Finite>, "rad", "peak A2 of the second lane change; absent = amplitude [A]";
+        period2: Option<Positive>, "s", "lobe duration Δt2 of the second lane change; absent = period [A]";
+    }
 }
 
 /// `steer_lane_change`: the paper's open-loop double-lane-change steering input.
@@ -110,39 +122,7 @@ with A = amplitude, Δt = period, A2 = amplitude2, Δt2 = period2. The steering 
 t_end = t4 + Δt2 = t0 + 2 period + dwell + 2 period2. δ and its slope are continuous. \
 Left-limit rule: the piece is chosen from the start of the solver step and evaluated at the \
 stage time, so each RK4 step sees one smooth function.",
-    params: &[
-        ParamSpec::number("t0", "s", "6", "start of the first lobe [P]"),
-        ParamSpec::number(
-            "amplitude",
-            "rad",
-            "0.0874409955249159",
-            "peak road-wheel angle A of the first lane change (5.01°) [A, fitted at 40 km/h]",
-        ),
-        ParamSpec::number(
-            "period",
-            "s",
-            "1.543",
-            "duration Δt of each lobe of the first lane change [A, fitted at 40 km/h]",
-        ),
-        ParamSpec::number(
-            "dwell",
-            "s",
-            "1.668",
-            "straight-ahead time T_dwell between the two lane changes [A, fitted at 40 km/h]",
-        ),
-        ParamSpec::optional(
-            "amplitude2",
-            ParamKind::Number,
-            "rad",
-            "peak A2 of the second lane change; absent = amplitude [A]",
-        ),
-        ParamSpec::optional(
-            "period2",
-            ParamKind::Number,
-            "s",
-            "lobe duration Δt2 of the second lane change; absent = period [A]",
-        ),
-    ],
+    params: LaneChangeParams::SPECS,
     build: build_steer_lane_change,
 };
 
@@ -163,28 +143,30 @@ fn lobe(t: f64, start: f64, period: f64) -> f64 {
     0.5 * (1.0 - (2.0 * PI * (t - start) / period).cos())
 }
 
-impl LaneChange {
+impl From<LaneChangeParams> for LaneChange {
     /// The schedule from the block's parameters (the same ones `steer_lane_change` takes), so
     /// metrics can ask for [`LaneChange::end_time`] of the steering a diagram uses.
-    pub fn from_params(p: &Params) -> Result<Self, BuildError> {
-        let amplitude = finite(p, "amplitude")?;
-        let period = p.positive("period")?;
-        Ok(Self {
-            t0: finite(p, "t0")?,
+    fn from(q: LaneChangeParams) -> Self {
+        let LaneChangeParams {
+            t0: Finite(t0),
+            amplitude: Finite(amplitude),
+            period: Positive(period),
+            dwell: NonNegative(dwell),
+            amplitude2,
+            period2,
+        } = q;
+        Self {
+            t0,
             amplitude,
             period,
-            dwell: p.non_negative("dwell")?,
-            amplitude2: match p.get("amplitude2") {
-                Some(_) => finite(p, "amplitude2")?,
-                None => amplitude,
-            },
-            period2: match p.get("period2") {
-                Some(_) => p.positive("period2")?,
-                None => period,
-            },
-        })
+            dwell,
+            amplitude2: amplitude2.map_or(amplitude, |Finite(a)| a),
+            period2: period2.map_or(period, |Positive(t)| t),
+        }
     }
+}
 
+impl LaneChange {
     /// The breakpoints t0, t1, t2, t3, t4 and t_end (s), in increasing order.
     pub fn breakpoints(&self) -> [f64; 6] {
         let t1 = self.t0 + self.period;
@@ -237,7 +219,7 @@ impl Block for LaneChange {
 }
 
 fn build_steer_lane_change(p: &Params) -> Result<Box<dyn Block>, BuildError> {
-    Ok(Box::new(LaneChange::from_params(p)?))
+    Ok(Box::new(LaneChange::from(LaneChangeParams::read(p)?)))
 }
 
 #[cfg(test)]
@@ -309,7 +291,7 @@ mod tests {
 
     fn driver(given: Vec<(&str, crate::blocks::ParamValue)>) -> LaneChange {
         let params = STEER_LANE_CHANGE.params_with(given, false).unwrap();
-        LaneChange::from_params(&params).unwrap()
+        LaneChange::from(LaneChangeParams::read(&params).unwrap())
     }
 
     #[test]

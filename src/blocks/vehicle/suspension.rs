@@ -2,12 +2,23 @@
 //! (hyperbolic-tangent) dampers and the anti-roll bar. Forces are on the chassis, up positive,
 //! for compression (x, v > 0 = wheel and chassis closing).
 
-use crate::blocks::params::{BuildError, ParamKind, ParamSpec, Params};
+use crate::blocks::params::typed::{NonNegative, Positive};
+use crate::blocks::params::{BuildError, Params};
 use crate::blocks::registry::{BlockType, Family};
 use crate::blocks::{Block, BlockSpec, Context, Crossing, Fault, Outputs, PortSpec};
 use crate::expr::{horner, sign};
 
-use super::finite;
+use super::Finite;
+
+crate::block_params! {
+    /// The parameters of `spring_poly`.
+    struct SpringPolyParams {
+        coeffs: Vec<f64> = [36e5, -9e5, -60207.3, 46138, -5171.9, 219.3, 0.6695], "1", "polynomial coefficients, highest power first, force in units of unit_scale N, x in m [P, Eq. 11]";
+        unit_scale: Positive = 1000, "N", "newtons per unit of the polynomial's value (the paper's kN) [P]";
+        x_min: Finite = -0.10, "m", "lower end of the polynomial's range, linear below [A]";
+        x_max: Finite = 0.25, "m", "upper end of the polynomial's range, linear above [A]";
+    }
+}
 
 /// `spring_poly`: a polynomial spring with linear extension outside its fitted range.
 pub const SPRING_POLY: BlockType = BlockType {
@@ -22,33 +33,7 @@ stiffness are continuous and the polynomial's divergence is never reached:\n\
 The default is the paper's Eq. 11 (F in kN, x in m): \
 F = 36e5 x⁶ − 9e5 x⁵ − 60207.3 x⁴ + 46138 x³ − 5171.9 x² + 219.3 x + 0.6695, \
 implemented as given (its slope is slightly negative between 0.042 and 0.057 m).",
-    params: &[
-        ParamSpec::with_default(
-            "coeffs",
-            ParamKind::Vector,
-            "1",
-            "[36e5, -9e5, -60207.3, 46138, -5171.9, 219.3, 0.6695]",
-            "polynomial coefficients, highest power first, force in units of unit_scale N, x in m [P, Eq. 11]",
-        ),
-        ParamSpec::number(
-            "unit_scale",
-            "N",
-            "1000",
-            "newtons per unit of the polynomial's value (the paper's kN) [P]",
-        ),
-        ParamSpec::number(
-            "x_min",
-            "m",
-            "-0.10",
-            "lower end of the polynomial's range, linear below [A]",
-        ),
-        ParamSpec::number(
-            "x_max",
-            "m",
-            "0.25",
-            "upper end of the polynomial's range, linear above [A]",
-        ),
-    ],
+    params: SpringPolyParams::SPECS,
     build: build_spring_poly,
 };
 
@@ -142,14 +127,18 @@ impl Block for SpringPoly {
 }
 
 fn build_spring_poly(p: &Params) -> Result<Box<dyn Block>, BuildError> {
-    let coeffs = p.vector("coeffs")?;
+    let SpringPolyParams {
+        coeffs,
+        unit_scale: Positive(unit_scale),
+        x_min: Finite(x_min),
+        x_max: Finite(x_max),
+    } = SpringPolyParams::read(p)?;
     if coeffs.is_empty() || coeffs.iter().any(|c| !c.is_finite()) {
         return Err(BuildError::param(
             "coeffs",
             "`coeffs` must be a non-empty list of finite numbers (highest power first)",
         ));
     }
-    let (x_min, x_max) = (finite(p, "x_min")?, finite(p, "x_max")?);
     if x_min >= x_max {
         return Err(BuildError::param(
             "x_max",
@@ -165,9 +154,16 @@ fn build_spring_poly(p: &Params) -> Result<Box<dyn Block>, BuildError> {
     Ok(Box::new(SpringPoly {
         low: Tangent::at(x_min, &coeffs, &slope),
         high: Tangent::at(x_max, &coeffs, &slope),
-        unit_scale: p.positive("unit_scale")?,
+        unit_scale,
         coeffs,
     }))
+}
+
+crate::block_params! {
+    /// The parameters of `damper_linear`.
+    struct DamperLinearParams {
+        c: NonNegative = 3200, "N*s/m", "damping coefficient [P]";
+    }
 }
 
 /// `damper_linear`: the paper's passive damper.
@@ -177,12 +173,7 @@ pub const DAMPER_LINEAR: BlockType = BlockType {
     summary: "linear viscous damper f = c v (N)",
     doc: "f = c v, v the compression rate (m/s, positive = compressing); the force acts on the \
 chassis, up positive.",
-    params: &[ParamSpec::number(
-        "c",
-        "N*s/m",
-        "3200",
-        "damping coefficient [P]",
-    )],
+    params: DamperLinearParams::SPECS,
     build: build_damper_linear,
 };
 
@@ -215,9 +206,24 @@ impl Block for DamperLinear {
 }
 
 fn build_damper_linear(p: &Params) -> Result<Box<dyn Block>, BuildError> {
-    Ok(Box::new(DamperLinear {
-        c: p.non_negative("c")?,
-    }))
+    let NonNegative(c) = DamperLinearParams::read(p)?.c;
+    Ok(Box::new(DamperLinear { c }))
+}
+
+crate::block_params! {
+    /// The parameters of `damper_mr_tanh`.
+    struct DamperMrTanhParams {
+        c0: Finite = 3200, "N*s/m", "viscous coefficient at zero current [P]";
+        c1: Finite = 1929, "N*s/(m*A)", "viscous coefficient per ampere [P]";
+        alpha0: Finite = 32, "N", "hysteretic force amplitude at zero current [P]";
+        alpha1: Finite = 918, "N/A", "hysteretic force amplitude, linear current term [P]";
+        alpha2: Finite = -244, "N/A^2", "hysteretic force amplitude, quadratic current term [P]";
+        beta_mr: Finite = 100, "s/m", "velocity scale of the tanh [P]";
+        k: Finite = 0, "N/m", "stiffness of the damper's accumulator [P]";
+        delta_mr: Finite = 0, "1", "stroke-sign offset inside the tanh [P]";
+        f0: Finite = 0, "N", "force offset [P]";
+        i_max: Positive = 1.0, "A", "largest coil current; commands are clipped to [0, i_max] [P, the paper's safety limit]";
+    }
 }
 
 /// `damper_mr_tanh`: the magnetorheological damper, Kwok's hyperbolic-tangent model.
@@ -232,53 +238,7 @@ range, i = clamp(current, 0, i_max), and output as `i`; then\n\
   f    = c(i) v + k x + α(i) tanh(beta_mr v + delta_mr sign(x)) + f0\n\
 with v the compression rate and x the compression (sign(0) = 0). The tanh slope at v = 0 is \
 beta_mr·α(i) (43 kN·s/m at 0.5 A): stiff for explicit solvers near zero velocity.",
-    params: &[
-        ParamSpec::number(
-            "c0",
-            "N*s/m",
-            "3200",
-            "viscous coefficient at zero current [P]",
-        ),
-        ParamSpec::number(
-            "c1",
-            "N*s/(m*A)",
-            "1929",
-            "viscous coefficient per ampere [P]",
-        ),
-        ParamSpec::number(
-            "alpha0",
-            "N",
-            "32",
-            "hysteretic force amplitude at zero current [P]",
-        ),
-        ParamSpec::number(
-            "alpha1",
-            "N/A",
-            "918",
-            "hysteretic force amplitude, linear current term [P]",
-        ),
-        ParamSpec::number(
-            "alpha2",
-            "N/A^2",
-            "-244",
-            "hysteretic force amplitude, quadratic current term [P]",
-        ),
-        ParamSpec::number("beta_mr", "s/m", "100", "velocity scale of the tanh [P]"),
-        ParamSpec::number("k", "N/m", "0", "stiffness of the damper's accumulator [P]"),
-        ParamSpec::number(
-            "delta_mr",
-            "1",
-            "0",
-            "stroke-sign offset inside the tanh [P]",
-        ),
-        ParamSpec::number("f0", "N", "0", "force offset [P]"),
-        ParamSpec::number(
-            "i_max",
-            "A",
-            "1.0",
-            "largest coil current; commands are clipped to [0, i_max] [P, the paper's safety limit]",
-        ),
-    ],
+    params: DamperMrTanhParams::SPECS,
     build: build_damper_mr_tanh,
 };
 
@@ -342,20 +302,35 @@ impl Block for DamperMrTanh {
 }
 
 fn build_damper_mr_tanh(p: &Params) -> Result<Box<dyn Block>, BuildError> {
+    let DamperMrTanhParams {
+        c0: Finite(c0),
+        c1: Finite(c1),
+        alpha0: Finite(alpha0),
+        alpha1: Finite(alpha1),
+        alpha2: Finite(alpha2),
+        beta_mr: Finite(beta),
+        k: Finite(k),
+        delta_mr: Finite(delta),
+        f0: Finite(f0),
+        i_max: Positive(i_max),
+    } = DamperMrTanhParams::read(p)?;
     Ok(Box::new(DamperMrTanh {
-        c0: finite(p, "c0")?,
-        c1: finite(p, "c1")?,
-        alpha: [
-            finite(p, "alpha0")?,
-            finite(p, "alpha1")?,
-            finite(p, "alpha2")?,
-        ],
-        beta: finite(p, "beta_mr")?,
-        k: finite(p, "k")?,
-        delta: finite(p, "delta_mr")?,
-        f0: finite(p, "f0")?,
-        i_max: p.positive("i_max")?,
+        c0,
+        c1,
+        alpha: [alpha0, alpha1, alpha2],
+        beta,
+        k,
+        delta,
+        f0,
+        i_max,
     }))
+}
+
+crate::block_params! {
+    /// The parameters of `anti_roll_bar`.
+    struct AntiRollBarParams {
+        k: NonNegative = 20000, "N/m", "bar stiffness per unit of compression difference [A, parameter file matching Table 3]";
+    }
 }
 
 /// `anti_roll_bar`: the torsion bar linking the two corners of one axle.
@@ -366,12 +341,7 @@ pub const ANTI_ROLL_BAR: BlockType = BlockType {
     doc: "Per axle: f_left = k (x_left − x_right), f_right = −f_left, added to the suspension \
 forces on the chassis (up positive). k = 20 000 N/m is 39.2 kN·m/rad of roll stiffness at \
 a 1.4 m track.",
-    params: &[ParamSpec::number(
-        "k",
-        "N/m",
-        "20000",
-        "bar stiffness per unit of compression difference [A, parameter file matching Table 3]",
-    )],
+    params: AntiRollBarParams::SPECS,
     build: build_anti_roll_bar,
 };
 
@@ -412,9 +382,8 @@ impl Block for AntiRollBar {
 }
 
 fn build_anti_roll_bar(p: &Params) -> Result<Box<dyn Block>, BuildError> {
-    Ok(Box::new(AntiRollBar {
-        k: p.non_negative("k")?,
-    }))
+    let NonNegative(k) = AntiRollBarParams::read(p)?.k;
+    Ok(Box::new(AntiRollBar { k }))
 }
 
 #[cfg(test)]

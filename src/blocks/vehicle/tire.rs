@@ -1,10 +1,31 @@
 //! Tire blocks: the Pacejka '89 lateral force, the trilinear vertical spring and the slip angle.
 
-use crate::blocks::params::{BuildError, ParamSpec, Params};
+use crate::blocks::params::typed::Positive;
+use crate::blocks::params::{BuildError, Params};
 use crate::blocks::registry::{BlockType, Family};
 use crate::blocks::{Block, BlockSpec, Context, Crossing, Fault, Outputs, PortSpec};
 
-use super::finite;
+use super::Finite;
+
+crate::block_params! {
+    /// The parameters of `pacejka89`.
+    struct Pacejka89Params {
+        a0: Finite = 1.3, "1", "shape factor C [P, Table 3]";
+        a1: Finite = 2.117302, "N/kN^2", "peak factor D, load-squared term [P, Table 3]";
+        a2: Finite = 1107.127089, "N/kN", "peak factor D, linear term [P, Table 3]";
+        a3: Finite = 1815.614546, "N/deg", "maximum cornering stiffness BCD [P, Table 3]";
+        a4: Finite = 9.049286, "kN", "load at which BCD peaks [P, Table 3]";
+        a5: Finite = 0, "1/deg", "camber sensitivity of BCD [P, Table 3]";
+        a6: Finite = 0.379372, "1/kN", "curvature factor E, load term [P, Table 3]";
+        a7: Finite = -4.060309, "1", "curvature factor E, constant [P, Table 3]";
+        a8: Finite = 0, "1", "horizontal shift Sh, camber term (deg/deg) [P, Table 3]";
+        a9: Finite = 0, "deg/kN", "horizontal shift Sh, load term [P, Table 3]";
+        a10: Finite = 0, "deg", "horizontal shift Sh, constant [P, Table 3]";
+        a11: Finite = 0, "N/(kN*deg)", "vertical shift Sv, load·camber term [P, Table 3]";
+        a12: Finite = 0, "N/kN", "vertical shift Sv, load term [P, Table 3]";
+        a13: Finite = 0, "N", "vertical shift Sv, constant [P, Table 3]";
+    }
+}
 
 /// `pacejka89`: lateral tire force from the Bakker–Nyborg–Pacejka 1989 formula.
 pub const PACEJKA89: BlockType = BlockType {
@@ -25,77 +46,7 @@ Chrono's ChPac89Tire). Internally Fz is in kN and α, γ in degrees; the ports a
 Output fy = −Fy: the force on the tire along the wheel's lateral axis opposes the slip \
 (a positive slip angle gives a negative force). Fz ≤ 0 (lift-off) gives fy = 0. \
 Corrections to the paper: its Eq. 1 omits E, Eq. 4 has a1 for a3, Eq. 6 means BCD/(C·D).",
-    params: &[
-        ParamSpec::number("a0", "1", "1.3", "shape factor C [P, Table 3]"),
-        ParamSpec::number(
-            "a1",
-            "N/kN^2",
-            "2.117302",
-            "peak factor D, load-squared term [P, Table 3]",
-        ),
-        ParamSpec::number(
-            "a2",
-            "N/kN",
-            "1107.127089",
-            "peak factor D, linear term [P, Table 3]",
-        ),
-        ParamSpec::number(
-            "a3",
-            "N/deg",
-            "1815.614546",
-            "maximum cornering stiffness BCD [P, Table 3]",
-        ),
-        ParamSpec::number(
-            "a4",
-            "kN",
-            "9.049286",
-            "load at which BCD peaks [P, Table 3]",
-        ),
-        ParamSpec::number("a5", "1/deg", "0", "camber sensitivity of BCD [P, Table 3]"),
-        ParamSpec::number(
-            "a6",
-            "1/kN",
-            "0.379372",
-            "curvature factor E, load term [P, Table 3]",
-        ),
-        ParamSpec::number(
-            "a7",
-            "1",
-            "-4.060309",
-            "curvature factor E, constant [P, Table 3]",
-        ),
-        ParamSpec::number(
-            "a8",
-            "1",
-            "0",
-            "horizontal shift Sh, camber term (deg/deg) [P, Table 3]",
-        ),
-        ParamSpec::number(
-            "a9",
-            "deg/kN",
-            "0",
-            "horizontal shift Sh, load term [P, Table 3]",
-        ),
-        ParamSpec::number(
-            "a10",
-            "deg",
-            "0",
-            "horizontal shift Sh, constant [P, Table 3]",
-        ),
-        ParamSpec::number(
-            "a11",
-            "N/(kN*deg)",
-            "0",
-            "vertical shift Sv, load·camber term [P, Table 3]",
-        ),
-        ParamSpec::number(
-            "a12",
-            "N/kN",
-            "0",
-            "vertical shift Sv, load term [P, Table 3]",
-        ),
-        ParamSpec::number("a13", "N", "0", "vertical shift Sv, constant [P, Table 3]"),
-    ],
+    params: Pacejka89Params::SPECS,
     build: build_pacejka89,
 };
 
@@ -171,14 +122,33 @@ impl Block for Pacejka89 {
 }
 
 fn build_pacejka89(p: &Params) -> Result<Box<dyn Block>, BuildError> {
-    const NAMES: [&str; 14] = [
-        "a0", "a1", "a2", "a3", "a4", "a5", "a6", "a7", "a8", "a9", "a10", "a11", "a12", "a13",
-    ];
-    let mut a = [0.0; 14];
-    for (value, name) in a.iter_mut().zip(NAMES) {
-        *value = finite(p, name)?;
-    }
+    let Pacejka89Params {
+        a0,
+        a1,
+        a2,
+        a3,
+        a4,
+        a5,
+        a6,
+        a7,
+        a8,
+        a9,
+        a10,
+        a11,
+        a12,
+        a13,
+    } = Pacejka89Params::read(p)?;
+    let a = [a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11, a12, a13].map(|Finite(x)| x);
     Ok(Box::new(Pacejka89::new(a)?))
+}
+
+crate::block_params! {
+    /// The parameters of `tire_vertical`.
+    struct TireVerticalParams {
+        kp: Positive = 200e3, "N/m", "radial stiffness in normal use [A, parameter file matching Table 3]";
+        ka: Positive = 3e7, "N/m", "stiffness past d_break (rim contact) [A, same file]";
+        d_break: Positive = 0.1, "m", "deflection where the stiffness changes from kp to ka [A, same file]";
+    }
 }
 
 /// `tire_vertical`: the trilinear radial tire spring of the paper (§2).
@@ -191,26 +161,7 @@ pub const TIRE_VERTICAL: BlockType = BlockType {
   fz = kp d                              0 < d ≤ d_break\n\
   fz = kp d_break + ka (d − d_break)     d > d_break (bottoming, very stiff)\n\
 contact is 1 while d > 0, else 0.",
-    params: &[
-        ParamSpec::number(
-            "kp",
-            "N/m",
-            "200e3",
-            "radial stiffness in normal use [A, parameter file matching Table 3]",
-        ),
-        ParamSpec::number(
-            "ka",
-            "N/m",
-            "3e7",
-            "stiffness past d_break (rim contact) [A, same file]",
-        ),
-        ParamSpec::number(
-            "d_break",
-            "m",
-            "0.1",
-            "deflection where the stiffness changes from kp to ka [A, same file]",
-        ),
-    ],
+    params: TireVerticalParams::SPECS,
     build: build_tire_vertical,
 };
 
@@ -284,11 +235,12 @@ impl Block for TireVertical {
 }
 
 fn build_tire_vertical(p: &Params) -> Result<Box<dyn Block>, BuildError> {
-    Ok(Box::new(TireVertical {
-        kp: p.positive("kp")?,
-        ka: p.positive("ka")?,
-        d_break: p.positive("d_break")?,
-    }))
+    let TireVerticalParams {
+        kp: Positive(kp),
+        ka: Positive(ka),
+        d_break: Positive(d_break),
+    } = TireVerticalParams::read(p)?;
+    Ok(Box::new(TireVertical { kp, ka, d_break }))
 }
 
 /// `slip_angle`: the tire slip angle from the contact-point velocity and the steer angle.

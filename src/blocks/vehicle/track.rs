@@ -3,11 +3,26 @@
 
 use serde_json::{Value, json};
 
-use crate::blocks::params::{BuildError, ParamKind, ParamSpec, Params};
+use crate::blocks::params::typed::{NonNegative, Positive};
+use crate::blocks::params::{BuildError, Params};
 use crate::blocks::registry::{BlockType, Family};
 use crate::blocks::{Block, BlockSpec, Context, Fault, Feedthrough, History, Outputs, PortSpec};
 
-use super::finite;
+use super::Finite;
+
+crate::block_params! {
+    /// The parameters of `iso3888_track`.
+    pub struct Iso3888TrackParams {
+        entry_x: Finite, example 10, "m", "inertial x of the start of section 1 [A]";
+        vehicle_width: Positive = 1.9, "m", "overall vehicle width b, also sets the lane widths [A]";
+        offset: Finite = 3.5, "m", "lateral offset of lane 3's centre from lane 1's (to the left) [A; Chrono reads it edge to edge]";
+        overhang_front: NonNegative = 0.8, "m", "body overhang ahead of the front axle [A]";
+        overhang_rear: NonNegative = 0.9, "m", "body overhang behind the rear axle [A]";
+        a1: Positive = 1.652, "m", "CG to front axle, as in chassis_6dof [P]";
+        a2: Positive = 1.885, "m", "CG to rear axle, as in chassis_6dof [P]";
+        boundaries: Vec<f64> = [0, 15, 45, 70, 95, 125], "m", "section boundaries from the entry: start of 1, 2, 3, 4, 5 and end of 5 [S, ISO 3888-1]";
+    }
+}
 
 /// `iso3888_track`: pass/fail and cone margins of the double lane change.
 pub const ISO3888_TRACK: BlockType = BlockType {
@@ -29,58 +44,7 @@ gate do not count for it. The report holds, per gate, the smallest margins over 
 whether a cone line was crossed (margin < 0); `cones_hit` counts the crossed (gate, side) \
 edges; `passed` needs every gate completed (the footprint wholly past its end at some sample) \
 and none crossed; a gate never reached has margin null. The gate geometry is included for plots.",
-    params: &[
-        ParamSpec::required(
-            "entry_x",
-            ParamKind::Number,
-            "m",
-            "10",
-            "inertial x of the start of section 1 [A]",
-        ),
-        ParamSpec::number(
-            "vehicle_width",
-            "m",
-            "1.9",
-            "overall vehicle width b, also sets the lane widths [A]",
-        ),
-        ParamSpec::number(
-            "offset",
-            "m",
-            "3.5",
-            "lateral offset of lane 3's centre from lane 1's (to the left) [A; Chrono reads it edge to edge]",
-        ),
-        ParamSpec::number(
-            "overhang_front",
-            "m",
-            "0.8",
-            "body overhang ahead of the front axle [A]",
-        ),
-        ParamSpec::number(
-            "overhang_rear",
-            "m",
-            "0.9",
-            "body overhang behind the rear axle [A]",
-        ),
-        ParamSpec::number(
-            "a1",
-            "m",
-            "1.652",
-            "CG to front axle, as in chassis_6dof [P]",
-        ),
-        ParamSpec::number(
-            "a2",
-            "m",
-            "1.885",
-            "CG to rear axle, as in chassis_6dof [P]",
-        ),
-        ParamSpec::with_default(
-            "boundaries",
-            ParamKind::Vector,
-            "m",
-            "[0, 15, 45, 70, 95, 125]",
-            "section boundaries from the entry: start of 1, 2, 3, 4, 5 and end of 5 [S, ISO 3888-1]",
-        ),
-    ],
+    params: Iso3888TrackParams::SPECS,
     build: build_iso3888_track,
 };
 
@@ -156,11 +120,17 @@ struct GateRecord {
 
 impl Iso3888Track {
     /// The track from the parameters `iso3888_track` takes.
-    pub fn from_params(p: &Params) -> Result<Self, BuildError> {
-        let b = p.positive("vehicle_width")?;
-        let entry = finite(p, "entry_x")?;
-        let offset = finite(p, "offset")?;
-        let bounds = p.vector("boundaries")?;
+    pub fn new(q: Iso3888TrackParams) -> Result<Self, BuildError> {
+        let Iso3888TrackParams {
+            entry_x: Finite(entry),
+            vehicle_width: Positive(b),
+            offset: Finite(offset),
+            overhang_front: NonNegative(overhang_front),
+            overhang_rear: NonNegative(overhang_rear),
+            a1: Positive(a1),
+            a2: Positive(a2),
+            boundaries: bounds,
+        } = q;
         if bounds.len() != 6
             || bounds.iter().any(|x| !x.is_finite())
             || bounds.windows(2).any(|w| w[0] >= w[1])
@@ -186,8 +156,8 @@ impl Iso3888Track {
                 gate(3, 2, w3, offset),
                 gate(5, 4, w5, (w5 - w1) / 2.0),
             ],
-            front: p.positive("a1")? + p.non_negative("overhang_front")?,
-            rear: p.positive("a2")? + p.non_negative("overhang_rear")?,
+            front: a1 + overhang_front,
+            rear: a2 + overhang_rear,
             half_width: b / 2.0,
         })
     }
@@ -354,7 +324,7 @@ impl Block for Iso3888Track {
 }
 
 fn build_iso3888_track(p: &Params) -> Result<Box<dyn Block>, BuildError> {
-    Ok(Box::new(Iso3888Track::from_params(p)?))
+    Ok(Box::new(Iso3888Track::new(Iso3888TrackParams::read(p)?)?))
 }
 
 #[cfg(test)]
@@ -370,7 +340,7 @@ mod tests {
         let params = ISO3888_TRACK
             .params_with(vec![("entry_x", num(ENTRY))], false)
             .unwrap();
-        Iso3888Track::from_params(&params).unwrap()
+        Iso3888Track::new(Iso3888TrackParams::read(&params).unwrap()).unwrap()
     }
 
     /// A run through the block's `report`, CG at `path(x)` with yaw 0, x every 5 cm.

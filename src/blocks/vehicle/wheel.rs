@@ -1,10 +1,21 @@
 //! The unsprung mass: one wheel's vertical motion between its tire and its suspension.
 
-use crate::blocks::params::{BuildError, ParamKind, ParamSpec, Params};
+use crate::blocks::params::typed::{NonNegative, Positive};
+use crate::blocks::params::{BuildError, Params};
 use crate::blocks::registry::{BlockType, Family};
 use crate::blocks::{Block, BlockSpec, Context, Fault, Feedthrough, Outputs, PortSpec};
 
-use super::finite;
+use super::Finite;
+
+crate::block_params! {
+    /// The parameters of `wheel_vertical`.
+    struct WheelVerticalParams {
+        mass: Positive, example 60, "kg", "unsprung mass of the corner: 60 front, 75 rear [P]";
+        z0: Finite = 0, "m", "initial height [A]";
+        vz0: Finite = 0, "m/s", "initial vertical velocity [A]";
+        g: NonNegative = 9.81, "m/s^2", "gravitational acceleration along −z [S, ISO 8855]";
+    }
+}
 
 /// `wheel_vertical`: a point mass moving vertically under tire, suspension and gravity.
 pub const WHEEL_VERTICAL: BlockType = BlockType {
@@ -16,23 +27,7 @@ pub const WHEEL_VERTICAL: BlockType = BlockType {
   m v̇z = f_tire − f_susp − m g\n\
 f_susp is the suspension force on the chassis (up positive), so the wheel receives −f_susp; \
 f_tire is the ground's vertical force on the tire. Outputs are the states (no feedthrough).",
-    params: &[
-        ParamSpec::required(
-            "mass",
-            ParamKind::Number,
-            "kg",
-            "60",
-            "unsprung mass of the corner: 60 front, 75 rear [P]",
-        ),
-        ParamSpec::number("z0", "m", "0", "initial height [A]"),
-        ParamSpec::number("vz0", "m/s", "0", "initial vertical velocity [A]"),
-        ParamSpec::number(
-            "g",
-            "m/s^2",
-            "9.81",
-            "gravitational acceleration along −z [S, ISO 8855]",
-        ),
-    ],
+    params: WheelVerticalParams::SPECS,
     build: build_wheel_vertical,
 };
 
@@ -85,12 +80,13 @@ impl Block for WheelVertical {
 }
 
 fn build_wheel_vertical(p: &Params) -> Result<Box<dyn Block>, BuildError> {
-    Ok(Box::new(WheelVertical {
-        mass: p.positive("mass")?,
-        z0: finite(p, "z0")?,
-        vz0: finite(p, "vz0")?,
-        g: p.non_negative("g")?,
-    }))
+    let WheelVerticalParams {
+        mass: Positive(mass),
+        z0: Finite(z0),
+        vz0: Finite(vz0),
+        g: NonNegative(g),
+    } = WheelVerticalParams::read(p)?;
+    Ok(Box::new(WheelVertical { mass, z0, vz0, g }))
 }
 
 #[cfg(test)]
