@@ -1042,9 +1042,7 @@ impl Model {
             _ => None,
         };
         if !task.in_place {
-            return unsafe {
-                self.run_through_scratch(task, block, &ctx, slots, base, scratch, dx)
-            };
+            return unsafe { self.run_through_scratch(task, &ctx, base, scratch, dx) };
         }
         // SAFETY: the block's output range lies in the buffer.
         let out = unsafe { std::slice::from_raw_parts_mut(base.add(task.out_start), task.out_len) };
@@ -1127,18 +1125,17 @@ impl Model {
     ///
     /// # Safety
     /// As for [`Model::run_task`].
-    #[allow(clippy::too_many_arguments)]
     #[inline(never)]
     unsafe fn run_through_scratch(
         &self,
         task: &Task,
-        block: &dyn Block,
         ctx: &Context,
-        slots: &[Slot],
         base: *mut f64,
         scratch: &mut [f64],
         dx: Option<&mut [f64]>,
     ) -> Result<(), Fault> {
+        let block = self.blocks[task.block].block.as_ref();
+        let slots = &self.output_slots[task.outputs.clone()];
         let buffer = &mut scratch[..task.out_len];
         let mut y = Outputs::new(buffer, slots, task.wanted);
         match dx {

@@ -541,125 +541,20 @@ impl Resolver {
                 ));
             }
         }
-        let mut done: IndexMap<String, f64> = IndexMap::new();
-        let mut visiting: Vec<String> = Vec::new();
+        let mut evaluation = ParameterEvaluation {
+            file,
+            prefix,
+            names: &names,
+            overrides: &overrides,
+            cli: &cli,
+            done: IndexMap::new(),
+            visiting: Vec::new(),
+        };
         for name in &names {
-            self.eval_parameter(
-                file,
-                prefix,
-                name,
-                &names,
-                &overrides,
-                &cli,
-                &mut done,
-                &mut visiting,
-            )?;
+            evaluation.value(name)?;
         }
+        let done = evaluation.done;
         Ok(names.iter().map(|n| (n.to_string(), done[*n])).collect())
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn eval_parameter(
-        &self,
-        file: &LoadedFile,
-        prefix: &str,
-        name: &str,
-        names: &[&str],
-        overrides: &IndexMap<String, (f64, Option<Loc>)>,
-        cli: &IndexMap<String, String>,
-        done: &mut IndexMap<String, f64>,
-        visiting: &mut Vec<String>,
-    ) -> Result<f64> {
-        if let Some(v) = done.get(name) {
-            return Ok(*v);
-        }
-        if let Some((v, _)) = overrides.get(name) {
-            done.insert(name.to_string(), *v);
-            return Ok(*v);
-        }
-        let spanned = &file.diagram.parameters[name];
-        let loc = file.loc(spanned);
-        let (source, from_cli) = match cli.get(name) {
-            Some(text) => (
-                parse_literal(text).unwrap_or_else(|_| ParamValue::Text(text.clone())),
-                true,
-            ),
-            None => (spanned.value.clone(), false),
-        };
-        let where_ = || {
-            if from_cli {
-                format!("--set {}={}", join(prefix, name), cli[name])
-            } else {
-                format!("parameter `{name}`")
-            }
-        };
-        let located = |message: String| {
-            if from_cli {
-                DiagramError::general(message)
-            } else {
-                DiagramError::at(loc.as_ref(), message)
-            }
-        };
-        let value = match source {
-            ParamValue::Number(x) => x,
-            ParamValue::Text(src) => {
-                if let Some(pos) = visiting.iter().position(|v| v == name) {
-                    let mut cycle: Vec<String> = visiting[pos..].to_vec();
-                    cycle.push(name.to_string());
-                    return Err(located(format!(
-                        "parameters depend on each other in a cycle: {}",
-                        cycle.join(" → ")
-                    )));
-                }
-                let deps = variables(&src).map_err(|e| located(format!("{}: {e}", where_())))?;
-                visiting.push(name.to_string());
-                let mut values = Vec::with_capacity(deps.len());
-                for dep in &deps {
-                    if names.contains(&dep.as_str()) {
-                        values.push(self.eval_parameter(
-                            file, prefix, dep, names, overrides, cli, done, visiting,
-                        )?);
-                    } else {
-                        values.push(f64::NAN);
-                    }
-                }
-                visiting.pop();
-                let dep_names: Vec<&str> = deps.iter().map(String::as_str).collect();
-                let lookup = |n: &str| {
-                    dep_names
-                        .iter()
-                        .position(|d| *d == n)
-                        .filter(|_| names.contains(&n))
-                        .map(expr::Binding::Slot)
-                };
-                let expr = Expr::compile(&src, &lookup, names).map_err(|e| {
-                    located(if from_cli {
-                        format!(
-                            "{}: `{src}` is not a number or an expression over the diagram's parameters: {e}",
-                            where_()
-                        )
-                    } else {
-                        format!("{}: {e}", where_())
-                    })
-                })?;
-                expr.eval(&values)
-            }
-            other => {
-                return Err(located(format!(
-                    "{} must be a number or an expression, found {}",
-                    where_(),
-                    other.shape()
-                )));
-            }
-        };
-        if !value.is_finite() {
-            return Err(located(format!(
-                "{} evaluates to {value} (division by zero, or a value outside a function's domain?)",
-                where_()
-            )));
-        }
-        done.insert(name.to_string(), value);
-        Ok(value)
     }
 
     /// Expands one `blocks:` entry at `path`.
@@ -704,12 +599,27 @@ impl Resolver {
                 )
                 .with_help("check the `use:` fan-out, or raise the limit with `--max-blocks N`"));
             }
-            let block = self.build_primitive(file, params, path, kind, &merged, loc)?;
+            let block = self.build_primitive(PrimitiveSite {
+                file,
+                params,
+                path,
+                kind,
+                given: &merged,
+                loc,
+            })?;
             self.blocks.push(block);
             return Ok(Member::Primitive(self.blocks.len() - 1));
         }
         if let Some(use_file) = &e.use_file {
-            let iface = self.expand_use(file, params, path, use_file, &merged, None, depth)?;
+            let site = UseSite {
+                file,
+                params,
+                path,
+                use_file,
+                given: &merged,
+                variant: None,
+            };
+            let iface = self.expand_use(site, depth)?;
             return Ok(Member::Subsystem(iface));
         }
         self.expand_variant(file, params, path, entry, &merged, depth)
@@ -768,8 +678,15 @@ impl Resolver {
         }
         if let Some(use_file) = &c.use_file {
             let inner = merge_params(Some(merged), &c.params);
-            let iface =
-                self.expand_use(file, params, path, use_file, &inner, Some(&choice), depth)?;
+            let site = UseSite {
+                file,
+                params,
+                path,
+                use_file,
+                given: &inner,
+                variant: Some(&choice),
+            };
+            let iface = self.expand_use(site, depth)?;
             return Ok(Member::Subsystem(iface));
         }
         self.expand_entry(file, params, path, chosen, Some(merged), depth)
@@ -856,7 +773,14 @@ impl Resolver {
                     .collect::<Vec<_>>(),
             )
         } else if let Some(kind) = &c.kind {
-            let block = self.dry_build(file, params, path, kind, &c.params, loc)?;
+            let block = self.dry_build(PrimitiveSite {
+                file,
+                params,
+                path,
+                kind,
+                given: &c.params,
+                loc,
+            })?;
             let spec = block.block.spec();
             (
                 spec.inputs.into_iter().map(|p| p.name).collect(),
@@ -931,17 +855,15 @@ impl Resolver {
         .with_help(format!("tried: {}", tried.join(", "))))
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn expand_use(
-        &mut self,
-        file: &Arc<LoadedFile>,
-        params: &IndexMap<String, f64>,
-        path: &str,
-        use_file: &Spanned<String>,
-        given: &IndexMap<String, Spanned<ParamValue>>,
-        variant: Option<&str>,
-        depth: usize,
-    ) -> Result<Interface> {
+    fn expand_use(&mut self, site: UseSite, depth: usize) -> Result<Interface> {
+        let UseSite {
+            file,
+            params,
+            path,
+            use_file,
+            given,
+            variant,
+        } = site;
         let loc = file.loc(use_file);
         if depth >= MAX_DEPTH {
             return Err(DiagramError::at(
@@ -999,15 +921,8 @@ impl Resolver {
     }
 
     /// Builds a primitive block and consumes the `--set` pairs aimed at it.
-    fn build_primitive(
-        &mut self,
-        file: &LoadedFile,
-        params: &IndexMap<String, f64>,
-        path: &str,
-        kind: &Spanned<String>,
-        given: &IndexMap<String, Spanned<ParamValue>>,
-        loc: Option<Loc>,
-    ) -> Result<FlatBlock> {
+    fn build_primitive(&mut self, site: PrimitiveSite) -> Result<FlatBlock> {
+        let path = site.path;
         let mut cli = Vec::new();
         for pair in &mut self.sets {
             if let Some(name) = pair
@@ -1020,22 +935,14 @@ impl Resolver {
                 cli.push((name.to_string(), pair.value.clone()));
             }
         }
-        let block = build_block(file, params, path, kind, given, &cli, loc, &self.roots)?;
+        let block = build_block(site, &cli, &self.roots)?;
         self.data_files.extend(block.data_files.iter().cloned());
         Ok(block)
     }
 
     /// Builds a primitive without registering it or consuming `--set` (variant port checks).
-    fn dry_build(
-        &self,
-        file: &LoadedFile,
-        params: &IndexMap<String, f64>,
-        path: &str,
-        kind: &Spanned<String>,
-        given: &IndexMap<String, Spanned<ParamValue>>,
-        loc: Option<Loc>,
-    ) -> Result<FlatBlock> {
-        build_block(file, params, path, kind, given, &[], loc, &self.roots)
+    fn dry_build(&self, site: PrimitiveSite) -> Result<FlatBlock> {
+        build_block(site, &[], &self.roots)
     }
 
     /// Refuses command-line names that matched nothing, and bindings naming no variant block.
@@ -1087,6 +994,120 @@ impl Resolver {
             }
         }
         Ok(())
+    }
+}
+
+/// The evaluation of one file's parameters, each once, in dependency order: a `--set` value
+/// or an override replaces the file's, an expression reads the parameters it names.
+struct ParameterEvaluation<'a> {
+    file: &'a LoadedFile,
+    /// The file's path in the flattened diagram, for `--set` messages.
+    prefix: &'a str,
+    /// The file's parameter names.
+    names: &'a [&'a str],
+    /// Values given by the including file.
+    overrides: &'a IndexMap<String, (f64, Option<Loc>)>,
+    /// Values given on the command line, as text.
+    cli: &'a IndexMap<String, String>,
+    /// The values found so far.
+    done: IndexMap<String, f64>,
+    /// The parameters being evaluated, outermost first (a cycle's path).
+    visiting: Vec<String>,
+}
+
+impl ParameterEvaluation<'_> {
+    /// The value of parameter `name`, evaluating what it depends on first.
+    fn value(&mut self, name: &str) -> Result<f64> {
+        let (file, prefix, names, overrides, cli) =
+            (self.file, self.prefix, self.names, self.overrides, self.cli);
+        if let Some(v) = self.done.get(name) {
+            return Ok(*v);
+        }
+        if let Some((v, _)) = overrides.get(name) {
+            self.done.insert(name.to_string(), *v);
+            return Ok(*v);
+        }
+        let spanned = &file.diagram.parameters[name];
+        let loc = file.loc(spanned);
+        let (source, from_cli) = match cli.get(name) {
+            Some(text) => (
+                parse_literal(text).unwrap_or_else(|_| ParamValue::Text(text.clone())),
+                true,
+            ),
+            None => (spanned.value.clone(), false),
+        };
+        let where_ = || {
+            if from_cli {
+                format!("--set {}={}", join(prefix, name), cli[name])
+            } else {
+                format!("parameter `{name}`")
+            }
+        };
+        let located = |message: String| {
+            if from_cli {
+                DiagramError::general(message)
+            } else {
+                DiagramError::at(loc.as_ref(), message)
+            }
+        };
+        let value = match source {
+            ParamValue::Number(x) => x,
+            ParamValue::Text(src) => {
+                if let Some(pos) = self.visiting.iter().position(|v| v == name) {
+                    let mut cycle: Vec<String> = self.visiting[pos..].to_vec();
+                    cycle.push(name.to_string());
+                    return Err(located(format!(
+                        "parameters depend on each other in a cycle: {}",
+                        cycle.join(" → ")
+                    )));
+                }
+                let deps = variables(&src).map_err(|e| located(format!("{}: {e}", where_())))?;
+                self.visiting.push(name.to_string());
+                let mut values = Vec::with_capacity(deps.len());
+                for dep in &deps {
+                    if names.contains(&dep.as_str()) {
+                        values.push(self.value(dep)?);
+                    } else {
+                        values.push(f64::NAN);
+                    }
+                }
+                self.visiting.pop();
+                let dep_names: Vec<&str> = deps.iter().map(String::as_str).collect();
+                let lookup = |n: &str| {
+                    dep_names
+                        .iter()
+                        .position(|d| *d == n)
+                        .filter(|_| names.contains(&n))
+                        .map(expr::Binding::Slot)
+                };
+                let expr = Expr::compile(&src, &lookup, names).map_err(|e| {
+                    located(if from_cli {
+                        format!(
+                            "{}: `{src}` is not a number or an expression over the diagram's parameters: {e}",
+                            where_()
+                        )
+                    } else {
+                        format!("{}: {e}", where_())
+                    })
+                })?;
+                expr.eval(&values)
+            }
+            other => {
+                return Err(located(format!(
+                    "{} must be a number or an expression, found {}",
+                    where_(),
+                    other.shape()
+                )));
+            }
+        };
+        if !value.is_finite() {
+            return Err(located(format!(
+                "{} evaluates to {value} (division by zero, or a value outside a function's domain?)",
+                where_()
+            )));
+        }
+        self.done.insert(name.to_string(), value);
+        Ok(value)
     }
 }
 
@@ -1225,19 +1246,51 @@ fn check_name_clashes(
     Ok(())
 }
 
+/// A subsystem entry (`use:`) at its place in a file: what [`Resolver::expand_use`] expands.
+struct UseSite<'a> {
+    file: &'a Arc<LoadedFile>,
+    /// The diagram parameters in the file's scope.
+    params: &'a IndexMap<String, f64>,
+    /// The subsystem's path in the flattened diagram.
+    path: &'a str,
+    /// The subsystem file as written.
+    use_file: &'a Spanned<String>,
+    /// Its `params:`, merged with a variant's.
+    given: &'a IndexMap<String, Spanned<ParamValue>>,
+    /// The variant chosen, when the entry is a variant's.
+    variant: Option<&'a str>,
+}
+
+/// A primitive block as declared at its place in a file: what [`build_block`] builds.
+struct PrimitiveSite<'a> {
+    file: &'a LoadedFile,
+    /// The diagram parameters in the file's scope.
+    params: &'a IndexMap<String, f64>,
+    /// The block's path in the flattened diagram.
+    path: &'a str,
+    /// Its `type:`.
+    kind: &'a Spanned<String>,
+    /// Its `params:`.
+    given: &'a IndexMap<String, Spanned<ParamValue>>,
+    /// Where it is declared.
+    loc: Option<Loc>,
+}
+
 /// Builds a primitive block: checks every given parameter against the type, evaluates it in
 /// the scope, applies the command line's values, fills defaults and calls the constructor.
-#[allow(clippy::too_many_arguments)]
 fn build_block(
-    file: &LoadedFile,
-    params: &IndexMap<String, f64>,
-    path: &str,
-    kind: &Spanned<String>,
-    given: &IndexMap<String, Spanned<ParamValue>>,
+    site: PrimitiveSite,
     cli: &[(String, String)],
-    loc: Option<Loc>,
     roots: &[PathBuf],
 ) -> Result<FlatBlock> {
+    let PrimitiveSite {
+        file,
+        params,
+        path,
+        kind,
+        given,
+        loc,
+    } = site;
     let mut data_files = Vec::new();
     let type_loc = file.loc(kind);
     let block_type: &'static BlockType = find_block_type(&kind.value).ok_or_else(|| {
