@@ -2,10 +2,9 @@
 //! diagram) into a table of time, interpolated linearly or held, with the sources' left-limit
 //! rule and breakpoints.
 
-use super::math::Table;
+use super::kit::{TIME_TOL, Table, reached};
 use super::params::typed::{DataFile, Names};
 use super::params::{BuildError, Params};
-use super::sources::{TIME_TOL, reached};
 use super::{Block, BlockSpec, BlockType, Context, Family, Fault, Outputs, PortSpec};
 use crate::suggest::did_you_mean;
 

@@ -7,11 +7,11 @@
 
 use std::f64::consts::TAU;
 
-use super::math::{Extrapolation, Table};
+use super::kit::{Extrapolation, Table, reached};
 use super::params::typed::{NonNegative, ParamType, Positive};
 use super::params::{BuildError, ParamKind, Params};
 use super::sampled::{ClockParams, Discrete, Recurrence, SampleClock};
-use super::sources::{Signal, reached, source};
+use super::sources::{Signal, source};
 use super::{BlockType, Family, Feedthrough, Inputs, PortSpec};
 
 /// The generator block types.

@@ -3,9 +3,9 @@
 //! index). Truth values are 1 and 0; an input is true where it is non-zero. Element-wise,
 //! width-1 inputs broadcast.
 
+use super::kit::numbered;
 use super::params::typed::Count;
 use super::params::{BuildError, Params};
-use super::routing::numbered;
 use super::{Block, BlockSpec, BlockType, Context, Crossing, Family, Fault, Outputs, PortSpec};
 
 /// The logic block types.

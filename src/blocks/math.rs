@@ -2,20 +2,15 @@
 //!
 //! Element-wise blocks have inherited port widths: every input takes the width of its signal,
 //! width-1 inputs broadcast, and the output is as wide as the widest input. Two building blocks
-//! carry most of the family: `ElementWise` applies a `ScalarFn` to every element of one
+//! carry most of the family: the kit's `ElementWise` applies a `ScalarFn` to every element of one
 //! input (abs, sign, sqrt, trig, polynomial, lookup, scalar gain, and the nonlinear family's
 //! saturation and dead zone), and `Fold` combines in1..inN element by element (sum, product,
 //! divide, min, max). Domain errors (sqrt of a negative, division by zero, log of a value ≤ 0)
 //! stop the run with a [`Fault`] naming the input element and its value.
 
-use std::cmp::Ordering;
-use std::fmt;
-use std::sync::atomic::{AtomicUsize, Ordering as AtomicOrdering};
-
-use super::params::typed::{Count, Formulas, Matrix, Names, ParamType};
-use super::params::{BuildError, ParamKind, ParamValue, Params};
-use super::routing::numbered;
-use super::sources::reached;
+use super::kit::{ElementWise, Extrapolation, ScalarFn, Table, element, numbered};
+use super::params::typed::{Count, Formulas, Matrix, Names};
+use super::params::{BuildError, Params};
 use super::{
     Block, BlockSpec, BlockType, Context, Crossing, Family, Fault, Inline, Inputs, Outputs,
     PortSpec,
@@ -27,109 +22,6 @@ pub const TYPES: &[BlockType] = &[
     GAIN, SUM, PRODUCT, DIVIDE, ABS, SIGN, SQRT, TRIG, ATAN2, MIN, MAX, POLYNOMIAL, LOOKUP_1D,
     LOOKUP_2D, EXPR,
 ];
-
-/// How a fault names element `k` of input `port` of width `width`: `` `in` `` or `` `in[2]` ``.
-pub(crate) fn element(port: &str, k: usize, width: usize) -> String {
-    if width == 1 {
-        format!("`{port}`")
-    } else {
-        format!("`{port}[{k}]`")
-    }
-}
-
-/// A function of one number, applied to every element by [`ElementWise`].
-pub(crate) trait ScalarFn: fmt::Debug + Send + Sync + 'static {
-    /// The value at `u`, or, when `u` is outside the domain, what the function needs
-    /// ("sqrt needs a value ≥ 0").
-    fn apply(&self, u: f64) -> Result<f64, &'static str>;
-
-    /// `Some(k)` when the function is `u ↦ k·u`.
-    fn gain(&self) -> Option<f64> {
-        None
-    }
-
-    /// The inputs where the function is not smooth (a limit, a corner), in increasing order:
-    /// each is a zero crossing that ends a variable step there.
-    fn kinks(&self) -> &[f64] {
-        &[]
-    }
-
-    /// The formula of piece `piece` (the number of kinks below it) at `u`, extended past its
-    /// kinks: what a held mode evaluates. Only called for a function with kinks.
-    fn on_piece(&self, _piece: usize, u: f64) -> f64 {
-        self.apply(u).unwrap_or(f64::NAN)
-    }
-}
-
-/// Unit and one-line doc of a port.
-pub(crate) type PortDoc = (&'static str, &'static str);
-
-/// A block `out[k] = f(in[k])` with inherited widths.
-#[derive(Debug)]
-pub(crate) struct ElementWise<F> {
-    f: F,
-    input: PortDoc,
-    output: PortDoc,
-}
-
-impl<F: ScalarFn> ElementWise<F> {
-    /// The block applying `f`, its ports documented by `input` and `output`.
-    pub(crate) fn boxed(
-        f: F,
-        input: PortDoc,
-        output: PortDoc,
-    ) -> Result<Box<dyn Block>, BuildError> {
-        Ok(Box::new(Self { f, input, output }))
-    }
-}
-
-impl<F: ScalarFn> Block for ElementWise<F> {
-    fn spec(&self) -> BlockSpec {
-        BlockSpec::function(
-            vec![PortSpec::inherit("in", self.input.0, self.input.1)],
-            vec![PortSpec::inherit("out", self.output.0, self.output.1)],
-        )
-    }
-
-    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
-        let width = ctx.u.port(0).len();
-        let kinks = self.f.kinks().len();
-        for (k, out) in y.port(0).iter_mut().enumerate() {
-            let u = ctx.u.elem(0, k);
-            let held = (kinks > 0)
-                .then(|| ctx.held_piece(k * kinks, kinks))
-                .flatten();
-            *out = match held {
-                Some(piece) => self.f.on_piece(piece, u),
-                None => self.f.apply(u).map_err(|need| {
-                    Fault::new(format!("input {} is {u}: {need}", element("in", k, width)))
-                })?,
-            };
-        }
-        Ok(())
-    }
-
-    fn inline(&self) -> Option<Inline<'_>> {
-        self.f.gain().map(Inline::Scale)
-    }
-
-    fn zero_crossings(&self, input_widths: &[usize]) -> usize {
-        input_widths.first().copied().unwrap_or(1) * self.f.kinks().len()
-    }
-
-    fn zero_crossing_values(&self, ctx: &Context, z: &mut [f64]) {
-        let kinks = self.f.kinks();
-        for (i, &u) in ctx.u.port(0).iter().enumerate() {
-            for (j, &kink) in kinks.iter().enumerate() {
-                z[i * kinks.len() + j] = u - kink;
-            }
-        }
-    }
-
-    fn zero_crossing(&self, _k: usize) -> Crossing {
-        Crossing::kink("kink")
-    }
-}
 
 crate::block_params! {
     /// The parameters of `gain`.
@@ -792,176 +684,6 @@ impl ScalarFn for Polynomial {
     }
 }
 
-crate::param_choice! {
-    /// The `extrapolation` parameter of the tables (`lookup_1d`, `lookup_2d`, `from_table`):
-    /// beyond the ends, hold the end values or extend the end segments.
-    pub(crate) enum Extrapolation { Hold = "hold", Linear = "linear" }
-}
-
-/// The values of a table parameter as rows, one per breakpoint: a flat list (or a number) is
-/// one value per breakpoint, a list of lists one row per breakpoint.
-#[derive(Debug, Clone, PartialEq)]
-pub(crate) struct Rows(pub Vec<Vec<f64>>);
-
-impl ParamType for Rows {
-    const KIND: ParamKind = ParamKind::Matrix;
-    fn read(p: &Params, name: &str) -> Result<Self, BuildError> {
-        match p.get(name) {
-            Some(ParamValue::List(items))
-                if items.iter().any(|v| matches!(v, ParamValue::List(_))) =>
-            {
-                p.matrix(name).map(Rows)
-            }
-            _ => Ok(Rows(p.vector(name)?.into_iter().map(|v| vec![v]).collect())),
-        }
-    }
-}
-
-/// A piecewise-linear (or piecewise-constant) table: strictly increasing breakpoints, one row
-/// of values per breakpoint. Lookups start from the segment of the previous one, so a time
-/// that moves forward costs O(1) amortised.
-#[derive(Debug)]
-pub(crate) struct Table {
-    x: Vec<f64>,
-    /// Rows of `width` values, one per breakpoint, concatenated.
-    y: Vec<f64>,
-    width: usize,
-    /// Beyond the ends: extend the end segments (else hold the end values).
-    linear: bool,
-    /// Between breakpoints: hold the value of the segment's start (else interpolate).
-    hold: bool,
-    /// The breakpoints reached at the last lookup: where the next one starts looking.
-    hint: AtomicUsize,
-}
-
-impl Table {
-    /// The table of breakpoints `x` and `rows`, checked (at least two strictly increasing
-    /// breakpoints, one row per breakpoint; errors blame the parameters `x_name` and `y_name`).
-    pub(crate) fn checked(
-        x: Vec<f64>,
-        x_name: &str,
-        y_name: &str,
-        rows: Vec<Vec<f64>>,
-        extrapolation: Extrapolation,
-    ) -> Result<Self, BuildError> {
-        if x.len() < 2 {
-            return Err(BuildError::param(
-                x_name,
-                format!(
-                    "`{x_name}` has {} point(s); a table needs at least two",
-                    x.len()
-                ),
-            ));
-        }
-        if let Some(i) = x
-            .windows(2)
-            .position(|w| w[0].partial_cmp(&w[1]) != Some(Ordering::Less))
-        {
-            return Err(BuildError::param(
-                x_name,
-                format!(
-                    "`{x_name}` must be strictly increasing, but `{x_name}[{}]` = {} follows {}",
-                    i + 1,
-                    x[i + 1],
-                    x[i]
-                ),
-            ));
-        }
-        if rows.len() != x.len() {
-            return Err(BuildError::param(
-                y_name,
-                format!(
-                    "`{y_name}` has {} entries, `{x_name}` has {} points: give one per point",
-                    rows.len(),
-                    x.len()
-                ),
-            ));
-        }
-        Ok(Table::from_columns(
-            x,
-            rows.concat(),
-            rows[0].len(),
-            extrapolation == Extrapolation::Linear,
-            false,
-        ))
-    }
-
-    /// The table of breakpoints `x` (strictly increasing, checked by the caller) and the rows
-    /// `y` of `width` values each, concatenated.
-    pub(crate) fn from_columns(
-        x: Vec<f64>,
-        y: Vec<f64>,
-        width: usize,
-        linear: bool,
-        hold: bool,
-    ) -> Self {
-        Table {
-            x,
-            y,
-            width,
-            linear,
-            hold,
-            hint: AtomicUsize::new(0),
-        }
-    }
-
-    /// The first and the last breakpoint.
-    pub(crate) fn span(&self) -> (f64, f64) {
-        (self.x[0], self.x[self.x.len() - 1])
-    }
-
-    /// How many breakpoints `select` has reached: from the last lookup's answer when it, or
-    /// the next, still holds (a time moving forward), else by bisection.
-    fn passed(&self, select: f64) -> usize {
-        let n = self.x.len();
-        let holds = |h: usize| {
-            (h == 0 || reached(select, self.x[h - 1])) && (h == n || !reached(select, self.x[h]))
-        };
-        let hint = self.hint.load(AtomicOrdering::Relaxed);
-        let passed = if hint <= n && holds(hint) {
-            hint
-        } else if hint < n && holds(hint + 1) {
-            hint + 1
-        } else {
-            self.x.partition_point(|&b| reached(select, b))
-        };
-        self.hint.store(passed, AtomicOrdering::Relaxed);
-        passed
-    }
-
-    /// Number of values per breakpoint.
-    pub(crate) fn width(&self) -> usize {
-        self.width
-    }
-
-    /// The first breakpoint that `select` has not reached.
-    pub(crate) fn next_breakpoint(&self, select: f64) -> Option<f64> {
-        self.x.get(self.passed(select)).copied()
-    }
-
-    /// Column `col` of the segment that contains `select`, evaluated at `at` (held or extended
-    /// beyond the ends).
-    pub(crate) fn value(&self, select: f64, at: f64, col: usize) -> f64 {
-        let n = self.x.len();
-        let y = |i: usize| self.y[i * self.width + col];
-        let passed = self.passed(select);
-        if self.hold {
-            return y(passed.saturating_sub(1));
-        }
-        if !self.linear {
-            if passed == 0 {
-                return y(0);
-            }
-            if passed == n {
-                return y(n - 1);
-            }
-        }
-        let i = passed.saturating_sub(1).min(n - 2);
-        let (x0, x1) = (self.x[i], self.x[i + 1]);
-        y(i) + (y(i + 1) - y(i)) * (at - x0) / (x1 - x0)
-    }
-}
-
 crate::block_params! {
     /// The parameters of `lookup_1d`.
     struct Lookup1dParams {
@@ -1270,7 +992,7 @@ impl ExprBlock {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::blocks::params::{list, num, text};
+    use crate::blocks::params::{ParamValue, list, num, text};
     use crate::blocks::sources::testing::{build, fault, out, outputs_at, refuses, rows};
 
     #[test]

@@ -28,6 +28,7 @@ pub mod discrete;
 pub mod discrete_systems;
 pub mod fuzzy;
 pub mod generators;
+pub(crate) mod kit;
 pub mod logic;
 pub mod math;
 pub mod nonlinear;

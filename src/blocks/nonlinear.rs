@@ -1,7 +1,7 @@
 //! Primitive blocks: nonlinear, piecewise and saturating functions, element-wise with inherited
 //! widths and direct feedthrough.
 
-use super::math::{ElementWise, ScalarFn};
+use super::kit::{ElementWise, ScalarFn};
 use super::params::BuildError;
 use super::params::typed::{NonNegative, Positive};
 use super::{

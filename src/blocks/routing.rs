@@ -1,17 +1,13 @@
 //! Primitive blocks: routing, vector plumbing (concatenate, split, pick elements). Direct
 //! feedthrough, no state; the values pass through unchanged.
 
+use super::kit::numbered;
 use super::params::typed::ParamType;
 use super::params::{BuildError, ParamKind, Params};
 use super::{Block, BlockSpec, BlockType, Context, Family, Fault, Inline, Outputs, PortSpec};
 
 /// The routing block types.
 pub const TYPES: &[BlockType] = &[MUX, DEMUX, SELECTOR];
-
-/// The name of the `i`-th (0-based) numbered port: `numbered("in", 0)` is `in1`, as in Simulink.
-pub(crate) fn numbered(prefix: &str, i: usize) -> String {
-    format!("{prefix}{}", i + 1)
-}
 
 /// A non-empty list of whole numbers, each at least `MIN` (widths, indices).
 #[derive(Debug, Clone, PartialEq)]

@@ -1,8 +1,8 @@
 //! Primitive blocks: sinks, signal ends with no outputs. The engine logs what is wired to a
 //! `scope` (it recognises the type name); the blocks themselves compute nothing.
 
+use super::kit::numbered;
 use super::params::typed::Count;
-use super::routing::numbered;
 use super::{
     Block, BlockSpec, BlockType, Context, Crossing, Direction, EventAction, Family, Fault, Outputs,
     PortSpec,

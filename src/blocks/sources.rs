@@ -9,23 +9,13 @@
 
 use std::f64::consts::TAU;
 
-use super::math::{Extrapolation, Rows, Table};
+use super::kit::{Extrapolation, Rows, TIME_TOL, Table, ahead, reached};
 use super::params::BuildError;
 use super::params::typed::{NonNegative, Positive};
 use super::{Block, BlockSpec, BlockType, Context, Family, Fault, Inline, Outputs, PortSpec};
 
 /// The sources block types.
 pub const TYPES: &[BlockType] = &[CONSTANT, STEP, RAMP, SINE, PULSE, CLOCK, FROM_TABLE];
-
-/// Relative tolerance (of `max(1, |breakpoint|)`) within which a time counts as having reached
-/// a breakpoint.
-pub const TIME_TOL: f64 = 1e-9;
-
-/// Whether `t` is at or past `breakpoint`, within [`TIME_TOL`]. Monotone in `breakpoint`, so it
-/// can drive a binary search over increasing breakpoints.
-pub(crate) fn reached(t: f64, breakpoint: f64) -> bool {
-    t >= breakpoint - TIME_TOL * breakpoint.abs().max(1.0)
-}
 
 /// A scalar signal of time, turned into a source block by [`Source`].
 pub(crate) trait Signal: std::fmt::Debug + Send + Sync + 'static {
@@ -40,11 +30,6 @@ pub(crate) trait Signal: std::fmt::Debug + Send + Sync + 'static {
     fn next_breakpoint(&self, _t: f64) -> Option<f64> {
         None
     }
-}
-
-/// `breakpoint` when `t` has not reached it yet.
-pub(crate) fn ahead(t: f64, breakpoint: f64) -> Option<f64> {
-    (!reached(t, breakpoint)).then_some(breakpoint)
 }
 
 /// A block with one scalar output `out` = the signal's value.

@@ -2,10 +2,10 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
+use crate::blocks::kit::reached;
 use crate::blocks::params::typed::{NonNegative, Positive};
 use crate::blocks::params::{BuildError, Params};
 use crate::blocks::registry::{BlockType, Family};
-use crate::blocks::sources::reached;
 use crate::blocks::{Block, BlockSpec, Context, Fault, Outputs, PortSpec};
 
 use super::Finite;
