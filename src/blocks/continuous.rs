@@ -636,15 +636,16 @@ impl Block for Derivative {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::blocks::Wanted;
     use crate::blocks::Width;
     use crate::blocks::params::{ParamValue, list, num};
-    use crate::blocks::sources::testing::{
+    use crate::blocks::testing::{
         assert_near, build, derivatives, initial, outputs_at, refuses, rows,
     };
 
     #[test]
     fn a_limited_integrator_holds_its_limit_mode_for_the_step() {
-        use crate::blocks::sources::testing::{crossing_values, held_derivatives, held_out};
+        use crate::blocks::testing::{crossing_values, held_derivatives, held_outputs};
         let b = build(&INTEGRATOR, vec![("lower", num(-1.0)), ("upper", num(1.0))]);
         // functions: upper (x − 1 while free, the input while held there), lower (x + 1, …)
         assert_eq!(crossing_values(&*b, &[&[2.0]], &[0.5], &[]), [-0.5, 1.5]);
@@ -659,17 +660,23 @@ mod tests {
             &crossing_values(&*b, &[&[-0.5]], &[0.999_999], &at_upper),
             &[-0.5, 1.999_999],
         );
-        assert_eq!(held_out(&*b, &[&[-0.5]], &[0.999_999], &at_upper), [1.0]);
+        assert_eq!(
+            held_outputs(&*b, &[&[-0.5]], &[0.999_999], &at_upper)[0],
+            [1.0]
+        );
         // held free: a stage past the limit keeps integrating, unclamped
         let free = [-1.0, 1.0];
         assert_eq!(held_derivatives(&*b, &[&[2.0]], &[1.01], &free), [2.0]);
-        assert_eq!(held_out(&*b, &[&[2.0]], &[1.01], &free), [1.01]);
+        assert_eq!(held_outputs(&*b, &[&[2.0]], &[1.01], &free)[0], [1.01]);
         // held at the lower limit
         assert_eq!(
             held_derivatives(&*b, &[&[-3.0]], &[-1.0], &[-1.0, -1.0]),
             [0.0]
         );
-        assert_eq!(held_out(&*b, &[&[-3.0]], &[-1.0], &[-1.0, -1.0]), [-1.0]);
+        assert_eq!(
+            held_outputs(&*b, &[&[-3.0]], &[-1.0], &[-1.0, -1.0])[0],
+            [-1.0]
+        );
     }
 
     #[test]
@@ -678,7 +685,15 @@ mod tests {
         let (x, xd) = initial(&*b);
         assert_eq!(x, [1.0, -2.0]);
         assert_eq!(b.spec().feedthrough, Feedthrough::None);
-        let y = outputs_at(&*b, &[&[0.0, 0.0]], (0.0, 0.0), &[3.0, 4.0], &xd).unwrap();
+        let y = outputs_at(
+            &*b,
+            &[&[0.0, 0.0]],
+            (0.0, 0.0),
+            &[3.0, 4.0],
+            &xd,
+            Wanted::All,
+        )
+        .unwrap();
         assert_eq!(y, [vec![3.0, 4.0]]);
         assert_eq!(
             derivatives(&*b, &[&[0.5, -7.0]], 0.0, &x, &xd).unwrap(),
@@ -697,7 +712,8 @@ mod tests {
         assert_eq!(dx(0.0, 2.0), 2.0);
         // A solver stage may overshoot the limit: held, and the output is clamped.
         assert_eq!(dx(1.01, 2.0), 0.0);
-        let y = |x: f64| outputs_at(&*b, &[&[0.0]], (0.0, 0.0), &[x], &[]).unwrap()[0][0];
+        let y =
+            |x: f64| outputs_at(&*b, &[&[0.0]], (0.0, 0.0), &[x], &[], Wanted::All).unwrap()[0][0];
         assert_eq!((y(1.01), y(-0.2), y(0.3)), (1.0, 0.0, 0.3));
         // One limit alone.
         let upper_only = build(&INTEGRATOR, vec![("upper", num(1.0))]);
@@ -740,7 +756,7 @@ mod tests {
         let b = oscillator(None);
         assert_eq!(b.spec().feedthrough, Feedthrough::None);
         assert_eq!(initial(&*b).0, [0.5, 0.25]);
-        let y = outputs_at(&*b, &[&[3.0]], (0.0, 0.0), &[1.0, 2.0], &[]).unwrap();
+        let y = outputs_at(&*b, &[&[3.0]], (0.0, 0.0), &[1.0, 2.0], &[], Wanted::All).unwrap();
         assert_eq!(y, [vec![1.0]]);
         assert_eq!(
             derivatives(&*b, &[&[3.0]], 0.0, &[1.0, 2.0], &[]).unwrap(),
@@ -749,7 +765,15 @@ mod tests {
 
         let with_d = oscillator(Some(num(0.5)));
         assert_eq!(with_d.spec().feedthrough, Feedthrough::All);
-        let y = outputs_at(&*with_d, &[&[3.0]], (0.0, 0.0), &[1.0, 2.0], &[]).unwrap();
+        let y = outputs_at(
+            &*with_d,
+            &[&[3.0]],
+            (0.0, 0.0),
+            &[1.0, 2.0],
+            &[],
+            Wanted::All,
+        )
+        .unwrap();
         assert_eq!(y, [vec![2.5]]);
         assert_eq!(
             oscillator(Some(num(0.0))).spec().feedthrough,
@@ -775,7 +799,7 @@ mod tests {
         );
         let u: [&[f64]; 1] = [&[10.0, 20.0]];
         assert_eq!(
-            outputs_at(&*b, &u, (0.0, 0.0), &[2.0], &[]).unwrap(),
+            outputs_at(&*b, &u, (0.0, 0.0), &[2.0], &[], Wanted::All).unwrap(),
             [vec![26.0, 18.0]]
         );
         assert_eq!(derivatives(&*b, &u, 0.0, &[2.0], &[]).unwrap(), [48.0]);
@@ -867,8 +891,8 @@ mod tests {
         for _ in 0..20 {
             let x = [noise(&mut seed), noise(&mut seed)];
             let u = [noise(&mut seed)];
-            let y_tf = outputs_at(&*tf, &[&u], (0.0, 0.0), &x, &[]).unwrap();
-            let y_ss = outputs_at(&*ss, &[&u], (0.0, 0.0), &x, &[]).unwrap();
+            let y_tf = outputs_at(&*tf, &[&u], (0.0, 0.0), &x, &[], Wanted::All).unwrap();
+            let y_ss = outputs_at(&*ss, &[&u], (0.0, 0.0), &x, &[], Wanted::All).unwrap();
             assert_near(&y_tf[0], &y_ss[0]);
             let dx_tf = derivatives(&*tf, &[&u], 0.0, &x, &[]).unwrap();
             assert_near(&dx_tf, &derivatives(&*ss, &[&u], 0.0, &x, &[]).unwrap());
@@ -894,7 +918,7 @@ mod tests {
             &[0.0, 0.0],
         );
         assert_near(
-            &outputs_at(&*b, &[&[2.0]], (0.0, 0.0), &x_ss, &[]).unwrap()[0],
+            &outputs_at(&*b, &[&[2.0]], (0.0, 0.0), &x_ss, &[], Wanted::All).unwrap()[0],
             &[1.2],
         );
         // A pure gain has no state.
@@ -907,7 +931,7 @@ mod tests {
             (0, Feedthrough::All)
         );
         assert_eq!(
-            outputs_at(&*gain, &[&[4.0]], (0.0, 0.0), &[], &[]).unwrap(),
+            outputs_at(&*gain, &[&[4.0]], (0.0, 0.0), &[], &[], Wanted::All).unwrap(),
             [vec![6.0]]
         );
     }
@@ -943,7 +967,7 @@ mod tests {
         let u: [&[f64]; 1] = [&[3.0, -1.0]];
         let x = [1.0, 1.0];
         assert_eq!(
-            outputs_at(&*b, &u, (0.0, 0.0), &x, &[]).unwrap(),
+            outputs_at(&*b, &u, (0.0, 0.0), &x, &[], Wanted::All).unwrap(),
             [vec![4.0, -4.0]]
         );
         assert_eq!(derivatives(&*b, &u, 0.0, &x, &[]).unwrap(), [4.0, -4.0]);

@@ -503,8 +503,9 @@ impl Recurrence for PidDiscrete {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::blocks::Wanted;
     use crate::blocks::params::{num, text};
-    use crate::blocks::sources::testing::{build, derivatives, held_out, outputs_at, refuses};
+    use crate::blocks::testing::{build, derivatives, held_outputs, outputs_at, refuses};
 
     fn pid(extra: Vec<(&'static str, crate::blocks::params::ParamValue)>) -> Box<dyn Block> {
         let mut given = vec![
@@ -527,7 +528,7 @@ mod tests {
         let x = [i, f];
         let d = 10.0 * (0.5 * (0.0 * r - y) - f);
         let v = 2.0 * (0.5 * r - y) + i + d;
-        let u = outputs_at(&*b, &[&[r], &[y]], (0.0, 0.0), &x, &[]).unwrap();
+        let u = outputs_at(&*b, &[&[r], &[y]], (0.0, 0.0), &x, &[], Wanted::All).unwrap();
         assert_eq!(u, [vec![v]]);
         let dx = derivatives(&*b, &[&[r], &[y]], 0.0, &x, &[]).unwrap();
         assert_eq!(dx, [3.0 * (r - y), d]);
@@ -543,7 +544,7 @@ mod tests {
         clamped.push(("kd", num(0.0)));
         let b = pid(clamped);
         assert_eq!(
-            outputs_at(&*b, &input, (0.0, 0.0), &x, &[]).unwrap(),
+            outputs_at(&*b, &input, (0.0, 0.0), &x, &[], Wanted::All).unwrap(),
             [vec![1.0]]
         );
         // clamping: the error (4 > 0) pushes further up: the integrator stops
@@ -552,7 +553,7 @@ mod tests {
         // e = −0.5
         let back: [&[f64]; 2] = [&[-4.0], &[-3.5]];
         assert_eq!(
-            outputs_at(&*b, &back, (0.0, 0.0), &x, &[]).unwrap(),
+            outputs_at(&*b, &back, (0.0, 0.0), &x, &[], Wanted::All).unwrap(),
             [vec![1.0]]
         );
         assert_eq!(
@@ -574,7 +575,7 @@ mod tests {
         let b = pid(bc);
         assert_eq!(derivatives(&*b, &input, 0.0, &x, &[]).unwrap()[0], 6.0);
         // a mode held in the linear piece passes the unlimited output within the step
-        assert_eq!(held_out(&*b, &input, &x, &[-1.0, 1.0]), [4.0]);
+        assert_eq!(held_outputs(&*b, &input, &x, &[-1.0, 1.0])[0], [4.0]);
     }
 
     #[test]
@@ -582,7 +583,7 @@ mod tests {
         let b = build(&PID, vec![("inputs", text("e")), ("kp", num(2.0))]);
         assert_eq!(b.spec().inputs.len(), 1);
         assert_eq!(
-            outputs_at(&*b, &[&[0.5]], (0.0, 0.0), &[0.0, 0.0], &[]).unwrap(),
+            outputs_at(&*b, &[&[0.5]], (0.0, 0.0), &[0.0, 0.0], &[], Wanted::All).unwrap(),
             [vec![1.0]]
         );
         refuses(&PID, vec![("n", num(0.0))], "n", "positive");
@@ -596,7 +597,7 @@ mod tests {
 
     #[test]
     fn the_sampled_pid_by_hand() {
-        use crate::blocks::sources::testing::drive;
+        use crate::blocks::testing::drive;
         let sampled = |extra: Vec<(&'static str, crate::blocks::params::ParamValue)>| {
             let mut given = vec![
                 ("kp", num(2.0)),
@@ -660,10 +661,10 @@ mod tests {
             ("anti_windup", text("back_calculation")),
             ("kb", num(1.0)),
         ]);
-        let (x, mut xd) = crate::blocks::sources::testing::initial(&*bc);
+        let (x, mut xd) = crate::blocks::testing::initial(&*bc);
         for k in 0..4 {
             let t = k as f64 * 0.1;
-            xd = crate::blocks::sources::testing::update(&*bc, &[&[1.0], &[0.0]], t, &x, &xd);
+            xd = crate::blocks::testing::update(&*bc, &[&[1.0], &[0.0]], t, &x, &xd);
         }
         assert!((xd[0] - (0.6 + 0.29 + 0.261)).abs() < 1e-12, "{}", xd[0]);
         refuses(

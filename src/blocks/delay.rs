@@ -232,8 +232,9 @@ impl Block for Delay {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::blocks::Wanted;
     use crate::blocks::params::num;
-    use crate::blocks::sources::testing::{build, initial, outputs_at, refuses, update};
+    use crate::blocks::testing::{build, initial, outputs_at, refuses, update};
 
     #[test]
     fn a_delay_of_whole_steps_is_exact_at_the_steps_and_cubic_between() {
@@ -246,7 +247,8 @@ mod tests {
         let mut logged = Vec::new();
         for k in 0..20 {
             let t = k as f64 * 0.1;
-            logged.push(outputs_at(&*b, &[&[f64::NAN]], (t, t), &x, &xd).unwrap()[0][0]);
+            logged
+                .push(outputs_at(&*b, &[&[f64::NAN]], (t, t), &x, &xd, Wanted::All).unwrap()[0][0]);
             xd = update(&*b, &[&[u(t)]], t, &x, &xd);
         }
         for (k, y) in logged.iter().enumerate() {
@@ -255,7 +257,7 @@ mod tests {
             assert!((y - want).abs() < 1e-12, "t = {t}: {y} vs {want}");
         }
         // between samples a cubic input is read exactly (the cubic through four samples)
-        let mid = outputs_at(&*b, &[&[f64::NAN]], (1.55, 1.5), &x, &xd).unwrap()[0][0];
+        let mid = outputs_at(&*b, &[&[f64::NAN]], (1.55, 1.5), &x, &xd, Wanted::All).unwrap()[0][0];
         assert!((mid - u(1.25)).abs() < 1e-12, "{mid}");
     }
 
@@ -269,7 +271,7 @@ mod tests {
         for k in 0..8 {
             xd = update(&*b, &[&[k as f64]], k as f64 * 0.1, &x, &xd);
         }
-        let err = outputs_at(&*b, &[&[0.0]], (0.8, 0.8), &x, &xd).unwrap_err();
+        let err = outputs_at(&*b, &[&[0.0]], (0.8, 0.8), &x, &xd, Wanted::All).unwrap_err();
         assert!(
             err.message.contains("raise `buffer_size`"),
             "{}",
@@ -291,7 +293,9 @@ mod tests {
             let t = k as f64 * 0.1;
             xd = update(&*b, &[&[2.0 * t], &[0.0]], t, &x, &xd);
         }
-        let at = |d: f64| outputs_at(&*b, &[&[f64::NAN], &[d]], (0.9, 0.9), &x, &xd).unwrap()[0][0];
+        let at = |d: f64| {
+            outputs_at(&*b, &[&[f64::NAN], &[d]], (0.9, 0.9), &x, &xd, Wanted::All).unwrap()[0][0]
+        };
         assert!((at(0.2) - 1.4).abs() < 1e-12);
         // limited to max_delay
         assert!((at(2.0) - 0.8).abs() < 1e-12);

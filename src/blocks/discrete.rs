@@ -226,8 +226,9 @@ impl Block for Sampled {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::blocks::Wanted;
     use crate::blocks::params::{list, num};
-    use crate::blocks::sources::testing::{build, initial, outputs_at, refuses, update};
+    use crate::blocks::testing::{build, initial, outputs_at, refuses, update};
 
     /// Drives a block as the engine does over major times `t`, with input `u(t)`: the outputs
     /// at each major time (logged), then one solver stage inside the step, then the update.
@@ -238,9 +239,17 @@ mod tests {
             .map(|n| {
                 let t = n as f64 * dt;
                 let input = [u(t)];
-                let logged = outputs_at(block, &[&input], (t, t), &x, &xd).unwrap()[0][0];
+                let logged =
+                    outputs_at(block, &[&input], (t, t), &x, &xd, Wanted::All).unwrap()[0][0];
                 xd = update(block, &[&input], t, &x, &xd);
-                let stage = outputs_at(block, &[&[f64::NAN]], (t + dt / 2.0, t), &x, &xd);
+                let stage = outputs_at(
+                    block,
+                    &[&[f64::NAN]],
+                    (t + dt / 2.0, t),
+                    &x,
+                    &xd,
+                    Wanted::All,
+                );
                 (logged, stage.unwrap()[0][0])
             })
             .collect()
@@ -253,9 +262,16 @@ mod tests {
         let (x, xd) = initial(&*b);
         assert_eq!(xd, [1.0, 2.0]);
         let at = |t: f64, t_step: f64, xd: &[f64]| {
-            outputs_at(&*b, &[&[f64::NAN, f64::NAN]], (t, t_step), &x, xd)
-                .unwrap()
-                .swap_remove(0)
+            outputs_at(
+                &*b,
+                &[&[f64::NAN, f64::NAN]],
+                (t, t_step),
+                &x,
+                xd,
+                Wanted::All,
+            )
+            .unwrap()
+            .swap_remove(0)
         };
         assert_eq!(at(0.0, 0.0, &xd), [1.0, 2.0]);
         let xd = update(&*b, &[&[5.0, 6.0]], 0.0, &x, &xd);
@@ -295,7 +311,15 @@ mod tests {
         // A major time a rounding error short of a hit is that hit.
         let (x, xd) = initial(&*b);
         let xd = update(&*b, &[&[1.0]], 0.0, &x, &xd);
-        let y = outputs_at(&*b, &[&[2.0]], (0.15 - 1e-15, 0.15 - 1e-15), &x, &xd).unwrap();
+        let y = outputs_at(
+            &*b,
+            &[&[2.0]],
+            (0.15 - 1e-15, 0.15 - 1e-15),
+            &x,
+            &xd,
+            Wanted::All,
+        )
+        .unwrap();
         assert_eq!(y, [vec![2.0]]);
     }
 

@@ -391,7 +391,7 @@ impl Recurrence for DiscreteIntegrator {
 mod tests {
     use super::*;
     use crate::blocks::params::{list, num, text};
-    use crate::blocks::sources::testing::{build, drive, refuses, rows};
+    use crate::blocks::testing::{build, drive, refuses, rows};
 
     fn scalars(y: Vec<Vec<f64>>) -> Vec<f64> {
         y.into_iter().map(|v| v[0]).collect()

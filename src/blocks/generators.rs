@@ -451,7 +451,7 @@ impl Recurrence for Noise {
 mod tests {
     use super::*;
     use crate::blocks::params::{num, text};
-    use crate::blocks::sources::testing::{build, drive, out_at, refuses};
+    use crate::blocks::testing::{build, drive, outputs, refuses};
 
     #[test]
     fn the_waves_by_hand_and_their_pieces() {
@@ -459,27 +459,27 @@ mod tests {
             &SQUARE,
             vec![("amplitude", num(2.0)), ("frequency", num(2.0))],
         );
-        assert_eq!(out_at(&*sq, 0.1, 0.1), [2.0]);
-        assert_eq!(out_at(&*sq, 0.3, 0.3), [-2.0]);
+        assert_eq!(outputs(&*sq, &[], (0.1, 0.1))[0], [2.0]);
+        assert_eq!(outputs(&*sq, &[], (0.3, 0.3))[0], [-2.0]);
         // a stage past the switch of a step that began before it keeps the earlier level
-        assert_eq!(out_at(&*sq, 0.26, 0.24), [2.0]);
+        assert_eq!(outputs(&*sq, &[], (0.26, 0.24))[0], [2.0]);
         // a grid point a rounding error short of the switch is on it
-        assert_eq!(out_at(&*sq, 0.25 - 1e-15, 0.25 - 1e-15), [-2.0]);
+        assert_eq!(outputs(&*sq, &[], (0.25 - 1e-15, 0.25 - 1e-15))[0], [-2.0]);
         assert_eq!(sq.next_breakpoint(0.1), Some(0.25));
         assert_eq!(sq.next_breakpoint(0.25), Some(0.5));
         let saw = build(&SAWTOOTH, vec![("frequency", num(1.0)), ("bias", num(1.0))]);
-        assert_eq!(out_at(&*saw, 0.25, 0.25), [0.5]);
+        assert_eq!(outputs(&*saw, &[], (0.25, 0.25))[0], [0.5]);
         // the ramp extended past its drop, within the step that straddles it
-        assert!((out_at(&*saw, 1.1, 0.9)[0] - 2.2).abs() < 1e-12);
-        assert!((out_at(&*saw, 1.1, 1.1)[0] - 0.2).abs() < 1e-12);
+        assert!((outputs(&*saw, &[], (1.1, 0.9))[0][0] - 2.2).abs() < 1e-12);
+        assert!((outputs(&*saw, &[], (1.1, 1.1))[0][0] - 0.2).abs() < 1e-12);
         let tri = build(
             &TRIANGLE,
             vec![("frequency", num(1.0)), ("phase", num(0.25))],
         );
         // cycle position 0.25 at t = 0: halfway up
-        assert_eq!(out_at(&*tri, 0.0, 0.0), [0.0]);
-        assert_eq!(out_at(&*tri, 0.25, 0.25), [1.0]);
-        assert!((out_at(&*tri, 0.5, 0.5)[0] - 0.0).abs() < 1e-12);
+        assert_eq!(outputs(&*tri, &[], (0.0, 0.0))[0], [0.0]);
+        assert_eq!(outputs(&*tri, &[], (0.25, 0.25))[0], [1.0]);
+        assert!((outputs(&*tri, &[], (0.5, 0.5))[0][0] - 0.0).abs() < 1e-12);
         assert_eq!(tri.next_breakpoint(0.0), Some(0.25));
         refuses(
             &SQUARE,
@@ -498,11 +498,11 @@ mod tests {
                 ("values", crate::blocks::params::list(&[0.0, 2.0, 0.0])),
             ],
         );
-        assert_eq!(out_at(&*b, 0.5, 0.5), [1.0]);
-        assert_eq!(out_at(&*b, 2.5, 2.5), [1.0]);
-        assert_eq!(out_at(&*b, 5.5, 5.5), [1.0]);
+        assert_eq!(outputs(&*b, &[], (0.5, 0.5))[0], [1.0]);
+        assert_eq!(outputs(&*b, &[], (2.5, 2.5))[0], [1.0]);
+        assert_eq!(outputs(&*b, &[], (5.5, 5.5))[0], [1.0]);
         // the segment of the step's start, extended past the cycle's end
-        assert!((out_at(&*b, 4.1, 3.9)[0] - (-0.2)).abs() < 1e-12);
+        assert!((outputs(&*b, &[], (4.1, 3.9))[0][0] - (-0.2)).abs() < 1e-12);
         assert_eq!(b.next_breakpoint(2.5), Some(3.0));
         assert_eq!(b.next_breakpoint(3.5), Some(4.0));
         refuses(
@@ -529,7 +529,7 @@ mod tests {
             ],
         );
         let want = (TAU * 4.0 + 0.5).sin();
-        assert!((out_at(&*lin, 2.0, 2.0)[0] - want).abs() < 1e-12);
+        assert!((outputs(&*lin, &[], (2.0, 2.0))[0][0] - want).abs() < 1e-12);
         // exponential from 1 to 4 Hz over 2 s: φ(t) = t1/ln 4·(4^(t/t1) − 1); φ(1) = 2/ln 4
         let exp = build(
             &CHIRP,
@@ -541,7 +541,7 @@ mod tests {
             ],
         );
         let cycles = 2.0 / 4f64.ln();
-        assert!((out_at(&*exp, 1.0, 1.0)[0] - (TAU * cycles).sin()).abs() < 1e-12);
+        assert!((outputs(&*exp, &[], (1.0, 1.0))[0][0] - (TAU * cycles).sin()).abs() < 1e-12);
     }
 
     #[test]

@@ -304,29 +304,40 @@ impl Block for MultiportSwitch {
 mod tests {
     use super::*;
     use crate::blocks::params::{num, text};
-    use crate::blocks::sources::testing::{build, crossing_values, fault, held_out, out, refuses};
+    use crate::blocks::testing::{build, crossing_values, fault, held_outputs, outputs, refuses};
 
     #[test]
     fn compare_against_a_constant_and_an_input() {
         let ge = build(&COMPARE, vec![("op", text("ge")), ("constant", num(1.0))]);
-        assert_eq!(out(&*ge, &[&[0.5, 1.0, 2.0]]), [0.0, 1.0, 1.0]);
+        assert_eq!(
+            outputs(&*ge, &[&[0.5, 1.0, 2.0]], (0.0, 0.0))[0],
+            [0.0, 1.0, 1.0]
+        );
         // held below within a step: 0 though a stage is above
-        assert_eq!(held_out(&*ge, &[&[2.0]], &[], &[-1.0]), [0.0]);
+        assert_eq!(held_outputs(&*ge, &[&[2.0]], &[], &[-1.0])[0], [0.0]);
         let lt = build(&COMPARE, vec![("op", text("lt"))]);
-        assert_eq!(out(&*lt, &[&[1.0, 3.0], &[2.0]]), [1.0, 0.0]);
+        assert_eq!(
+            outputs(&*lt, &[&[1.0, 3.0], &[2.0]], (0.0, 0.0))[0],
+            [1.0, 0.0]
+        );
         assert_eq!(
             crossing_values(&*lt, &[&[1.0, 3.0], &[2.0]], &[], &[]),
             [-1.0, 1.0]
         );
         let eq = build(&COMPARE, vec![("op", text("eq")), ("constant", num(0.0))]);
-        assert_eq!(out(&*eq, &[&[0.0, 1e-300]]), [1.0, 0.0]);
+        assert_eq!(outputs(&*eq, &[&[0.0, 1e-300]], (0.0, 0.0))[0], [1.0, 0.0]);
     }
 
     #[test]
     fn logic_truth_tables() {
         let table = |op: &str| {
             let b = build(&LOGIC, vec![("op", text(op))]);
-            out(&*b, &[&[0.0, 0.0, 1.0, 1.0], &[0.0, -2.0, 0.0, 3.0]])
+            outputs(
+                &*b,
+                &[&[0.0, 0.0, 1.0, 1.0], &[0.0, -2.0, 0.0, 3.0]],
+                (0.0, 0.0),
+            )[0]
+            .clone()
         };
         assert_eq!(table("and"), [0.0, 0.0, 0.0, 1.0]);
         assert_eq!(table("or"), [0.0, 1.0, 1.0, 1.0]);
@@ -334,7 +345,7 @@ mod tests {
         assert_eq!(table("nand"), [1.0, 1.0, 1.0, 0.0]);
         assert_eq!(table("nor"), [1.0, 0.0, 0.0, 0.0]);
         let not = build(&LOGIC, vec![("op", text("not"))]);
-        assert_eq!(out(&*not, &[&[0.0, 0.5]]), [1.0, 0.0]);
+        assert_eq!(outputs(&*not, &[&[0.0, 0.5]], (0.0, 0.0))[0], [1.0, 0.0]);
         refuses(
             &LOGIC,
             vec![("op", text("not")), ("inputs", num(2.0))],
@@ -346,13 +357,20 @@ mod tests {
     #[test]
     fn multiport_switch_picks_by_index() {
         let b = build(&MULTIPORT_SWITCH, vec![("inputs", num(3.0))]);
-        let u = |c: f64| -> Vec<f64> { out(&*b, &[&[c], &[10.0, 11.0], &[20.0, 21.0], &[30.0]]) };
+        let u = |c: f64| -> Vec<f64> {
+            outputs(
+                &*b,
+                &[&[c], &[10.0, 11.0], &[20.0, 21.0], &[30.0]],
+                (0.0, 0.0),
+            )[0]
+            .clone()
+        };
         assert_eq!(u(1.0), [10.0, 11.0]);
         assert_eq!(u(2.4), [20.0, 21.0]);
         assert_eq!(u(2.6), [30.0, 30.0]);
         // held on input 2 (above 1.5, below 2.5) while a stage's control reads 3
         let data: [&[f64]; 4] = [&[3.0], &[10.0], &[20.0], &[30.0]];
-        assert_eq!(held_out(&*b, &data, &[], &[1.0, -1.0]), [20.0]);
+        assert_eq!(held_outputs(&*b, &data, &[], &[1.0, -1.0])[0], [20.0]);
         assert_eq!(crossing_values(&*b, &data, &[], &[]), [1.5, 0.5]);
         let message = fault(&*b, &[&[4.0], &[1.0], &[2.0], &[3.0]]);
         assert!(message.contains("round to 1 … 3"), "{message}");

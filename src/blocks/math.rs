@@ -992,8 +992,9 @@ impl ExprBlock {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::blocks::Wanted;
     use crate::blocks::params::{ParamValue, list, num, text};
-    use crate::blocks::sources::testing::{build, fault, out, outputs_at, refuses, rows};
+    use crate::blocks::testing::{build, fault, outputs, outputs_at, refuses, rows};
 
     #[test]
     fn lookup_2d_is_bilinear_and_extrapolates_like_lookup_1d() {
@@ -1010,10 +1011,16 @@ mod tests {
         };
         let held = table("hold");
         // the table is 10·r + c on the grid (c ↦ 1 at 1, 5 at 3): bilinear inside
-        assert_eq!(out(&*held, &[&[0.5, 0.25], &[2.0, 0.5]]), [8.0, 3.0]);
+        assert_eq!(
+            outputs(&*held, &[&[0.5, 0.25], &[2.0, 0.5]], (0.0, 0.0))[0],
+            [8.0, 3.0]
+        );
         // beyond the edges: the edge values held, or the edge cells extended
-        assert_eq!(out(&*held, &[&[2.0], &[-1.0]]), [10.0]);
-        assert_eq!(out(&*table("linear"), &[&[2.0], &[-1.0]]), [19.0]);
+        assert_eq!(outputs(&*held, &[&[2.0], &[-1.0]], (0.0, 0.0))[0], [10.0]);
+        assert_eq!(
+            outputs(&*table("linear"), &[&[2.0], &[-1.0]], (0.0, 0.0))[0],
+            [19.0]
+        );
         refuses(
             &LOOKUP_2D,
             vec![
@@ -1028,29 +1035,29 @@ mod tests {
 
     #[test]
     fn held_modes_of_abs_sign_min_and_max() {
-        use crate::blocks::sources::testing::{crossing_values, held_out};
+        use crate::blocks::testing::{crossing_values, held_outputs};
         let abs = build(&ABS, vec![]);
         assert_eq!(
-            held_out(&*abs, &[&[0.3, -0.2]], &[], &[-1.0, 1.0]),
+            held_outputs(&*abs, &[&[0.3, -0.2]], &[], &[-1.0, 1.0])[0],
             [-0.3, -0.2]
         );
         let sign = build(&SIGN, vec![]);
         assert_eq!(
-            held_out(&*sign, &[&[-0.2, 0.0]], &[], &[1.0, -1.0]),
+            held_outputs(&*sign, &[&[-0.2, 0.0]], &[], &[1.0, -1.0])[0],
             [1.0, -1.0]
         );
         // max of three: functions in2 − choice, in3 − choice (positive: taken)
         let max = build(&MAX, vec![("inputs", num(3.0))]);
         let u: [&[f64]; 3] = [&[1.0], &[3.0], &[2.0]];
         assert_eq!(crossing_values(&*max, &u, &[], &[]), [2.0, -1.0]);
-        assert_eq!(held_out(&*max, &u, &[], &[1.0, -1.0]), [3.0]);
+        assert_eq!(held_outputs(&*max, &u, &[], &[1.0, -1.0])[0], [3.0]);
         // held at the step's start: in1 kept over in2, then in3 taken
-        assert_eq!(held_out(&*max, &u, &[], &[-1.0, 1.0]), [2.0]);
+        assert_eq!(held_outputs(&*max, &u, &[], &[-1.0, 1.0])[0], [2.0]);
         assert_eq!(crossing_values(&*max, &u, &[], &[-1.0, 1.0]), [2.0, 1.0]);
         let min = build(&MIN, vec![("inputs", num(2.0))]);
         let u: [&[f64]; 2] = [&[1.0, 5.0], &[3.0]];
         assert_eq!(crossing_values(&*min, &u, &[], &[]), [-2.0, 2.0]);
-        assert_eq!(held_out(&*min, &u, &[], &[1.0, -1.0]), [3.0, 5.0]);
+        assert_eq!(held_outputs(&*min, &u, &[], &[1.0, -1.0])[0], [3.0, 5.0]);
         // sums and products have no modes
         assert!(crossing_values(&*build(&SUM, vec![]), &[&[1.0], &[2.0]], &[], &[]).is_empty());
     }
@@ -1058,8 +1065,14 @@ mod tests {
     #[test]
     fn scalar_gain_is_element_wise() {
         let b = build(&GAIN, vec![("k", num(2.5))]);
-        assert_eq!(out(&*b, &[&[1.0, -2.0, 4.0]]), [2.5, -5.0, 10.0]);
-        assert_eq!(out(&*build(&GAIN, vec![]), &[&[3.0]]), [3.0]);
+        assert_eq!(
+            outputs(&*b, &[&[1.0, -2.0, 4.0]], (0.0, 0.0))[0],
+            [2.5, -5.0, 10.0]
+        );
+        assert_eq!(
+            outputs(&*build(&GAIN, vec![]), &[&[3.0]], (0.0, 0.0))[0],
+            [3.0]
+        );
     }
 
     #[test]
@@ -1068,7 +1081,7 @@ mod tests {
             &GAIN,
             vec![("k", rows(&[&[1.0, 2.0, 3.0], &[0.0, -1.0, 0.5]]))],
         );
-        assert_eq!(out(&*b, &[&[1.0, 1.0, 2.0]]), [9.0, 0.0]);
+        assert_eq!(outputs(&*b, &[&[1.0, 1.0, 2.0]], (0.0, 0.0))[0], [9.0, 0.0]);
         assert!(b.check_widths(&[3]).is_ok());
         let err = b.check_widths(&[4]).unwrap_err();
         assert!(
@@ -1077,7 +1090,7 @@ mod tests {
         );
         // A flat list is one row: a dot product.
         let row = build(&GAIN, vec![("k", list(&[1.0, 2.0]))]);
-        assert_eq!(out(&*row, &[&[3.0, 4.0]]), [11.0]);
+        assert_eq!(outputs(&*row, &[&[3.0, 4.0]], (0.0, 0.0))[0], [11.0]);
     }
 
     #[test]
@@ -1086,12 +1099,15 @@ mod tests {
         assert_eq!(b.spec().inputs.len(), 3);
         assert_eq!(b.spec().inputs[2].name, "in3");
         assert_eq!(
-            out(&*b, &[&[1.0, 2.0], &[0.5], &[10.0, 20.0]]),
+            outputs(&*b, &[&[1.0, 2.0], &[0.5], &[10.0, 20.0]], (0.0, 0.0))[0],
             [10.5, 21.5]
         );
         let neg = build(&SUM, vec![("signs", text("-"))]);
-        assert_eq!(out(&*neg, &[&[2.0]]), [-2.0]);
-        assert_eq!(out(&*build(&SUM, vec![]), &[&[1.0], &[2.0]]), [3.0]);
+        assert_eq!(outputs(&*neg, &[&[2.0]], (0.0, 0.0))[0], [-2.0]);
+        assert_eq!(
+            outputs(&*build(&SUM, vec![]), &[&[1.0], &[2.0]], (0.0, 0.0))[0],
+            [3.0]
+        );
     }
 
     #[test]
@@ -1105,16 +1121,19 @@ mod tests {
     fn product_min_max_fold_their_inputs() {
         let u: [&[f64]; 3] = [&[2.0, -1.0], &[3.0], &[0.5, 4.0]];
         let b = build(&PRODUCT, vec![("inputs", num(3.0))]);
-        assert_eq!(out(&*b, &u), [3.0, -12.0]);
+        assert_eq!(outputs(&*b, &u, (0.0, 0.0))[0], [3.0, -12.0]);
         assert_eq!(
-            out(&*build(&MIN, vec![("inputs", num(3.0))]), &u),
+            outputs(&*build(&MIN, vec![("inputs", num(3.0))]), &u, (0.0, 0.0))[0],
             [0.5, -1.0]
         );
         assert_eq!(
-            out(&*build(&MAX, vec![("inputs", num(3.0))]), &u),
+            outputs(&*build(&MAX, vec![("inputs", num(3.0))]), &u, (0.0, 0.0))[0],
             [3.0, 4.0]
         );
-        assert_eq!(out(&*build(&MAX, vec![]), &[&[1.0], &[-1.0]]), [1.0]);
+        assert_eq!(
+            outputs(&*build(&MAX, vec![]), &[&[1.0], &[-1.0]], (0.0, 0.0))[0],
+            [1.0]
+        );
         refuses(&PRODUCT, vec![("inputs", num(1.0))], "inputs", "≥ 2");
         refuses(&MIN, vec![("inputs", num(0.0))], "inputs", "≥ 2");
     }
@@ -1122,7 +1141,10 @@ mod tests {
     #[test]
     fn divide_faults_on_a_zero_divisor() {
         let b = build(&DIVIDE, vec![]);
-        assert_eq!(out(&*b, &[&[3.0, 1.0], &[2.0]]), [1.5, 0.5]);
+        assert_eq!(
+            outputs(&*b, &[&[3.0, 1.0], &[2.0]], (0.0, 0.0))[0],
+            [1.5, 0.5]
+        );
         assert_eq!(
             fault(&*b, &[&[1.0], &[0.0]]),
             "input `in2` is 0: division by zero"
@@ -1136,10 +1158,19 @@ mod tests {
     #[test]
     fn abs_sign_sqrt_are_element_wise() {
         let u: [&[f64]; 1] = [&[-2.0, 0.0, 9.0]];
-        assert_eq!(out(&*build(&ABS, vec![]), &u), [2.0, 0.0, 9.0]);
-        assert_eq!(out(&*build(&SIGN, vec![]), &u), [-1.0, 0.0, 1.0]);
+        assert_eq!(
+            outputs(&*build(&ABS, vec![]), &u, (0.0, 0.0))[0],
+            [2.0, 0.0, 9.0]
+        );
+        assert_eq!(
+            outputs(&*build(&SIGN, vec![]), &u, (0.0, 0.0))[0],
+            [-1.0, 0.0, 1.0]
+        );
         let sqrt = build(&SQRT, vec![]);
-        assert_eq!(out(&*sqrt, &[&[0.0, 9.0, 2.25]]), [0.0, 3.0, 1.5]);
+        assert_eq!(
+            outputs(&*sqrt, &[&[0.0, 9.0, 2.25]], (0.0, 0.0))[0],
+            [0.0, 3.0, 1.5]
+        );
         assert_eq!(
             fault(&*sqrt, &[&[4.0, -0.5]]),
             "input `in[1]` is -0.5: sqrt needs a value ≥ 0"
@@ -1176,13 +1207,16 @@ mod tests {
         ];
         for &(name, u, expected) in cases {
             let b = build(&TRIG, vec![("fn", text(name))]);
-            let y = out(&*b, &[&[u]])[0];
+            let y = outputs(&*b, &[&[u]], (0.0, 0.0))[0][0];
             assert!(
                 (y - expected).abs() < 1e-12,
                 "{name}({u}) = {y}, expected {expected}"
             );
         }
-        assert_eq!(out(&*build(&TRIG, vec![]), &[&[0.0, 0.0]]), [0.0, 0.0]);
+        assert_eq!(
+            outputs(&*build(&TRIG, vec![]), &[&[0.0, 0.0]], (0.0, 0.0))[0],
+            [0.0, 0.0]
+        );
         refuses(&TRIG, vec![("fn", text("sine"))], "fn", "sin");
     }
 
@@ -1207,9 +1241,9 @@ mod tests {
     #[test]
     fn atan2_covers_the_quadrants_and_faults_at_the_origin() {
         let b = build(&ATAN2, vec![]);
-        let y = out(&*b, &[&[1.0, 1.0, -1.0], &[1.0, -1.0, 0.0]]);
+        let y = outputs(&*b, &[&[1.0, 1.0, -1.0], &[1.0, -1.0, 0.0]], (0.0, 0.0))[0].clone();
         let pi = std::f64::consts::PI;
-        crate::blocks::sources::testing::assert_near(&y, &[pi / 4.0, 3.0 * pi / 4.0, -pi / 2.0]);
+        crate::blocks::testing::assert_near(&y, &[pi / 4.0, 3.0 * pi / 4.0, -pi / 2.0]);
         assert_eq!(
             fault(&*b, &[&[0.0], &[0.0]]),
             "inputs `y` and `x` are both 0: atan2(0, 0) is undefined"
@@ -1224,7 +1258,10 @@ mod tests {
     fn polynomial_uses_highest_power_first() {
         let b = build(&POLYNOMIAL, vec![("coeffs", list(&[2.0, -3.0, 1.0]))]);
         // 2u² − 3u + 1
-        assert_eq!(out(&*b, &[&[0.0, 1.0, 2.0, -1.0]]), [1.0, 0.0, 3.0, 6.0]);
+        assert_eq!(
+            outputs(&*b, &[&[0.0, 1.0, 2.0, -1.0]], (0.0, 0.0))[0],
+            [1.0, 0.0, 3.0, 6.0]
+        );
         refuses(&POLYNOMIAL, vec![("coeffs", list(&[]))], "coeffs", "empty");
     }
 
@@ -1239,11 +1276,11 @@ mod tests {
         };
         let u: [&[f64]; 1] = [&[0.5, 1.0, 2.0, 5.0, -1.0]];
         assert_eq!(
-            out(&*build(&LOOKUP_1D, params("hold")), &u),
+            outputs(&*build(&LOOKUP_1D, params("hold")), &u, (0.0, 0.0))[0],
             [1.0, 2.0, 2.5, 3.0, 0.0]
         );
         assert_eq!(
-            out(&*build(&LOOKUP_1D, params("linear")), &u),
+            outputs(&*build(&LOOKUP_1D, params("linear")), &u, (0.0, 0.0))[0],
             [1.0, 2.0, 2.5, 4.0, -2.0]
         );
     }
@@ -1282,10 +1319,10 @@ mod tests {
         );
         let names: Vec<String> = b.spec().inputs.into_iter().map(|p| p.name).collect();
         assert_eq!(names, ["a", "b"]);
-        let y = outputs_at(&*b, &[&[2.0], &[3.0]], (0.5, 0.25), &[], &[]).unwrap();
+        let y = outputs_at(&*b, &[&[2.0], &[3.0]], (0.5, 0.25), &[], &[], Wanted::All).unwrap();
         assert_eq!(y, [vec![6.5, 3.0, 4.0]]);
         let default = build(&EXPR, vec![("expr", text("2*u + 1"))]);
-        assert_eq!(out(&*default, &[&[1.5]]), [4.0]);
+        assert_eq!(outputs(&*default, &[&[1.5]], (0.0, 0.0))[0], [4.0]);
     }
 
     #[test]
@@ -1297,7 +1334,10 @@ mod tests {
                 .with_scope([("g".to_string(), 2.0), ("g0".to_string(), 0.0)].into());
             (EXPR.build)(&p).unwrap()
         };
-        assert_eq!(out(&*scoped("g*u + max(u, g)"), &[&[3.0]]), [9.0]);
+        assert_eq!(
+            outputs(&*scoped("g*u + max(u, g)"), &[&[3.0]], (0.0, 0.0))[0],
+            [9.0]
+        );
         // the formula is compiled as written: a fault quotes it, not a rewritten text
         let msg = fault(&*scoped("u/g0"), &[&[1.0]]);
         assert!(msg.contains("`u/g0` evaluates to inf"), "{msg}");

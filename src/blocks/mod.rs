@@ -38,6 +38,8 @@ pub mod routing;
 pub(crate) mod sampled;
 pub mod sinks;
 pub mod sources;
+#[cfg(test)]
+pub(crate) mod testing;
 pub mod vehicle;
 
 use std::fmt;

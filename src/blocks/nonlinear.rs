@@ -676,20 +676,21 @@ impl Block for HitCrossing {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::blocks::Wanted;
     use crate::blocks::params::{num, text};
-    use crate::blocks::sources::testing::{build, out, refuses};
+    use crate::blocks::testing::{build, outputs, refuses};
 
     #[test]
     fn backlash_and_hit_crossing_by_hand() {
         use crate::blocks::params::text;
-        use crate::blocks::sources::testing::{initial, outputs_at, update};
+        use crate::blocks::testing::{initial, outputs_at, update};
         // play 1: the output follows only past ±0.5
         let b = build(&BACKLASH, vec![("width", num(1.0))]);
         let (x, mut xd) = initial(&*b);
         let mut seen = Vec::new();
         for (k, u) in [0.0, 0.4, 1.0, 0.7, 0.0, -1.0].into_iter().enumerate() {
             let t = k as f64;
-            seen.push(outputs_at(&*b, &[&[u]], (t, t), &x, &xd).unwrap()[0][0]);
+            seen.push(outputs_at(&*b, &[&[u]], (t, t), &x, &xd, Wanted::All).unwrap()[0][0]);
             xd = update(&*b, &[&[u]], t, &x, &xd);
         }
         assert_eq!(seen, [0.0, 0.0, 0.5, 0.5, 0.5, -0.5]);
@@ -701,7 +702,7 @@ mod tests {
         let mut hits = Vec::new();
         for (k, u) in [0.0, 0.5, 1.5, 2.0, 0.5, 1.0].into_iter().enumerate() {
             let t = k as f64;
-            hits.push(outputs_at(&*h, &[&[u]], (t, t), &x, &xd).unwrap()[0][0]);
+            hits.push(outputs_at(&*h, &[&[u]], (t, t), &x, &xd, Wanted::All).unwrap()[0][0]);
             xd = update(&*h, &[&[u]], t, &x, &xd);
         }
         // rising through 1 between t = 1 and 2; falling at 4 does not count; on 1 at t = 5
@@ -710,24 +711,31 @@ mod tests {
 
     #[test]
     fn friction_quantizer_rate_limiter_and_relay_by_hand() {
-        use crate::blocks::sources::testing::{held_out, initial, outputs_at, update};
+        use crate::blocks::testing::{held_outputs, initial, outputs_at, update};
         let f = build(
             &COULOMB_VISCOUS_FRICTION,
             vec![("offset", num(2.0)), ("gain", num(0.5))],
         );
-        assert_eq!(out(&*f, &[&[-1.0, 0.0, 4.0]]), [-2.5, 0.0, 4.0]);
+        assert_eq!(
+            outputs(&*f, &[&[-1.0, 0.0, 4.0]], (0.0, 0.0))[0],
+            [-2.5, 0.0, 4.0]
+        );
         // held on the positive side while a stage's velocity is negative
-        assert_eq!(held_out(&*f, &[&[-0.2]], &[], &[1.0]), [1.9]);
+        assert_eq!(held_outputs(&*f, &[&[-0.2]], &[], &[1.0])[0], [1.9]);
         let q = build(&QUANTIZER, vec![("interval", num(0.25))]);
-        assert_eq!(out(&*q, &[&[0.1, 0.13, -0.375]]), [0.0, 0.25, -0.5]);
+        assert_eq!(
+            outputs(&*q, &[&[0.1, 0.13, -0.375]], (0.0, 0.0))[0],
+            [0.0, 0.25, -0.5]
+        );
         // rising 2/s, falling −1/s: a step of 10 at t = 0 reaches 10 only gradually
         let r = build(
             &RATE_LIMITER,
             vec![("rising", num(2.0)), ("falling", num(-1.0))],
         );
         let (x, mut xd) = initial(&*r);
-        let at =
-            |t: f64, u: f64, xd: &[f64]| outputs_at(&*r, &[&[u]], (t, t), &x, xd).unwrap()[0][0];
+        let at = |t: f64, u: f64, xd: &[f64]| {
+            outputs_at(&*r, &[&[u]], (t, t), &x, xd, Wanted::All).unwrap()[0][0]
+        };
         assert_eq!(at(0.0, 0.0, &xd), 0.0);
         xd = update(&*r, &[&[0.0]], 0.0, &x, &xd);
         assert_eq!(at(0.5, 10.0, &xd), 1.0);
@@ -738,13 +746,13 @@ mod tests {
         let (x, mut xd) = initial(&*relay);
         let mut seen = Vec::new();
         for (t, u) in [(0.0, 0.0), (1.0, 0.6), (2.0, 0.0), (3.0, -0.5), (4.0, 0.4)] {
-            seen.push(outputs_at(&*relay, &[&[u]], (t, t), &x, &xd).unwrap()[0][0]);
+            seen.push(outputs_at(&*relay, &[&[u]], (t, t), &x, &xd, Wanted::All).unwrap()[0][0]);
             xd = update(&*relay, &[&[u]], t, &x, &xd);
         }
         assert_eq!(seen, [0.0, 1.0, 1.0, 0.0, 0.0]);
         // within a step the stored state holds, whatever a stage's input
         assert_eq!(
-            outputs_at(&*relay, &[&[9.0]], (4.5, 4.0), &x, &xd).unwrap(),
+            outputs_at(&*relay, &[&[9.0]], (4.5, 4.0), &x, &xd, Wanted::All).unwrap(),
             [vec![0.0]]
         );
         refuses(
@@ -758,31 +766,37 @@ mod tests {
 
     #[test]
     fn held_modes_extend_the_piece_of_the_steps_start() {
-        use crate::blocks::sources::testing::held_out;
+        use crate::blocks::testing::held_outputs;
         // functions: per element, in − lower then in − upper
         let sat = build(&SATURATION, vec![("lower", num(-1.0)), ("upper", num(1.0))]);
         // held in the linear piece, an input past the limit extends it; held at the upper
         // limit, an input back inside still gives the limit
-        assert_eq!(held_out(&*sat, &[&[1.5]], &[], &[1.0, -1.0]), [1.5]);
-        assert_eq!(held_out(&*sat, &[&[0.5]], &[], &[1.0, 1.0]), [1.0]);
-        assert_eq!(held_out(&*sat, &[&[0.5]], &[], &[-1.0, -1.0]), [-1.0]);
+        assert_eq!(held_outputs(&*sat, &[&[1.5]], &[], &[1.0, -1.0])[0], [1.5]);
+        assert_eq!(held_outputs(&*sat, &[&[0.5]], &[], &[1.0, 1.0])[0], [1.0]);
+        assert_eq!(
+            held_outputs(&*sat, &[&[0.5]], &[], &[-1.0, -1.0])[0],
+            [-1.0]
+        );
         // a function not held (0) leaves the element free
-        assert_eq!(held_out(&*sat, &[&[1.5]], &[], &[1.0, 0.0]), [1.0]);
+        assert_eq!(held_outputs(&*sat, &[&[1.5]], &[], &[1.0, 0.0])[0], [1.0]);
         let dz = build(&DEAD_ZONE, vec![("lower", num(-0.5)), ("upper", num(0.5))]);
-        assert_eq!(held_out(&*dz, &[&[0.25]], &[], &[1.0, 1.0]), [-0.25]);
-        assert_eq!(held_out(&*dz, &[&[0.75]], &[], &[1.0, -1.0]), [0.0]);
+        assert_eq!(held_outputs(&*dz, &[&[0.25]], &[], &[1.0, 1.0])[0], [-0.25]);
+        assert_eq!(held_outputs(&*dz, &[&[0.75]], &[], &[1.0, -1.0])[0], [0.0]);
         let switch = build(&SWITCH, vec![("threshold", num(0.0))]);
         let u: [&[f64]; 3] = [&[10.0, 11.0], &[-1.0], &[20.0, 21.0]];
-        assert_eq!(held_out(&*switch, &u, &[], &[1.0]), [10.0, 11.0]);
-        assert_eq!(held_out(&*switch, &u, &[], &[]), [20.0, 21.0]);
+        assert_eq!(held_outputs(&*switch, &u, &[], &[1.0])[0], [10.0, 11.0]);
+        assert_eq!(held_outputs(&*switch, &u, &[], &[])[0], [20.0, 21.0]);
     }
 
     #[test]
     fn saturation_clamps() {
         let b = build(&SATURATION, vec![("lower", num(-2.0)), ("upper", num(3.0))]);
-        assert_eq!(out(&*b, &[&[-5.0, 0.5, 3.0, 7.0]]), [-2.0, 0.5, 3.0, 3.0]);
         assert_eq!(
-            out(&*build(&SATURATION, vec![]), &[&[-1.5, 0.25]]),
+            outputs(&*b, &[&[-5.0, 0.5, 3.0, 7.0]], (0.0, 0.0))[0],
+            [-2.0, 0.5, 3.0, 3.0]
+        );
+        assert_eq!(
+            outputs(&*build(&SATURATION, vec![]), &[&[-1.5, 0.25]], (0.0, 0.0))[0],
             [-1.0, 0.25]
         );
         refuses(
@@ -797,7 +811,7 @@ mod tests {
     fn dead_zone_removes_the_zone() {
         let b = build(&DEAD_ZONE, vec![]);
         assert_eq!(
-            out(&*b, &[&[-2.0, -0.5, 0.1, 0.5, 1.5]]),
+            outputs(&*b, &[&[-2.0, -0.5, 0.1, 0.5, 1.5]], (0.0, 0.0))[0],
             [-1.5, 0.0, 0.0, 0.0, 1.0]
         );
         refuses(
@@ -812,19 +826,22 @@ mod tests {
     fn switch_tests_the_control_per_element() {
         let u: [&[f64]; 3] = [&[1.0, 2.0, 3.0], &[0.5, 0.0, -1.0], &[-9.0]];
         let ge = build(&SWITCH, vec![("threshold", num(0.0))]);
-        assert_eq!(out(&*ge, &u), [1.0, 2.0, -9.0]);
+        assert_eq!(outputs(&*ge, &u, (0.0, 0.0))[0], [1.0, 2.0, -9.0]);
         let gt = build(
             &SWITCH,
             vec![("criterion", text("gt")), ("threshold", num(0.0))],
         );
-        assert_eq!(out(&*gt, &u), [1.0, -9.0, -9.0]);
+        assert_eq!(outputs(&*gt, &u, (0.0, 0.0))[0], [1.0, -9.0, -9.0]);
         let ne = build(
             &SWITCH,
             vec![("criterion", text("ne")), ("threshold", num(5.0))],
         );
-        assert_eq!(out(&*ne, &u), [1.0, -9.0, 3.0]);
+        assert_eq!(outputs(&*ne, &u, (0.0, 0.0))[0], [1.0, -9.0, 3.0]);
         // A scalar control switches every element.
-        assert_eq!(out(&*ge, &[&[1.0, 2.0], &[-1.0], &[7.0, 8.0]]), [7.0, 8.0]);
+        assert_eq!(
+            outputs(&*ge, &[&[1.0, 2.0], &[-1.0], &[7.0, 8.0]], (0.0, 0.0))[0],
+            [7.0, 8.0]
+        );
         refuses(
             &SWITCH,
             vec![("criterion", text("lt"))],

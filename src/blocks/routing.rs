@@ -227,9 +227,10 @@ impl Block for Selector {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::blocks::Wanted;
     use crate::blocks::Width;
     use crate::blocks::params::{list, num};
-    use crate::blocks::sources::testing::{build, outputs_at, refuses};
+    use crate::blocks::testing::{build, outputs_at, refuses};
 
     #[test]
     fn mux_concatenates_its_inputs() {
@@ -244,6 +245,7 @@ mod tests {
             (0.0, 0.0),
             &[],
             &[],
+            Wanted::All,
         );
         assert_eq!(y.unwrap(), [vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0]]);
     }
@@ -254,10 +256,10 @@ mod tests {
         let spec = b.spec();
         assert_eq!(spec.inputs[0].width, Width::Fixed(3));
         assert_eq!(spec.outputs[1].name, "out2");
-        let y = outputs_at(&*b, &[&[7.0, 8.0, 9.0]], (0.0, 0.0), &[], &[]).unwrap();
+        let y = outputs_at(&*b, &[&[7.0, 8.0, 9.0]], (0.0, 0.0), &[], &[], Wanted::All).unwrap();
         assert_eq!(y, [vec![7.0], vec![8.0, 9.0]]);
         let default = build(&DEMUX, vec![]);
-        let y = outputs_at(&*default, &[&[1.0, 2.0]], (0.0, 0.0), &[], &[]).unwrap();
+        let y = outputs_at(&*default, &[&[1.0, 2.0]], (0.0, 0.0), &[], &[], Wanted::All).unwrap();
         assert_eq!(y, [vec![1.0], vec![2.0]]);
     }
 
@@ -281,7 +283,15 @@ mod tests {
     #[test]
     fn selector_picks_and_checks_indices() {
         let b = build(&SELECTOR, vec![("indices", list(&[2.0, 0.0, 2.0]))]);
-        let y = outputs_at(&*b, &[&[10.0, 11.0, 12.0]], (0.0, 0.0), &[], &[]).unwrap();
+        let y = outputs_at(
+            &*b,
+            &[&[10.0, 11.0, 12.0]],
+            (0.0, 0.0),
+            &[],
+            &[],
+            Wanted::All,
+        )
+        .unwrap();
         assert_eq!(y, [vec![12.0, 10.0, 12.0]]);
         assert!(b.check_widths(&[3]).is_ok());
         let err = b.check_widths(&[2]).unwrap_err();
@@ -289,7 +299,7 @@ mod tests {
             err.contains("`indices[0]` = 2") && err.contains("width 2"),
             "{err}"
         );
-        let msg = outputs_at(&*b, &[&[1.0, 2.0]], (0.0, 0.0), &[], &[])
+        let msg = outputs_at(&*b, &[&[1.0, 2.0]], (0.0, 0.0), &[], &[], Wanted::All)
             .unwrap_err()
             .message;
         assert!(msg.contains("index 2"), "{msg}");

@@ -177,9 +177,10 @@ impl Block for Sink {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::blocks::Wanted;
     use crate::blocks::Width;
     use crate::blocks::params::num;
-    use crate::blocks::sources::testing::{build, outputs_at, refuses};
+    use crate::blocks::testing::{build, outputs_at, refuses};
 
     #[test]
     fn scope_takes_numbered_inputs_of_any_width() {
@@ -189,7 +190,15 @@ mod tests {
         assert_eq!(names, ["in1", "in2", "in3"]);
         assert!(spec.inputs.iter().all(|p| p.width == Width::Inherit));
         assert!(spec.outputs.is_empty());
-        let y = outputs_at(&*b, &[&[1.0], &[2.0, 3.0], &[4.0]], (0.0, 0.0), &[], &[]).unwrap();
+        let y = outputs_at(
+            &*b,
+            &[&[1.0], &[2.0, 3.0], &[4.0]],
+            (0.0, 0.0),
+            &[],
+            &[],
+            Wanted::All,
+        )
+        .unwrap();
         assert!(y.is_empty());
         assert_eq!(build(&SCOPE, vec![]).spec().inputs[0].name, "in1");
         refuses(&SCOPE, vec![("inputs", num(0.0))], "inputs", "≥ 1");

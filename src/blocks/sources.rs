@@ -448,275 +448,19 @@ impl Block for FromTable {
 }
 
 #[cfg(test)]
-pub(crate) mod testing {
-    //! Evaluating one block by hand, as the engine does, over local buffers.
-
-    use crate::blocks::params::{BuildError, ParamValue, list};
-    use crate::blocks::{Block, BlockType, Context, Fault, Inputs, Outputs, Slot, Wanted, Width};
-
-    /// A block of type `ty` with the `given` parameters; panics if they are refused.
-    pub(crate) fn build(ty: &BlockType, given: Vec<(&str, ParamValue)>) -> Box<dyn Block> {
-        ty.instantiate(given)
-            .unwrap_or_else(|e| panic!("{}: {e}", ty.name))
-    }
-
-    /// Asserts that `ty` refuses `given`, blaming `param`, with a message containing `words`.
-    pub(crate) fn refuses(
-        ty: &BlockType,
-        given: Vec<(&str, ParamValue)>,
-        param: &str,
-        words: &str,
-    ) {
-        let err: BuildError = ty
-            .instantiate(given)
-            .expect_err("the parameters should be refused");
-        assert_eq!(err.param.as_deref(), Some(param), "{}", err.message);
-        assert!(
-            err.message.contains(words),
-            "`{words}` not in: {}",
-            err.message
-        );
-    }
-
-    /// A matrix parameter from rows.
-    pub(crate) fn rows(rows: &[&[f64]]) -> ParamValue {
-        ParamValue::List(rows.iter().map(|r| list(r)).collect())
-    }
-
-    fn slots(widths: impl IntoIterator<Item = usize>) -> Vec<Slot> {
-        let mut start = 0;
-        widths
-            .into_iter()
-            .map(|len| {
-                let slot = Slot { start, len };
-                start += len;
-                slot
-            })
-            .collect()
-    }
-
-    /// The block's initial continuous and discrete states.
-    pub(crate) fn initial(block: &dyn Block) -> (Vec<f64>, Vec<f64>) {
-        let spec = block.spec();
-        let (mut x, mut xd) = (vec![0.0; spec.n_states], vec![0.0; spec.n_discrete]);
-        block.initial_state(&mut x, &mut xd);
-        (x, xd)
-    }
-
-    /// Runs `f` on a context over the given inputs, states and held modes.
-    fn with_context<R>(
-        u: &[&[f64]],
-        (t, t_step): (f64, f64),
-        (x, xd): (&[f64], &[f64]),
-        modes: &[f64],
-        f: impl FnOnce(&Context) -> R,
-    ) -> R {
-        let signals = u.concat();
-        let in_slots = slots(u.iter().map(|p| p.len()));
-        let ctx = Context {
-            t,
-            t_step,
-            x,
-            xd,
-            u: Inputs::new(&signals, &in_slots),
-            modes,
-        };
-        f(&ctx)
-    }
-
-    /// All outputs at stage time `t` of the step starting at `t_step`, with inputs `u` (one
-    /// slice per port) and states `x`, `xd`.
-    pub(crate) fn outputs_at(
-        block: &dyn Block,
-        u: &[&[f64]],
-        (t, t_step): (f64, f64),
-        x: &[f64],
-        xd: &[f64],
-    ) -> Result<Vec<Vec<f64>>, Fault> {
-        outputs_held(block, u, (t, t_step), (x, xd), &[])
-    }
-
-    /// [`outputs_at`] with the `modes` held (one per zero-crossing function).
-    fn outputs_held(
-        block: &dyn Block,
-        u: &[&[f64]],
-        (t, t_step): (f64, f64),
-        (x, xd): (&[f64], &[f64]),
-        modes: &[f64],
-    ) -> Result<Vec<Vec<f64>>, Fault> {
-        let spec = block.spec();
-        assert_eq!(u.len(), spec.inputs.len(), "number of inputs");
-        assert_eq!(
-            (x.len(), xd.len()),
-            (spec.n_states, spec.n_discrete),
-            "state sizes"
-        );
-        for (port, given) in spec.inputs.iter().zip(u) {
-            if let Width::Fixed(n) = port.width {
-                assert_eq!(given.len(), n, "width of input `{}`", port.name);
-            }
-        }
-        let inherited = spec
-            .inputs
-            .iter()
-            .zip(u)
-            .filter(|(p, _)| p.width == Width::Inherit)
-            .map(|(_, given)| given.len())
-            .max()
-            .unwrap_or(1);
-        let widths = spec.outputs.iter().map(|p| match p.width {
-            Width::Fixed(n) => n,
-            Width::Inherit => inherited,
-        });
-        let out_slots = slots(widths);
-        let mut buffer = vec![f64::NAN; out_slots.iter().map(|s| s.len).sum()];
-        with_context(u, (t, t_step), (x, xd), modes, |ctx| {
-            block.outputs(ctx, &mut Outputs::new(&mut buffer, &out_slots, Wanted::All))
-        })?;
-        Ok(out_slots
-            .iter()
-            .map(|s| buffer[s.range()].to_vec())
-            .collect())
-    }
-
-    /// Output port 0 at t = t_step = 0 from the initial states.
-    pub(crate) fn out(block: &dyn Block, u: &[&[f64]]) -> Vec<f64> {
-        let (x, xd) = initial(block);
-        outputs_at(block, u, (0.0, 0.0), &x, &xd)
-            .unwrap()
-            .swap_remove(0)
-    }
-
-    /// Output port 0 of an input-less block at (t, t_step) from the initial states.
-    pub(crate) fn out_at(block: &dyn Block, t: f64, t_step: f64) -> Vec<f64> {
-        let (x, xd) = initial(block);
-        outputs_at(block, &[], (t, t_step), &x, &xd)
-            .unwrap()
-            .swap_remove(0)
-    }
-
-    /// The fault message of evaluating the outputs at t = 0 from the initial states.
-    pub(crate) fn fault(block: &dyn Block, u: &[&[f64]]) -> String {
-        let (x, xd) = initial(block);
-        outputs_at(block, u, (0.0, 0.0), &x, &xd)
-            .expect_err("should fault")
-            .message
-    }
-
-    /// The state derivatives at (t, t_step = t).
-    pub(crate) fn derivatives(
-        block: &dyn Block,
-        u: &[&[f64]],
-        t: f64,
-        x: &[f64],
-        xd: &[f64],
-    ) -> Result<Vec<f64>, Fault> {
-        let mut dx = vec![f64::NAN; x.len()];
-        with_context(u, (t, t), (x, xd), &[], |ctx| {
-            block.derivatives(ctx, &mut dx)
-        })?;
-        Ok(dx)
-    }
-
-    /// The discrete state after the update at major time `t`.
-    pub(crate) fn update(
-        block: &dyn Block,
-        u: &[&[f64]],
-        t: f64,
-        x: &[f64],
-        xd: &[f64],
-    ) -> Vec<f64> {
-        let mut next = xd.to_vec();
-        with_context(u, (t, t), (x, xd), &[], |ctx| block.update(ctx, &mut next));
-        next
-    }
-
-    /// Drives a block without continuous states as the engine does at the major times
-    /// `k·dt`: output port 0 (logged), then the discrete update; `u(t)` gives one slice per
-    /// input port.
-    pub(crate) fn drive(
-        block: &dyn Block,
-        dt: f64,
-        steps: usize,
-        u: impl Fn(f64) -> Vec<Vec<f64>>,
-    ) -> Vec<Vec<f64>> {
-        let (x, mut xd) = initial(block);
-        (0..steps)
-            .map(|k| {
-                let t = k as f64 * dt;
-                let inputs = u(t);
-                let ports: Vec<&[f64]> = inputs.iter().map(Vec::as_slice).collect();
-                let logged = outputs_at(block, &ports, (t, t), &x, &xd).unwrap();
-                xd = update(block, &ports, t, &x, &xd);
-                logged[0].clone()
-            })
-            .collect()
-    }
-
-    /// Output port 0 at t = 0 with continuous states `x` and the `modes` held.
-    pub(crate) fn held_out(block: &dyn Block, u: &[&[f64]], x: &[f64], modes: &[f64]) -> Vec<f64> {
-        let (_, xd) = initial(block);
-        outputs_held(block, u, (0.0, 0.0), (x, &xd), modes)
-            .unwrap()
-            .swap_remove(0)
-    }
-
-    /// The state derivatives at t = 0 with the `modes` held.
-    pub(crate) fn held_derivatives(
-        block: &dyn Block,
-        u: &[&[f64]],
-        x: &[f64],
-        modes: &[f64],
-    ) -> Vec<f64> {
-        let (_, xd) = initial(block);
-        let mut dx = vec![f64::NAN; x.len()];
-        with_context(u, (0.0, 0.0), (x, &xd), modes, |ctx| {
-            block.derivatives(ctx, &mut dx)
-        })
-        .unwrap();
-        dx
-    }
-
-    /// The zero-crossing functions' values (their number from the inputs' widths) with the
-    /// `modes` held.
-    pub(crate) fn crossing_values(
-        block: &dyn Block,
-        u: &[&[f64]],
-        x: &[f64],
-        modes: &[f64],
-    ) -> Vec<f64> {
-        let (_, xd) = initial(block);
-        let widths: Vec<usize> = u.iter().map(|p| p.len()).collect();
-        let mut z = vec![f64::NAN; block.zero_crossings(&widths)];
-        with_context(u, (0.0, 0.0), (x, &xd), modes, |ctx| {
-            block.zero_crossing_values(ctx, &mut z)
-        });
-        z
-    }
-
-    /// Asserts element-wise closeness (absolute and relative 1e-12).
-    pub(crate) fn assert_near(actual: &[f64], expected: &[f64]) {
-        assert_eq!(actual.len(), expected.len(), "{actual:?} vs {expected:?}");
-        for (a, e) in actual.iter().zip(expected) {
-            assert!(
-                (a - e).abs() <= 1e-12 * (1.0 + e.abs()),
-                "{actual:?} vs {expected:?}"
-            );
-        }
-    }
-}
-
-#[cfg(test)]
 mod tests {
-    use super::testing::{build, out_at, refuses, rows};
     use super::*;
     use crate::blocks::params::{ParamValue, list, num, text};
+    use crate::blocks::testing::{build, outputs, refuses, rows};
 
     #[test]
     fn constant_outputs_its_value_and_width() {
         let b = build(&CONSTANT, vec![("value", list(&[1.5, -2.0, 3.0]))]);
-        assert_eq!(out_at(&*b, 7.0, 7.0), [1.5, -2.0, 3.0]);
-        assert_eq!(out_at(&*build(&CONSTANT, vec![]), 0.0, 0.0), [1.0]);
+        assert_eq!(outputs(&*b, &[], (7.0, 7.0))[0], [1.5, -2.0, 3.0]);
+        assert_eq!(
+            outputs(&*build(&CONSTANT, vec![]), &[], (0.0, 0.0))[0],
+            [1.0]
+        );
         refuses(&CONSTANT, vec![("value", list(&[]))], "value", "empty");
     }
 
@@ -730,14 +474,14 @@ mod tests {
                 ("after", num(5.0)),
             ],
         );
-        assert_eq!(out_at(&*b, 0.5, 0.5), [2.0]);
+        assert_eq!(outputs(&*b, &[], (0.5, 0.5))[0], [2.0]);
         // A stage past the breakpoint in a step that began before it: the earlier piece.
-        assert_eq!(out_at(&*b, 1.005, 0.99), [2.0]);
+        assert_eq!(outputs(&*b, &[], (1.005, 0.99))[0], [2.0]);
         // The step that starts at the breakpoint, or after it: the new piece.
-        assert_eq!(out_at(&*b, 1.0, 1.0), [5.0]);
-        assert_eq!(out_at(&*b, 1.01, 1.0), [5.0]);
+        assert_eq!(outputs(&*b, &[], (1.0, 1.0))[0], [5.0]);
+        assert_eq!(outputs(&*b, &[], (1.01, 1.0))[0], [5.0]);
         // A grid that lands on the breakpoint up to rounding still switches there.
-        assert_eq!(out_at(&*b, 1.0, 1.0 - 1e-14), [5.0]);
+        assert_eq!(outputs(&*b, &[], (1.0, 1.0 - 1e-14))[0], [5.0]);
     }
 
     #[test]
@@ -750,12 +494,12 @@ mod tests {
                 ("initial", num(3.0)),
             ],
         );
-        assert_eq!(out_at(&*b, 0.5, 0.5), [3.0]);
-        assert_eq!(out_at(&*b, 1.05, 0.95), [3.0]);
-        assert_eq!(out_at(&*b, 1.0, 1.0), [3.0]);
-        let y = out_at(&*b, 1.25, 1.0)[0];
+        assert_eq!(outputs(&*b, &[], (0.5, 0.5))[0], [3.0]);
+        assert_eq!(outputs(&*b, &[], (1.05, 0.95))[0], [3.0]);
+        assert_eq!(outputs(&*b, &[], (1.0, 1.0))[0], [3.0]);
+        let y = outputs(&*b, &[], (1.25, 1.0))[0][0];
         assert!((y - 3.5).abs() < 1e-12, "{y}");
-        let y = out_at(&*b, 2.5, 2.5)[0];
+        let y = outputs(&*b, &[], (2.5, 2.5))[0][0];
         assert!((y - 6.0).abs() < 1e-12, "{y}");
     }
 
@@ -772,8 +516,8 @@ mod tests {
         );
         // 1 + 2 sin(π·0.3 + 0.25), whatever t_step is.
         let expected = 1.0 + 2.0 * (std::f64::consts::PI * 0.3 + 0.25).sin();
-        assert!((out_at(&*b, 0.3, 0.2)[0] - expected).abs() < 1e-12);
-        assert!((out_at(&*b, 0.0, 0.0)[0] - (1.0 + 2.0 * 0.25f64.sin())).abs() < 1e-12);
+        assert!((outputs(&*b, &[], (0.3, 0.2))[0][0] - expected).abs() < 1e-12);
+        assert!((outputs(&*b, &[], (0.0, 0.0))[0][0] - (1.0 + 2.0 * 0.25f64.sin())).abs() < 1e-12);
     }
 
     #[test]
@@ -788,16 +532,16 @@ mod tests {
             ],
         );
         // High on [1, 1.5), [3, 3.5), …; 0 before the delay.
-        assert_eq!(out_at(&*b, 0.5, 0.5), [0.0]);
-        assert_eq!(out_at(&*b, 1.02, 0.98), [0.0]);
-        assert_eq!(out_at(&*b, 1.0, 1.0), [3.0]);
-        assert_eq!(out_at(&*b, 1.3, 1.2), [3.0]);
-        assert_eq!(out_at(&*b, 1.55, 1.45), [3.0]);
-        assert_eq!(out_at(&*b, 1.5, 1.5), [0.0]);
-        assert_eq!(out_at(&*b, 2.9, 2.9), [0.0]);
-        assert_eq!(out_at(&*b, 3.05, 2.95), [0.0]);
-        assert_eq!(out_at(&*b, 3.0, 3.0), [3.0]);
-        assert_eq!(out_at(&*b, 3.5, 3.5 - 1e-13), [0.0]);
+        assert_eq!(outputs(&*b, &[], (0.5, 0.5))[0], [0.0]);
+        assert_eq!(outputs(&*b, &[], (1.02, 0.98))[0], [0.0]);
+        assert_eq!(outputs(&*b, &[], (1.0, 1.0))[0], [3.0]);
+        assert_eq!(outputs(&*b, &[], (1.3, 1.2))[0], [3.0]);
+        assert_eq!(outputs(&*b, &[], (1.55, 1.45))[0], [3.0]);
+        assert_eq!(outputs(&*b, &[], (1.5, 1.5))[0], [0.0]);
+        assert_eq!(outputs(&*b, &[], (2.9, 2.9))[0], [0.0]);
+        assert_eq!(outputs(&*b, &[], (3.05, 2.95))[0], [0.0]);
+        assert_eq!(outputs(&*b, &[], (3.0, 3.0))[0], [3.0]);
+        assert_eq!(outputs(&*b, &[], (3.5, 3.5 - 1e-13))[0], [0.0]);
     }
 
     #[test]
@@ -815,7 +559,10 @@ mod tests {
 
     #[test]
     fn clock_is_the_stage_time() {
-        assert_eq!(out_at(&*build(&CLOCK, vec![]), 0.375, 0.25), [0.375]);
+        assert_eq!(
+            outputs(&*build(&CLOCK, vec![]), &[], (0.375, 0.25))[0],
+            [0.375]
+        );
     }
 
     #[test]
@@ -827,17 +574,17 @@ mod tests {
                 ("values", list(&[0.0, 2.0, 1.0])),
             ],
         );
-        assert_eq!(out_at(&*b, 0.5, 0.5), [1.0]);
+        assert_eq!(outputs(&*b, &[], (0.5, 0.5))[0], [1.0]);
         // Past the breakpoint at 1 in a step that began before it: segment 0 extended.
-        assert!((out_at(&*b, 1.1, 0.9)[0] - 2.2).abs() < 1e-12);
+        assert!((outputs(&*b, &[], (1.1, 0.9))[0][0] - 2.2).abs() < 1e-12);
         // From the breakpoint on: segment 1.
-        assert!((out_at(&*b, 1.1, 1.0)[0] - 1.95).abs() < 1e-12);
-        assert_eq!(out_at(&*b, 2.0, 2.0), [1.5]);
+        assert!((outputs(&*b, &[], (1.1, 1.0))[0][0] - 1.95).abs() < 1e-12);
+        assert_eq!(outputs(&*b, &[], (2.0, 2.0))[0], [1.5]);
         // Held beyond the ends.
-        assert_eq!(out_at(&*b, 5.0, 5.0), [1.0]);
-        assert_eq!(out_at(&*b, -1.0, -1.0), [0.0]);
+        assert_eq!(outputs(&*b, &[], (5.0, 5.0))[0], [1.0]);
+        assert_eq!(outputs(&*b, &[], (-1.0, -1.0))[0], [0.0]);
         // The last segment, extended past the end within its step.
-        assert!((out_at(&*b, 3.2, 2.9)[0] - 0.9).abs() < 1e-12);
+        assert!((outputs(&*b, &[], (3.2, 2.9))[0][0] - 0.9).abs() < 1e-12);
     }
 
     #[test]
@@ -850,9 +597,9 @@ mod tests {
                 ("extrapolation", text("linear")),
             ],
         );
-        assert_eq!(out_at(&*b, 1.0, 1.0), [2.0, 8.0]);
-        assert_eq!(out_at(&*b, 3.0, 3.0), [6.0, 4.0]);
-        assert_eq!(out_at(&*b, -1.0, -1.0), [-2.0, 12.0]);
+        assert_eq!(outputs(&*b, &[], (1.0, 1.0))[0], [2.0, 8.0]);
+        assert_eq!(outputs(&*b, &[], (3.0, 3.0))[0], [6.0, 4.0]);
+        assert_eq!(outputs(&*b, &[], (-1.0, -1.0))[0], [-2.0, 12.0]);
     }
 
     #[test]

@@ -581,7 +581,7 @@ fn join<'a>(names: impl IntoIterator<Item = &'a String>) -> String {
 mod tests {
     use super::*;
     use crate::blocks::params::{num, parse_literal, text};
-    use crate::blocks::vehicle::testing::{build, build_error, outputs};
+    use crate::blocks::testing::{build, build_error, outputs};
 
     const MF3: &str = "{N: [tri, -2, -1, 0], Z: [tri, -1, 0, 1], P: [tri, 0, 1, 2]}";
     const GAINS: [f64; 3] = [2.0, 2.0, 1.0 / 7.0];
@@ -640,7 +640,7 @@ mod tests {
 
     /// The FIS output for raw inputs, through the block's ports.
     fn run(block: &dyn Block, u: [f64; 3]) -> f64 {
-        outputs(block, &[&[u[0]], &[u[1]], &[u[2]]])[0][0]
+        outputs(block, &[&[u[0]], &[u[1]], &[u[2]]], (0.0, 0.0))[0][0]
     }
 
     /// Raw inputs giving the scaled values `s`.
@@ -708,8 +708,8 @@ mod tests {
                 ("default_output", num(-1.0)),
             ],
         );
-        assert_eq!(outputs(&*block, &[&[0.5]])[0][0], 0.75);
-        assert_eq!(outputs(&*block, &[&[3.0]])[0][0], -1.0);
+        assert_eq!(outputs(&*block, &[&[0.5]], (0.0, 0.0))[0][0], 0.75);
+        assert_eq!(outputs(&*block, &[&[3.0]], (0.0, 0.0))[0][0], -1.0);
     }
 
     #[test]
@@ -721,7 +721,7 @@ mod tests {
             build(&FUZZY_SUGENO, paper(yaml(PAPER_RULES))),
             build(&FUZZY_SUGENO, paper(string_rules())),
         );
-        let mut rng = crate::blocks::vehicle::testing::Rng::new(11);
+        let mut rng = crate::blocks::testing::Rng::new(11);
         for _ in 0..200 {
             let u = [
                 rng.uniform(-0.7, 0.7),
@@ -748,7 +748,7 @@ mod tests {
             ],
         );
         // A = −0.5: N 0.5, B ignored → only the first rule, weight 0.5 → wtaver 0.
-        assert_eq!(outputs(&*block, &[&[-0.5], &[7.0]])[0][0], 0.0);
+        assert_eq!(outputs(&*block, &[&[-0.5], &[7.0]], (0.0, 0.0))[0][0], 0.0);
         let sum = build(
             &FUZZY_SUGENO,
             vec![
@@ -758,7 +758,7 @@ mod tests {
                 ("defuzz", text("wtsum")),
             ],
         );
-        assert_eq!(outputs(&*sum, &[&[0.25], &[0.0]])[0][0], 2.5);
+        assert_eq!(outputs(&*sum, &[&[0.25], &[0.0]], (0.0, 0.0))[0][0], 2.5);
         let min_rules = yaml("['P P -> hi', 'Z Z -> lo']");
         let prod = build(
             &FUZZY_SUGENO,
@@ -779,8 +779,8 @@ mod tests {
                 ("and", text("min")),
             ],
         );
-        assert!((outputs(&*prod, &[&[0.5], &[0.8]])[0][0] - 4.0).abs() < 1e-12);
-        assert!((outputs(&*min, &[&[0.5], &[0.8]])[0][0] - 5.0).abs() < 1e-12);
+        assert!((outputs(&*prod, &[&[0.5], &[0.8]], (0.0, 0.0))[0][0] - 4.0).abs() < 1e-12);
+        assert!((outputs(&*min, &[&[0.5], &[0.8]], (0.0, 0.0))[0][0] - 5.0).abs() < 1e-12);
         let vector = build(
             &FUZZY_SUGENO,
             vec![
@@ -792,7 +792,7 @@ mod tests {
         );
         let spec = vector.spec();
         assert_eq!((spec.inputs.len(), spec.inputs[0].name.as_str()), (1, "in"));
-        assert_eq!(outputs(&*vector, &[&[0.25, 0.0]])[0][0], 10.0);
+        assert_eq!(outputs(&*vector, &[&[0.25, 0.0]], (0.0, 0.0))[0][0], 10.0);
         assert_eq!(
             block
                 .spec()

@@ -440,15 +440,15 @@ mod tests {
     use super::*;
     use crate::blocks::ParamValue;
     use crate::blocks::params::num;
-    use crate::blocks::vehicle::testing::{
-        Rng, build, build_error, derivatives, initial_state, outputs_at, rk4_step,
+    use crate::blocks::testing::{
+        Rng, build, build_error, derivatives, initial, outputs_at, rk4_step,
     };
 
     const ZERO_SUSP: [f64; 4] = [0.0; 4];
     const ZERO_TIRE: [f64; 8] = [0.0; 8];
 
     fn all_outputs(block: &dyn Block, x: &[f64], f_susp: &[f64], f_tire: &[f64]) -> Vec<Vec<f64>> {
-        outputs_at(block, 0.0, 0.0, x, &[f_susp, f_tire], Wanted::All).unwrap()
+        outputs_at(block, &[f_susp, f_tire], (0.0, 0.0), x, &[], Wanted::All).unwrap()
     }
 
     fn chassis(given: Vec<(&str, ParamValue)>) -> Chassis {
@@ -468,10 +468,10 @@ mod tests {
                 ("roll0", num(0.02)),
             ],
         );
-        let mut x = initial_state(&*block);
+        let mut x = initial(&*block).0;
         let h = 0.01;
         for n in 0..200 {
-            rk4_step(&*block, n as f64 * h, &mut x, &[&ZERO_SUSP, &ZERO_TIRE], h).unwrap();
+            rk4_step(&*block, &[&ZERO_SUSP, &ZERO_TIRE], n as f64 * h, &mut x, h).unwrap();
         }
         let t = 2.0;
         let expected = [
@@ -511,12 +511,12 @@ mod tests {
         let given = || vec![("g", num(0.0)), ("roll0", num(0.1)), ("pitch0", num(-0.05))];
         let block = build(&CHASSIS_6DOF, given());
         let c = chassis(given());
-        let mut x = initial_state(&*block);
+        let mut x = initial(&*block).0;
         x[OMEGA..].copy_from_slice(&[0.4, -0.3, 1.2]);
         let (l0, e0) = momentum_and_energy(&c, &x);
         let h = 1e-3;
         for n in 0..10_000 {
-            rk4_step(&*block, n as f64 * h, &mut x, &[&ZERO_SUSP, &ZERO_TIRE], h).unwrap();
+            rk4_step(&*block, &[&ZERO_SUSP, &ZERO_TIRE], n as f64 * h, &mut x, h).unwrap();
         }
         let (l, e) = momentum_and_energy(&c, &x);
         assert!(
@@ -645,7 +645,7 @@ mod tests {
         for _ in 0..50 {
             let (x, f_susp, f_tire) = random_case(&mut rng);
             let y = all_outputs(&*block, &x, &f_susp, &f_tire);
-            let dx = derivatives(&*block, 0.0, &x, &[&f_susp, &f_tire]).unwrap();
+            let dx = derivatives(&*block, &[&f_susp, &f_tire], 0.0, &x, &[]).unwrap();
             // Power of the point forces, from the block's point velocities.
             let mut terms = Vec::new();
             for i in 0..4 {
@@ -678,7 +678,7 @@ mod tests {
         for _ in 0..20 {
             let (x, f_susp, f_tire) = random_case(&mut rng);
             let u: [&[f64]; 2] = [&f_susp, &f_tire];
-            let dx = derivatives(&*block, 0.0, &x, &u).unwrap();
+            let dx = derivatives(&*block, &u, 0.0, &x, &[]).unwrap();
             let moved = |s: f64| -> Vec<f64> {
                 x.iter()
                     .zip(&dx)
@@ -736,8 +736,8 @@ mod tests {
         let l = a1 + a2;
         let (front, rear) = (m * g * a2 / (2.0 * l), m * g * a1 / (2.0 * l));
         let f_susp = [front, front, rear, rear];
-        let x = initial_state(&*block);
-        let dx = derivatives(&*block, 0.0, &x, &[&f_susp, &ZERO_TIRE]).unwrap();
+        let x = initial(&*block).0;
+        let dx = derivatives(&*block, &[&f_susp, &ZERO_TIRE], 0.0, &x, &[]).unwrap();
         assert!(dx.iter().all(|d| d.abs() < 1e-12), "{dx:?}");
         let y = all_outputs(&*block, &x, &f_susp, &ZERO_TIRE);
         assert!(
@@ -765,8 +765,8 @@ mod tests {
                     ("speed_hold", ParamValue::Bool(hold)),
                 ],
             );
-            let x = initial_state(&*block);
-            let dx = derivatives(&*block, 0.0, &x, &[&ZERO_SUSP, &f_tire]).unwrap();
+            let x = initial(&*block).0;
+            let dx = derivatives(&*block, &[&ZERO_SUSP, &f_tire], 0.0, &x, &[]).unwrap();
             (
                 dx[VEL] * yaw0.cos() + dx[VEL + 1] * yaw0.sin(),
                 -dx[VEL] * yaw0.sin() + dx[VEL + 1] * yaw0.cos(),
@@ -794,11 +794,11 @@ mod tests {
                 spec.outputs[o].name
             );
         }
-        let x = initial_state(&*block);
+        let x = initial(&*block).0;
         let u: [&[f64]; 2] = [&ZERO_SUSP, &ZERO_TIRE];
-        let state_only = outputs_at(&*block, 0.0, 0.0, &x, &u, Wanted::StateOnly).unwrap();
+        let state_only = outputs_at(&*block, &u, (0.0, 0.0), &x, &[], Wanted::StateOnly).unwrap();
         let input_dependent =
-            outputs_at(&*block, 0.0, 0.0, &x, &u, Wanted::InputDependent).unwrap();
+            outputs_at(&*block, &u, (0.0, 0.0), &x, &[], Wanted::InputDependent).unwrap();
         for o in 0..spec.outputs.len() {
             let (written, skipped) = if o < N_STATE_ONLY {
                 (&state_only, &input_dependent)
@@ -822,9 +822,9 @@ mod tests {
     #[test]
     fn gimbal_lock_faults_and_bad_parameters_are_refused() {
         let block = build(&CHASSIS_6DOF, vec![]);
-        let mut x = initial_state(&*block);
+        let mut x = initial(&*block).0;
         x[EULER + 1] = std::f64::consts::FRAC_PI_2;
-        let fault = derivatives(&*block, 0.0, &x, &[&ZERO_SUSP, &ZERO_TIRE]).unwrap_err();
+        let fault = derivatives(&*block, &[&ZERO_SUSP, &ZERO_TIRE], 0.0, &x, &[]).unwrap_err();
         assert!(fault.message.contains("gimbal"), "{}", fault.message);
         for (name, value) in [
             ("mass", -1.0),

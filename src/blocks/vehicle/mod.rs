@@ -11,9 +11,6 @@ pub mod tire;
 pub mod track;
 pub mod wheel;
 
-#[cfg(test)]
-pub(crate) mod testing;
-
 use super::BlockType;
 use super::params::typed::ParamType;
 use super::params::{BuildError, ParamKind, Params};

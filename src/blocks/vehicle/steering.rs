@@ -227,10 +227,10 @@ mod tests {
     use super::*;
     use crate::blocks::Wanted;
     use crate::blocks::params::num;
-    use crate::blocks::vehicle::testing::{build, build_error, outputs, outputs_at};
+    use crate::blocks::testing::{build, build_error, outputs, outputs_at};
 
     fn angles(block: &dyn Block, delta: f64) -> (f64, f64) {
-        let y = outputs(block, &[&[delta]]);
+        let y = outputs(block, &[&[delta]], (0.0, 0.0));
         (y[0][0], y[1][0])
     }
 
@@ -274,7 +274,7 @@ mod tests {
     #[test]
     fn ackermann_faults_past_the_linkage_limit() {
         let block = build(&ACKERMANN, vec![]);
-        let at = |delta: f64| outputs_at(&*block, 0.0, 0.0, &[], &[&[delta]], Wanted::All);
+        let at = |delta: f64| outputs_at(&*block, &[&[delta]], (0.0, 0.0), &[], &[], Wanted::All);
         // cot δ = k = 1.4/7.074 at δ ≈ 78.8°: the inner wheel reaches 90°.
         assert!(at(80f64.to_radians()).is_err());
         assert!(at(-80f64.to_radians()).is_err());
@@ -384,7 +384,7 @@ mod tests {
     fn lane_change_picks_its_piece_from_the_step_start() {
         let block = build(&STEER_LANE_CHANGE, vec![]);
         let delta = |t: f64, t_step: f64| {
-            outputs_at(&*block, t, t_step, &[], &[], Wanted::All).unwrap()[0][0]
+            outputs_at(&*block, &[], (t, t_step), &[], &[], Wanted::All).unwrap()[0][0]
         };
         let lc = driver(vec![]);
         let [t0, t1, ..] = lc.breakpoints();

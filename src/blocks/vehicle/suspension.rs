@@ -390,12 +390,12 @@ fn build_anti_roll_bar(p: &Params) -> Result<Box<dyn Block>, BuildError> {
 mod tests {
     use super::*;
     use crate::blocks::params::{list, num};
-    use crate::blocks::vehicle::testing::{build, build_error, outputs};
+    use crate::blocks::testing::{build, build_error, outputs};
     use crate::expr::polyroot;
 
     #[test]
     fn the_spring_holds_its_range_piece_for_the_step() {
-        use crate::blocks::sources::testing::held_out;
+        use crate::blocks::testing::held_outputs;
         let b = build(
             &SPRING_POLY,
             vec![
@@ -407,12 +407,12 @@ mod tests {
         );
         // inside the range at the step's start: the polynomial itself past x_max
         assert_eq!(
-            held_out(&*b, &[&[1.5]], &[], &[1.0, -1.0]),
+            held_outputs(&*b, &[&[1.5]], &[], &[1.0, -1.0])[0],
             [1.5 + 1.5f64.powi(3)]
         );
         // past x_max at the step's start: the tangent (value 2, slope 4 at x = 1) inside too
         assert_eq!(
-            held_out(&*b, &[&[0.5]], &[], &[1.0, 1.0]),
+            held_outputs(&*b, &[&[0.5]], &[], &[1.0, 1.0])[0],
             [2.0 - 4.0 * 0.5]
         );
     }
@@ -425,7 +425,7 @@ mod tests {
     #[test]
     fn spring_holds_the_static_corner_loads() {
         let spring = build(&SPRING_POLY, vec![]);
-        let f = |x: f64| outputs(&*spring, &[&[x]])[0][0];
+        let f = |x: f64| outputs(&*spring, &[&[x]], (0.0, 0.0))[0][0];
         let l = A1 + A2;
         let coeffs = [36e5, -9e5, -60207.3, 46138.0, -5171.9, 219.3, 0.6695];
         for (load, deflection) in [
@@ -453,7 +453,7 @@ mod tests {
     #[test]
     fn spring_extends_linearly_with_continuous_value_and_slope() {
         let spring = build(&SPRING_POLY, vec![]);
-        let f = |x: f64| outputs(&*spring, &[&[x]])[0][0];
+        let f = |x: f64| outputs(&*spring, &[&[x]], (0.0, 0.0))[0][0];
         for end in [-0.10, 0.25] {
             let inward = if end < 0.0 { 1.0 } else { -1.0 };
             let h = 1e-7;
@@ -486,13 +486,13 @@ mod tests {
             &SPRING_POLY,
             vec![("coeffs", list(&[2.0, 1.0])), ("unit_scale", num(1.0))],
         );
-        assert_eq!(outputs(&*linear, &[&[3.0]])[0][0], 7.0);
+        assert_eq!(outputs(&*linear, &[&[3.0]], (0.0, 0.0))[0][0], 7.0);
         let err = build_error(&SPRING_POLY, vec![("x_min", num(0.3))]);
         assert_eq!(err.param.as_deref(), Some("x_max"));
     }
 
     fn mr(block: &dyn Block, v: f64, i: f64) -> (f64, f64) {
-        let y = outputs(block, &[&[v], &[0.0], &[i]]);
+        let y = outputs(block, &[&[v], &[0.0], &[i]], (0.0, 0.0));
         (y[0][0], y[1][0])
     }
 
@@ -511,7 +511,7 @@ mod tests {
         let damper = build(&DAMPER_MR_TANH, vec![]);
         let passive = build(&DAMPER_LINEAR, vec![]);
         for v in [-1.0, -0.2, -0.01, 0.0, 0.003, 0.05, 0.7] {
-            let f_passive = outputs(&*passive, &[&[v]])[0][0];
+            let f_passive = outputs(&*passive, &[&[v]], (0.0, 0.0))[0][0];
             let expected = f_passive + 32.0 * (100.0 * v).tanh();
             assert!((mr(&*damper, v, 0.0).0 - expected).abs() < 1e-9, "v = {v}");
         }
@@ -529,7 +529,7 @@ mod tests {
             &DAMPER_MR_TANH,
             vec![("k", num(1000.0)), ("delta_mr", num(0.5))],
         );
-        let f = |x: f64| outputs(&*stroked, &[&[0.0], &[x], &[0.0]])[0][0];
+        let f = |x: f64| outputs(&*stroked, &[&[0.0], &[x], &[0.0]], (0.0, 0.0))[0][0];
         assert!((f(0.02) - (20.0 + 32.0 * 0.5f64.tanh())).abs() < 1e-12);
         assert!((f(-0.02) + (20.0 + 32.0 * 0.5f64.tanh())).abs() < 1e-12);
         assert_eq!(f(0.0), 0.0);
@@ -545,15 +545,15 @@ mod tests {
     fn anti_roll_bar_and_linear_damper_by_hand() {
         let bar = build(&ANTI_ROLL_BAR, vec![]);
         assert_eq!(
-            outputs(&*bar, &[&[0.75], &[0.25]]),
+            outputs(&*bar, &[&[0.75], &[0.25]], (0.0, 0.0)),
             vec![vec![10000.0], vec![-10000.0]]
         );
         assert_eq!(
-            outputs(&*bar, &[&[-0.125], &[0.125]]),
+            outputs(&*bar, &[&[-0.125], &[0.125]], (0.0, 0.0)),
             vec![vec![-5000.0], vec![5000.0]]
         );
         let damper = build(&DAMPER_LINEAR, vec![]);
-        assert_eq!(outputs(&*damper, &[&[-0.25]])[0][0], -800.0);
+        assert_eq!(outputs(&*damper, &[&[-0.25]], (0.0, 0.0))[0][0], -800.0);
         assert_eq!(
             build_error(&DAMPER_LINEAR, vec![("c", num(-1.0))])
                 .param

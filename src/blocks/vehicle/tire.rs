@@ -303,29 +303,36 @@ mod tests {
     use super::*;
     use crate::blocks::Wanted;
     use crate::blocks::params::num;
-    use crate::blocks::vehicle::testing::{build, build_error, outputs, outputs_at};
+    use crate::blocks::testing::{build, build_error, outputs, outputs_at};
 
     #[test]
     fn the_vertical_tire_holds_its_contact_mode_for_the_step() {
-        use crate::blocks::sources::testing::{assert_near, held_out};
+        use crate::blocks::testing::{assert_near, held_outputs};
         let b = build(
             &TIRE_VERTICAL,
             vec![("kp", num(2e5)), ("ka", num(3e7)), ("d_break", num(0.1))],
         );
         // in contact at the step's start: the spring extends below d = 0 (pulls), within a
         // step that the engine cuts at the lift-off
-        assert_eq!(held_out(&*b, &[&[-0.001]], &[], &[1.0, -1.0]), [-200.0]);
+        assert_eq!(
+            held_outputs(&*b, &[&[-0.001]], &[], &[1.0, -1.0])[0],
+            [-200.0]
+        );
         // airborne at the step's start: no force though a stage touches down
-        assert_eq!(held_out(&*b, &[&[0.001]], &[], &[-1.0, -1.0]), [0.0]);
+        assert_eq!(held_outputs(&*b, &[&[0.001]], &[], &[-1.0, -1.0])[0], [0.0]);
         // past the knee
         assert_near(
-            &held_out(&*b, &[&[0.09]], &[], &[1.0, 1.0]),
+            &held_outputs(&*b, &[&[0.09]], &[], &[1.0, 1.0])[0],
             &[2e4 - 3e7 * 0.01],
         );
     }
 
     fn fy(block: &dyn Block, alpha_deg: f64, fz: f64) -> f64 {
-        outputs(block, &[&[alpha_deg.to_radians()], &[fz], &[0.0]])[0][0]
+        outputs(
+            block,
+            &[&[alpha_deg.to_radians()], &[fz], &[0.0]],
+            (0.0, 0.0),
+        )[0][0]
     }
 
     #[test]
@@ -374,7 +381,7 @@ mod tests {
     #[test]
     fn tire_vertical_is_trilinear_with_lift_off() {
         let tire = build(&TIRE_VERTICAL, vec![]);
-        let at = |d: f64| outputs(&*tire, &[&[d]]);
+        let at = |d: f64| outputs(&*tire, &[&[d]], (0.0, 0.0));
         assert_eq!(at(-0.01), vec![vec![0.0], vec![0.0]]);
         assert_eq!(at(0.0), vec![vec![0.0], vec![0.0]]);
         let mid = at(0.05);
@@ -397,7 +404,15 @@ mod tests {
     fn slip_angle_by_hand_and_at_rest() {
         let block = build(&SLIP_ANGLE, vec![]);
         let alpha = |ux: f64, uy: f64, delta: f64| {
-            outputs_at(&*block, 0.0, 0.0, &[], &[&[ux, uy], &[delta]], Wanted::All).map(|y| y[0][0])
+            outputs_at(
+                &*block,
+                &[&[ux, uy], &[delta]],
+                (0.0, 0.0),
+                &[],
+                &[],
+                Wanted::All,
+            )
+            .map(|y| y[0][0])
         };
         assert!((alpha(10.0, 1.0, 0.0).unwrap() - 0.1f64.atan()).abs() < 1e-15);
         assert!(

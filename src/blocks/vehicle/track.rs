@@ -331,7 +331,7 @@ fn build_iso3888_track(p: &Params) -> Result<Box<dyn Block>, BuildError> {
 mod tests {
     use super::*;
     use crate::blocks::params::{list, num};
-    use crate::blocks::vehicle::testing::{build, build_error};
+    use crate::blocks::testing::{build, build_error};
 
     const ENTRY: f64 = 20.0;
     const B: f64 = 1.9;

@@ -94,9 +94,7 @@ mod tests {
     use super::*;
     use crate::blocks::Wanted;
     use crate::blocks::params::num;
-    use crate::blocks::vehicle::testing::{
-        build, build_error, derivatives, initial_state, outputs_at, rk4_step,
-    };
+    use crate::blocks::testing::{build, build_error, derivatives, initial, outputs_at, rk4_step};
 
     fn wheel(mass: f64) -> Box<dyn Block> {
         build(
@@ -108,11 +106,11 @@ mod tests {
     #[test]
     fn free_fall_is_a_parabola() {
         let block = wheel(60.0);
-        let mut x = initial_state(&*block);
+        let mut x = initial(&*block).0;
         assert_eq!(x, vec![0.3, 0.5]);
         let h = 0.01;
         for n in 0..100 {
-            rk4_step(&*block, n as f64 * h, &mut x, &[&[0.0], &[0.0]], h).unwrap();
+            rk4_step(&*block, &[&[0.0], &[0.0]], n as f64 * h, &mut x, h).unwrap();
         }
         let t = 1.0;
         assert!(
@@ -120,7 +118,15 @@ mod tests {
             "{x:?}"
         );
         assert!((x[1] - (0.5 - 9.81 * t)).abs() < 1e-12, "{x:?}");
-        let y = outputs_at(&*block, t, t, &x, &[&[0.0], &[0.0]], Wanted::StateOnly).unwrap();
+        let y = outputs_at(
+            &*block,
+            &[&[0.0], &[0.0]],
+            (t, t),
+            &x,
+            &[],
+            Wanted::StateOnly,
+        )
+        .unwrap();
         assert_eq!(y, vec![vec![x[0]], vec![x[1]]]);
     }
 
@@ -130,9 +136,10 @@ mod tests {
         let block = wheel(m);
         let dx = derivatives(
             &*block,
+            &[&[f_susp], &[f_susp + m * 9.81]],
             0.0,
             &[0.3, 0.0],
-            &[&[f_susp], &[f_susp + m * 9.81]],
+            &[],
         )
         .unwrap();
         assert_eq!(dx[0], 0.0);
@@ -140,9 +147,10 @@ mod tests {
         // The suspension pushes the wheel down: more f_susp, more downward acceleration.
         let dx = derivatives(
             &*block,
+            &[&[f_susp + 75.0], &[f_susp + m * 9.81]],
             0.0,
             &[0.3, 0.0],
-            &[&[f_susp + 75.0], &[f_susp + m * 9.81]],
+            &[],
         )
         .unwrap();
         assert!((dx[1] + 1.0).abs() < 1e-12, "{dx:?}");
