@@ -76,8 +76,6 @@ pub const INTEGRATOR: BlockType = BlockType {
           `x0` (the parameter `x0` when that input is unconnected, scalar integrators only); \
           the output `state` is the state without feedthrough (Simulink's state port), so \
           `x0` may depend on it without an algebraic loop.\n\
-          Ports: in (-/s) rate of change, reset (-) trigger, x0 (-) value at a reset; out (-) \
-          the state within the limits, state (-) the state.\n\
           Simulink: Integrator (Limit output, External reset, Show state port); bdsim: \
           Integrator(min, max).",
     params: IntegratorParams::SPECS,
@@ -405,7 +403,6 @@ pub const STATE_SPACE: BlockType = BlockType {
     summary: "A linear state-space system ẋ = A x + B u, y = C x + D u",
     doc: "n states, m inputs, p outputs: A is n×n, B n×m, C p×n, D p×m (zero when absent), \
           x(0) = x0 (zero when absent). Direct feedthrough only when D has a nonzero entry.\n\
-          Ports: in (-, width m), out (-, width p).\n\
           Simulink: State-Space; bdsim: LTI_SS.",
     params: StateSpaceParams::SPECS,
     build: |p| {
@@ -524,7 +521,6 @@ pub const TRANSFER_FN: BlockType = BlockType {
     doc: "Y(s)/U(s) = (b₀sᵐ + … + bₘ)/(a₀sⁿ + … + aₙ), coefficients highest power first, \
           a₀ ≠ 0, m ≤ n; realised in controllable canonical form with n zero initial states. \
           Direct feedthrough only when m = n (then y has the term b₀/a₀·u).\n\
-          Ports: in (-), out (-).\n\
           Simulink: Transfer Fcn; bdsim: LTI_SISO.",
     params: TransferFnParams::SPECS,
     build: |p| {
@@ -573,7 +569,6 @@ pub const DERIVATIVE: BlockType = BlockType {
     doc: "ẋ = (in − x)/τ, out = (in − x)/τ with x(0) = 0: the derivative of the input seen \
           through a first-order low-pass of time constant τ (exact for τ → 0). An input that is \
           nonzero at t = 0 gives an initial spike of in(0)/τ.\n\
-          Ports: in (-), out (-/s).\n\
           Simulink: Derivative (with its filter coefficient 1/τ) or Transfer Fcn s/(τs+1); \
           bdsim: —.",
     params: DerivativeParams::SPECS,

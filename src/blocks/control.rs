@@ -76,8 +76,6 @@ pub const PID: BlockType = BlockType {
           input. With reset other than none, a crossing of the input `reset` sets the \
           integrator and the filter to zero (an event). The limits and the clamping condition \
           are zero crossings with modes (located under a variable-step method).\n\
-          Ports: r (-) setpoint, y (-) measurement (or e (-) the error); reset (-) trigger; \
-          u (-) the limited output.\n\
           Simulink: PID Controller (Parallel, Filtered derivative, Setpoint weighting, Output \
           saturation, Anti-windup clamping / back-calculation, External reset); bdsim: PID.",
     params: PidParams::SPECS,
@@ -120,7 +118,6 @@ pub const PID_DISCRETE: BlockType = BlockType {
           a hit whose output saturates and whose error pushes further) or back-calculation \
           (solved exactly at the hit); a reset crossing between hits zeroes the integrator and \
           the filter. The output is held between hits.\n\
-          Ports: r (-), y (-) (or e (-)); reset (-); u (-).\n\
           Simulink: Discrete PID Controller; bdsim: —.",
     params: PidDiscreteParams::SPECS,
     build: |p| {

@@ -26,7 +26,6 @@ pub const FROM_CSV: BlockType = BlockType {
           stop the run (`error`). A missing file, an unknown column, a time that does not \
           increase or a cell that is not a number is an error naming the file, row and \
           column.\n\
-          Port: out (-, one element per column).\n\
           Simulink: From Spreadsheet / From File; bdsim: —.",
     params: FromCsvParams::SPECS,
     build: build_from_csv,

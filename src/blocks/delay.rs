@@ -35,7 +35,6 @@ pub const TRANSPORT_DELAY: BlockType = BlockType {
           through the four nearest samples: exact at the major steps when the delay is a whole \
           number of fixed steps, fourth-order between. No direct feedthrough (it breaks \
           algebraic loops); a delay shorter than a step reads the cubic past the last sample.\n\
-          Ports: in (-), out (-).\n\
           Simulink: Transport Delay; bdsim: —.",
     params: TransportDelayParams::SPECS,
     build: |p| {
@@ -67,7 +66,6 @@ pub const VARIABLE_DELAY: BlockType = BlockType {
     doc: "out(t) = in(t − d), d the input `delay` limited to [0, max_delay], from the history of \
           `in` as for `transport_delay`; `initial` while t − d precedes the run's start. The \
           output reads `delay` directly (feedthrough), `in` not.\n\
-          Ports: in (-), delay (s); out (-).\n\
           Simulink: Variable Transport Delay; bdsim: —.",
     params: VariableDelayParams::SPECS,
     build: |p| {

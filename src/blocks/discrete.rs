@@ -50,7 +50,6 @@ pub const MEMORY: BlockType = BlockType {
     summary: "Outputs its input of the previous major step",
     doc: "out(t_n) = in(t_{n−1}), out(t_0) = x0; during the solver stages of the step from t_n \
           it reads in(t_n). No direct feedthrough: it breaks algebraic loops.\n\
-          Ports: in (-), out (-), width len(x0).\n\
           Simulink: Memory; bdsim: —.",
     params: InitialOutput::SPECS,
     build: |p| {
@@ -110,7 +109,6 @@ pub const ZOH: BlockType = BlockType {
           offset); at a sample instant the \
           output is the new sample (direct feedthrough). The first sample is at t = offset; x0 \
           is the held value before it.\n\
-          Ports: in (-), out (-), width len(x0).\n\
           Simulink: Zero-Order Hold; bdsim: ZOH.",
     params: SampledParams::SPECS,
     build: |p| sampled(p, false),
@@ -123,7 +121,6 @@ pub const UNIT_DELAY: BlockType = BlockType {
     summary: "Delays its sampled input by one sample period",
     doc: "y(k) = u(k−1) at the sample hits t = offset + k·Ts, y(0) = x0, held between hits \
           (sample hits as for `zoh`). No direct feedthrough: it breaks algebraic loops.\n\
-          Ports: in (-), out (-), width len(x0).\n\
           Simulink: Unit Delay; bdsim: —.",
     params: SampledParams::SPECS,
     build: |p| sampled(p, true),

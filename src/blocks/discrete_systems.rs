@@ -60,7 +60,6 @@ pub const DISCRETE_TF: BlockType = BlockType {
     doc: "Y(z)/U(z) = (b₀ + b₁z⁻¹ + … + bₘz⁻ᵐ)/(a₀ + a₁z⁻¹ + … + aₙz⁻ⁿ), a₀ ≠ 0: at each hit \
           y[k] = (Σ bᵢ u[k−i] − Σ_{i≥1} aᵢ y[k−i])/a₀ (direct form II transposed, zero initial \
           state), held between hits. Direct feedthrough only when b₀ ≠ 0.\n\
-          Ports: in (-), out (-).\n\
           Simulink: Discrete Filter (coefficients in ascending powers of z⁻¹); bdsim: —.",
     params: DiscreteTfParams::SPECS,
     build: |p| {
@@ -160,7 +159,6 @@ pub const DISCRETE_SS: BlockType = BlockType {
     doc: "n states, m inputs, p outputs: A is n×n, B n×m, C p×n, D p×m (zero when absent), \
           x[0] = x0 (zero when absent); the output of each hit is held until the next. Direct \
           feedthrough only when D has a nonzero entry.\n\
-          Ports: in (-, width m), out (-, width p).\n\
           Simulink: Discrete State-Space; bdsim: —.",
     params: DiscreteSsParams::SPECS,
     build: |p| {
@@ -261,7 +259,6 @@ pub const DISCRETE_INTEGRATOR: BlockType = BlockType {
           carried to the next hit) stays within the limits. With reset other than none, a \
           crossing of the input `reset` between two hits in that direction makes the output of \
           that hit x0. Direct feedthrough from `in` except under forward Euler.\n\
-          Ports: in (-), reset (-) trigger; out (-), width len(x0).\n\
           Simulink: Discrete-Time Integrator (Integrator method, Limit output, External reset); \
           bdsim: —.",
     params: DiscreteIntegratorParams::SPECS,

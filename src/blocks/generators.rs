@@ -35,7 +35,6 @@ pub const SQUARE: BlockType = BlockType {
     doc: "out = bias + amplitude in the first half of every cycle (cycle position f·t + phase), \
           bias − amplitude in the second half; the level is chosen at the step's start and each \
           switch is a breakpoint.\n\
-          Port: out (-).\n\
           Simulink: Signal Generator (square); bdsim: WaveForm(wave='square').",
     params: WaveParams::SPECS,
     build: |p| wave(p, Shape::Square),
@@ -49,7 +48,6 @@ pub const SAWTOOTH: BlockType = BlockType {
     doc: "out = bias + amplitude·(2·s − 1), s the fractional cycle position of f·t + phase; the \
           drop at each cycle's end is a breakpoint (the step that straddles it extends its \
           ramp).\n\
-          Port: out (-).\n\
           Simulink: Signal Generator (sawtooth); bdsim: —.",
     params: WaveParams::SPECS,
     build: |p| wave(p, Shape::Sawtooth),
@@ -62,7 +60,6 @@ pub const TRIANGLE: BlockType = BlockType {
     summary: "A triangle wave between bias − amplitude and bias + amplitude",
     doc: "out rises linearly from bias − amplitude at cycle position 0 to bias + amplitude at \
           0.5 and falls back by 1 (cycle position f·t + phase); its corners are breakpoints.\n\
-          Port: out (-).\n\
           Simulink: Repeating Sequence (triangle); bdsim: WaveForm(wave='triangle').",
     params: WaveParams::SPECS,
     build: |p| wave(p, Shape::Triangle),
@@ -183,7 +180,6 @@ pub const CHIRP: BlockType = BlockType {
     doc: "out = bias + amplitude·sin(2π·φ(t) + phase) with the instantaneous frequency \
           φ'(t) = f0 + (f1 − f0)·t/t1 (linear) or f0·(f1/f0)^(t/t1) (exponential), continuing \
           past t1 (smooth).\n\
-          Port: out (-).\n\
           Simulink: Chirp Signal (linear); bdsim: —.",
     params: ChirpParams::SPECS,
     build: |p| {
@@ -249,7 +245,6 @@ pub const REPEATING_TABLE: BlockType = BlockType {
           at t modulo the period, the last time; every point of every cycle is a breakpoint \
           and the left-limit rule picks the segment. A cycle that should join up ends with \
           the first value.\n\
-          Port: out (-).\n\
           Simulink: Repeating Sequence; bdsim: —.",
     params: RepeatingTableParams::SPECS,
     build: |p| {
@@ -353,7 +348,6 @@ pub const NOISE: BlockType = BlockType {
           counter-based generator: SplitMix64's mixer, Box–Muller with libm's portable log and \
           cos), so a run, a re-run and any shard of a sweep give the same bits on every \
           machine; derive the seed from a swept parameter for independent cases.\n\
-          Port: out (-).\n\
           Simulink: Random Number, Uniform Random Number, Band-Limited White Noise; bdsim: —.",
     params: NoiseParams::SPECS,
     build: |p| {

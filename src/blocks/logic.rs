@@ -60,7 +60,6 @@ pub const COMPARE: BlockType = BlockType {
     doc: "out = 1 where `in1 op constant` (with `constant`) or `in1 op in2` (without) holds, \
           else 0; op is lt, le, eq, ne, ge or gt. The difference of the two sides is a zero \
           crossing with a mode, so a variable step ends where the result changes.\n\
-          Ports: in1 (-), in2 (-) without `constant`; out (1).\n\
           Simulink: Compare To Constant / Relational Operator; bdsim: —.",
     params: CompareParams::SPECS,
     build: |p| {
@@ -151,7 +150,6 @@ pub const LOGIC: BlockType = BlockType {
     summary: "Logical and, or, xor, nand, nor of N inputs, or not of one (non-zero is true)",
     doc: "out = 1 where the operator of the inputs' truth values (non-zero is true) is true, \
           else 0; xor is true where an odd number of inputs is; not takes one input.\n\
-          Ports: in1..inN (-); out (1).\n\
           Simulink: Logical Operator; bdsim: —.",
     params: LogicParams::SPECS,
     build: build_logic,
@@ -230,7 +228,6 @@ pub const MULTIPORT_SWITCH: BlockType = BlockType {
     doc: "out = in_j with j = round(control) (1 … N); an index outside 1 … N stops the run \
           naming the block. The half-integers between indices are zero crossings with modes, \
           so a variable step ends where the choice changes.\n\
-          Ports: control (1) the index; in1..inN (-) the data; out (-).\n\
           Simulink: Multiport Switch (one-based contiguous); bdsim: —.",
     params: MultiportSwitchParams::SPECS,
     build: |p| {

@@ -37,7 +37,6 @@ pub const GAIN: BlockType = BlockType {
     summary: "Multiplies by a scalar (element-wise) or a matrix",
     doc: "A scalar k: out = k·in element-wise (inherited width). An n×m matrix k: out = k·in, \
           mapping an input of width m to an output of width n.\n\
-          Ports: in (-), out (-).\n\
           Simulink: Gain (Element-wise / Matrix(K*u)); bdsim: Gain.",
     params: GainParams::SPECS,
     build: |p| {
@@ -297,7 +296,6 @@ pub const SUM: BlockType = BlockType {
     summary: "Adds and subtracts its inputs element-wise",
     doc: "out = ±in1 ± in2 … element-wise, one input per `+` or `-` of `signs` (`|` is \
           ignored, as spacing); width-1 inputs broadcast.\n\
-          Ports: in1..inN (-), out (-).\n\
           Simulink: Sum (List of signs); bdsim: Sum.",
     params: SumParams::SPECS,
     build: |p| {
@@ -343,7 +341,6 @@ pub const PRODUCT: BlockType = BlockType {
     family: Family::Math,
     summary: "Multiplies its inputs element-wise",
     doc: "out = in1·in2·…·inN element-wise; width-1 inputs broadcast.\n\
-          Ports: in1..inN (-), out (-).\n\
           Simulink: Product (Element-wise); bdsim: Prod.",
     params: FoldParams::SPECS,
     build: |p| repeated(p, 1.0, FoldOp::Mul, "factor", "the product"),
@@ -355,7 +352,6 @@ pub const DIVIDE: BlockType = BlockType {
     family: Family::Math,
     summary: "Divides in1 by in2 element-wise",
     doc: "out = in1 / in2 element-wise; width-1 inputs broadcast. A zero divisor stops the run.\n\
-          Ports: in1 (-) dividend, in2 (-) divisor, out (-).\n\
           Simulink: Divide (Product with `*/`); bdsim: Prod('*/').",
     params: &[],
     build: |_| {
@@ -374,7 +370,6 @@ pub const MIN: BlockType = BlockType {
     family: Family::Math,
     summary: "Element-wise minimum of its inputs",
     doc: "out = min(in1, …, inN) element-wise; width-1 inputs broadcast.\n\
-          Ports: in1..inN (-), out (-).\n\
           Simulink: MinMax (min); bdsim: —.",
     params: FoldParams::SPECS,
     build: |p| {
@@ -394,7 +389,6 @@ pub const MAX: BlockType = BlockType {
     family: Family::Math,
     summary: "Element-wise maximum of its inputs",
     doc: "out = max(in1, …, inN) element-wise; width-1 inputs broadcast.\n\
-          Ports: in1..inN (-), out (-).\n\
           Simulink: MinMax (max); bdsim: —.",
     params: FoldParams::SPECS,
     build: |p| {
@@ -467,7 +461,7 @@ pub const ABS: BlockType = BlockType {
     name: "abs",
     family: Family::Math,
     summary: "Absolute value, element-wise",
-    doc: "out = |in| element-wise.\nPorts: in (-), out (-).\nSimulink: Abs; bdsim: Function(abs).",
+    doc: "out = |in| element-wise.\nSimulink: Abs; bdsim: Function(abs).",
     params: &[],
     build: |_| {
         let abs = Unary {
@@ -485,7 +479,7 @@ pub const SIGN: BlockType = BlockType {
     family: Family::Math,
     summary: "Sign (−1, 0 or 1), element-wise",
     doc: "out = −1 where in < 0, 0 where in = 0, 1 where in > 0.\n\
-          Ports: in (-), out (1).\nSimulink: Sign; bdsim: Function(sign).",
+          Simulink: Sign; bdsim: Function(sign).",
     params: &[],
     build: |_| {
         let sign = Unary {
@@ -503,7 +497,7 @@ pub const SQRT: BlockType = BlockType {
     family: Family::Math,
     summary: "Square root, element-wise",
     doc: "out = √in element-wise; an input below 0 stops the run.\n\
-          Ports: in (-), out (-).\nSimulink: Sqrt; bdsim: Function(sqrt).",
+          Simulink: Sqrt; bdsim: Function(sqrt).",
     params: &[],
     build: |_| {
         ElementWise::boxed(
@@ -543,7 +537,6 @@ pub const TRIG: BlockType = BlockType {
     doc: "out = fn(in) element-wise, fn one of sin, cos, tan (in in rad), asin, acos, atan (out \
           in rad), sinh, cosh, tanh, exp, ln, log10. asin/acos outside [−1, 1] and ln/log10 of \
           a value ≤ 0 stop the run.\n\
-          Ports: in, out (units by function).\n\
           Simulink: Trigonometric Function / Math Function; bdsim: Function.",
     params: TrigParams::SPECS,
     build: |p| {
@@ -606,7 +599,6 @@ pub const ATAN2: BlockType = BlockType {
     summary: "Four-quadrant arc tangent atan2(y, x), element-wise",
     doc: "out = atan2(y, x) ∈ (−π, π] element-wise; width-1 inputs broadcast. y = x = 0 stops \
           the run (the angle is undefined).\n\
-          Ports: y (-), x (-, same unit as y), out (rad).\n\
           Simulink: Trigonometric Function (atan2); bdsim: Function(atan2).",
     params: &[],
     build: |_| Ok(Box::new(Atan2)),
@@ -660,7 +652,6 @@ pub const POLYNOMIAL: BlockType = BlockType {
     summary: "A polynomial of the input, element-wise",
     doc: "out = c₀·inⁿ + c₁·inⁿ⁻¹ + … + cₙ element-wise (coefficients highest power first, \
           evaluated by Horner's rule).\n\
-          Ports: in (-), out (-).\n\
           Simulink: Polynomial; bdsim: Function(numpy.polyval).",
     params: PolynomialParams::SPECS,
     build: |p| {
@@ -701,7 +692,6 @@ pub const LOOKUP_1D: BlockType = BlockType {
     doc: "out = linear interpolation of `y` over the breakpoints `x`, at each element of in; \
           beyond the ends the end value is held or, with `extrapolation: linear`, the end \
           segment is extended.\n\
-          Ports: in (-), out (-).\n\
           Simulink: 1-D Lookup Table (linear interpolation); bdsim: Interpolate.",
     params: Lookup1dParams::SPECS,
     build: |p| {
@@ -744,7 +734,6 @@ pub const LOOKUP_2D: BlockType = BlockType {
           `col` breakpoint) at (in1, in2), element by element (width-1 inputs broadcast); beyond \
           the grid's edges the edge values are held or, with `extrapolation: linear`, the edge \
           cells extended.\n\
-          Ports: in1 (-) along the rows, in2 (-) along the columns, out (-).\n\
           Simulink: 2-D Lookup Table (linear interpolation); bdsim: —.",
     params: Lookup2dParams::SPECS,
     build: |p| {
@@ -856,7 +845,6 @@ pub const EXPR: BlockType = BlockType {
           expressions may read those names and the time t. Operators + − * / % ^, comparisons, \
           && || ! and the functions and constants listed under `expressions` below (sin, \
           atan2, min, if, clamp, …). A result that is not finite (NaN, ±∞) stops the run.\n\
-          Ports: one per input name (-), out (-, width = number of expressions).\n\
           Simulink: MATLAB Fcn / Fcn; bdsim: Function.",
     params: ExprParams::SPECS,
     build: |p| {

@@ -56,7 +56,6 @@ pub const SATURATION: BlockType = BlockType {
     family: Family::Nonlinear,
     summary: "Limits the input to [lower, upper], element-wise",
     doc: "out = min(max(in, lower), upper) element-wise.\n\
-          Ports: in (-), out (-).\n\
           Simulink: Saturation; bdsim: Clip.",
     params: SaturationParams::SPECS,
     build: |p| {
@@ -106,7 +105,6 @@ pub const DEAD_ZONE: BlockType = BlockType {
     family: Family::Nonlinear,
     summary: "Zero inside [lower, upper], the excess outside, element-wise",
     doc: "out = in − upper where in > upper, in − lower where in < lower, 0 in between.\n\
-          Ports: in (-), out (-).\n\
           Simulink: Dead Zone; bdsim: —.",
     params: DeadZoneParams::SPECS,
     build: |p| {
@@ -169,8 +167,6 @@ pub const SWITCH: BlockType = BlockType {
     summary: "Passes in1 where the control in2 passes the criterion, else in3, element-wise",
     doc: "out = in1 where in2 passes, else in3, element-wise (width-1 inputs broadcast). \
           criterion ge: in2 ≥ threshold; gt: in2 > threshold; ne: in2 ≠ 0 (threshold unused).\n\
-          Ports: in1 (-) passed when the test holds, in2 (-) control, in3 (-) passed otherwise, \
-          out (-).\n\
           Simulink: Switch (u2 >= Threshold, u2 > Threshold, u2 ~= 0); bdsim: Switch.",
     params: SwitchParams::SPECS,
     build: |p| {
@@ -266,7 +262,6 @@ pub const COULOMB_VISCOUS_FRICTION: BlockType = BlockType {
     summary: "Coulomb and viscous friction: sign(in)·offset + gain·in, element-wise",
     doc: "out = sign(in)·offset + gain·in (0 at in = 0): the Coulomb level `offset` jumps at \
           zero velocity, a zero crossing with a mode (each side's line extended within a step).\n\
-          Ports: in (-) velocity, out (-) force.\n\
           Simulink: Coulomb and Viscous Friction; bdsim: —.",
     params: FrictionParams::SPECS,
     build: |p| {
@@ -317,7 +312,6 @@ pub const QUANTIZER: BlockType = BlockType {
     summary: "Rounds the input to a multiple of `interval`, element-wise",
     doc: "out = interval·round(in/interval) (halves away from zero). Its steps are not zero \
           crossings (as Simulink's Quantizer).\n\
-          Ports: in (-), out (-).\n\
           Simulink: Quantizer; bdsim: —.",
     params: QuantizerParams::SPECS,
     build: |p| {
@@ -356,7 +350,6 @@ pub const RATE_LIMITER: BlockType = BlockType {
           the previous major step and Δt the time since (Simulink's rule: the rate is measured \
           between major steps, so under a variable step the limit is on the accepted steps); the \
           first output is the input itself.\n\
-          Ports: in (-), out (-).\n\
           Simulink: Rate Limiter; bdsim: —.",
     params: RateLimiterParams::SPECS,
     build: |p| {
@@ -438,7 +431,6 @@ pub const RELAY: BlockType = BlockType {
           lies between; it starts off. The state changes at major times only; the threshold that \
           would switch it is a zero crossing, so a variable step ends exactly where it switches \
           (and both event rows there show the new state).\n\
-          Ports: in (-), out (-).\n\
           Simulink: Relay; bdsim: —.",
     params: RelayParams::SPECS,
     build: |p| {
@@ -535,7 +527,6 @@ pub const BACKLASH: BlockType = BlockType {
     doc: "out = y_prev limited to [in − width/2, in + width/2], y_prev the output at the previous \
           major step: inside the play the output stays, at its edges the input drags it along \
           (Simulink's rule, major step to major step); the first output is `initial`.\n\
-          Ports: in (-), out (-).\n\
           Simulink: Backlash; bdsim: —.",
     params: BacklashParams::SPECS,
     build: |p| {
@@ -606,7 +597,6 @@ pub const HIT_CROSSING: BlockType = BlockType {
           since the previous major step, or sits on zero; 0 at every other time. The crossing is \
           a zero crossing, so under a variable step (or `zero_crossing: true`) that major time \
           is the located instant itself.\n\
-          Ports: in (-), out (1).\n\
           Simulink: Hit Crossing; bdsim: —.",
     params: HitCrossingParams::SPECS,
     build: |p| {

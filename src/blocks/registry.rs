@@ -430,6 +430,13 @@ mod tests {
     fn every_type_documents_every_parameter() {
         for t in registry() {
             assert!(!t.summary.is_empty(), "{} has no summary", t.name);
+            // the ports are listed from the block's own specs (`blocksim blocks TYPE`), never
+            // by hand in the prose, where they could drift from what the block does
+            assert!(
+                !t.doc.contains("Ports:") && !t.doc.contains("Port:"),
+                "{}: its doc lists ports by hand",
+                t.name
+            );
             for p in t.params {
                 assert!(
                     !p.doc.is_empty(),

@@ -65,7 +65,6 @@ pub const MUX: BlockType = BlockType {
     family: Family::Routing,
     summary: "Concatenates its inputs into one vector",
     doc: "out = [in1, in2, …, inN], input i of width widths[i]; the output width is their sum.\n\
-          Ports: in1..inN (-), out (-).\n\
           Simulink: Mux; bdsim: Mux.",
     params: WidthsParams::SPECS,
     build: |p| {
@@ -118,7 +117,6 @@ pub const DEMUX: BlockType = BlockType {
     family: Family::Routing,
     summary: "Splits a vector into consecutive parts",
     doc: "[out1, out2, …, outN] = in, output i of width widths[i]; the input width is their sum.\n\
-          Ports: in (-), out1..outN (-).\n\
           Simulink: Demux; bdsim: DeMux.",
     params: WidthsParams::SPECS,
     build: |p| {
@@ -171,7 +169,6 @@ pub const SELECTOR: BlockType = BlockType {
     summary: "Picks elements of a vector by 0-based index",
     doc: "out[j] = in[indices[j]] (0-based; an index may repeat). The input width is inherited \
           and must exceed every index.\n\
-          Ports: in (-), out (-, width len(indices)).\n\
           Simulink: Selector (zero-based index); bdsim: Index.",
     params: SelectorParams::SPECS,
     build: |p| {

@@ -40,7 +40,6 @@ pub const STOP: BlockType = BlockType {
     doc: "The moment `in` turns non-zero is an event (located in time under a variable-step \
           method or `zero_crossing: true`, else at the step that sees it): the run ends there \
           with status `stopped` and `message`.\n\
-          Port: in (-).\n\
           Simulink: Stop Simulation.",
     params: StopParams::SPECS,
     build: |p| {
@@ -58,7 +57,6 @@ pub const ASSERT: BlockType = BlockType {
     summary: "Fails the run (status failed, exit 3) when its input becomes zero",
     doc: "The moment `in` turns zero is an event (located like `stop`'s): the run ends there \
           with status `failed` and `message`; the rows so far are kept.\n\
-          Port: in (-).\n\
           Simulink: Assertion.",
     params: AssertParams::SPECS,
     build: |p| {
@@ -122,7 +120,6 @@ pub const SCOPE: BlockType = BlockType {
     family: Family::Sinks,
     summary: "Logs the signals wired to it",
     doc: "The engine records in1..inN (any widths) in the run's signals; nothing is computed.\n\
-          Ports: in1..inN (-).\n\
           Simulink: Scope; bdsim: Scope.",
     params: ScopeParams::SPECS,
     build: |p| {
@@ -141,7 +138,6 @@ pub const TERMINATOR: BlockType = BlockType {
     summary: "Ends an unused signal",
     doc: "Accepts a signal of any width and does nothing with it, marking the output that \
           drives it as deliberately unused.\n\
-          Port: in (-).\n\
           Simulink: Terminator; bdsim: Null.",
     params: &[],
     build: |_| {

@@ -68,7 +68,6 @@ pub const CONSTANT: BlockType = BlockType {
     family: Family::Sources,
     summary: "A constant scalar or vector signal",
     doc: "out = value; the output width is the length of `value`.\n\
-          Port: out (-, width len(value)).\n\
           Simulink: Constant; bdsim: Constant.",
     params: ConstantParams::SPECS,
     build: |p| {
@@ -124,7 +123,6 @@ pub const STEP: BlockType = BlockType {
     summary: "A step from `before` to `after` at `time`",
     doc: "out = before while t_step < time, after from the step that starts at or after `time` \
           (left-limit rule: the value is held through a solver step).\n\
-          Port: out (-).\n\
           Simulink: Step (Step time, Initial value, Final value); bdsim: Step.",
     params: StepParams::SPECS,
     build: |p| {
@@ -181,7 +179,6 @@ pub const RAMP: BlockType = BlockType {
     summary: "A ramp of `slope` starting at `start` from `initial`",
     doc: "out = initial + slope·max(0, t − start); the piece (flat or rising) is chosen from \
           t_step and evaluated at t, so a step that begins before `start` stays flat.\n\
-          Port: out (-).\n\
           Simulink: Ramp (Slope, Start time, Initial output); bdsim: Ramp.",
     params: RampParams::SPECS,
     build: |p| {
@@ -237,7 +234,6 @@ pub const SINE: BlockType = BlockType {
     family: Family::Sources,
     summary: "A sine wave: bias + amplitude·sin(2π·frequency·t + phase)",
     doc: "out = bias + amplitude·sin(2π f t + phase), evaluated at the stage time (smooth).\n\
-          Port: out (-).\n\
           Simulink: Sine Wave (time based); bdsim: WaveForm(wave='sine').",
     params: SineParams::SPECS,
     build: |p| {
@@ -292,7 +288,6 @@ pub const PULSE: BlockType = BlockType {
     doc: "out = amplitude during the first duty·period of every period after `delay`, 0 \
           otherwise (and 0 before `delay`); the level is chosen from t_step and held through a \
           solver step.\n\
-          Port: out (-).\n\
           Simulink: Pulse Generator (time based; Amplitude, Period, Pulse width in %, Phase \
           delay); bdsim: WaveForm(wave='square').",
     params: PulseParams::SPECS,
@@ -368,7 +363,6 @@ pub const CLOCK: BlockType = BlockType {
     family: Family::Sources,
     summary: "The simulation time t",
     doc: "out = t (the stage time).\n\
-          Port: out (s).\n\
           Simulink: Clock; bdsim: Time.",
     params: &[],
     build: |_| source(Clock),
@@ -406,7 +400,6 @@ pub const FROM_TABLE: BlockType = BlockType {
           end value is held, or with `extrapolation: linear` the end segment is extended.\n\
           `values` is a list (scalar output, one value per time point) or a list of rows, one \
           row per time point (vector output of the row length).\n\
-          Port: out (-, width 1 or the row length).\n\
           Simulink: From Workspace / 1-D Lookup Table of time; bdsim: Piecewise.",
     params: FromTableParams::SPECS,
     build: |p| {

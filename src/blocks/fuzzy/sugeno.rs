@@ -73,8 +73,7 @@ inputs: a list of {name, gain (default 1), range ([lo, hi], default none), mfs: 
 numbers…], …}}. outputs: a map NAME: value. rules: a list of strings \"A B C -> OUT\" (one MF \
 name per input in input order, `*` or `any` = don't care), or a table nested one level per \
 input, rules[i1][i2]…[iN] = OUT for the MFs in declaration order (`-` = no rule). At most 8 \
-inputs of at most 8 MFs each. Ports: in1…inN (ports: scalars) or one input `in` of width N \
-(ports: vector); output `out`. MATLAB's defaults (prod, wtaver) are the paper's.",
+inputs of at most 8 MFs each. MATLAB's defaults (prod, wtaver) are the paper's.",
     params: SugenoParams::SPECS,
     build: build_fuzzy_sugeno,
 };
