@@ -168,7 +168,34 @@ pub const MAX_EXPR_BYTES: usize = 4096;
 /// 30 000-term sum would overflow the stack.
 pub const MAX_EXPR_OPERATORS: usize = 1000;
 
+/// The most parsed expressions a thread keeps (see [`parse_tree`]).
+const PARSED_KEPT: usize = 4096;
+
+thread_local! {
+    /// Expressions this thread has parsed, by source: the runs of a sweep resolve the same
+    /// diagram again and again, and parsing is most of what resolving an expression costs.
+    static PARSED: std::cell::RefCell<std::collections::HashMap<String, Node<DefaultNumericTypes>>> =
+        std::cell::RefCell::default();
+}
+
+/// The operator tree of `source`, parsed once per thread (an error is not kept).
 fn parse_tree(source: &str) -> Result<Node<DefaultNumericTypes>, ExprError> {
+    if let Some(tree) = PARSED.with(|parsed| parsed.borrow().get(source).cloned()) {
+        return Ok(tree);
+    }
+    let tree = parse_fresh(source)?;
+    PARSED.with(|parsed| {
+        let mut parsed = parsed.borrow_mut();
+        if parsed.len() >= PARSED_KEPT {
+            parsed.clear();
+        }
+        parsed.insert(source.to_string(), tree.clone());
+    });
+    Ok(tree)
+}
+
+/// Parses `source` into its operator tree, within the size limits.
+fn parse_fresh(source: &str) -> Result<Node<DefaultNumericTypes>, ExprError> {
     if source.trim().is_empty() {
         return Err(ExprError::new("empty expression"));
     }

@@ -186,6 +186,10 @@ struct SweepArgs {
     /// Replace the sweep folder even if it is a non-empty folder that blocksim did not write.
     #[arg(long)]
     force: bool,
+    /// Figures: `overlay` (every case in one figure, in DIR/figures/) or also `per-case` (in
+    /// each case's folder).
+    #[arg(long, value_enum, default_value_t = commands::sweep::Figures::Overlay)]
+    figures: commands::sweep::Figures,
     #[command(flatten)]
     access: AccessArgs,
     #[command(flatten)]
@@ -219,6 +223,8 @@ impl LogArgs {
             plots: self.plots.clone(),
             report: commands::run::ReportMode::Off,
             case: None,
+            files: commands::run::RunFiles::default(),
+            parsed: None,
         }
     }
 }
@@ -290,6 +296,7 @@ fn main() -> ExitCode {
                 report: args.logging.report,
                 max_cases: args.max_cases,
                 force: args.force,
+                figures: args.figures,
             };
             commands::sweep::command(&spec, &Interrupt::installed())
         }

@@ -2,7 +2,10 @@
 //! resolve → wire → schedule → compile.
 
 use std::path::Path;
+use std::sync::Arc;
 
+use crate::diagram::load::ParsedFiles;
+use crate::diagram::resolve::resolve_cached;
 use crate::diagram::{DiagramInfo, FlatDiagram, Overrides, resolve};
 use crate::error::Result;
 use crate::graph::{Step, Wiring, dot::to_dot, schedule, wire};
@@ -23,6 +26,15 @@ impl Checked {
     /// Resolves, wires and schedules the diagram at `path`.
     pub fn load(path: &Path, overrides: &Overrides) -> Result<Self> {
         Self::from_flat(resolve(path, overrides)?)
+    }
+
+    /// [`Checked::load`] with the files parsed through `files` (shared by a sweep's runs).
+    pub fn load_cached(
+        path: &Path,
+        overrides: &Overrides,
+        files: &Arc<ParsedFiles>,
+    ) -> Result<Self> {
+        Self::from_flat(resolve_cached(path, overrides, files)?)
     }
 
     /// Resolves, wires and schedules diagram text as if read from `path` (fuzzing, tests,
@@ -76,4 +88,13 @@ impl Checked {
 /// Loads, checks and compiles the diagram at `path`.
 pub fn build(path: &Path, overrides: &Overrides) -> Result<(Model, DiagramInfo)> {
     Ok(Checked::load(path, overrides)?.compile())
+}
+
+/// [`build`] with the files parsed through `files` (shared by a sweep's runs).
+pub fn build_cached(
+    path: &Path,
+    overrides: &Overrides,
+    files: &Arc<ParsedFiles>,
+) -> Result<(Model, DiagramInfo)> {
+    Ok(Checked::load_cached(path, overrides, files)?.compile())
 }

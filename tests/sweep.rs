@@ -122,7 +122,15 @@ fn noise_gives_the_same_bits_in_a_rerun_and_in_any_shard() {
     .unwrap();
     let dir = |name: &str| tmp.path().join(name).to_string_lossy().into_owned();
     let diagram = diagram.to_string_lossy().into_owned();
-    let base = ["sweep", diagram.as_str(), "--set", "seed=1,2,3"];
+    // a sweep writes a case's signals only when asked for them
+    let base = [
+        "sweep",
+        diagram.as_str(),
+        "--set",
+        "seed=1,2,3",
+        "--log",
+        "w.out,x.out",
+    ];
     let run = |extra: &[&str]| {
         let args: Vec<&str> = base.iter().chain(extra).copied().collect();
         blocksim(&args);
@@ -149,4 +157,75 @@ fn noise_gives_the_same_bits_in_a_rerun_and_in_any_shard() {
         assert_eq!(signals(&whole, case), signals(&shard, case), "{case}");
     }
     assert_ne!(signals(&whole, "000_seed-1"), signals(&whole, "001_seed-2"));
+}
+
+#[test]
+fn a_sweep_case_equals_its_own_run_and_writes_only_what_was_asked() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = |name: &str| tmp.path().join(name).to_string_lossy().into_owned();
+    let (sweep, logged, figures) = (dir("sweep"), dir("logged"), dir("figures"));
+    let diagram = "diagrams/quarter_car_variants.yaml";
+    let base = ["sweep", diagram, "--variant", "suspension=passive,skyhook"];
+    let args = |extra: &[&'static str]| -> Vec<String> {
+        base.iter().chain(extra).map(|s| s.to_string()).collect()
+    };
+    let run_args = |a: Vec<String>| blocksim(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    run_args([args(&[]), vec!["--out".into(), sweep.clone()]].concat());
+    run_args([args(&["--log", "none"]), vec!["--out".into(), dir("none")]].concat());
+    run_args(
+        [
+            args(&[
+                "--log",
+                "zs.out",
+                "--plot",
+                "zs.out",
+                "--figures",
+                "per-case",
+            ]),
+            vec!["--out".into(), logged.clone()],
+        ]
+        .concat(),
+    );
+    let case = "001_suspension-skyhook";
+    let files = |root: &str| -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(Path::new(root).join(case))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
+    };
+    // by default a case folder holds its summary only; signals and figures when asked
+    assert_eq!(files(&sweep), ["summary.json"]);
+    assert_eq!(files(&dir("none")), ["summary.json"]);
+    let with = files(&logged);
+    assert!(with.contains(&"signals.csv".to_string()), "{with:?}");
+    assert!(with.iter().any(|n| n.ends_with(".svg")), "{with:?}");
+    // the case's results are those of a run of the same settings
+    blocksim(&[
+        "run",
+        diagram,
+        "--variant",
+        "suspension=skyhook",
+        "--log",
+        "zs.out",
+        "--out",
+        &figures,
+    ]);
+    let read = |p: std::path::PathBuf| std::fs::read_to_string(p).unwrap();
+    assert_eq!(
+        read(Path::new(&logged).join(case).join("signals.csv")),
+        read(Path::new(&figures).join("signals.csv"))
+    );
+    let metrics = |p: std::path::PathBuf| -> serde_json::Value {
+        serde_json::from_str::<serde_json::Value>(&read(p))
+            .unwrap()
+            .get("metrics")
+            .cloned()
+            .unwrap()
+    };
+    assert_eq!(
+        metrics(Path::new(&sweep).join(case).join("summary.json")),
+        metrics(Path::new(&figures).join("summary.json"))
+    );
 }

@@ -1,8 +1,10 @@
 //! `blocksim run`: simulate one diagram and write `signals.csv` and `summary.json`.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::Instant;
 
+use crate::diagram::load::ParsedFiles;
 use crate::diagram::{DiagramInfo, Overrides};
 use crate::error::DiagramError;
 use crate::interrupt::Interrupt;
@@ -13,7 +15,7 @@ use crate::output::plot::{Figure, PlotSet, write_figures};
 use crate::output::report::{DiagramPicture, ReportInput, RunData, render_html};
 use crate::output::summary::Summary;
 use crate::output::{OutDir, csv::write_signals, write_atomic};
-use crate::pipeline::build;
+use crate::pipeline::{build, build_cached};
 use crate::sim::{Outcome, Recorder, Recording, Status, simulate};
 
 use super::Exit;
@@ -44,6 +46,28 @@ pub struct RunSpec {
     pub report: ReportMode,
     /// The sweep case this run is (`{index, settings}`), recorded in its summary.
     pub case: Option<serde_json::Value>,
+    /// Which files beside `summary.json` the run writes.
+    pub files: RunFiles,
+    /// Diagram files already parsed (a sweep's runs share them); `None` parses afresh.
+    pub parsed: Option<Arc<ParsedFiles>>,
+}
+
+/// The files a run writes beside `summary.json` (always written).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RunFiles {
+    /// `signals.csv`.
+    pub signals: bool,
+    /// The diagram's figures, SVG and PNG.
+    pub figures: bool,
+}
+
+impl Default for RunFiles {
+    fn default() -> Self {
+        Self {
+            signals: true,
+            figures: true,
+        }
+    }
 }
 
 /// How a run writes its output folder.
@@ -113,7 +137,10 @@ impl From<DiagramError> for RunError {
 /// Builds, runs and writes one case. `interrupt` stops it early; an interrupt before the
 /// simulation starts (or a second one while writing) leaves the output folder as it was.
 pub fn execute(spec: &RunSpec, interrupt: &Interrupt) -> Result<RunReport, RunError> {
-    let (model, info) = build(&spec.diagram, &spec.overrides)?;
+    let (model, info) = match &spec.parsed {
+        Some(files) => build_cached(&spec.diagram, &spec.overrides, files)?,
+        None => build(&spec.diagram, &spec.overrides)?,
+    };
     let metrics = MetricSet::new(&info, &model)?;
     let plots = PlotSet::new(&info, &model, &spec.plots)?;
     let log = log_columns(&model, &info, &spec.log)?;
@@ -183,6 +210,7 @@ pub fn execute(spec: &RunSpec, interrupt: &Interrupt) -> Result<RunReport, RunEr
             outcome: &outcome,
             figures: &figures,
             case: spec.case.clone(),
+            files: spec.files,
             interrupt,
         },
         |summary| {
@@ -253,6 +281,8 @@ pub struct Written<'a> {
     pub figures: &'a [Figure],
     /// The sweep case it is (index and settings), for its summary.
     pub case: Option<serde_json::Value>,
+    /// Which files to write beside the summary.
+    pub files: RunFiles,
     /// A second interrupt stops the writing.
     pub interrupt: &'a Interrupt,
 }
@@ -264,12 +294,16 @@ pub fn write_outputs(
     html: impl FnOnce(&Summary) -> Option<String>,
 ) -> std::io::Result<Summary> {
     let started = Instant::now();
-    write_signals(
-        &dir.join("signals.csv"),
-        &w.outcome.log,
-        Some(w.interrupt.abandon_flag()),
-    )?;
-    write_figures(dir, w.figures)?;
+    if w.files.signals {
+        write_signals(
+            &dir.join("signals.csv"),
+            &w.outcome.log,
+            Some(w.interrupt.abandon_flag()),
+        )?;
+    }
+    if w.files.figures {
+        write_figures(dir, w.figures)?;
+    }
     let mut summary = Summary::new(w.info, w.outcome, w.metrics.evaluate(w.outcome, w.model));
     summary.case = w.case.clone();
     summary.write_s = started.elapsed().as_secs_f64();

@@ -6,14 +6,17 @@
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use indexmap::IndexMap;
 use rayon::prelude::*;
 use serde_json::Value;
 
 use super::Exit;
-use super::run::{Folder, ReportMode, RunError, RunSpec, execute};
+use super::run::{Folder, ReportMode, RunError, RunFiles, RunSpec, execute};
 use crate::diagram::Overrides;
+use crate::diagram::load::ParsedFiles;
+use crate::diagram::resolve::resolve_cached;
 use crate::interrupt::Interrupt;
 use crate::output::OutDir;
 use crate::output::folder::Policy;
@@ -43,6 +46,17 @@ pub struct SweepSpec {
     pub max_cases: usize,
     /// Replace a non-empty folder that blocksim did not write (`--force`).
     pub force: bool,
+    /// Where the figures go (`--figures`).
+    pub figures: Figures,
+}
+
+/// Where a sweep draws its figures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Figures {
+    /// Every case overlaid in `figures/` (the default).
+    Overlay,
+    /// The overlays and each case's own figures in its folder.
+    PerCase,
 }
 
 /// The default of `--max-cases`.
@@ -247,7 +261,9 @@ pub fn command(spec: &SweepSpec, interrupt: &Interrupt) -> Exit {
         Ok(p) => p,
         Err(e) => return Exit::message(1, format!("cannot start worker threads: {e}")),
     };
-    let flat = match crate::diagram::resolve(&spec.base.diagram, &spec.base.overrides) {
+    // every case reads the same files: parse them once
+    let parsed = Arc::new(ParsedFiles::default());
+    let flat = match resolve_cached(&spec.base.diagram, &spec.base.overrides, &parsed) {
         Ok(f) => f,
         Err(e) => return Exit::diagram(e),
     };
@@ -277,7 +293,13 @@ pub fn command(spec: &SweepSpec, interrupt: &Interrupt) -> Exit {
     let results: Vec<Result<CaseResult, Box<(Case, RunError)>>> = pool.install(|| {
         mine.par_iter()
             .map(|case| {
-                let result = run_case(spec, case, &set_names, staging.staging(), interrupt);
+                let result = run_case(
+                    spec,
+                    case,
+                    &set_names,
+                    (staging.staging(), &parsed),
+                    interrupt,
+                );
                 bar.inc(1);
                 result
             })
@@ -432,7 +454,7 @@ fn progress_bar(wanted: bool, n: usize) -> indicatif::ProgressBar {
     }
     let bar = indicatif::ProgressBar::new(n as u64);
     if let Ok(style) = indicatif::ProgressStyle::with_template(
-        "{bar:40} {pos}/{len} cases, {elapsed} elapsed, about {eta} left",
+        "{bar:40} {pos}/{len} cases, {per_sec}, {elapsed} elapsed, about {eta} left",
     ) {
         bar.set_style(style);
     }
@@ -443,10 +465,11 @@ fn run_case(
     spec: &SweepSpec,
     case: &Case,
     set_names: &[&String],
-    root: &Path,
+    (root, parsed): (&Path, &Arc<ParsedFiles>),
     interrupt: &Interrupt,
 ) -> Result<CaseResult, Box<(Case, RunError)>> {
     let mut run = spec.base.clone();
+    run.parsed = Some(parsed.clone());
     for (k, v) in &case.settings {
         if set_names.contains(&k) {
             run.overrides.sets.push((k.clone(), v.clone()));
@@ -456,6 +479,17 @@ fn run_case(
     }
     run.out = Some(root.join(&case.dir));
     run.folder = Folder::Case;
+    // a case folder holds its summary always, its signals when asked (`--log`), its figures
+    // with `--figures per-case`; signals neither written nor shown in the report are not
+    // recorded either
+    let asked = !spec.base.log.is_empty() && spec.base.log != ["none"];
+    if !asked && !spec.report {
+        run.log = vec!["none".to_string()];
+    }
+    run.files = RunFiles {
+        signals: asked,
+        figures: spec.figures == Figures::PerCase,
+    };
     run.case = Some(serde_json::json!({
         "index": case.index,
         "settings": case.settings.iter().cloned().collect::<IndexMap<_, _>>(),

@@ -1,7 +1,8 @@
 //! Reading one YAML file into a [`DiagramFile`], with located errors.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use super::schema::{DiagramFile, FORMAT_VERSION, Spanned};
 use crate::error::{DiagramError, Loc, Result, SourceFile};
@@ -29,8 +30,39 @@ impl LoadedFile {
 
 /// Reads and parses the diagram file at `path` (a regular file of at most [`MAX_FILE_BYTES`]).
 pub fn load_file(path: &Path) -> Result<LoadedFile> {
-    let bytes = crate::files::read_limited(path, MAX_FILE_BYTES, "diagram")
-        .map_err(DiagramError::general)?;
+    parse_bytes(path, read_diagram(path)?)
+}
+
+/// The bytes of the diagram file at `path`.
+fn read_diagram(path: &Path) -> Result<Vec<u8>> {
+    crate::files::read_limited(path, MAX_FILE_BYTES, "diagram").map_err(DiagramError::general)
+}
+
+/// Parsed diagram files kept across the runs of a sweep, so that each file is parsed once:
+/// keyed by the path as named and a hash of the bytes read, so a file edited meanwhile is
+/// parsed again.
+#[derive(Debug, Default)]
+pub struct ParsedFiles(Mutex<HashMap<(PathBuf, String), Arc<LoadedFile>>>);
+
+impl ParsedFiles {
+    /// The file at `path`, parsed now or taken from an earlier parse of the same bytes.
+    pub fn load(&self, path: &Path) -> Result<Arc<LoadedFile>> {
+        let bytes = read_diagram(path)?;
+        let key = (path.to_path_buf(), crate::files::content_hash(&bytes));
+        let parsed = |files: &Self| files.0.lock().ok()?.get(&key).cloned();
+        if let Some(hit) = parsed(self) {
+            return Ok(hit);
+        }
+        let file = Arc::new(parse_bytes(path, bytes)?);
+        if let Ok(mut files) = self.0.lock() {
+            files.insert(key, file.clone());
+        }
+        Ok(file)
+    }
+}
+
+/// Parses the bytes of a diagram file read from `path`.
+fn parse_bytes(path: &Path, bytes: Vec<u8>) -> Result<LoadedFile> {
     let text = String::from_utf8(bytes).map_err(|e| {
         DiagramError::general(format!(
             "`{}` is not UTF-8 text (invalid byte at offset {})",

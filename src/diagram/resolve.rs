@@ -20,7 +20,7 @@ use std::sync::Arc;
 use indexmap::IndexMap;
 
 use super::endpoint::{Endpoint, is_identifier, parse_connection, parse_local};
-use super::load::{LoadedFile, load_file};
+use super::load::{LoadedFile, ParsedFiles};
 use super::schema::{BlockEntry, DiagramFile, Spanned};
 use super::{
     DiagramInfo, FlatBlock, FlatConnection, FlatDiagram, InRef, Method, OutRef, RawEntry,
@@ -97,12 +97,30 @@ impl Overrides {
 
 /// Resolves the diagram at `path` with the given overrides.
 pub fn resolve(path: &Path, overrides: &Overrides) -> Result<FlatDiagram> {
-    let top = Arc::new(load_file(path)?);
-    resolve_loaded(top, overrides)
+    resolve_cached(path, overrides, &Arc::default())
+}
+
+/// [`resolve`] with the diagram files parsed through `files`, which the runs of a sweep share
+/// (each file is parsed once).
+pub fn resolve_cached(
+    path: &Path,
+    overrides: &Overrides,
+    files: &Arc<ParsedFiles>,
+) -> Result<FlatDiagram> {
+    resolve_in(files.load(path)?, overrides, files.clone())
 }
 
 /// Resolves an already loaded top-level file.
 pub fn resolve_loaded(top: Arc<LoadedFile>, overrides: &Overrides) -> Result<FlatDiagram> {
+    resolve_in(top, overrides, Arc::default())
+}
+
+/// Resolves the loaded top-level file `top`, its subsystem files parsed through `files`.
+fn resolve_in(
+    top: Arc<LoadedFile>,
+    overrides: &Overrides,
+    files: Arc<ParsedFiles>,
+) -> Result<FlatDiagram> {
     if top.diagram.blocks.is_empty() {
         return Err(DiagramError::at(
             Some(&Loc::line_start(&top.source, 1)),
@@ -111,7 +129,7 @@ pub fn resolve_loaded(top: Arc<LoadedFile>, overrides: &Overrides) -> Result<Fla
         .with_help("add a `blocks:` section, e.g. `blocks: {x: {type: integrator}}`"));
     }
     check_file_names(&top)?;
-    let mut r = Resolver::new(&top, overrides)?;
+    let mut r = Resolver::new(&top, overrides, files)?;
     let canonical = canonical(&top.source.path);
     r.cache.insert(canonical.clone(), top.clone());
     r.stack.push(canonical);
@@ -315,7 +333,10 @@ struct Resolver {
     variant_paths: Vec<String>,
     top_parameters: Vec<String>,
     stack: Vec<PathBuf>,
+    /// The files of this diagram, by canonical path.
     cache: HashMap<PathBuf, Arc<LoadedFile>>,
+    /// Where files are parsed (shared by the runs of a sweep).
+    files: Arc<ParsedFiles>,
     /// Folders `use:` files and data files may come from (canonical), the project first;
     /// empty = anywhere.
     roots: Vec<PathBuf>,
@@ -342,7 +363,7 @@ fn join(prefix: &str, name: &str) -> String {
 }
 
 impl Resolver {
-    fn new(top: &LoadedFile, overrides: &Overrides) -> Result<Self> {
+    fn new(top: &LoadedFile, overrides: &Overrides, files: Arc<ParsedFiles>) -> Result<Self> {
         for (flag, list) in [
             ("--set", &overrides.sets),
             ("--variant", &overrides.variants),
@@ -396,6 +417,7 @@ impl Resolver {
             top_parameters: top.diagram.parameters.keys().cloned().collect(),
             stack: Vec::new(),
             cache: HashMap::new(),
+            files,
             roots: if overrides.access.allow_outside {
                 Vec::new()
             } else {
@@ -837,14 +859,14 @@ impl Resolver {
                 if let Some(hit) = self.cache.get(&key) {
                     return Ok((key, hit.clone()));
                 }
-                let loaded = load_file(&candidate).map_err(|e| {
+                let loaded = self.files.load(&candidate).map_err(|e| {
                     if e.loc.is_some() {
                         e
                     } else {
                         DiagramError::at(loc.as_ref(), e.message)
                     }
                 })?;
-                return Ok((key, Arc::new(loaded)));
+                return Ok((key, loaded));
             }
             tried.push(candidate.display().to_string());
         }

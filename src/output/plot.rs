@@ -336,10 +336,22 @@ fn gates_of(outcome: &Outcome, model: &Model, block: usize) -> Vec<Gate> {
         .unwrap_or_default()
 }
 
-/// Overlays the same-named figures of several cases, each line labelled with its case.
+/// Overlays the same-named figures of several cases, each line labelled with its case; of more
+/// than [`MAX_OVERLAID`] cases, that many evenly spread ones.
 pub fn overlay(cases: &[(String, Vec<Figure>)]) -> Vec<Figure> {
     let mut merged: Vec<Figure> = Vec::new();
-    for (case, figures) in cases {
+    // past MAX_OVERLAID cases a figure is unreadable and costly to draw: it shows that many,
+    // evenly spread over the list (the first and the last among them), and says so
+    let shown: Vec<usize> = if cases.len() <= MAX_OVERLAID {
+        (0..cases.len()).collect()
+    } else {
+        (0..MAX_OVERLAID)
+            .map(|i| i * (cases.len() - 1) / (MAX_OVERLAID - 1))
+            .collect()
+    };
+    let note = (shown.len() < cases.len())
+        .then(|| format!(" ({} of {} cases shown)", shown.len(), cases.len()));
+    for (case, figures) in shown.iter().map(|&i| &cases[i]) {
         for fig in figures {
             let lines = fig.lines.iter().map(|l| Line {
                 label: if fig.lines.len() == 1 {
@@ -353,6 +365,7 @@ pub fn overlay(cases: &[(String, Vec<Figure>)]) -> Vec<Figure> {
                 Some(m) => m.lines.extend(lines),
                 None => merged.push(Figure {
                     lines: lines.collect(),
+                    title: format!("{}{}", fig.title, note.as_deref().unwrap_or("")),
                     ..fig.clone()
                 }),
             }
@@ -360,6 +373,9 @@ pub fn overlay(cases: &[(String, Vec<Figure>)]) -> Vec<Figure> {
     }
     merged
 }
+
+/// The most cases a sweep's overlaid figure draws.
+pub const MAX_OVERLAID: usize = 50;
 
 /// A colour per line, distinct for the first ten.
 fn colour(i: usize) -> RGBColor {
@@ -521,4 +537,34 @@ pub fn write_figures(dir: &std::path::Path, figures: &[Figure]) -> std::io::Resu
         names.extend([name, png]);
     }
     Ok(names)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_overlay_of_many_cases_shows_an_even_spread_and_says_so() {
+        let figure = || Figure {
+            name: "roll".into(),
+            title: "roll".into(),
+            xlabel: String::new(),
+            ylabel: String::new(),
+            lines: vec![Line {
+                label: String::new(),
+                points: vec![(0.0, 1.0)],
+            }],
+            gates: Vec::new(),
+        };
+        let cases: Vec<(String, Vec<Figure>)> = (0..1000)
+            .map(|i| (format!("case {i}"), vec![figure()]))
+            .collect();
+        let merged = overlay(&cases);
+        assert_eq!(merged[0].lines.len(), MAX_OVERLAID);
+        assert_eq!(merged[0].lines[0].label, "case 0");
+        assert_eq!(merged[0].lines[MAX_OVERLAID - 1].label, "case 999");
+        assert_eq!(merged[0].title, "roll (50 of 1000 cases shown)");
+        let few = overlay(&cases[..3]);
+        assert_eq!((few[0].lines.len(), few[0].title.as_str()), (3, "roll"));
+    }
 }
