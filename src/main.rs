@@ -141,7 +141,8 @@ struct SolverArgs {
 
 #[derive(Args)]
 struct LogArgs {
-    /// Record only these signals (repeatable or comma-separated); `none` records none.
+    /// Record only these signals (repeatable or comma-separated); `none` records none, `all`
+    /// every output of every block.
     #[arg(long = "log", value_name = "SIGNAL")]
     log: Vec<String>,
     /// Keep every N-th step in signals.csv (metrics still use every step).
@@ -156,6 +157,10 @@ struct LogArgs {
     /// Also write DIR/report.html: one offline page to inspect the signals and the diagram.
     #[arg(long)]
     report: bool,
+    /// The signals' file format: csv (signals.csv) or parquet (signals.parquet; a sweep writes
+    /// one file of every case and also sweep.parquet).
+    #[arg(long, value_enum, default_value_t = blocksim::output::Format::Csv)]
+    format: blocksim::output::Format,
 }
 
 #[derive(Args)]
@@ -223,7 +228,10 @@ impl LogArgs {
             plots: self.plots.clone(),
             report: commands::run::ReportMode::Off,
             case: None,
-            files: commands::run::RunFiles::default(),
+            files: commands::run::RunFiles {
+                signals: commands::run::Signals::File(self.format),
+                figures: true,
+            },
             parsed: None,
         }
     }
@@ -297,6 +305,7 @@ fn main() -> ExitCode {
                 max_cases: args.max_cases,
                 force: args.force,
                 figures: args.figures,
+                format: args.logging.format,
             };
             commands::sweep::command(&spec, &Interrupt::installed())
         }

@@ -229,3 +229,126 @@ fn a_sweep_case_equals_its_own_run_and_writes_only_what_was_asked() {
         metrics(Path::new(&figures).join("summary.json"))
     );
 }
+
+/// The rows of a Parquet file as (column name, value as text) lists, read with the parquet
+/// crate's record reader.
+fn parquet_rows(path: &Path) -> Vec<Vec<(String, String)>> {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    let reader = SerializedFileReader::new(std::fs::File::open(path).unwrap()).unwrap();
+    reader
+        .get_row_iter(None)
+        .unwrap()
+        .map(|row| {
+            row.unwrap()
+                .get_column_iter()
+                .map(|(name, field)| (name.clone(), field.to_string()))
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn a_parquet_sweep_holds_the_same_numbers_as_the_csv_one() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = |name: &str| tmp.path().join(name).to_string_lossy().into_owned();
+    let (csv_dir, parquet_dir) = (dir("csv"), dir("parquet"));
+    let diagram = "diagrams/quarter_car_variants.yaml";
+    for (out, format) in [(&csv_dir, "csv"), (&parquet_dir, "parquet")] {
+        blocksim(&[
+            "sweep",
+            diagram,
+            "--set",
+            "ms=400,430",
+            "--variant",
+            "suspension=passive,skyhook",
+            "--log",
+            "zs.out,susp.force",
+            "--format",
+            format,
+            "--out",
+            out,
+        ]);
+    }
+    let rows = parquet_rows(&Path::new(&parquet_dir).join("signals.parquet"));
+    let mut checked = 0;
+    for case in 0..4 {
+        let folder = std::fs::read_dir(&csv_dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .find(|p| {
+                p.file_name()
+                    .unwrap()
+                    .to_string_lossy()
+                    .starts_with(&format!("00{case}_"))
+            })
+            .unwrap();
+        let mut reader = csv::Reader::from_path(folder.join("signals.csv")).unwrap();
+        let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
+        let mine: Vec<&Vec<(String, String)>> = rows
+            .iter()
+            .filter(|r| r[0] == ("case".to_string(), case.to_string()))
+            .collect();
+        let records: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+        assert_eq!(mine.len(), records.len(), "case {case}");
+        for (row, record) in mine.iter().zip(&records) {
+            for (name, text) in header.iter().zip(record.iter()) {
+                let value = &row.iter().find(|(n, _)| n == name).unwrap().1;
+                let (a, b): (f64, f64) = (value.parse().unwrap(), text.parse().unwrap());
+                assert_eq!(a.to_bits(), b.to_bits(), "case {case} {name}");
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 1000, "{checked}");
+    // a run writes the same columns, without `case`
+    let single = dir("single");
+    blocksim(&[
+        "run",
+        diagram,
+        "--set",
+        "ms=400",
+        "--log",
+        "zs.out,susp.force",
+        "--format",
+        "parquet",
+        "--out",
+        &single,
+    ]);
+    let run_rows = parquet_rows(&Path::new(&single).join("signals.parquet"));
+    let case0: Vec<Vec<(String, String)>> = rows
+        .iter()
+        .filter(|r| r[0].1 == "0")
+        .map(|r| r[1..].to_vec())
+        .collect();
+    assert_eq!(run_rows, case0);
+    // the table: typed columns with the CSV's values
+    let table = parquet_rows(&Path::new(&parquet_dir).join("sweep.parquet"));
+    let csv_rows = rows_of(&Path::new(&csv_dir).join("sweep.csv"));
+    assert_eq!(table.len(), csv_rows.len());
+    for (row, csv_row) in table.iter().zip(&csv_rows) {
+        let get = |name: &str| row.iter().find(|(n, _)| n == name).unwrap().1.clone();
+        assert_eq!(get("case"), csv_row["case"]);
+        assert_eq!(get("suspension").trim_matches('"'), csv_row["suspension"]);
+        let peak: f64 = get("body_peak_m").parse().unwrap();
+        assert_eq!(
+            peak.to_bits(),
+            csv_row["body_peak_m"].parse::<f64>().unwrap().to_bits()
+        );
+    }
+}
+
+/// The rows of a CSV table by column name.
+fn rows_of(path: &Path) -> Vec<std::collections::HashMap<String, String>> {
+    let mut reader = csv::Reader::from_path(path).unwrap();
+    let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
+    reader
+        .records()
+        .map(|r| {
+            header
+                .iter()
+                .cloned()
+                .zip(r.unwrap().iter().map(String::from))
+                .collect()
+        })
+        .collect()
+}

@@ -1,4 +1,5 @@
-//! `blocksim run`: simulate one diagram and write `signals.csv` and `summary.json`.
+//! `blocksim run`: simulate one diagram and write its signals (`signals.csv` or
+//! `signals.parquet`) and `summary.json`.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -14,7 +15,7 @@ use crate::output::folder::Policy;
 use crate::output::plot::{Figure, PlotSet, write_figures};
 use crate::output::report::{DiagramPicture, ReportInput, RunData, render_html};
 use crate::output::summary::Summary;
-use crate::output::{OutDir, csv::write_signals, write_atomic};
+use crate::output::{Format, OutDir, csv::write_signals, parquet, write_atomic};
 use crate::pipeline::{build, build_cached};
 use crate::sim::{Outcome, Recorder, Recording, Status, simulate};
 
@@ -55,16 +56,27 @@ pub struct RunSpec {
 /// The files a run writes beside `summary.json` (always written).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct RunFiles {
-    /// `signals.csv`.
-    pub signals: bool,
+    /// What becomes of the recorded signals.
+    pub signals: Signals,
     /// The diagram's figures, SVG and PNG.
     pub figures: bool,
+}
+
+/// What becomes of a run's recorded signals.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Signals {
+    /// Written into the run's folder in this format.
+    File(Format),
+    /// Handed back in [`RunReport::log`] (a sweep writes every case into one file).
+    HandBack,
+    /// Neither.
+    Dropped,
 }
 
 impl Default for RunFiles {
     fn default() -> Self {
         Self {
-            signals: true,
+            signals: Signals::File(Format::Csv),
             figures: true,
         }
     }
@@ -114,6 +126,8 @@ pub struct RunReport {
     pub figures: Vec<Figure>,
     /// The diagram picture and the run's data, under [`ReportMode::Data`].
     pub report: Option<(DiagramPicture, RunData)>,
+    /// The recorded signals, under [`Signals::HandBack`].
+    pub log: Option<Recorder>,
 }
 
 /// A run that could not start or could not write its results.
@@ -247,12 +261,14 @@ pub fn execute(spec: &RunSpec, interrupt: &Interrupt) -> Result<RunReport, RunEr
         }
     };
     let report = (spec.report == ReportMode::Data).then(|| page(&summary));
+    let status = outcome.status;
     Ok(RunReport {
-        status: outcome.status,
+        status,
         summary,
         dir,
         figures,
         report,
+        log: (spec.files.signals == Signals::HandBack).then_some(outcome.log),
     })
 }
 
@@ -294,12 +310,16 @@ pub fn write_outputs(
     html: impl FnOnce(&Summary) -> Option<String>,
 ) -> std::io::Result<Summary> {
     let started = Instant::now();
-    if w.files.signals {
-        write_signals(
+    match w.files.signals {
+        Signals::File(Format::Csv) => write_signals(
             &dir.join("signals.csv"),
             &w.outcome.log,
             Some(w.interrupt.abandon_flag()),
-        )?;
+        )?,
+        Signals::File(Format::Parquet) => {
+            parquet::write_signals(&dir.join("signals.parquet"), &w.outcome.log)?
+        }
+        Signals::HandBack | Signals::Dropped => {}
     }
     if w.files.figures {
         write_figures(dir, w.figures)?;
@@ -334,6 +354,14 @@ pub fn log_columns(
             ));
         }
         return Ok(Vec::new());
+    }
+    if names.contains(&"all") {
+        if names.len() > 1 {
+            return Err(DiagramError::general(
+                "--log all records every signal; it cannot be combined with signal names",
+            ));
+        }
+        return Ok(model.all_columns());
     }
     let mut columns: Vec<Column> = Vec::new();
     let push = |cols: Vec<Column>, columns: &mut Vec<Column>| {
@@ -411,8 +439,13 @@ pub fn command(spec: &RunSpec) -> Exit {
         Err(RunError::Interrupted(m)) => Exit::message(130, m),
         Ok(report) => {
             let s = &report.summary;
+            let signals = match spec.files.signals {
+                Signals::File(Format::Parquet) => "signals.parquet, ",
+                Signals::File(Format::Csv) => "signals.csv, ",
+                Signals::HandBack | Signals::Dropped => "",
+            };
             let files = format!(
-                "{}/signals.csv, summary.json{}",
+                "{}/{signals}summary.json{}",
                 report.dir.display(),
                 if spec.report == ReportMode::Page {
                     ", report.html"

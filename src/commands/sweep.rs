@@ -6,22 +6,26 @@
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use indexmap::IndexMap;
 use rayon::prelude::*;
 use serde_json::Value;
 
 use super::Exit;
-use super::run::{Folder, ReportMode, RunError, RunFiles, RunSpec, execute};
+use super::run::{Folder, ReportMode, RunError, RunFiles, RunSpec, Signals, execute, log_columns};
 use crate::diagram::Overrides;
 use crate::diagram::load::ParsedFiles;
 use crate::diagram::resolve::resolve_cached;
+use crate::error::DiagramError;
 use crate::interrupt::Interrupt;
+use crate::output::Format;
 use crate::output::OutDir;
 use crate::output::folder::Policy;
+use crate::output::parquet::{self, SignalsWriter};
 use crate::output::plot::{Figure, overlay, write_figures};
 use crate::output::report::{DiagramPicture, ReportInput, RunData, render_html};
+use crate::pipeline::build_cached;
 
 /// What to sweep.
 #[derive(Debug, Clone)]
@@ -48,6 +52,9 @@ pub struct SweepSpec {
     pub force: bool,
     /// Where the figures go (`--figures`).
     pub figures: Figures,
+    /// The format of the signals and of the table (`--format`): with `parquet` every case's
+    /// signals go into one `signals.parquet` and the table also into `sweep.parquet`.
+    pub format: Format,
 }
 
 /// Where a sweep draws its figures.
@@ -289,6 +296,10 @@ pub fn command(spec: &SweepSpec, interrupt: &Interrupt) -> Exit {
         Err(m) => return Exit::message(1, m),
     };
     drop(flat);
+    let signals = match signals_file(spec, &mine, &set_names, &parsed, staging.staging()) {
+        Ok(w) => w.map(Mutex::new),
+        Err(e) => return Exit::message(1, e),
+    };
     let bar = progress_bar(spec.progress, mine.len());
     let results: Vec<Result<CaseResult, Box<(Case, RunError)>>> = pool.install(|| {
         mine.par_iter()
@@ -297,7 +308,7 @@ pub fn command(spec: &SweepSpec, interrupt: &Interrupt) -> Exit {
                     spec,
                     case,
                     &set_names,
-                    (staging.staging(), &parsed),
+                    (staging.staging(), &parsed, signals.as_ref()),
                     interrupt,
                 );
                 bar.inc(1);
@@ -375,7 +386,15 @@ pub fn command(spec: &SweepSpec, interrupt: &Interrupt) -> Exit {
             sweep: Some(rows.clone()),
         })
     });
-    let written = write_tables(staging.staging(), &rows, &record)
+    let finished = match signals.map(Mutex::into_inner) {
+        Some(Ok(w)) => w.finish(),
+        Some(Err(_)) => Err(std::io::Error::other(
+            "a case failed while writing its signals",
+        )),
+        None => Ok(()),
+    };
+    let written = finished
+        .and_then(|()| write_tables(staging.staging(), &rows, &record, spec.format))
         .and_then(|()| {
             page.map_or(Ok(()), |html| {
                 std::fs::write(staging.staging().join("report.html"), html)
@@ -465,18 +484,11 @@ fn run_case(
     spec: &SweepSpec,
     case: &Case,
     set_names: &[&String],
-    (root, parsed): (&Path, &Arc<ParsedFiles>),
+    (root, parsed, signals): (&Path, &Arc<ParsedFiles>, Option<&Mutex<SignalsWriter>>),
     interrupt: &Interrupt,
 ) -> Result<CaseResult, Box<(Case, RunError)>> {
-    let mut run = spec.base.clone();
+    let mut run = case_spec(spec, case, set_names);
     run.parsed = Some(parsed.clone());
-    for (k, v) in &case.settings {
-        if set_names.contains(&k) {
-            run.overrides.sets.push((k.clone(), v.clone()));
-        } else {
-            run.overrides.variants.push((k.clone(), v.clone()));
-        }
-    }
     run.out = Some(root.join(&case.dir));
     run.folder = Folder::Case;
     // a case folder holds its summary always, its signals when asked (`--log`), its figures
@@ -487,7 +499,11 @@ fn run_case(
         run.log = vec!["none".to_string()];
     }
     run.files = RunFiles {
-        signals: asked,
+        signals: match (asked, spec.format) {
+            (false, _) => Signals::Dropped,
+            (true, Format::Csv) => Signals::File(Format::Csv),
+            (true, Format::Parquet) => Signals::HandBack,
+        },
         figures: spec.figures == Figures::PerCase,
     };
     run.case = Some(serde_json::json!({
@@ -500,6 +516,18 @@ fn run_case(
         ReportMode::Off
     };
     let mut report = execute(&run, interrupt).map_err(|e| Box::new((case.clone(), e)))?;
+    if let (Some(log), Some(writer)) = (report.log.take(), signals) {
+        let written = match writer.lock() {
+            Ok(mut w) => w.write(Some(case.index), &log),
+            Err(_) => Err(std::io::Error::other("another case failed while writing")),
+        };
+        written.map_err(|e| {
+            Box::new((
+                case.clone(),
+                RunError::Io(format!("cannot write its signals to signals.parquet: {e}")),
+            ))
+        })?;
+    }
     if let Some((_, data)) = &mut report.report {
         data.label = case.label();
     }
@@ -562,11 +590,66 @@ fn header(rows: &[IndexMap<String, String>]) -> Vec<String> {
 }
 
 /// `sweep.csv`, `sweep.md` and `sweep.json` (the record [`read_record`] reads back).
+/// The run of one case: the sweep's template with the case's settings.
+fn case_spec(spec: &SweepSpec, case: &Case, set_names: &[&String]) -> RunSpec {
+    let mut run = spec.base.clone();
+    for (k, v) in &case.settings {
+        if set_names.contains(&k) {
+            run.overrides.sets.push((k.clone(), v.clone()));
+        } else {
+            run.overrides.variants.push((k.clone(), v.clone()));
+        }
+    }
+    run
+}
+
+/// With `--format parquet` and signals asked for (`--log`), the one signals file of the
+/// sweep: its columns are those the cases log, over every distinct choice of variants (a
+/// signal some cases lack is null in their rows).
+fn signals_file(
+    spec: &SweepSpec,
+    cases: &[Case],
+    set_names: &[&String],
+    parsed: &Arc<ParsedFiles>,
+    dir: &Path,
+) -> Result<Option<SignalsWriter>, String> {
+    let asked = !spec.base.log.is_empty() && spec.base.log != ["none"];
+    if spec.format != Format::Parquet || !asked {
+        return Ok(None);
+    }
+    let mut seen: Vec<Vec<&(String, String)>> = Vec::new();
+    let mut columns: Vec<String> = Vec::new();
+    for case in cases {
+        let variants: Vec<&(String, String)> = (case.settings.iter())
+            .filter(|(k, _)| !set_names.contains(&k))
+            .collect();
+        if seen.contains(&variants) {
+            continue;
+        }
+        seen.push(variants);
+        let run = case_spec(spec, case, set_names);
+        let at = |e: DiagramError| format!("case {} ({}): {}", case.index, case.label(), e.message);
+        let (model, info) = build_cached(&run.diagram, &run.overrides, parsed).map_err(at)?;
+        for c in log_columns(&model, &info, &run.log).map_err(at)? {
+            if !columns.contains(&c.name) {
+                columns.push(c.name);
+            }
+        }
+    }
+    SignalsWriter::create(&dir.join("signals.parquet"), columns, true)
+        .map(Some)
+        .map_err(|e| format!("cannot create signals.parquet: {e}"))
+}
+
 fn write_tables(
     dir: &Path,
     rows: &[IndexMap<String, String>],
     record: &SweepRecord,
+    format: Format,
 ) -> std::io::Result<()> {
+    if format == Format::Parquet {
+        parquet::write_table(&dir.join("sweep.parquet"), rows)?;
+    }
     write_csv(&dir.join("sweep.csv"), rows)?;
     std::fs::write(dir.join("sweep.md"), markdown(rows))?;
     let json = serde_json::to_string_pretty(record).map_err(std::io::Error::other)?;
@@ -722,7 +805,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Exit {
     let marker = serde_json::json!({"blocksim": env!("CARGO_PKG_VERSION"), "kind": "sweep-merge"});
     let written = OutDir::begin(out, &policy, &marker.to_string()).and_then(|staging| {
         let io = |e: std::io::Error| format!("cannot write `{}`: {e}", out.display());
-        write_tables(staging.staging(), &rows, &record).map_err(io)?;
+        write_tables(staging.staging(), &rows, &record, Format::Csv).map_err(io)?;
         staging.commit().map_err(io)
     });
     if let Err(m) = written {
