@@ -117,3 +117,15 @@ fn docs_blocks_md_is_the_generated_catalogue() {
         );
     }
 }
+
+#[test]
+fn the_readme_shows_the_slurm_script_that_ci_runs() {
+    let readme = std::fs::read_to_string(common::path("README.md")).unwrap();
+    let script = std::fs::read_to_string(common::path("examples/slurm/dlc_sweep.sbatch")).unwrap();
+    assert!(
+        readme.contains(&format!("```sh\n{script}```")),
+        "README.md's Slurm example differs from examples/slurm/dlc_sweep.sbatch (which tests/slurm/run.sh submits)"
+    );
+    let test = std::fs::read_to_string(common::path("tests/slurm/run.sh")).unwrap();
+    assert!(test.contains("examples/slurm/dlc_sweep.sbatch"));
+}
