@@ -1319,7 +1319,10 @@ mod tests {
             let p = EXPR
                 .params_with(vec![("expr", text(formula))], false)
                 .unwrap()
-                .with_scope([("g".to_string(), 2.0), ("g0".to_string(), 0.0)].into());
+                .with_scope(indexmap::IndexMap::from([
+                    ("g".to_string(), 2.0),
+                    ("g0".to_string(), 0.0),
+                ]));
             (EXPR.build)(&p).unwrap()
         };
         assert_eq!(

@@ -403,7 +403,8 @@ pub fn command(spec: &SweepSpec, interrupt: &Interrupt) -> Exit {
         .and_then(|()| {
             let dir = staging.staging().join("figures");
             std::fs::create_dir_all(&dir)?;
-            write_figures(&dir, &overlay(&figures))
+            // on the sweep's workers: `--jobs 1` uses one core to the end
+            pool.install(|| write_figures(&dir, &overlay(&figures)))
         })
         .and_then(|_| staging.commit());
     let dir = match written {

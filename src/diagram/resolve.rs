@@ -191,7 +191,7 @@ fn resolve_in(
         description: d.description.clone().unwrap_or_default(),
         path: top.source.path.clone(),
         solver,
-        parameters: scope.params,
+        parameters: Arc::unwrap_or_clone(scope.params),
         log,
         subsystems: r.subsystems,
         variants: r.variants_chosen,
@@ -314,10 +314,13 @@ struct Interface {
     outputs: IndexMap<String, OutRef>,
 }
 
+/// The diagram parameters of one file instance by name, shared by its blocks.
+type ParamScope = Arc<IndexMap<String, f64>>;
+
 /// The evaluated scope of one file instance.
 #[derive(Debug)]
 struct Scope {
-    params: IndexMap<String, f64>,
+    params: ParamScope,
     interface: Interface,
 }
 
@@ -438,7 +441,7 @@ impl Resolver {
         overrides: IndexMap<String, (f64, Option<Loc>)>,
         depth: usize,
     ) -> Result<Scope> {
-        let params = self.eval_parameters(file, prefix, overrides)?;
+        let params = Arc::new(self.eval_parameters(file, prefix, overrides)?);
         let d = &file.diagram;
         let mut members: IndexMap<String, Member> = IndexMap::new();
         for (name, entry) in &d.blocks {
@@ -583,7 +586,7 @@ impl Resolver {
     fn expand_entry(
         &mut self,
         file: &Arc<LoadedFile>,
-        params: &IndexMap<String, f64>,
+        params: &ParamScope,
         path: &str,
         entry: &Spanned<BlockEntry>,
         shared: Option<&IndexMap<String, Spanned<ParamValue>>>,
@@ -650,7 +653,7 @@ impl Resolver {
     fn expand_variant(
         &mut self,
         file: &Arc<LoadedFile>,
-        params: &IndexMap<String, f64>,
+        params: &ParamScope,
         path: &str,
         entry: &Spanned<BlockEntry>,
         merged: &IndexMap<String, Spanned<ParamValue>>,
@@ -745,7 +748,7 @@ impl Resolver {
     fn check_choice_ports(
         &self,
         file: &Arc<LoadedFile>,
-        params: &IndexMap<String, f64>,
+        params: &ParamScope,
         path: &str,
         choices: &IndexMap<String, Spanned<BlockEntry>>,
     ) -> Result<()> {
@@ -775,7 +778,7 @@ impl Resolver {
     fn choice_ports(
         &self,
         file: &Arc<LoadedFile>,
-        params: &IndexMap<String, f64>,
+        params: &ParamScope,
         path: &str,
         choice: &Spanned<BlockEntry>,
     ) -> Result<(Vec<String>, Vec<String>)> {
@@ -1272,7 +1275,7 @@ fn check_name_clashes(
 struct UseSite<'a> {
     file: &'a Arc<LoadedFile>,
     /// The diagram parameters in the file's scope.
-    params: &'a IndexMap<String, f64>,
+    params: &'a ParamScope,
     /// The subsystem's path in the flattened diagram.
     path: &'a str,
     /// The subsystem file as written.
@@ -1287,7 +1290,7 @@ struct UseSite<'a> {
 struct PrimitiveSite<'a> {
     file: &'a LoadedFile,
     /// The diagram parameters in the file's scope.
-    params: &'a IndexMap<String, f64>,
+    params: &'a ParamScope,
     /// The block's path in the flattened diagram.
     path: &'a str,
     /// Its `type:`.

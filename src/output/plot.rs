@@ -527,14 +527,22 @@ fn draw<DB: DrawingBackend>(
 
 /// Writes every figure as `<dir>/<name>.svg` and `<dir>/<name>.png`; returns the names written.
 pub fn write_figures(dir: &std::path::Path, figures: &[Figure]) -> std::io::Result<Vec<String>> {
-    let mut names = Vec::new();
-    for fig in figures {
-        let svg = render_svg(fig).map_err(std::io::Error::other)?;
-        let name = format!("{}.svg", fig.name);
-        std::fs::write(dir.join(&name), svg)?;
-        let png = format!("{}.png", fig.name);
-        render_png(fig, &dir.join(&png)).map_err(std::io::Error::other)?;
-        names.extend([name, png]);
+    use rayon::prelude::*;
+    // the figures are independent: drawn in parallel (a sweep's overlays are its serial tail)
+    let written: Vec<std::io::Result<[String; 2]>> = figures
+        .par_iter()
+        .map(|fig| {
+            let svg = render_svg(fig).map_err(std::io::Error::other)?;
+            let name = format!("{}.svg", fig.name);
+            std::fs::write(dir.join(&name), svg)?;
+            let png = format!("{}.png", fig.name);
+            render_png(fig, &dir.join(&png)).map_err(std::io::Error::other)?;
+            Ok([name, png])
+        })
+        .collect();
+    let mut names = Vec::with_capacity(2 * figures.len());
+    for pair in written {
+        names.extend(pair?);
     }
     Ok(names)
 }

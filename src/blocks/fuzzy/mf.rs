@@ -155,7 +155,7 @@ mod tests {
     /// The MF written `yaml`, its numbers evaluated with `half` = 0.5 in scope.
     fn mf(yaml: &str) -> Result<Membership, String> {
         let p = Params::from_pairs([("mf", parse_literal(yaml).unwrap())])
-            .with_scope([("half".to_string(), 0.5)].into_iter().collect());
+            .with_scope(indexmap::IndexMap::from([("half".to_string(), 0.5)]));
         let decl: MfDecl = read_tree(&p, "mf").map_err(|e| e.message)?;
         let points: Vec<f64> = decl
             .points

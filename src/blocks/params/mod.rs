@@ -242,7 +242,7 @@ pub struct Params {
     values: IndexMap<String, ParamValue>,
     /// The diagram parameters in the block's scope: the variables its formulas
     /// ([`ParamKind::Formulas`]) and the numbers inside its tables ([`ParamKind::Tree`]) may read.
-    scope: IndexMap<String, f64>,
+    scope: std::sync::Arc<IndexMap<String, f64>>,
 }
 
 impl Params {
@@ -250,7 +250,7 @@ impl Params {
     pub fn new(values: IndexMap<String, ParamValue>) -> Self {
         Self {
             values,
-            scope: IndexMap::new(),
+            scope: Default::default(),
         }
     }
 
@@ -259,9 +259,13 @@ impl Params {
         Self::new(pairs.into_iter().map(|(k, v)| (k.to_string(), v)).collect())
     }
 
-    /// The same parameters with `scope` as the diagram parameters the block may read.
-    pub fn with_scope(self, scope: IndexMap<String, f64>) -> Self {
-        Self { scope, ..self }
+    /// The same parameters with `scope` as the diagram parameters the block may read (shared
+    /// by the blocks of one file instance).
+    pub fn with_scope(self, scope: impl Into<std::sync::Arc<IndexMap<String, f64>>>) -> Self {
+        Self {
+            scope: scope.into(),
+            ..self
+        }
     }
 
     /// The diagram parameters in the block's scope, by name.

@@ -148,8 +148,12 @@ mod tests {
     }
 
     fn params(yaml: &str, scope: &[(&str, f64)]) -> Params {
-        Params::from_pairs([("items", parse_literal(yaml).unwrap())])
-            .with_scope(scope.iter().map(|(k, v)| (k.to_string(), *v)).collect())
+        Params::from_pairs([("items", parse_literal(yaml).unwrap())]).with_scope(
+            scope
+                .iter()
+                .map(|(k, v)| (k.to_string(), *v))
+                .collect::<IndexMap<String, f64>>(),
+        )
     }
 
     #[test]
