@@ -37,6 +37,9 @@ enum Command {
     Signals(DiagramArgs),
     /// Run every combination of --set and --variant lists in parallel; write DIR/sweep.csv.
     Sweep(SweepArgs),
+    /// The largest value of a parameter for which a criterion over the metrics holds, per
+    /// combination of the other lists (coarse scan, then bisection); write DIR/search.csv.
+    Search(SearchArgs),
     /// Join the sweep.csv files of several shards (`sweep --shard K/N`) into one.
     SweepMerge {
         /// The shards' sweep folders.
@@ -203,6 +206,61 @@ struct SweepArgs {
     logging: LogArgs,
 }
 
+#[derive(Args)]
+struct SearchArgs {
+    /// The diagram file (YAML).
+    diagram: PathBuf,
+    /// The diagram parameter searched (`speed_kmh`).
+    #[arg(long, value_name = "NAME")]
+    param: String,
+    /// Its range: LOW,HIGH.
+    #[arg(long, value_name = "LOW,HIGH", value_parser = range)]
+    range: (f64, f64),
+    /// The criterion, an expression over the metrics (`track.passed && contact_loss_s.rr == 0`).
+    #[arg(long, value_name = "EXPR")]
+    until: String,
+    /// How close the bisection brings the boundary (in the parameter's unit).
+    #[arg(long, value_name = "X", default_value_t = 0.1, value_parser = positive)]
+    tol: f64,
+    /// Points of the coarse scan, both ends included (at least 2).
+    #[arg(long, value_name = "N", default_value_t = 9, value_parser = clap::value_parser!(u64).range(2..=1000))]
+    scan: u64,
+    /// Other parameters and their values: NAME=V1,V2,… (one search per combination).
+    #[arg(long = "set", value_name = "NAME=V1,V2,...", value_parser = commands::sweep::parse_list)]
+    sets: Vec<(String, Vec<String>)>,
+    /// Variant slots and their choices: SLOT=A,B,….
+    #[arg(long = "variant", value_name = "SLOT=A,B,...", value_parser = commands::sweep::parse_list)]
+    variants: Vec<(String, Vec<String>)>,
+    /// The output folder.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Worker threads (default: one per core).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    jobs: Option<u64>,
+    /// Replace the folder even if it is a non-empty folder that blocksim did not write.
+    #[arg(long)]
+    force: bool,
+    #[command(flatten)]
+    access: AccessArgs,
+    #[command(flatten)]
+    solver: SolverArgs,
+}
+
+/// `LOW,HIGH`.
+fn range(text: &str) -> Result<(f64, f64), String> {
+    let (lo, hi) = text
+        .split_once(',')
+        .ok_or_else(|| format!("`{text}` is not LOW,HIGH"))?;
+    let number = |s: &str| {
+        s.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| format!("`{s}` is not a number"))
+    };
+    Ok((number(lo)?, number(hi)?))
+}
+
 impl SolverArgs {
     fn apply(&self, overrides: &mut Overrides) {
         overrides.t_end = self.t_end;
@@ -308,6 +366,33 @@ fn main() -> ExitCode {
                 format: args.logging.format,
             };
             commands::sweep::command(&spec, &Interrupt::installed())
+        }
+        Command::Search(args) => {
+            let mut overrides = Overrides::default();
+            args.solver.apply(&mut overrides);
+            args.access.apply(&mut overrides);
+            let logging = LogArgs {
+                log: vec!["none".into()],
+                log_every: 1,
+                max_log_mb: commands::run::DEFAULT_MAX_LOG_MB,
+                plots: Vec::new(),
+                report: false,
+                format: blocksim::output::Format::Csv,
+            };
+            let spec = commands::search::SearchSpec {
+                base: logging.spec(args.diagram, overrides, None),
+                param: args.param,
+                range: args.range,
+                until: args.until,
+                tol: args.tol,
+                scan: args.scan as usize,
+                sets: args.sets,
+                variants: args.variants,
+                out: args.out,
+                jobs: args.jobs.map(|j| j as usize),
+                force: args.force,
+            };
+            commands::search::command(&spec, &Interrupt::installed())
         }
         Command::SweepMerge { dirs, out, force } => commands::sweep::merge(&dirs, &out, force),
         Command::Schema => Exit::stdout(

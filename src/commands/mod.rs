@@ -4,6 +4,7 @@
 
 pub mod catalogue;
 pub mod run;
+pub mod search;
 pub mod sweep;
 
 use std::path::Path;

@@ -454,7 +454,7 @@ pub fn command(spec: &SweepSpec, interrupt: &Interrupt) -> Exit {
 
 /// The worker threads for `--jobs` (default one per core): capped at the machine's cores,
 /// with a warning when more were asked for.
-fn worker_count(asked: Option<usize>) -> (usize, Option<String>) {
+pub(crate) fn worker_count(asked: Option<usize>) -> (usize, Option<String>) {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     match asked {
         Some(n) if n > cores => (
