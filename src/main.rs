@@ -166,22 +166,32 @@ struct LogArgs {
     format: blocksim::output::Format,
 }
 
+/// The lists of a sweep or a search, its folder and its workers.
 #[derive(Args)]
-struct SweepArgs {
-    /// The diagram file (YAML).
-    diagram: PathBuf,
-    /// A parameter and its values: NAME=V1,V2,… (repeatable; all combinations run).
+struct GridArgs {
+    /// A parameter and its values: NAME=V1,V2,… (repeatable; every combination runs).
     #[arg(long = "set", value_name = "NAME=V1,V2,...", value_parser = commands::sweep::parse_list)]
     sets: Vec<(String, Vec<String>)>,
     /// A variant slot and its choices: SLOT=A,B,… (repeatable).
     #[arg(long = "variant", value_name = "SLOT=A,B,...", value_parser = commands::sweep::parse_list)]
     variants: Vec<(String, Vec<String>)>,
-    /// The sweep folder.
+    /// The output folder.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
     /// Worker threads (default: one per core).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     jobs: Option<u64>,
+    /// Replace the folder even if it is a non-empty folder that blocksim did not write.
+    #[arg(long)]
+    force: bool,
+}
+
+#[derive(Args)]
+struct SweepArgs {
+    /// The diagram file (YAML).
+    diagram: PathBuf,
+    #[command(flatten)]
+    grid: GridArgs,
     /// Run only the K-th of N deterministic slices of the cases (1 ≤ K ≤ N).
     #[arg(long, value_name = "K/N", value_parser = commands::sweep::parse_shard)]
     shard: Option<(usize, usize)>,
@@ -191,9 +201,6 @@ struct SweepArgs {
     /// Refuse sweeps of more cases than this.
     #[arg(long, value_name = "N", default_value_t = commands::sweep::DEFAULT_MAX_CASES)]
     max_cases: usize,
-    /// Replace the sweep folder even if it is a non-empty folder that blocksim did not write.
-    #[arg(long)]
-    force: bool,
     /// Figures: `overlay` (every case in one figure, in DIR/figures/) or also `per-case` (in
     /// each case's folder).
     #[arg(long, value_enum, default_value_t = commands::sweep::Figures::Overlay)]
@@ -225,21 +232,9 @@ struct SearchArgs {
     /// Points of the coarse scan, both ends included (at least 2).
     #[arg(long, value_name = "N", default_value_t = 9, value_parser = clap::value_parser!(u64).range(2..=1000))]
     scan: u64,
-    /// Other parameters and their values: NAME=V1,V2,… (one search per combination).
-    #[arg(long = "set", value_name = "NAME=V1,V2,...", value_parser = commands::sweep::parse_list)]
-    sets: Vec<(String, Vec<String>)>,
-    /// Variant slots and their choices: SLOT=A,B,….
-    #[arg(long = "variant", value_name = "SLOT=A,B,...", value_parser = commands::sweep::parse_list)]
-    variants: Vec<(String, Vec<String>)>,
-    /// The output folder.
-    #[arg(long, value_name = "DIR")]
-    out: PathBuf,
-    /// Worker threads (default: one per core).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
-    jobs: Option<u64>,
-    /// Replace the folder even if it is a non-empty folder that blocksim did not write.
-    #[arg(long)]
-    force: bool,
+    /// The other lists (one search per combination), the folder and the workers.
+    #[command(flatten)]
+    grid: GridArgs,
     #[command(flatten)]
     access: AccessArgs,
     #[command(flatten)]
@@ -353,15 +348,15 @@ fn main() -> ExitCode {
             args.access.apply(&mut overrides);
             let spec = commands::sweep::SweepSpec {
                 base: args.logging.spec(args.diagram, overrides, None),
-                sets: args.sets,
-                variants: args.variants,
-                out: args.out,
-                jobs: args.jobs.map(|j| j as usize),
+                sets: args.grid.sets,
+                variants: args.grid.variants,
+                out: args.grid.out,
+                jobs: args.grid.jobs.map(|j| j as usize),
                 shard: args.shard,
                 progress: !args.no_progress,
                 report: args.logging.report,
                 max_cases: args.max_cases,
-                force: args.force,
+                force: args.grid.force,
                 figures: args.figures,
                 format: args.logging.format,
             };
@@ -386,11 +381,11 @@ fn main() -> ExitCode {
                 until: args.until,
                 tol: args.tol,
                 scan: args.scan as usize,
-                sets: args.sets,
-                variants: args.variants,
-                out: args.out,
-                jobs: args.jobs.map(|j| j as usize),
-                force: args.force,
+                sets: args.grid.sets,
+                variants: args.grid.variants,
+                out: args.grid.out,
+                jobs: args.grid.jobs.map(|j| j as usize),
+                force: args.grid.force,
             };
             commands::search::command(&spec, &Interrupt::installed())
         }

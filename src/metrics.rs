@@ -385,6 +385,29 @@ fn trapezoid(t: &[f64], v: &[f64], idx: &[usize]) -> f64 {
         .sum()
 }
 
+/// Every leaf of nested metrics with its dotted name (`track.passed`, `contact_loss_s.rr`);
+/// lists (geometry) are left out.
+pub fn for_each_leaf(
+    prefix: &str,
+    value: &serde_json::Value,
+    f: &mut impl FnMut(String, &serde_json::Value),
+) {
+    match value {
+        serde_json::Value::Object(map) => {
+            for (k, v) in map {
+                let name = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                for_each_leaf(&name, v, f);
+            }
+        }
+        serde_json::Value::Array(_) => {}
+        leaf => f(prefix.to_string(), leaf),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

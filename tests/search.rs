@@ -16,18 +16,7 @@ fn blocksim(args: &[&str]) -> Output {
 
 /// The rows of search.csv by column name.
 fn rows(dir: &Path) -> Vec<std::collections::HashMap<String, String>> {
-    let mut reader = csv::Reader::from_path(dir.join("search.csv")).unwrap();
-    let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
-    reader
-        .records()
-        .map(|r| {
-            header
-                .iter()
-                .cloned()
-                .zip(r.unwrap().iter().map(String::from))
-                .collect()
-        })
-        .collect()
+    common::csv_rows(&dir.join("search.csv"))
 }
 
 /// A ramp of slope `k` from `offset` for 1 s: its peak is `k + offset`, so `peak <= 3.7` holds

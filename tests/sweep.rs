@@ -323,7 +323,7 @@ fn a_parquet_sweep_holds_the_same_numbers_as_the_csv_one() {
     assert_eq!(run_rows, case0);
     // the table: typed columns with the CSV's values
     let table = parquet_rows(&Path::new(&parquet_dir).join("sweep.parquet"));
-    let csv_rows = rows_of(&Path::new(&csv_dir).join("sweep.csv"));
+    let csv_rows = common::csv_rows(&Path::new(&csv_dir).join("sweep.csv"));
     assert_eq!(table.len(), csv_rows.len());
     for (row, csv_row) in table.iter().zip(&csv_rows) {
         let get = |name: &str| row.iter().find(|(n, _)| n == name).unwrap().1.clone();
@@ -335,20 +335,4 @@ fn a_parquet_sweep_holds_the_same_numbers_as_the_csv_one() {
             csv_row["body_peak_m"].parse::<f64>().unwrap().to_bits()
         );
     }
-}
-
-/// The rows of a CSV table by column name.
-fn rows_of(path: &Path) -> Vec<std::collections::HashMap<String, String>> {
-    let mut reader = csv::Reader::from_path(path).unwrap();
-    let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
-    reader
-        .records()
-        .map(|r| {
-            header
-                .iter()
-                .cloned()
-                .zip(r.unwrap().iter().map(String::from))
-                .collect()
-        })
-        .collect()
 }

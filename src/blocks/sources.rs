@@ -3,7 +3,7 @@
 //! Piecewise sources (`step`, `ramp`, `pulse`, `from_table`) follow the left-limit rule of the
 //! [module docs](super): the piece is chosen from the step start [`Context::t_step`] and
 //! evaluated at the stage time [`Context::t`]. A breakpoint counts as reached when `t_step` is
-//! within [`TIME_TOL`] (relative) of it, so a step grid that lands on a breakpoint up to rounding
+//! within `TIME_TOL` (relative; the blocks' kit) of it, so a step grid that lands on a breakpoint up to rounding
 //! (`7 × 0.1` is not exactly `0.7`) still switches at that step. Smooth sources (`sine`, `clock`)
 //! are evaluated at `t`.
 

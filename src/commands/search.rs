@@ -129,29 +129,19 @@ fn numbered_metrics(metrics: &Value) -> Vec<String> {
     flat.into_keys().collect()
 }
 
-/// The numeric leaves of nested metrics by dotted name (`track.passed`, `contact_loss_s.rr`).
+/// The numeric leaves of nested metrics by dotted name (`track.passed`, `contact_loss_s.rr`),
+/// booleans as 1 and 0.
 fn numbers(prefix: &str, value: &Value, out: &mut IndexMap<String, f64>) {
-    match value {
-        Value::Object(map) => {
-            for (k, v) in map {
-                let name = if prefix.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{prefix}.{k}")
-                };
-                numbers(&name, v, out);
-            }
+    crate::metrics::for_each_leaf(prefix, value, &mut |name, leaf| {
+        let x = match leaf {
+            Value::Bool(b) => Some(f64::from(u8::from(*b))),
+            Value::Number(n) => n.as_f64(),
+            _ => None,
+        };
+        if let Some(x) = x {
+            out.insert(name, x);
         }
-        Value::Bool(b) => {
-            out.insert(prefix.to_string(), f64::from(u8::from(*b)));
-        }
-        Value::Number(n) => {
-            if let Some(x) = n.as_f64() {
-                out.insert(prefix.to_string(), x);
-            }
-        }
-        _ => {}
-    }
+    });
 }
 
 /// The evaluations of a search, and where their summaries go.

@@ -553,28 +553,14 @@ fn run_case(
 
 /// Flattens nested metrics into dotted column names; lists (geometry) are left out.
 fn flatten(prefix: &str, value: &Value, row: &mut IndexMap<String, String>) {
-    match value {
-        Value::Object(map) => {
-            for (k, v) in map {
-                let name = if prefix.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{prefix}.{k}")
-                };
-                flatten(&name, v, row);
-            }
-        }
-        Value::Array(_) => {}
-        Value::Null => {
-            row.insert(prefix.to_string(), String::new());
-        }
-        Value::String(s) => {
-            row.insert(prefix.to_string(), s.clone());
-        }
-        other => {
-            row.insert(prefix.to_string(), other.to_string());
-        }
-    }
+    crate::metrics::for_each_leaf(prefix, value, &mut |name, leaf| {
+        let text = match leaf {
+            Value::Null => String::new(),
+            Value::String(s) => s.clone(),
+            other => other.to_string(),
+        };
+        row.insert(name, text);
+    });
 }
 
 /// The union of the rows' columns, in first-seen order.

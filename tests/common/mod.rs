@@ -62,3 +62,19 @@ pub fn temp_diagram(name: &str, yaml: &str) -> (tempfile::TempDir, PathBuf) {
     std::fs::write(&file, yaml).expect("write diagram");
     (dir, file)
 }
+
+/// The rows of a CSV table by column name.
+pub fn csv_rows(path: &Path) -> Vec<std::collections::HashMap<String, String>> {
+    let mut reader = csv::Reader::from_path(path).unwrap();
+    let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
+    reader
+        .records()
+        .map(|r| {
+            header
+                .iter()
+                .cloned()
+                .zip(r.unwrap().iter().map(String::from))
+                .collect()
+        })
+        .collect()
+}

@@ -220,7 +220,12 @@ macro_rules! block_params {
         #[derive(Debug, Clone, PartialEq)]
         $vis struct $name {
             $(
-                #[doc = $doc]
+                // the description may hold source markers such as [P]: not written as rustdoc,
+                // where they would read as links; it is in `SPECS` and the catalogue
+                #[doc = concat!(
+                    "The `", $crate::block_params!(@name $field $($param)?),
+                    "` parameter (unit `", $unit, "`; described in the catalogue)."
+                )]
                 pub $field: $ty,
             )*
             $(
