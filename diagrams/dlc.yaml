@@ -51,6 +51,7 @@ parameters:
   steer_gain: 1.0                  # factor on both amplitudes, for sensitivity sweeps (1 = the rule)
   steer_1: "steer_gain * 8 * lane_offset * wheelbase / lane_change_length^2"   # rad, first lane change
   steer_2: "steer_gain * 8 * exit_offset * wheelbase / lane_change_length^2"   # rad, second lane change
+  preview_time: 1.0                # s, look-ahead of the closed-loop driver (--variant driver=preview) [A]
   t_steer_end: "t0 + 4 * period + dwell"         # s, last steering input
   entry_x: "v0 * t0 - steer_start_after_entry"   # m, inertial x of the track entry
   t_track_end: "(entry_x + 125 + a2 + 0.9) / v0" # s, the rear of the car leaves the exit lane
@@ -63,9 +64,16 @@ variants:
     doc: passive dampers or MR dampers under the paper's fuzzy control, at all four corners
 
 blocks:
-  driver:
-    type: steer_lane_change
-    params: {t0: t0, amplitude: steer_1, period: period, dwell: dwell, amplitude2: steer_2, period2: period}
+  driver:                          # --variant driver=open_loop|preview
+    variant: open_loop
+    doc: the paper's open-loop steering, or the closed-loop preview driver on the ISO 3888-1 lane centres
+    choices:
+      open_loop:
+        use: blocks/driver/open_loop.yaml
+        params: {t0: t0, amplitude: steer_1, period: period, dwell: dwell, amplitude2: steer_2, period2: period}
+      preview:
+        use: blocks/driver/preview.yaml
+        params: {entry_x: entry_x, offset: lane_offset, exit_centre: "lane_offset - exit_offset", wheelbase: wheelbase, rear_axle: a2, preview_time: preview_time}
   handwheel: {type: gain, params: {k: steering_ratio}, doc: "handwheel angle (ang_vol), rad"}
   ackermann: {type: ackermann, params: {track: track_width, wheelbase: wheelbase}}
   rear_steer: {type: constant, params: {value: 0.0}, doc: "the rear wheels are not steered"}
@@ -105,6 +113,9 @@ blocks:
     params: {entry_x: entry_x, vehicle_width: vehicle_width, offset: lane_offset, a1: a1, a2: a2}
 
 connections:
+  - chassis.position -> driver.position
+  - chassis.euler[2] -> driver.yaw
+  - chassis.speed -> driver.speed
   - driver.delta -> ackermann.delta
   - driver.delta -> handwheel.in
   - chassis.contact_velocity -> contact_v.in

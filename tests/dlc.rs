@@ -83,8 +83,8 @@ fn a_mirrored_manoeuvre_mirrors_y_roll_and_yaw() {
         let (left, _) = run(&overrides(&[], suspension));
         let (right, _) = run(&overrides(
             &[
-                ("driver.amplitude", "-steer_1"),
-                ("driver.amplitude2", "-steer_2"),
+                // both lane changes' amplitudes negated (steer_1 and steer_2 scale with it)
+                ("steer_gain", "-1"),
             ],
             suspension,
         ));
@@ -128,16 +128,22 @@ fn a_mirrored_manoeuvre_mirrors_y_roll_and_yaw() {
 #[test]
 fn a_constant_left_steer_turns_left_and_rolls_outward() {
     let yaml = std::fs::read_to_string(path(DLC)).unwrap();
-    let driver = "  driver:\n    type: steer_lane_change\n    params: {t0: t0, amplitude: steer_1, period: period, dwell: dwell, amplitude2: steer_2, period2: period}\n";
-    assert!(
-        yaml.contains(driver),
-        "the test's copy of the driver block is out of date"
+    // the driver variant (up to its last choice's line) becomes a step; it reads nothing
+    let start = yaml.find("  driver:").expect("a driver block");
+    let end = start
+        + yaml[start..]
+            .find("rear_axle: a2, preview_time: preview_time}\n")
+            .expect("the test's copy of the driver block is out of date")
+        + "rear_axle: a2, preview_time: preview_time}\n".len();
+    let mut yaml = yaml.clone();
+    yaml.replace_range(
+        start..end,
+        "  driver: {type: step, params: {time: 1.0, after: 0.03}}\n",
     );
     let yaml = yaml
-        .replace(
-            driver,
-            "  driver: {type: step, params: {time: 1.0, after: 0.03}}\n",
-        )
+        .replace("  - chassis.position -> driver.position\n", "")
+        .replace("  - chassis.euler[2] -> driver.yaw\n", "")
+        .replace("  - chassis.speed -> driver.speed\n", "")
         .replace("driver.delta", "driver.out");
     let dir = tempfile::tempdir().unwrap();
     let diagrams = dir.path().join("diagrams");

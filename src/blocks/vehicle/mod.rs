@@ -5,6 +5,8 @@
 //! tag: \[P\] the paper, \[S\] a cited public source, \[A\] our assumption.
 
 pub mod chassis;
+pub mod course;
+pub mod driver;
 pub mod steering;
 pub mod suspension;
 pub mod tire;
@@ -28,6 +30,7 @@ pub const TYPES: &[BlockType] = &[
     chassis::CHASSIS_6DOF,
     steering::ACKERMANN,
     steering::STEER_LANE_CHANGE,
+    driver::DRIVER_PREVIEW,
     track::ISO3888_TRACK,
 ];
 
