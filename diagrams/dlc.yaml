@@ -73,7 +73,7 @@ blocks:
         params: {t0: t0, amplitude: steer_1, period: period, dwell: dwell, amplitude2: steer_2, period2: period}
       preview:
         use: blocks/driver/preview.yaml
-        params: {entry_x: entry_x, offset: lane_offset, exit_centre: "lane_offset - exit_offset", wheelbase: wheelbase, rear_axle: a2, preview_time: preview_time}
+        params: {entry_x: entry_x, offset: lane_offset, vehicle_width: vehicle_width, wheelbase: wheelbase, rear_axle: a2, preview_time: preview_time}
   handwheel: {type: gain, params: {k: steering_ratio}, doc: "handwheel angle (ang_vol), rad"}
   ackermann: {type: ackermann, params: {track: track_width, wheelbase: wheelbase}}
   rear_steer: {type: constant, params: {value: 0.0}, doc: "the rear wheels are not steered"}

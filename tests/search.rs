@@ -175,3 +175,39 @@ fn the_lane_change_boundary_equals_a_fine_sweeps() {
         "search {critical} against the fine sweep's last pass {last_pass}"
     );
 }
+
+#[test]
+fn a_run_that_fails_numerically_counts_as_failing_the_criterion() {
+    // sqrt(3 − k) faults for k > 3: those runs fail, whatever the criterion says
+    let yaml = "blocksim: 1\nname: fragile\nsolver: {method: rk4, dt: 0.1, t_end: 1}\nparameters:\n  k: 1.0\nblocks:\n  c: {type: constant, params: {value: 0}}\n  f: {type: expr, params: {inputs: [u], expr: \"sqrt(3 - k) + u\"}}\nconnections: [c.out -> f.u]\nmetrics:\n  level: {signal: f.out, reduce: max}\n";
+    let (tmp, diagram) = common::temp_diagram("fragile.yaml", yaml);
+    let out = tmp.path().join("search");
+    let result = blocksim(&[
+        "search",
+        diagram.to_str().unwrap(),
+        "--param",
+        "k",
+        "--range",
+        "0,10",
+        "--until",
+        "level >= 0",
+        "--tol",
+        "0.01",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let row = &rows(&out)[0];
+    let (critical, failing): (f64, f64) = (
+        row["k_critical"].parse().unwrap(),
+        row["k_failing"].parse().unwrap(),
+    );
+    assert!(
+        critical <= 3.0 && 3.0 < failing && failing - critical <= 0.01,
+        "{row:?}"
+    );
+}

@@ -2,12 +2,14 @@
 blocksim: 1
 name: preview_driver
 description: >
-  A closed-loop driver on the ISO 3888-1 reference path: pure pursuit with a preview time, a
-  neuromuscular lag and a steer-rate limit (driver_preview; sources in docs/model.md).
+  A closed-loop driver on the reference path of an ISO 3888 course: pure pursuit with a preview
+  time, a neuromuscular lag and a steer-rate limit (driver_preview; sources in docs/model.md).
+  The course is ISO 3888-1; `--set driver.driver.course=iso3888_2` (with the track's
+  `--set track.course=iso3888_2`) drives ISO 3888-2.
 parameters:
   entry_x: 0.0            # m, inertial x of the track entry [A]
   offset: 3.5             # m, lane 3 centre from lane 1's [A]
-  exit_centre: 0.19       # m, lane 5 centre from lane 1's, 0.1 · vehicle width [S]
+  vehicle_width: 1.9      # m, overall width b, which sets the lanes [A]
   wheelbase: 3.537        # m [P]
   rear_axle: 1.885        # m, CG to rear axle [P]
   preview_time: 1.0       # s [A]
@@ -20,4 +22,4 @@ outputs:
 blocks:
   driver:
     type: driver_preview
-    params: {course: iso3888_1, entry_x: entry_x, offset: offset, exit_centre: exit_centre, wheelbase: wheelbase, rear_axle: rear_axle, preview_time: preview_time}
+    params: {course: iso3888_1, entry_x: entry_x, offset: offset, vehicle_width: vehicle_width, wheelbase: wheelbase, rear_axle: rear_axle, preview_time: preview_time}

@@ -3,7 +3,9 @@
 //! other `--set` and `--variant` lists. Per combination: a coarse scan of the range (its points
 //! run in parallel), then bisection between the highest passing point and the failing point
 //! above it until they are `--tol` apart. A scan that finds a pass above a failure warns that
-//! the criterion is not monotone in the parameter (the answer is then the highest boundary).
+//! the criterion is not monotone in the parameter (the answer is then the highest boundary). A
+//! run that fails numerically (a block fault, a non-finite value) counts as failing the
+//! criterion.
 //! Writes `search.csv`, `search.md`, the pass/fail figure `search.svg`/`.png` and one
 //! `summary.json` per evaluation under `evals/`.
 
@@ -26,6 +28,7 @@ use crate::output::OutDir;
 use crate::output::folder::Policy;
 use crate::output::plot::{Figure, Line, write_figures};
 use crate::output::summary::Summary;
+use crate::sim::Status;
 
 /// What to search.
 #[derive(Debug, Clone)]
@@ -185,6 +188,9 @@ impl Evaluator<'_> {
             )
         };
         match execute(&run, self.interrupt) {
+            // a run the simulation could not finish (a fault, a non-finite value) fails
+            Ok(report) if report.status == Status::Failed => Ok(false),
+            Ok(report) if report.status == Status::Interrupted => Err(at("interrupted".into())),
             Ok(report) => self.criterion.holds(&report.summary).map_err(at),
             Err(RunError::Diagram(e)) => Err(at(e.message)),
             Err(RunError::Io(m) | RunError::Interrupted(m)) => Err(at(m)),

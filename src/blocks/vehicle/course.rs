@@ -20,20 +20,59 @@ pub struct Path {
     hint: AtomicUsize,
 }
 
-/// The lateral position of the ISO 3888-1 lane centres against x from the entry (m): lane 1
-/// (0–15 m) at 0, lane 3 (45–70 m) at `offset`, lane 5 (95–125 m and beyond) at `exit` (its
-/// centre, 0.1·b above lane 1's: the right edges aligned), joined
-/// across the free sections 2 and 4 by a quintic of zero slope and curvature at both ends
-/// (so the path's curvature is continuous).
-pub fn iso3888_1_centre(x: f64, offset: f64, exit: f64) -> f64 {
-    let blend = |x: f64, from: f64, to: f64, a: f64, b: f64| {
-        let u = ((x - from) / (to - from)).clamp(0.0, 1.0);
-        a + (b - a) * u * u * u * (10.0 - 15.0 * u + 6.0 * u * u)
-    };
-    if x < 45.0 {
-        blend(x, 15.0, 45.0, 0.0, offset)
-    } else {
-        blend(x, 70.0, 95.0, offset, exit)
+/// The lanes of an ISO 3888 course, from its entry: x along the course, y from lane 1's
+/// centre, to the left (m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Layout {
+    /// Where sections 1–5 start and 5 ends.
+    pub bounds: [f64; 6],
+    /// The widths of the gated lanes 1, 3 and 5.
+    pub widths: [f64; 3],
+    /// Their centres.
+    pub centres: [f64; 3],
+}
+
+impl Layout {
+    /// ISO 3888-1 (double lane change) for a car `b` wide, lane 3's centre `offset` to the left
+    /// of lane 1's: sections of 15, 30, 25, 25 and 30 m; lanes 1.1 b + 0.25, 1.2 b + 0.25 and
+    /// 1.3 b + 0.25 wide; lane 5's right edge in line with lane 1's.
+    pub fn iso3888_1(b: f64, offset: f64) -> Self {
+        let (w1, w3, w5) = (1.1 * b + 0.25, 1.2 * b + 0.25, 1.3 * b + 0.25);
+        Self {
+            bounds: [0.0, 15.0, 45.0, 70.0, 95.0, 125.0],
+            widths: [w1, w3, w5],
+            centres: [0.0, offset, (w5 - w1) / 2.0],
+        }
+    }
+
+    /// ISO 3888-2 (obstacle avoidance) for a car `b` wide: sections of 12, 13.5, 11, 12.5 and
+    /// 12 m (61 m in all); lane 1 1.1 b + 0.25 wide, lane 3 b + 1 wide with its right edge 1 m
+    /// left of lane 1's left edge, lane 5 3 m wide with its right edge in line with lane 1's
+    /// [S: ISO 3888-2:2011 as Project Chrono's double-lane-change demo encodes it].
+    pub fn iso3888_2(b: f64) -> Self {
+        let (w1, w3, w5) = (1.1 * b + 0.25, b + 1.0, 3.0);
+        Self {
+            bounds: [0.0, 12.0, 25.5, 36.5, 49.0, 61.0],
+            widths: [w1, w3, w5],
+            centres: [0.0, w3 / 2.0 + w1 / 2.0 + 1.0, (w5 - w1) / 2.0],
+        }
+    }
+
+    /// The lane centre line at `x` from the entry: the centres of lanes 1, 3 and 5 (held before
+    /// and after the course), joined across sections 2 and 4 by quintics of zero slope and
+    /// curvature at their ends (so the path's curvature is continuous).
+    pub fn centre(&self, x: f64) -> f64 {
+        let blend = |from: f64, to: f64, a: f64, b: f64| {
+            let u = ((x - from) / (to - from)).clamp(0.0, 1.0);
+            a + (b - a) * u * u * u * (10.0 - 15.0 * u + 6.0 * u * u)
+        };
+        let [_, s2, s3, s4, s5, _] = self.bounds;
+        let [c1, c3, c5] = self.centres;
+        if x < s3 {
+            blend(s2, s3, c1, c3)
+        } else {
+            blend(s4, s5, c3, c5)
+        }
     }
 }
 
@@ -92,17 +131,17 @@ impl Path {
         Ok(Self::polyline(dense, run_out))
     }
 
-    /// The ISO 3888-1 reference path from inertial `entry_x`: the lane centres of
-    /// [`iso3888_1_centre`] from 20 m before the entry to the end of the exit lane and
+    /// The reference path of an ISO 3888 course entered at inertial `entry_x`: its lane centre
+    /// line ([`Layout::centre`]) from 20 m before the entry to the end of the exit lane and
     /// `run_out` m beyond.
-    pub fn iso3888_1(entry_x: f64, offset: f64, exit: f64, run_out: f64) -> Self {
+    pub fn course(layout: &Layout, entry_x: f64, run_out: f64) -> Self {
         let start = -20.0;
-        let end = 125.0;
+        let end = layout.bounds[5];
         let steps = ((end - start) / SPACING).round() as usize;
         let dense = (0..=steps)
             .map(|k| {
                 let x = start + (end - start) * k as f64 / steps as f64;
-                [entry_x + x, iso3888_1_centre(x, offset, exit)]
+                [entry_x + x, layout.centre(x)]
             })
             .collect();
         Self::polyline(dense, run_out)
@@ -186,19 +225,29 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_iso_centre_line_holds_the_lanes_and_blends_smoothly() {
-        let (offset, exit) = (3.5, 0.19);
-        for x in [0.0, 10.0, 15.0] {
-            assert_eq!(iso3888_1_centre(x, offset, exit), 0.0);
-        }
-        for x in [45.0, 60.0, 70.0] {
-            assert_eq!(iso3888_1_centre(x, offset, exit), offset);
-        }
-        for x in [95.0, 110.0, 125.0] {
-            assert!((iso3888_1_centre(x, offset, exit) - exit).abs() < 1e-12);
+    fn the_iso_centre_lines_hold_the_lanes_and_blend_smoothly() {
+        let b = 1.9;
+        let one = Layout::iso3888_1(b, 3.5);
+        let exit = (1.3 * b + 0.25 - (1.1 * b + 0.25)) / 2.0;
+        for (xs, y) in [
+            ([0.0, 10.0, 15.0], 0.0),
+            ([45.0, 60.0, 70.0], 3.5),
+            ([95.0, 110.0, 125.0], exit),
+        ] {
+            for x in xs {
+                assert!((one.centre(x) - y).abs() < 1e-12, "{x}");
+            }
         }
         // half way through a transition the quintic is at half the step
-        assert!((iso3888_1_centre(30.0, offset, exit) - offset / 2.0).abs() < 1e-12);
+        assert!((one.centre(30.0) - 1.75).abs() < 1e-12);
+        // ISO 3888-2: 61 m; lane 3's right edge 1 m left of lane 1's left edge; lane 5's right
+        // edge in line with lane 1's
+        let two = Layout::iso3888_2(b);
+        assert_eq!(two.bounds[5], 61.0);
+        let [w1, w3, w5] = two.widths;
+        assert!((two.centres[1] - w3 / 2.0 - (w1 / 2.0 + 1.0)).abs() < 1e-12);
+        assert!((two.centres[2] - w5 / 2.0 - (-w1 / 2.0)).abs() < 1e-12);
+        assert_eq!(two.centre(30.0), two.centres[1]);
     }
 
     #[test]

@@ -7,13 +7,15 @@ use crate::blocks::registry::{BlockType, Family};
 use crate::blocks::{Block, BlockSpec, Context, Fault, Feedthrough, Outputs, PortSpec};
 
 use super::Finite;
-use super::course::Path;
+use super::course::{Layout, Path};
 
 crate::param_choice! {
     /// The path a driver follows.
     pub enum Course {
         /// The ISO 3888-1 double lane change's lane centres.
         Iso3888_1 = "iso3888_1",
+        /// The ISO 3888-2 obstacle avoidance's lane centres.
+        Iso3888_2 = "iso3888_2",
         /// A smooth curve through `path_x`, `path_y`.
         Path = "path",
     }
@@ -22,10 +24,10 @@ crate::param_choice! {
 crate::block_params! {
     /// The parameters of `driver_preview`.
     pub struct DriverParams {
-        course: Course = iso3888_1, "", "the path: the ISO 3888-1 lane centres, or a curve through path_x, path_y";
-        entry_x: Finite = 0.0, "m", "inertial x of the ISO 3888-1 entry (as the track's) [A]";
-        offset: Finite = 3.5, "m", "lane 3's centre from lane 1's, to the left (as the track's) [A]";
-        exit_centre: Finite = 0.19, "m", "lane 5's centre from lane 1's, (w5 − w1)/2 = 0.1·vehicle width: the right edges aligned (as the track's) [S: ISO 3888-1 lane widths]";
+        course: Course = iso3888_1, "", "the path: the ISO 3888-1 or ISO 3888-2 lane centres, or a curve through path_x, path_y";
+        entry_x: Finite = 0.0, "m", "inertial x of the course's entry (as the track's) [A]";
+        vehicle_width: Positive = 1.9, "m", "overall vehicle width b, which sets the lanes (as the track's) [A]";
+        offset: Finite = 3.5, "m", "ISO 3888-1: lane 3's centre from lane 1's, to the left (as the track's) [A]";
         path_x: Option<Vec<f64>>, "m", "inertial x of the path's points (course: path)";
         path_y: Option<Vec<f64>>, "m", "inertial y of the path's points (course: path)";
         preview_time: Positive = 1.0, "s", "look-ahead time T_p: the goal point is u·T_p ahead along the path [A: a typical human preview, 0.5–2 s]";
@@ -52,10 +54,10 @@ arc through R tangent to the heading and through G: δ_c = atan(2 l sin α / L_d
 Linearised about a straight path with the kinematic bicycle (small angles, lag → 0) the lateral \
 error obeys e'' + (2u/L) e' + (2u²/L²) e = 0: ζ = 1/√2 and ω_n = √2·u/L at every speed, a 4.3 % \
 overshoot after an offset step, and no steady-state error on a straight line or (rear-axle \
-reference, kinematic) on a circle; docs/model.md derives it. course: iso3888_1 builds the lane \
-centres of ISO 3888-1 (lane 1 at 0 up to 15 m from the entry, lane 3 at offset from 45 to 70 m, \
-lane 5 at exit_centre from 95 m on), joined across sections 2 and 4 by quintics of zero slope \
-and curvature at their ends; course: path a Catmull–Rom spline through (path_x, path_y). Both \
+reference, kinematic) on a circle; docs/model.md derives it. course: iso3888_1 and iso3888_2 build \
+the lane centres of the track's layout (`iso3888_track`), held in lanes 1, 3 and 5 and joined \
+across sections 2 and 4 by quintics of zero slope and curvature at their ends; course: path a \
+Catmull–Rom spline through (path_x, path_y). Both \
 run on straight for 200 m past their end.",
     params: DriverParams::SPECS,
     build: build_driver,
@@ -80,7 +82,14 @@ pub struct PreviewDriver {
 fn build_driver(p: &Params) -> Result<Box<dyn Block>, BuildError> {
     let q = DriverParams::read(p)?;
     let path = match q.course {
-        Course::Iso3888_1 => Path::iso3888_1(q.entry_x.0, q.offset.0, q.exit_centre.0, RUN_OUT),
+        Course::Iso3888_1 => Path::course(
+            &Layout::iso3888_1(q.vehicle_width.0, q.offset.0),
+            q.entry_x.0,
+            RUN_OUT,
+        ),
+        Course::Iso3888_2 => {
+            Path::course(&Layout::iso3888_2(q.vehicle_width.0), q.entry_x.0, RUN_OUT)
+        }
         Course::Path => {
             let (Some(x), Some(y)) = (q.path_x, q.path_y) else {
                 return Err(BuildError::param(

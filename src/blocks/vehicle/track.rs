@@ -9,11 +9,23 @@ use crate::blocks::registry::{BlockType, Family};
 use crate::blocks::{Block, BlockSpec, Context, Fault, Feedthrough, History, Outputs, PortSpec};
 
 use super::Finite;
+use super::course::Layout;
+
+crate::param_choice! {
+    /// Which ISO 3888 course the track lays out.
+    pub enum TrackCourse {
+        /// Part 1, the double lane change.
+        Iso3888_1 = "iso3888_1",
+        /// Part 2, obstacle avoidance.
+        Iso3888_2 = "iso3888_2",
+    }
+}
 
 crate::block_params! {
     /// The parameters of `iso3888_track`.
     pub struct Iso3888TrackParams {
         entry_x: Finite, example 10, "m", "inertial x of the start of section 1 [A]";
+        course: TrackCourse = iso3888_1, "", "the course: iso3888_1 (double lane change) or iso3888_2 (obstacle avoidance; `offset` and `boundaries` then do not apply) [S]";
         vehicle_width: Positive = 1.9, "m", "overall vehicle width b, also sets the lane widths [A]";
         offset: Finite = 3.5, "m", "lateral offset of lane 3's centre from lane 1's (to the left) [A; Chrono reads it edge to edge]";
         overhang_front: NonNegative = 0.8, "m", "body overhang ahead of the front axle [A]";
@@ -28,14 +40,17 @@ crate::block_params! {
 pub const ISO3888_TRACK: BlockType = BlockType {
     name: "iso3888_track",
     family: Family::Vehicle,
-    summary: "ISO 3888-1 double-lane-change check: per-gate cone margins and pass/fail, reported after the run",
+    summary: "ISO 3888-1 double-lane-change (or ISO 3888-2 obstacle-avoidance) check: per-gate cone margins and pass/fail, reported after the run",
     doc: "Sections along inertial x from entry_x (boundaries, default 0, 15, 45, 70, 95, 125 m):\n\
   1 entry   lane width 1.1 b + 0.25, centre y = 0\n\
   2         free\n\
   3 offset  lane width 1.2 b + 0.25, centre y = offset (centre to centre)\n\
   4         free\n\
   5 exit    lane width 1.3 b + 0.25, centre y = (w5 − w1)/2 (right edges of lanes 1 and 5 aligned)\n\
-with b = vehicle_width. The footprint is the rectangle from −(a2 + overhang_rear) to \
+with b = vehicle_width. course: iso3888_2 lays out ISO 3888-2 instead (obstacle avoidance, \
+61 m): sections of 12, 13.5, 11, 12.5 and 12 m; lane 1 1.1 b + 0.25 wide at 0, lane 3 b + 1 wide \
+with its right edge 1 m left of lane 1's left edge, lane 5 3 m wide with its right edge in line \
+with lane 1's [S: ISO 3888-2:2011 as Project Chrono encodes it]. The footprint is the rectangle from −(a2 + overhang_rear) to \
 a1 + overhang_front along the body x axis, vehicle_width wide, turned by the yaw only and placed \
 at the CG (x, y). At each recorded sample and for each gate, the footprint is clipped to the \
 gate's strip x_start ≤ x ≤ x_end; the clipped polygon's y range gives the margins \
@@ -123,6 +138,7 @@ impl Iso3888Track {
     pub fn new(q: Iso3888TrackParams) -> Result<Self, BuildError> {
         let Iso3888TrackParams {
             entry_x: Finite(entry),
+            course,
             vehicle_width: Positive(b),
             offset: Finite(offset),
             overhang_front: NonNegative(overhang_front),
@@ -142,20 +158,24 @@ impl Iso3888Track {
                 ),
             ));
         }
-        let (w1, w3, w5) = (1.1 * b + 0.25, 1.2 * b + 0.25, 1.3 * b + 0.25);
-        let gate = |section: u8, start: usize, width: f64, centre: f64| Gate {
+        let layout = match course {
+            TrackCourse::Iso3888_1 => Layout {
+                bounds: [
+                    bounds[0], bounds[1], bounds[2], bounds[3], bounds[4], bounds[5],
+                ],
+                ..Layout::iso3888_1(b, offset)
+            },
+            TrackCourse::Iso3888_2 => Layout::iso3888_2(b),
+        };
+        let gate = |section: u8, lane: usize| Gate {
             section,
-            x_start: entry + bounds[start],
-            x_end: entry + bounds[start + 1],
-            y_left: centre + width / 2.0,
-            y_right: centre - width / 2.0,
+            x_start: entry + layout.bounds[2 * lane],
+            x_end: entry + layout.bounds[2 * lane + 1],
+            y_left: layout.centres[lane] + layout.widths[lane] / 2.0,
+            y_right: layout.centres[lane] - layout.widths[lane] / 2.0,
         };
         Ok(Self {
-            gates: [
-                gate(1, 0, w1, 0.0),
-                gate(3, 2, w3, offset),
-                gate(5, 4, w5, (w5 - w1) / 2.0),
-            ],
+            gates: [gate(1, 0), gate(3, 1), gate(5, 2)],
             front: a1 + overhang_front,
             rear: a2 + overhang_rear,
             half_width: b / 2.0,
@@ -508,6 +528,34 @@ mod tests {
             &gate(&report, 0)["margin_left_m"],
             (1.1 * B + 0.25) / 2.0 - front * s - w * c
         ));
+    }
+
+    #[test]
+    fn the_obstacle_avoidance_course_has_the_iso_3888_2_layout() {
+        let params = ISO3888_TRACK
+            .params_with(
+                vec![
+                    ("entry_x", num(ENTRY)),
+                    ("course", crate::blocks::params::text("iso3888_2")),
+                ],
+                false,
+            )
+            .unwrap();
+        let gates = Iso3888Track::new(Iso3888TrackParams::read(&params).unwrap())
+            .unwrap()
+            .gates();
+        let w1 = 1.1 * B + 0.25;
+        let near = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        // lane 1: 12 m, 1.1 b + 0.25 wide about 0
+        assert!(near(gates[0].x_start, ENTRY) && near(gates[0].x_end, ENTRY + 12.0));
+        assert!(near(gates[0].y_left, w1 / 2.0) && near(gates[0].y_right, -w1 / 2.0));
+        // lane 3: from 25.5 to 36.5 m, b + 1 wide, its right edge 1 m left of lane 1's left
+        assert!(near(gates[1].x_start, ENTRY + 25.5) && near(gates[1].x_end, ENTRY + 36.5));
+        assert!(near(gates[1].y_right, w1 / 2.0 + 1.0));
+        assert!(near(gates[1].y_left - gates[1].y_right, B + 1.0));
+        // lane 5: from 49 to 61 m, 3 m wide, its right edge in line with lane 1's
+        assert!(near(gates[2].x_start, ENTRY + 49.0) && near(gates[2].x_end, ENTRY + 61.0));
+        assert!(near(gates[2].y_right, -w1 / 2.0) && near(gates[2].y_left, 3.0 - w1 / 2.0));
     }
 
     #[test]
