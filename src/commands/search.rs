@@ -453,6 +453,7 @@ fn figure(spec: &SearchSpec, outcomes: &[Outcome]) -> Figure {
                 Line {
                     label: label(o),
                     points,
+                    look: Default::default(),
                 }
             })
             .collect(),

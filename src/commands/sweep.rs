@@ -333,6 +333,19 @@ pub fn command(spec: &SweepSpec, interrupt: &Interrupt) -> Exit {
             short
         }
     };
+    // the overlays dash each case by its choice of the first variant list (a suspension)
+    let dash = |case: &Case| -> u8 {
+        spec.variants.first().map_or(0, |(name, values)| {
+            let chosen = case
+                .settings
+                .iter()
+                .find(|(k, _)| k == name)
+                .map(|(_, v)| v);
+            chosen
+                .and_then(|v| values.iter().position(|x| x == v))
+                .map_or(0, |i| (i % 4) as u8)
+        })
+    };
     let mut rows = Vec::new();
     let mut figures = Vec::new();
     let mut picture = None;
@@ -341,7 +354,7 @@ pub fn command(spec: &SweepSpec, interrupt: &Interrupt) -> Exit {
     for result in results {
         match result.map_err(|b| *b) {
             Ok(r) => {
-                figures.push((legend(&r.case), r.figures));
+                figures.push((legend(&r.case), dash(&r.case), r.figures));
                 done.push(r.case.index);
                 rows.push(r.row);
                 if let Some((diagram, run)) = r.report {

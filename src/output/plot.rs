@@ -32,6 +32,19 @@ pub struct Line {
     pub label: String,
     /// (x, y) points.
     pub points: Vec<(f64, f64)>,
+    /// How it is drawn (not part of the report's data).
+    #[serde(skip)]
+    pub look: Look,
+}
+
+/// How a line is drawn: its colour by its place in the figure, or by its case when a sweep
+/// overlays cases (one colour per case), and a dash pattern (a sweep's first `--variant`).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Look {
+    /// The case `(index, of)` whose colour the line takes.
+    pub case: Option<(usize, usize)>,
+    /// 0 solid, 1 dashed, 2 dotted, 3 dash-dot.
+    pub dash: u8,
 }
 
 /// A gated section of a lane-change course, drawn as two cone lines.
@@ -289,6 +302,7 @@ impl PlotSet {
                         Some(Line {
                             label: s.label.clone(),
                             points: x.into_iter().zip(y).collect(),
+                            look: Look::default(),
                         })
                     })
                     .collect();
@@ -296,17 +310,38 @@ impl PlotSet {
                     .cones
                     .map(|b| gates_of(outcome, model, b))
                     .unwrap_or_default();
-                Figure {
+                let figure = Figure {
                     name: spec.name.clone(),
                     title: spec.title.clone(),
                     xlabel: spec.xlabel.clone(),
                     ylabel: spec.ylabel.clone(),
                     lines,
                     gates,
-                }
+                };
+                in_course_coordinates(figure)
             })
             .collect()
     }
+}
+
+/// A figure with cones drawn in course coordinates: x from the track's entry, so that the
+/// runs of a sweep at different speeds (each with its course placed elsewhere along x) share
+/// one set of cones.
+fn in_course_coordinates(mut figure: Figure) -> Figure {
+    let Some(entry) = figure.gates.first().map(|g| g.x_start) else {
+        return figure;
+    };
+    for line in &mut figure.lines {
+        for p in &mut line.points {
+            p.0 -= entry;
+        }
+    }
+    for g in &mut figure.gates {
+        g.x_start -= entry;
+        g.x_end -= entry;
+    }
+    figure.xlabel = "x from the track entry (m)".into();
+    figure
 }
 
 fn gates_of(outcome: &Outcome, model: &Model, block: usize) -> Vec<Gate> {
@@ -336,9 +371,13 @@ fn gates_of(outcome: &Outcome, model: &Model, block: usize) -> Vec<Gate> {
         .unwrap_or_default()
 }
 
-/// Overlays the same-named figures of several cases, each line labelled with its case; of more
-/// than [`MAX_OVERLAID`] cases, that many evenly spread ones.
-pub fn overlay(cases: &[(String, Vec<Figure>)]) -> Vec<Figure> {
+/// One case of a sweep for [`overlay`]: its label, its dash pattern and its figures.
+pub type OverlaidCase = (String, u8, Vec<Figure>);
+
+/// Overlays the same-named figures of several cases, each line labelled with its case and drawn
+/// in its case's colour with its dash; of more than [`MAX_OVERLAID`] cases, that many evenly
+/// spread ones. A figure with cones (a course) keeps its first series per case (the CG).
+pub fn overlay(cases: &[OverlaidCase]) -> Vec<Figure> {
     let mut merged: Vec<Figure> = Vec::new();
     // past MAX_OVERLAID cases a figure is unreadable and costly to draw: it shows that many,
     // evenly spread over the list (the first and the last among them), and says so
@@ -351,21 +390,38 @@ pub fn overlay(cases: &[(String, Vec<Figure>)]) -> Vec<Figure> {
     };
     let note = (shown.len() < cases.len())
         .then(|| format!(" ({} of {} cases shown)", shown.len(), cases.len()));
-    for (case, figures) in shown.iter().map(|&i| &cases[i]) {
+    for (k, (case, dash, figures)) in shown.iter().map(|&i| &cases[i]).enumerate() {
         for fig in figures {
-            let lines = fig.lines.iter().map(|l| Line {
-                label: if fig.lines.len() == 1 {
+            let kept = if fig.gates.is_empty() {
+                fig.lines.len()
+            } else {
+                1
+            };
+            let lines = fig.lines.iter().take(kept).map(|l| Line {
+                label: if kept == 1 {
                     case.clone()
                 } else {
                     format!("{case}: {}", l.label)
                 },
                 points: l.points.clone(),
+                look: Look {
+                    case: Some((k, shown.len())),
+                    dash: *dash,
+                },
             });
             match merged.iter_mut().find(|m| m.name == fig.name) {
                 Some(m) => m.lines.extend(lines),
                 None => merged.push(Figure {
                     lines: lines.collect(),
-                    title: format!("{}{}", fig.title, note.as_deref().unwrap_or("")),
+                    title: match (kept < fig.lines.len(), fig.lines.first()) {
+                        (true, Some(first)) => format!(
+                            "{}: the {} of each case{}",
+                            fig.title,
+                            first.label,
+                            note.as_deref().unwrap_or("")
+                        ),
+                        _ => format!("{}{}", fig.title, note.as_deref().unwrap_or("")),
+                    },
                     ..fig.clone()
                 }),
             }
@@ -376,6 +432,27 @@ pub fn overlay(cases: &[(String, Vec<Figure>)]) -> Vec<Figure> {
 
 /// The most cases a sweep's overlaid figure draws.
 pub const MAX_OVERLAID: usize = 50;
+
+/// The colour of case `k` of `n`: the palette for up to ten, else evenly along a blue–green–
+/// yellow–red scale, so that every case has its own.
+fn case_colour(k: usize, n: usize) -> RGBColor {
+    if n <= 10 {
+        return colour(k);
+    }
+    const STOPS: [(f64, f64, f64); 5] = [
+        (48.0, 18.0, 59.0),
+        (40.0, 130.0, 230.0),
+        (60.0, 200.0, 110.0),
+        (240.0, 200.0, 30.0),
+        (200.0, 30.0, 20.0),
+    ];
+    let f = k as f64 / (n - 1) as f64 * (STOPS.len() - 1) as f64;
+    let i = (f.floor() as usize).min(STOPS.len() - 2);
+    let u = f - i as f64;
+    let (a, b) = (STOPS[i], STOPS[i + 1]);
+    let mix = |x: f64, y: f64| (x + (y - x) * u).round() as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
 
 /// A colour per line, distinct for the first ten.
 fn colour(i: usize) -> RGBColor {
@@ -463,7 +540,15 @@ fn draw<DB: DrawingBackend>(
         let gate_y = fig.gates.iter().flat_map(|g| [g.y_left, g.y_right]);
         let (x0, x1) = range(xs.chain(gate_x));
         let (y0, y1) = range(ys.chain(gate_y));
-        let mut chart = ChartBuilder::on(&root)
+        // a legend of many lines, or of a course, goes beside the plot, not over it
+        let outside = fig.lines.len() > 6 || !fig.gates.is_empty();
+        let (plot, legend) = if outside && !fig.lines.is_empty() {
+            let (plot, legend) = root.split_horizontally(SIZE.0 * 3 / 4);
+            (plot, Some(legend))
+        } else {
+            (root.clone(), None)
+        };
+        let mut chart = ChartBuilder::on(&plot)
             .caption(&fig.title, ("sans-serif", 20))
             .margin(12)
             .x_label_area_size(40)
@@ -494,18 +579,51 @@ fn draw<DB: DrawingBackend>(
                     .map_err(|e| e.to_string())?;
             }
         }
+        let style_of = |i: usize, line: &Line| {
+            let c = match line.look.case {
+                Some((k, n)) => case_colour(k, n),
+                None => colour(i),
+            };
+            c.stroke_width(2)
+        };
         for (i, line) in fig.lines.iter().enumerate() {
-            let c = colour(i);
-            chart
-                .draw_series(LineSeries::new(
-                    line.points.iter().copied(),
-                    c.stroke_width(2),
-                ))
-                .map_err(|e| e.to_string())?
-                .label(&line.label)
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], c.stroke_width(2)));
+            let style = style_of(i, line);
+            let points = line.points.iter().copied();
+            let series = match line.look.dash % 4 {
+                0 => chart.draw_series(LineSeries::new(points, style)),
+                1 => chart.draw_series(DashedLineSeries::new(points, 8, 5, style)),
+                2 => chart.draw_series(DashedLineSeries::new(points, 2, 4, style)),
+                _ => chart.draw_series(DashedLineSeries::new(points, 12, 3, style)),
+            }
+            .map_err(|e| e.to_string())?;
+            if legend.is_none() {
+                series
+                    .label(&line.label)
+                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], style));
+            }
         }
-        if !fig.lines.is_empty() {
+        if let Some(area) = &legend {
+            // one row per line, as many as fit
+            let rows = ((SIZE.1 as usize).saturating_sub(40) / 15).max(1);
+            for (i, line) in fig.lines.iter().take(rows).enumerate() {
+                let y = 40 + 15 * i as i32;
+                let style = style_of(i, line);
+                area.draw(&PathElement::new([(6, y), (30, y)], style))
+                    .map_err(|e| e.to_string())?;
+                area.draw(&Text::new(
+                    line.label.clone(),
+                    (36, y - 6),
+                    ("sans-serif", 12),
+                ))
+                .map_err(|e| e.to_string())?;
+            }
+            if fig.lines.len() > rows {
+                let y = 40 + 15 * rows as i32;
+                let more = format!("… and {} more", fig.lines.len() - rows);
+                area.draw(&Text::new(more, (36, y - 6), ("sans-serif", 12)))
+                    .map_err(|e| e.to_string())?;
+            }
+        } else if !fig.lines.is_empty() {
             // x–y plots of a course leave the lower right free; time plots the upper right
             let corner = if fig.gates.is_empty() {
                 SeriesLabelPosition::UpperRight
@@ -552,6 +670,49 @@ mod tests {
     use super::*;
 
     #[test]
+    fn course_figures_share_their_cones_and_overlay_one_line_per_case() {
+        let gate = |x: f64| Gate {
+            x_start: x,
+            x_end: x + 15.0,
+            y_left: 1.0,
+            y_right: -1.0,
+        };
+        let line = |label: &str, x0: f64| Line {
+            label: label.into(),
+            points: vec![(x0, 0.0), (x0 + 10.0, 0.5)],
+            look: Look::default(),
+        };
+        // two runs whose courses start at different inertial x
+        let run = |entry: f64| {
+            in_course_coordinates(Figure {
+                name: "trajectory".into(),
+                title: "Trajectory".into(),
+                xlabel: "x (m)".into(),
+                ylabel: "y (m)".into(),
+                lines: vec![line("CG", entry - 5.0), line("FL", entry - 4.0)],
+                gates: vec![gate(entry)],
+            })
+        };
+        let (slow, fast) = (run(60.0), run(90.0));
+        assert_eq!(slow.gates, fast.gates);
+        assert_eq!(slow.gates[0].x_start, 0.0);
+        assert_eq!(slow.lines[0].points[0].0, -5.0);
+        assert_eq!(slow.xlabel, "x from the track entry (m)");
+        let merged = overlay(&[("40".into(), 0, vec![slow]), ("60".into(), 1, vec![fast])]);
+        let lines = &merged[0].lines;
+        assert_eq!(lines.len(), 2, "the CG of each case only");
+        assert_eq!(lines[1].label, "60");
+        assert_eq!(
+            lines[1].look,
+            Look {
+                case: Some((1, 2)),
+                dash: 1
+            }
+        );
+        assert_eq!(merged[0].title, "Trajectory: the CG of each case");
+    }
+
+    #[test]
     fn an_overlay_of_many_cases_shows_an_even_spread_and_says_so() {
         let figure = || Figure {
             name: "roll".into(),
@@ -561,11 +722,12 @@ mod tests {
             lines: vec![Line {
                 label: String::new(),
                 points: vec![(0.0, 1.0)],
+                look: Look::default(),
             }],
             gates: Vec::new(),
         };
-        let cases: Vec<(String, Vec<Figure>)> = (0..1000)
-            .map(|i| (format!("case {i}"), vec![figure()]))
+        let cases: Vec<OverlaidCase> = (0..1000)
+            .map(|i| (format!("case {i}"), 0, vec![figure()]))
             .collect();
         let merged = overlay(&cases);
         assert_eq!(merged[0].lines.len(), MAX_OVERLAID);

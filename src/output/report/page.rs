@@ -267,6 +267,7 @@ mod tests {
                         lines: vec![Line {
                             label: name.into(),
                             points: t.iter().map(|t| (t.cos(), t.sin())).collect(),
+                            look: Default::default(),
                         }],
                         gates: Vec::new(),
                     },
