@@ -14,6 +14,23 @@ fn blocksim(args: &[&str]) -> Output {
         .unwrap()
 }
 
+/// `blocksim search DIAGRAM --param k --range 0,10 --until UNTIL EXTRA… --out OUT`.
+fn search_k(diagram: &Path, until: &str, extra: &[&str], out: &Path) -> Output {
+    let mut args = vec![
+        "search",
+        diagram.to_str().unwrap(),
+        "--param",
+        "k",
+        "--range",
+        "0,10",
+        "--until",
+        until,
+    ];
+    args.extend_from_slice(extra);
+    args.extend(["--out", out.to_str().unwrap()]);
+    blocksim(&args)
+}
+
 /// The rows of search.csv by column name.
 fn rows(dir: &Path) -> Vec<std::collections::HashMap<String, String>> {
     common::csv_rows(&dir.join("search.csv"))
@@ -27,22 +44,12 @@ const RAMP: &str = "blocksim: 1\nname: ramp\nsolver: {method: rk4, dt: 0.1, t_en
 fn the_search_finds_a_known_boundary_to_the_tolerance() {
     let (tmp, diagram) = common::temp_diagram("ramp.yaml", RAMP);
     let out = tmp.path().join("search");
-    let result = blocksim(&[
-        "search",
-        diagram.to_str().unwrap(),
-        "--param",
-        "k",
-        "--range",
-        "0,10",
-        "--until",
+    let result = search_k(
+        &diagram,
         "peak <= 3.7",
-        "--tol",
-        "0.01",
-        "--set",
-        "offset=0,1",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+        &["--tol", "0.01", "--set", "offset=0,1"],
+        &out,
+    );
     assert!(
         result.status.success(),
         "{}",
@@ -70,35 +77,13 @@ fn the_search_finds_a_known_boundary_to_the_tolerance() {
 fn a_criterion_that_passes_above_a_failure_is_reported_as_not_monotone() {
     let (tmp, diagram) = common::temp_diagram("ramp.yaml", RAMP);
     let out = tmp.path().join("search");
-    let result = blocksim(&[
-        "search",
-        diagram.to_str().unwrap(),
-        "--param",
-        "k",
-        "--range",
-        "0,10",
-        "--until",
-        "peak < 2 || peak > 5",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let result = search_k(&diagram, "peak < 2 || peak > 5", &[], &out);
     assert!(result.status.success());
     let stderr = String::from_utf8_lossy(&result.stderr);
     assert!(stderr.contains("not monotone in k"), "{stderr}");
     assert_eq!(rows(&out)[0]["monotone"], "false");
     // a metric the run does not have is named, with the ones it has
-    let result = blocksim(&[
-        "search",
-        diagram.to_str().unwrap(),
-        "--param",
-        "k",
-        "--range",
-        "0,10",
-        "--until",
-        "peek < 2",
-        "--out",
-        tmp.path().join("bad").to_str().unwrap(),
-    ]);
+    let result = search_k(&diagram, "peek < 2", &[], &tmp.path().join("bad"));
     assert_eq!(result.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&result.stderr);
     assert!(
@@ -182,20 +167,7 @@ fn a_run_that_fails_numerically_counts_as_failing_the_criterion() {
     let yaml = "blocksim: 1\nname: fragile\nsolver: {method: rk4, dt: 0.1, t_end: 1}\nparameters:\n  k: 1.0\nblocks:\n  c: {type: constant, params: {value: 0}}\n  f: {type: expr, params: {inputs: [u], expr: \"sqrt(3 - k) + u\"}}\nconnections: [c.out -> f.u]\nmetrics:\n  level: {signal: f.out, reduce: max}\n";
     let (tmp, diagram) = common::temp_diagram("fragile.yaml", yaml);
     let out = tmp.path().join("search");
-    let result = blocksim(&[
-        "search",
-        diagram.to_str().unwrap(),
-        "--param",
-        "k",
-        "--range",
-        "0,10",
-        "--until",
-        "level >= 0",
-        "--tol",
-        "0.01",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let result = search_k(&diagram, "level >= 0", &["--tol", "0.01"], &out);
     assert!(
         result.status.success(),
         "{}",
