@@ -210,9 +210,7 @@ impl Block for FromCsv {
                 ctx.t, self.file
             )));
         }
-        for (col, out) in y.port(0).iter_mut().enumerate() {
-            *out = self.table.value(ctx.t_step, ctx.t, col);
-        }
+        self.table.row_into(ctx.t_step, ctx.t, y.port(0));
         Ok(())
     }
 

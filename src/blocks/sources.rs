@@ -429,9 +429,7 @@ impl Block for FromTable {
     }
 
     fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
-        for (col, out) in y.port(0).iter_mut().enumerate() {
-            *out = self.table.value(ctx.t_step, ctx.t, col);
-        }
+        self.table.row_into(ctx.t_step, ctx.t, y.port(0));
         Ok(())
     }
 

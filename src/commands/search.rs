@@ -19,7 +19,7 @@ use serde_json::Value;
 
 use super::Exit;
 use super::run::{Folder, RunError, RunFiles, RunSpec, Signals, execute};
-use super::sweep::{Case, cases};
+use super::sweep::{Case, cases, with_settings};
 use crate::diagram::load::ParsedFiles;
 use crate::diagram::resolve::resolve_cached;
 use crate::expr::{Binding, Expr};
@@ -152,7 +152,6 @@ struct Evaluator<'a> {
     spec: &'a SearchSpec,
     criterion: Criterion,
     parsed: Arc<ParsedFiles>,
-    set_names: Vec<String>,
     evals: PathBuf,
     interrupt: &'a Interrupt,
 }
@@ -160,14 +159,8 @@ struct Evaluator<'a> {
 impl Evaluator<'_> {
     /// Runs the combination with the parameter at `value`: whether the criterion holds.
     fn passes(&self, combination: &Case, value: f64) -> Result<bool, String> {
-        let mut run = self.spec.base.clone();
-        for (k, v) in &combination.settings {
-            if self.set_names.contains(k) {
-                run.overrides.sets.push((k.clone(), v.clone()));
-            } else {
-                run.overrides.variants.push((k.clone(), v.clone()));
-            }
-        }
+        let set_names: Vec<&String> = self.spec.sets.iter().map(|(k, _)| k).collect();
+        let mut run = with_settings(&self.spec.base, &combination.settings, &set_names);
         run.overrides
             .sets
             .push((self.spec.param.clone(), format!("{value:?}")));
@@ -322,7 +315,6 @@ pub fn command(spec: &SearchSpec, interrupt: &Interrupt) -> Exit {
         spec,
         criterion,
         parsed,
-        set_names: spec.sets.iter().map(|(k, _)| k.clone()).collect(),
         evals,
         interrupt,
     };

@@ -57,6 +57,13 @@ pub struct SweepSpec {
     pub format: Format,
 }
 
+impl SweepSpec {
+    /// Whether signals were asked for (`--log` naming some): only then are they written.
+    fn signals_asked(&self) -> bool {
+        !self.base.log.is_empty() && self.base.log != ["none"]
+    }
+}
+
 /// Where a sweep draws its figures.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Figures {
@@ -508,7 +515,7 @@ fn run_case(
     // a case folder holds its summary always, its signals when asked (`--log`), its figures
     // with `--figures per-case`; signals neither written nor shown in the report are not
     // recorded either
-    let asked = !spec.base.log.is_empty() && spec.base.log != ["none"];
+    let asked = spec.signals_asked();
     if !asked && !spec.report {
         run.log = vec!["none".to_string()];
     }
@@ -592,8 +599,18 @@ fn header(rows: &[IndexMap<String, String>]) -> Vec<String> {
 /// `sweep.csv`, `sweep.md` and `sweep.json` (the record [`read_record`] reads back).
 /// The run of one case: the sweep's template with the case's settings.
 fn case_spec(spec: &SweepSpec, case: &Case, set_names: &[&String]) -> RunSpec {
-    let mut run = spec.base.clone();
-    for (k, v) in &case.settings {
+    with_settings(&spec.base, &case.settings, set_names)
+}
+
+/// `base` with `settings` added: the names in `set_names` as `--set` values, the others as
+/// `--variant` choices (a sweep's case, a search's combination).
+pub(crate) fn with_settings(
+    base: &RunSpec,
+    settings: &[(String, String)],
+    set_names: &[&String],
+) -> RunSpec {
+    let mut run = base.clone();
+    for (k, v) in settings {
         if set_names.contains(&k) {
             run.overrides.sets.push((k.clone(), v.clone()));
         } else {
@@ -613,8 +630,7 @@ fn signals_file(
     parsed: &Arc<ParsedFiles>,
     dir: &Path,
 ) -> Result<Option<SignalsWriter>, String> {
-    let asked = !spec.base.log.is_empty() && spec.base.log != ["none"];
-    if spec.format != Format::Parquet || !asked {
+    if spec.format != Format::Parquet || !spec.signals_asked() {
         return Ok(None);
     }
     let mut seen: Vec<Vec<&(String, String)>> = Vec::new();

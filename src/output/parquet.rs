@@ -56,6 +56,16 @@ fn writer(
     SerializedFileWriter::new(file, Arc::new(schema), Arc::new(properties)).map_err(io)
 }
 
+/// Writes a file's footer and flushes it to disk.
+fn close(writer: SerializedFileWriter<BufWriter<File>>) -> std::io::Result<()> {
+    writer
+        .into_inner()
+        .map_err(io)?
+        .into_inner()
+        .map_err(|e| std::io::Error::other(e.to_string()))?
+        .sync_all()
+}
+
 /// A signals file being written, one row group per run.
 pub struct SignalsWriter {
     writer: SerializedFileWriter<BufWriter<File>>,
@@ -132,10 +142,7 @@ impl SignalsWriter {
 
     /// Writes the footer and flushes the file to disk.
     pub fn finish(self) -> std::io::Result<()> {
-        let file = self.writer.into_inner().map_err(io)?;
-        file.into_inner()
-            .map_err(|e| std::io::Error::other(e.to_string()))?
-            .sync_all()
+        close(self.writer)
     }
 }
 
@@ -255,8 +262,5 @@ pub fn write_table(path: &Path, rows: &[IndexMap<String, String>]) -> std::io::R
         c.close().map_err(io)?;
     }
     group.close().map_err(io)?;
-    let file = writer.into_inner().map_err(io)?;
-    file.into_inner()
-        .map_err(|e| std::io::Error::other(e.to_string()))?
-        .sync_all()
+    close(writer)
 }

@@ -155,6 +155,14 @@ impl Table {
         self.x.get(self.passed(select)).copied()
     }
 
+    /// Every column of the segment that contains `select`, evaluated at `at`, into `out` (a
+    /// table source's output).
+    pub(crate) fn row_into(&self, select: f64, at: f64, out: &mut [f64]) {
+        for (col, y) in out.iter_mut().enumerate() {
+            *y = self.value(select, at, col);
+        }
+    }
+
     /// Column `col` of the segment that contains `select`, evaluated at `at` (held or extended
     /// beyond the ends).
     pub(crate) fn value(&self, select: f64, at: f64, col: usize) -> f64 {
