@@ -400,13 +400,7 @@ fn write_results(dir: &Path, spec: &SearchSpec, outcomes: &[Outcome]) -> std::io
     let header: Vec<String> = rows
         .first()
         .map_or_else(Vec::new, |r| r.keys().cloned().collect());
-    let mut w = ::csv::Writer::from_path(dir.join("search.csv")).map_err(std::io::Error::other)?;
-    w.write_record(&header).map_err(std::io::Error::other)?;
-    for row in &rows {
-        w.write_record(row.values())
-            .map_err(std::io::Error::other)?;
-    }
-    w.flush()?;
+    super::sweep::write_csv(&dir.join("search.csv"), &rows)?;
     let mut md = format!(
         "Search of `{}` over [{}, {}] to {} for `{}`\n\n| {} |\n|{}\n",
         spec.param,

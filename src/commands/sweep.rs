@@ -596,7 +596,6 @@ fn header(rows: &[IndexMap<String, String>]) -> Vec<String> {
     columns
 }
 
-/// `sweep.csv`, `sweep.md` and `sweep.json` (the record [`read_record`] reads back).
 /// The run of one case: the sweep's template with the case's settings.
 fn case_spec(spec: &SweepSpec, case: &Case, set_names: &[&String]) -> RunSpec {
     with_settings(&spec.base, &case.settings, set_names)
@@ -657,6 +656,7 @@ fn signals_file(
         .map_err(|e| format!("cannot create signals.parquet: {e}"))
 }
 
+/// `sweep.csv`, `sweep.md` and `sweep.json` (the record [`read_record`] reads back).
 fn write_tables(
     dir: &Path,
     rows: &[IndexMap<String, String>],
@@ -672,7 +672,8 @@ fn write_tables(
     std::fs::write(dir.join("sweep.json"), json)
 }
 
-fn write_csv(path: &Path, rows: &[IndexMap<String, String>]) -> std::io::Result<()> {
+/// The rows as CSV, the union of their columns in first-seen order.
+pub(crate) fn write_csv(path: &Path, rows: &[IndexMap<String, String>]) -> std::io::Result<()> {
     let columns = header(rows);
     let mut w = csv::Writer::from_path(path).map_err(std::io::Error::other)?;
     w.write_record(&columns).map_err(std::io::Error::other)?;
