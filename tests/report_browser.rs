@@ -204,6 +204,9 @@ fn run_report_passes_its_self_test_in_chromium() {
     assert!(count(&verdict, "points") > 1000, "{verdict}");
     assert_eq!(count(&verdict, "series"), 1, "{verdict}");
     assert!(count(&verdict, "diagram nodes") > 10, "{verdict}");
+    // the trajectory: the CG, the four contact points and the footprint every 6 m
+    assert_eq!(count(&verdict, "x–y series"), 5, "{verdict}");
+    assert!(count(&verdict, "footprint outlines") > 20, "{verdict}");
     screenshot(
         &chrome,
         &page,
@@ -241,6 +244,10 @@ fn sweep_report_overlays_the_cases_in_chromium() {
     );
     assert_eq!(count(&verdict, "sweep rows"), 2, "{verdict}");
     assert!(count(&verdict, "points") > 2000, "{verdict}");
+    // the trajectory: the CG of each case in its own colour and dash, the worst one's footprint
+    assert_eq!(count(&verdict, "x–y series"), 2, "{verdict}");
+    assert_eq!(count(&verdict, "x–y styles"), 2, "{verdict}");
+    assert!(count(&verdict, "footprint outlines") > 20, "{verdict}");
     screenshot(
         &chrome,
         &page,

@@ -5,9 +5,10 @@
  *     diagram: { blocks: [{path, block_type, family, colour, inputs, outputs}],
  *                wires: [{from_block, from_port, to_block, to_port, signal, direct}],
  *                subsystems: [{path, file, variant}] },
- *     runs: [{ label, summary, samples, stride, t, columns: [{name, unit, data}],
+ *     runs: [{ label, summary, samples, stride, t, columns: [{name, unit, data}], colour, dash,
  *              figures: [{name, title, xlabel, ylabel, xy, lines: [{label, x, y}],
- *                         gates: [{x_start, x_end, y_left, y_right}]}] }],
+ *                         gates: [{x_start, x_end, y_left, y_right}],
+ *                         footprints: null | {label, corners: [[[x, y] × 4]], clearance_m}}] }],
  *     sweep: null | { columns: [name], rows: [[text]] },
  *     blobs: [ {f: 32 | 64, b: base64 of little-endian floats} | {c: value, n: count} ] }
  * `t`, `data`, `x` and `y` are indices into `blobs`, decoded when first plotted.
@@ -28,6 +29,8 @@
   /** Line dashes that tell the cases of a sweep apart. */
   const DASHES = [[], [7, 4], [2, 3], [10, 3, 2, 3]];
   const CONE = "#e66e00";
+  /** Footprint outlines, as in the SVG figures. */
+  const FOOTPRINT = "#464646";
 
   function el(tag, props, ...kids) {
     const e = document.createElement(tag);
@@ -141,13 +144,20 @@
   const shownCases = () => [...state.cases].sort((a, b) => a - b);
 
   /** Colour and dash of a series of colour slot `keyColour` (of `keys` signals or lines in the
-   *  plot) in case `c` (of `cases` shown): the dash tells the case, as in the case selector; the
-   *  colour tells the signal, or the case too when the plot has one signal. */
+   *  plot) in case `c` (of `cases` shown). With one signal, the case's own colour and dash (its
+   *  suspension, say), as in the case selector and the SVG overlays; with several, the colour
+   *  tells the signal and the dash the case. */
   function style(keyColour, keys, c, cases) {
+    if (keys === 1) return caseStyle(c, cases);
     return {
-      colour: PALETTE[(keys === 1 ? c : keyColour) % PALETTE.length],
+      colour: PALETTE[keyColour % PALETTE.length],
       dash: cases > 1 ? DASHES[c % DASHES.length] : [],
     };
+  }
+
+  /** Case `c`'s colour and dash (of `cases` shown). */
+  function caseStyle(c, cases) {
+    return { colour: RUNS[c].colour, dash: cases > 1 ? DASHES[RUNS[c].dash % DASHES.length] : [] };
   }
 
   function unitLabel(unit) {
@@ -164,7 +174,7 @@
       const box = el("input", { type: "checkbox" });
       box.addEventListener("change", () => setCase(i, box.checked));
       caseBoxes.push(box);
-      $("cases").append(el("label", { title: run.label }, box, swatch(PALETTE[i % PALETTE.length], DASHES[i % DASHES.length]), run.label));
+      $("cases").append(el("label", { title: run.label }, box, swatch(run.colour, DASHES[run.dash % DASHES.length]), run.label));
     });
   }
 
@@ -810,6 +820,7 @@
     };
     for (const s of spec.series) for (let k = 0; k < s.x.length; k++) grow(s.x[k], s.y[k]);
     for (const g of spec.gates) { grow(g.x_start, g.y_left); grow(g.x_end, g.y_right); }
+    if (spec.footprints) for (const quad of spec.footprints.corners) for (const [x, y] of quad) grow(x, y);
     if (!Number.isFinite(lo[0])) { lo = [0, 0]; hi = [1, 1]; }
     const pad = (a, b) => (b > a ? 0.04 * (b - a) : 0.5 * Math.max(Math.abs(a), 1e-9));
     const full = { x0: lo[0] - pad(lo[0], hi[0]), x1: hi[0] + pad(lo[0], hi[0]), y0: lo[1] - pad(lo[1], hi[1]), y1: hi[1] + pad(lo[1], hi[1]) };
@@ -873,6 +884,16 @@
             const px = sx(g.x_start + (g.x_end - g.x_start) * k / n), py = sy(y);
             ctx.beginPath(); ctx.moveTo(px, py - 5); ctx.lineTo(px + 4, py + 3); ctx.lineTo(px - 4, py + 3); ctx.fill();
           }
+        }
+      }
+      if (spec.footprints && !hidden.has("footprints")) {
+        ctx.strokeStyle = FOOTPRINT;
+        ctx.lineWidth = 1;
+        for (const quad of spec.footprints.corners) {
+          ctx.beginPath();
+          quad.forEach(([x, y], k) => (k ? ctx.lineTo(sx(x), sy(y)) : ctx.moveTo(sx(x), sy(y))));
+          ctx.closePath();
+          ctx.stroke();
         }
       }
       ctx.lineWidth = 1.5;
@@ -956,10 +977,36 @@
       });
       legend.append(item);
     });
-    const plot = { box, canvas, resize, view: () => Object.assign({}, view), points: () => spec.series.reduce((n, s) => n + s.x.length, 0) };
+    if (spec.footprints) {
+      const item = el("span", { title: "click to hide or show" }, swatch(FOOTPRINT, []), spec.footprints.label);
+      item.addEventListener("click", () => {
+        if (hidden.has("footprints")) hidden.delete("footprints"); else hidden.add("footprints");
+        item.classList.toggle("off", hidden.has("footprints"));
+        draw();
+      });
+      legend.append(item);
+    }
+    const plot = { box, canvas, resize, footprints: spec.footprints ? spec.footprints.corners.length : 0, series: spec.series, view: () => Object.assign({}, view), points: () => spec.series.reduce((n, s) => n + s.x.length, 0) };
     xyPlots.push(plot);
     resize();
     return plot;
+  }
+
+  /** The footprints of the worst of `cases` ([[run, figure]]): the least clearance to the
+   *  cones, a case that never reached a gate first; labelled with the case in a sweep. */
+  function worstFootprints(cases) {
+    let worst = null, least = Infinity;
+    for (const [c, f] of cases) {
+      if (!f.footprints) continue;
+      const m = f.footprints.clearance_m === null ? -Infinity : f.footprints.clearance_m;
+      if (worst === null || m < least) { worst = [c, f.footprints]; least = m; }
+    }
+    if (worst === null) return null;
+    const [c, fp] = worst;
+    // the label's lines: "footprint:", then the clearance
+    const clearance = fp.label.split("\n").slice(1).join(" ");
+    const label = cases.length > 1 ? "footprint of the worst case: " + RUNS[c].label + ", " + clearance : "footprint: " + clearance;
+    return { label, corners: fp.corners };
   }
 
   // ---- the runs' figures -----------------------------------------------------------------
@@ -984,21 +1031,25 @@
         plot.append(el("p", { class: "empty", text: "no shown case has this figure" }));
         continue;
       }
-      const labels = [...new Set(shown.flatMap(([, f]) => f.lines.map((l) => l.label)))];
-      const list = shown.flatMap(([c, f]) => f.lines.map((l) => Object.assign({ label: l.label, caseLabel: RUNS.length > 1 ? RUNS[c].label : "", run: c, x: series(l.x), y: series(l.y) },
-        style(labels.indexOf(l.label), labels.length, c, shown.length))));
+      // a course overlaid over several cases keeps the first line (the CG) of each, in the
+      // case's colour and dash, like the SVG overlay
+      const course = first.xy && first.gates.length > 0 && shown.length > 1;
+      const lines = (f) => (course ? f.lines.slice(0, 1) : f.lines);
+      const labels = [...new Set(shown.flatMap(([, f]) => lines(f).map((l) => l.label)))];
+      const list = shown.flatMap(([c, f]) => lines(f).map((l) => Object.assign({ label: course ? RUNS[c].label : l.label, caseLabel: RUNS.length > 1 && !course ? RUNS[c].label : "", run: c, x: series(l.x), y: series(l.y) },
+        course ? caseStyle(c, shown.length) : style(labels.indexOf(l.label), labels.length, c, shown.length))));
       if (first.xy) {
         // cases on the same course share a plot; cases whose cones differ get one each
         const courses = new Map();
         for (const [c, f] of shown) {
           const key = JSON.stringify(f.gates);
           if (!courses.has(key)) courses.set(key, { gates: f.gates, cases: [] });
-          courses.get(key).cases.push(c);
+          courses.get(key).cases.push([c, f]);
         }
         for (const { gates, cases: same } of courses.values()) {
-          if (courses.size > 1) plot.append(el("div", { class: "hint", text: "course of " + same.map((c) => RUNS[c].label).join(", ") }));
-          const mine = list.filter((s) => same.includes(s.run));
-          xyPlot(plot, { xlabel: first.xlabel, ylabel: first.ylabel, series: mine, gates });
+          if (courses.size > 1) plot.append(el("div", { class: "hint", text: "course of " + same.map(([c]) => RUNS[c].label).join(", ") }));
+          const mine = list.filter((s) => same.some(([c]) => c === s.run));
+          xyPlot(plot, { xlabel: first.xlabel, ylabel: first.ylabel, series: mine, gates, footprints: worstFootprints(same) });
         }
       } else {
         timePlot(plot, { xlabel: first.xlabel, ylabel: first.ylabel, height: 200, series: list.map((s) => Object.assign(s, { t: s.x })) }, "figures");
@@ -1234,6 +1285,11 @@
     }
     const xy = xyPlots.reduce((n, p) => n + p.points(), 0);
     checks.push(xyPlots.length + " x–y plots with " + xy + " points");
+    const outlines = xyPlots.reduce((n, p) => n + p.footprints, 0);
+    checks.push(outlines + " footprint outlines");
+    checks.push(xyPlots.reduce((n, p) => n + p.series.length, 0) + " x–y series");
+    const styles = new Set(xyPlots.flatMap((p) => p.series.map((s) => s.colour + " " + s.dash.join(","))));
+    checks.push(styles.size + " x–y styles");
     need(xyPlots.every((p) => p.points() > 0), "an x–y plot has no points");
     $("search").value = "euler";
     $("search").dispatchEvent(new Event("input"));

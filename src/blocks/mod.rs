@@ -544,6 +544,33 @@ impl History {
     }
 }
 
+/// A gated section of a course, drawn as two cone lines (inertial coordinates, m).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct ConeGate {
+    /// Start of the section along x (m).
+    pub x_start: f64,
+    /// End of the section along x (m).
+    pub x_end: f64,
+    /// Left cone line (m).
+    pub y_left: f64,
+    /// Right cone line (m).
+    pub y_right: f64,
+}
+
+/// What a block that stands for a course draws on the x–y figures that name it (`cones:`),
+/// from its input history ([`Block::course_drawing`]).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CourseDrawing {
+    /// The cone lines.
+    pub gates: Vec<ConeGate>,
+    /// The vehicle's footprint outline (four corners, inertial x, y in m) every few metres
+    /// along the run.
+    pub outlines: Vec<[[f64; 2]; 4]>,
+    /// The run's least clearance to a cone line (m, negative where a line was crossed);
+    /// `None` when the run never reached a gate. The smallest marks a sweep's worst case.
+    pub clearance_m: Option<f64>,
+}
+
 /// A primitive block. See the module docs for the contract.
 pub trait Block: Send + Sync + fmt::Debug {
     /// Ports, state sizes and feedthrough.
@@ -653,6 +680,12 @@ pub trait Block: Send + Sync + fmt::Debug {
     /// A summary computed from the block's input history at the end of a run (a track check, a
     /// statistic), placed in `summary.json`. Called only when [`Block::reports`] is true.
     fn report(&self, _history: &History) -> Option<serde_json::Value> {
+        None
+    }
+
+    /// The course a reporting block stands for, drawn on the x–y figures that name it
+    /// (`cones: BLOCK`). Called only when [`Block::reports`] is true.
+    fn course_drawing(&self, _history: &History) -> Option<CourseDrawing> {
         None
     }
 }

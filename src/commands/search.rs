@@ -444,5 +444,6 @@ fn figure(spec: &SearchSpec, outcomes: &[Outcome]) -> Figure {
             })
             .collect(),
         gates: Vec::new(),
+        footprints: None,
     }
 }

@@ -364,8 +364,9 @@ pub fn command(spec: &SweepSpec, interrupt: &Interrupt) -> Exit {
                 figures.push((legend(&r.case), dash(&r.case), r.figures));
                 done.push(r.case.index);
                 rows.push(r.row);
-                if let Some((diagram, run)) = r.report {
+                if let Some((diagram, mut run)) = r.report {
                     picture.get_or_insert(diagram);
+                    run.dash = dash(&r.case);
                     runs.push(run);
                 }
             }

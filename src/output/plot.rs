@@ -16,9 +16,10 @@
 //!
 //! A time plot's x axis is `t` (s). Labels carry the units the diagram's author writes.
 
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
-use crate::blocks::ParamValue;
+use crate::blocks::{ConeGate, CourseDrawing, ParamValue};
 use crate::diagram::{DiagramInfo, RawEntry};
 use crate::error::{DiagramError, Loc, Result};
 use crate::expr::Expr;
@@ -47,19 +48,6 @@ pub struct Look {
     pub dash: u8,
 }
 
-/// A gated section of a lane-change course, drawn as two cone lines.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct Gate {
-    /// Start of the section along x (m).
-    pub x_start: f64,
-    /// End of the section along x (m).
-    pub x_end: f64,
-    /// Left cone line (m).
-    pub y_left: f64,
-    /// Right cone line (m).
-    pub y_right: f64,
-}
-
 /// A figure ready to draw.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Figure {
@@ -74,7 +62,21 @@ pub struct Figure {
     /// Curves.
     pub lines: Vec<Line>,
     /// Cone lines to draw.
-    pub gates: Vec<Gate>,
+    pub gates: Vec<ConeGate>,
+    /// The vehicle's footprint along the run, on a course figure.
+    pub footprints: Option<Footprints>,
+}
+
+/// The footprint outlines of one run on a course figure.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Footprints {
+    /// Legend text.
+    pub label: String,
+    /// The outlines, four corners each (x, y).
+    pub corners: Vec<[[f64; 2]; 4]>,
+    /// The run's least clearance to the cones (m): the smallest marks a sweep's worst case,
+    /// whose footprints its overlay draws.
+    pub clearance_m: Option<f64>,
 }
 
 #[derive(Debug, Clone)]
@@ -306,10 +308,24 @@ impl PlotSet {
                         })
                     })
                     .collect();
-                let gates = spec
-                    .cones
-                    .map(|b| gates_of(outcome, model, b))
-                    .unwrap_or_default();
+                let (gates, footprints) =
+                    match spec.cones.and_then(|b| course_of(outcome, model, b)) {
+                        Some(CourseDrawing {
+                            gates,
+                            outlines,
+                            clearance_m,
+                        }) => {
+                            let mut footprints = Footprints {
+                                label: String::new(),
+                                corners: outlines,
+                                clearance_m,
+                            };
+                            footprints.label =
+                                format!("footprint:\n{}", clearance_text(&footprints));
+                            (gates, Some(footprints))
+                        }
+                        None => (Vec::new(), None),
+                    };
                 let figure = Figure {
                     name: spec.name.clone(),
                     title: spec.title.clone(),
@@ -317,6 +333,7 @@ impl PlotSet {
                     ylabel: spec.ylabel.clone(),
                     lines,
                     gates,
+                    footprints,
                 };
                 in_course_coordinates(figure)
             })
@@ -340,35 +357,18 @@ fn in_course_coordinates(mut figure: Figure) -> Figure {
         g.x_start -= entry;
         g.x_end -= entry;
     }
+    if let Some(footprints) = &mut figure.footprints {
+        for corner in footprints.corners.iter_mut().flatten() {
+            corner[0] -= entry;
+        }
+    }
     figure.xlabel = "x from the track entry (m)".into();
     figure
 }
 
-fn gates_of(outcome: &Outcome, model: &Model, block: usize) -> Vec<Gate> {
-    let Some(report) = outcome
-        .histories
-        .iter()
-        .find(|(b, _)| *b == block)
-        .and_then(|(_, h)| model.blocks[block].block().report(h))
-    else {
-        return Vec::new();
-    };
-    report["gates"]
-        .as_array()
-        .map(|gates| {
-            gates
-                .iter()
-                .filter_map(|g| {
-                    Some(Gate {
-                        x_start: g["x_start"].as_f64()?,
-                        x_end: g["x_end"].as_f64()?,
-                        y_left: g["y_left"].as_f64()?,
-                        y_right: g["y_right"].as_f64()?,
-                    })
-                })
-                .collect()
-        })
-        .unwrap_or_default()
+fn course_of(outcome: &Outcome, model: &Model, block: usize) -> Option<CourseDrawing> {
+    let (_, history) = outcome.histories.iter().find(|(b, _)| *b == block)?;
+    model.blocks[block].block().course_drawing(history)
 }
 
 /// One case of a sweep for [`overlay`]: its label, its dash pattern and its figures.
@@ -376,21 +376,29 @@ pub type OverlaidCase = (String, u8, Vec<Figure>);
 
 /// Overlays the same-named figures of several cases, each line labelled with its case and drawn
 /// in its case's colour with its dash; of more than [`MAX_OVERLAID`] cases, that many evenly
-/// spread ones. A figure with cones (a course) keeps its first series per case (the CG).
+/// spread ones and the worst. A figure with cones (a course) keeps its first series per case
+/// (the CG) and the footprints of the worst case: the least clearance to the cones, a case that
+/// never reached a gate first.
 pub fn overlay(cases: &[OverlaidCase]) -> Vec<Figure> {
     let mut merged: Vec<Figure> = Vec::new();
     // past MAX_OVERLAID cases a figure is unreadable and costly to draw: it shows that many,
     // evenly spread over the list (the first and the last among them), and says so
-    let shown: Vec<usize> = if cases.len() <= MAX_OVERLAID {
+    let mut shown: Vec<usize> = if cases.len() <= MAX_OVERLAID {
         (0..cases.len()).collect()
     } else {
         (0..MAX_OVERLAID)
             .map(|i| i * (cases.len() - 1) / (MAX_OVERLAID - 1))
             .collect()
     };
+    let worst = worst_case(cases);
+    if let Some(w) = worst.filter(|w| !shown.contains(w)) {
+        shown.push(w);
+        shown.sort_unstable();
+    }
     let note = (shown.len() < cases.len())
         .then(|| format!(" ({} of {} cases shown)", shown.len(), cases.len()));
-    for (k, (case, dash, figures)) in shown.iter().map(|&i| &cases[i]).enumerate() {
+    for (k, &i) in shown.iter().enumerate() {
+        let (case, dash, figures) = &cases[i];
         for fig in figures {
             let kept = if fig.gates.is_empty() {
                 fig.lines.len()
@@ -409,8 +417,24 @@ pub fn overlay(cases: &[OverlaidCase]) -> Vec<Figure> {
                     dash: *dash,
                 },
             });
+            let footprints = fig
+                .footprints
+                .as_ref()
+                .filter(|_| worst == Some(i))
+                .map(|f| Footprints {
+                    label: format!(
+                        "footprint of the worst case:\n{case}\n{}",
+                        clearance_text(f)
+                    ),
+                    ..f.clone()
+                });
             match merged.iter_mut().find(|m| m.name == fig.name) {
-                Some(m) => m.lines.extend(lines),
+                Some(m) => {
+                    m.lines.extend(lines);
+                    if footprints.is_some() {
+                        m.footprints = footprints;
+                    }
+                }
                 None => merged.push(Figure {
                     lines: lines.collect(),
                     title: match (kept < fig.lines.len(), fig.lines.first()) {
@@ -422,6 +446,7 @@ pub fn overlay(cases: &[OverlaidCase]) -> Vec<Figure> {
                         ),
                         _ => format!("{}{}", fig.title, note.as_deref().unwrap_or("")),
                     },
+                    footprints,
                     ..fig.clone()
                 }),
             }
@@ -430,12 +455,37 @@ pub fn overlay(cases: &[OverlaidCase]) -> Vec<Figure> {
     merged
 }
 
+/// The case whose course figure has the least clearance to the cones (a case that never
+/// reached a gate before any other), if any case has a course figure.
+fn worst_case(cases: &[OverlaidCase]) -> Option<usize> {
+    let clearance = |i: usize| {
+        cases[i]
+            .2
+            .iter()
+            .find_map(|f| f.footprints.as_ref())
+            .map(|f| f.clearance_m.unwrap_or(f64::NEG_INFINITY))
+    };
+    (0..cases.len())
+        .filter_map(|i| Some((i, clearance(i)?)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(i, _)| i)
+}
+
+/// The legend's note of a run's clearance: `least clearance 0.18 m`, or that it crossed.
+fn clearance_text(f: &Footprints) -> String {
+    match f.clearance_m {
+        Some(m) if m < 0.0 => format!("crossed a cone line by {:.2} m", -m),
+        Some(m) => format!("least clearance {m:.2} m"),
+        None => "never reached a gate".into(),
+    }
+}
+
 /// The most cases a sweep's overlaid figure draws.
 pub const MAX_OVERLAID: usize = 50;
 
 /// The colour of case `k` of `n`: the palette for up to ten, else evenly along a blue–green–
 /// yellow–red scale, so that every case has its own.
-fn case_colour(k: usize, n: usize) -> RGBColor {
+pub fn case_colour(k: usize, n: usize) -> RGBColor {
     if n <= 10 {
         return colour(k);
     }
@@ -525,6 +575,34 @@ fn ensure_font() -> std::result::Result<(), String> {
     }
 }
 
+/// The colour of footprint outlines.
+const FOOTPRINT: RGBColor = RGBColor(70, 70, 70);
+
+/// The (dash, gap) lengths in pixels of dash pattern `dash` (0 solid, 1 dashed, 2 dotted,
+/// 3 long dashes), or `None` for solid.
+fn dash_pattern(dash: u8) -> Option<(u32, u32)> {
+    match dash % 4 {
+        0 => None,
+        1 => Some((8, 5)),
+        2 => Some((2, 4)),
+        _ => Some((12, 3)),
+    }
+}
+
+/// A legend's sample of a line: 24 pixels from `at`, dashed like the line (a solid line is one
+/// dash as long as the sample).
+fn legend_sample(
+    at: (i32, i32),
+    style: ShapeStyle,
+    dash: u8,
+) -> DashedPathElement<std::array::IntoIter<(i32, i32), 2>, u32> {
+    let (on, off) = dash_pattern(dash).unwrap_or((24, 1));
+    DashedPathElement::new([at, (at.0 + 24, at.1)], on, off, style)
+}
+
+/// How far a course figure reaches before the first gate and past the last (m).
+const COURSE_MARGIN_M: (f64, f64) = (25.0, 40.0);
+
 /// Figure size in pixels.
 const SIZE: (u32, u32) = (960, 540);
 
@@ -534,12 +612,29 @@ fn draw<DB: DrawingBackend>(
 ) -> std::result::Result<(), String> {
     {
         root.fill(&WHITE).map_err(|e| e.to_string())?;
+        // the caption spans the figure, legend included
+        let root = root
+            .titled(&fig.title, ("sans-serif", 18))
+            .map_err(|e| e.to_string())?;
         let xs = fig.lines.iter().flat_map(|l| l.points.iter().map(|p| p.0));
-        let ys = fig.lines.iter().flat_map(|l| l.points.iter().map(|p| p.1));
         let gate_x = fig.gates.iter().flat_map(|g| [g.x_start, g.x_end]);
         let gate_y = fig.gates.iter().flat_map(|g| [g.y_left, g.y_right]);
-        let (x0, x1) = range(xs.chain(gate_x));
-        let (y0, y1) = range(ys.chain(gate_y));
+        let corners = fig
+            .footprints
+            .iter()
+            .flat_map(|f| f.corners.iter().flatten());
+        let (mut x0, mut x1) = range(xs.chain(gate_x).chain(corners.clone().map(|c| c[0])));
+        // a course figure shows the course and a little either side, not the whole run-up
+        if let (Some(first), Some(last)) = (fig.gates.first(), fig.gates.last()) {
+            x0 = x0.max(first.x_start - COURSE_MARGIN_M.0);
+            x1 = x1.min(last.x_end + COURSE_MARGIN_M.1);
+        }
+        let inside = |p: &(f64, f64)| (x0..=x1).contains(&p.0);
+        let ys = fig
+            .lines
+            .iter()
+            .flat_map(|l| l.points.iter().filter(|p| inside(p)).map(|p| p.1));
+        let (y0, y1) = range(ys.chain(gate_y).chain(corners.map(|c| c[1])));
         // a legend of many lines, or of a course, goes beside the plot, not over it
         let outside = fig.lines.len() > 6 || !fig.gates.is_empty();
         let (plot, legend) = if outside && !fig.lines.is_empty() {
@@ -549,7 +644,6 @@ fn draw<DB: DrawingBackend>(
             (root.clone(), None)
         };
         let mut chart = ChartBuilder::on(&plot)
-            .caption(&fig.title, ("sans-serif", 20))
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(64)
@@ -579,6 +673,16 @@ fn draw<DB: DrawingBackend>(
                     .map_err(|e| e.to_string())?;
             }
         }
+        if let Some(f) = &fig.footprints {
+            let outline = FOOTPRINT.stroke_width(1);
+            // (a figure with footprints has cones, so its legend is beside the plot)
+            for quad in &f.corners {
+                let closed = quad.iter().chain(&quad[..1]).map(|c| (c[0], c[1]));
+                chart
+                    .draw_series(LineSeries::new(closed, outline))
+                    .map_err(|e| e.to_string())?;
+            }
+        }
         let style_of = |i: usize, line: &Line| {
             let c = match line.look.case {
                 Some((k, n)) => case_colour(k, n),
@@ -588,18 +692,32 @@ fn draw<DB: DrawingBackend>(
         };
         for (i, line) in fig.lines.iter().enumerate() {
             let style = style_of(i, line);
-            let points = line.points.iter().copied();
-            let series = match line.look.dash % 4 {
-                0 => chart.draw_series(LineSeries::new(points, style)),
-                1 => chart.draw_series(DashedLineSeries::new(points, 8, 5, style)),
-                2 => chart.draw_series(DashedLineSeries::new(points, 2, 4, style)),
-                _ => chart.draw_series(DashedLineSeries::new(points, 12, 3, style)),
+            let series = match dash_pattern(line.look.dash) {
+                None => chart.draw_series(LineSeries::new(line.points.iter().copied(), style)),
+                Some((on, off)) => {
+                    // a dash is drawn through whole pixels: points closer than that would
+                    // round into a jagged line, so the line keeps those two pixels apart
+                    let mut kept: Vec<(f64, f64)> = Vec::with_capacity(line.points.len());
+                    let mut last = None;
+                    for (k, p) in line.points.iter().enumerate() {
+                        let (px, py) = chart.backend_coord(p);
+                        let far = last.is_none_or(|(lx, ly): (i32, i32)| {
+                            (px - lx).abs().max((py - ly).abs()) >= 2
+                        });
+                        if far || k + 1 == line.points.len() {
+                            kept.push(*p);
+                            last = Some((px, py));
+                        }
+                    }
+                    chart.draw_series(DashedLineSeries::new(kept, on, off, style))
+                }
             }
             .map_err(|e| e.to_string())?;
             if legend.is_none() {
+                let dash = line.look.dash;
                 series
                     .label(&line.label)
-                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], style));
+                    .legend(move |(x, y)| legend_sample((x - 3, y), style, dash));
             }
         }
         if let Some(area) = &legend {
@@ -608,7 +726,7 @@ fn draw<DB: DrawingBackend>(
             for (i, line) in fig.lines.iter().take(rows).enumerate() {
                 let y = 40 + 15 * i as i32;
                 let style = style_of(i, line);
-                area.draw(&PathElement::new([(6, y), (30, y)], style))
+                area.draw(&legend_sample((6, y), style, line.look.dash))
                     .map_err(|e| e.to_string())?;
                 area.draw(&Text::new(
                     line.label.clone(),
@@ -617,11 +735,24 @@ fn draw<DB: DrawingBackend>(
                 ))
                 .map_err(|e| e.to_string())?;
             }
+            let mut y = 40 + 15 * fig.lines.len().min(rows) as i32;
             if fig.lines.len() > rows {
-                let y = 40 + 15 * rows as i32;
                 let more = format!("… and {} more", fig.lines.len() - rows);
                 area.draw(&Text::new(more, (36, y - 6), ("sans-serif", 12)))
                     .map_err(|e| e.to_string())?;
+                y += 15;
+            }
+            if let Some(f) = &fig.footprints {
+                area.draw(&Rectangle::new(
+                    [(6, y - 4), (30, y + 4)],
+                    FOOTPRINT.stroke_width(1),
+                ))
+                .map_err(|e| e.to_string())?;
+                for (row, text) in f.label.lines().enumerate() {
+                    let at = (36, y - 6 + 15 * row as i32);
+                    area.draw(&Text::new(text.to_string(), at, ("sans-serif", 12)))
+                        .map_err(|e| e.to_string())?;
+                }
             }
         } else if !fig.lines.is_empty() {
             // x–y plots of a course leave the lower right free; time plots the upper right
@@ -671,7 +802,7 @@ mod tests {
 
     #[test]
     fn course_figures_share_their_cones_and_overlay_one_line_per_case() {
-        let gate = |x: f64| Gate {
+        let gate = |x: f64| ConeGate {
             x_start: x,
             x_end: x + 15.0,
             y_left: 1.0,
@@ -691,6 +822,11 @@ mod tests {
                 ylabel: "y (m)".into(),
                 lines: vec![line("CG", entry - 5.0), line("FL", entry - 4.0)],
                 gates: vec![gate(entry)],
+                footprints: Some(Footprints {
+                    label: "footprint".into(),
+                    corners: vec![[[entry + 1.0, 0.5]; 4]],
+                    clearance_m: Some(entry / 100.0),
+                }),
             })
         };
         let (slow, fast) = (run(60.0), run(90.0));
@@ -698,6 +834,12 @@ mod tests {
         assert_eq!(slow.gates[0].x_start, 0.0);
         assert_eq!(slow.lines[0].points[0].0, -5.0);
         assert_eq!(slow.xlabel, "x from the track entry (m)");
+        let outline = |f: &Figure| f.footprints.as_ref().unwrap().corners[0][0];
+        assert_eq!(
+            outline(&slow),
+            [1.0, 0.5],
+            "footprints in course coordinates too"
+        );
         let merged = overlay(&[("40".into(), 0, vec![slow]), ("60".into(), 1, vec![fast])]);
         let lines = &merged[0].lines;
         assert_eq!(lines.len(), 2, "the CG of each case only");
@@ -710,6 +852,70 @@ mod tests {
             }
         );
         assert_eq!(merged[0].title, "Trajectory: the CG of each case");
+        let footprints = merged[0].footprints.as_ref().unwrap();
+        assert_eq!(
+            (footprints.label.as_str(), footprints.clearance_m),
+            (
+                "footprint of the worst case:\n40\nleast clearance 0.60 m",
+                Some(0.6)
+            ),
+            "the least clearance is the worst case"
+        );
+    }
+
+    #[test]
+    fn the_worst_case_is_the_least_clearance_and_is_always_shown() {
+        let course = |clearance_m: Option<f64>| Figure {
+            name: "trajectory".into(),
+            title: String::new(),
+            xlabel: String::new(),
+            ylabel: String::new(),
+            lines: vec![Line {
+                label: "CG".into(),
+                points: vec![(0.0, 0.0)],
+                look: Look::default(),
+            }],
+            gates: vec![ConeGate {
+                x_start: 0.0,
+                x_end: 1.0,
+                y_left: 1.0,
+                y_right: -1.0,
+            }],
+            footprints: Some(Footprints {
+                label: String::new(),
+                corners: Vec::new(),
+                clearance_m,
+            }),
+        };
+        let case = |i: usize, clearance_m| (format!("{i}"), 0, vec![course(clearance_m)]);
+        let mut cases: Vec<OverlaidCase> =
+            (0..200).map(|i| case(i, Some(1.0 + i as f64))).collect();
+        cases[7] = case(7, Some(-0.25));
+        assert_eq!(
+            worst_case(&cases),
+            Some(7),
+            "a crossing is worse than any clearance"
+        );
+        let merged = overlay(&cases);
+        let label = &merged[0].footprints.as_ref().unwrap().label;
+        assert_eq!(
+            label,
+            "footprint of the worst case:\n7\ncrossed a cone line by 0.25 m"
+        );
+        let shown: Vec<&str> = merged[0].lines.iter().map(|l| l.label.as_str()).collect();
+        assert_eq!(
+            shown.len(),
+            MAX_OVERLAID + 1,
+            "the even spread and the worst"
+        );
+        assert!(shown.contains(&"7"), "{shown:?}");
+        cases[150] = case(150, None);
+        assert_eq!(
+            worst_case(&cases),
+            Some(150),
+            "never reaching a gate is worst"
+        );
+        assert_eq!(worst_case(&cases[..0]), None);
     }
 
     #[test]
@@ -725,6 +931,7 @@ mod tests {
                 look: Look::default(),
             }],
             gates: Vec::new(),
+            footprints: None,
         };
         let cases: Vec<OverlaidCase> = (0..1000)
             .map(|i| (format!("case {i}"), 0, vec![figure()]))

@@ -169,6 +169,9 @@ pub struct RunData {
     pub columns: Vec<ColumnData>,
     /// Its standard figures (the x–y ones carry the course's gates).
     pub figures: Vec<RunFigure>,
+    /// Its dash pattern in a sweep's x–y overlays (its choice of the first `--variant`
+    /// list, as in the SVG overlays); 0 (solid) for a single run.
+    pub dash: u8,
 }
 
 /// A standard figure of a run, with its kind.
@@ -226,6 +229,7 @@ impl RunData {
             t: log.t.clone(),
             columns,
             figures,
+            dash: 0,
         }
     }
 }

@@ -6,7 +6,10 @@ use serde_json::{Value, json};
 use crate::blocks::params::typed::{NonNegative, Positive};
 use crate::blocks::params::{BuildError, Params};
 use crate::blocks::registry::{BlockType, Family};
-use crate::blocks::{Block, BlockSpec, Context, Fault, Feedthrough, History, Outputs, PortSpec};
+use crate::blocks::{
+    Block, BlockSpec, ConeGate, Context, CourseDrawing, Fault, Feedthrough, History, Outputs,
+    PortSpec,
+};
 
 use super::Finite;
 use super::course::Layout;
@@ -214,8 +217,8 @@ impl Iso3888Track {
         })
     }
 
-    /// The report over a run given as samples (t, CG (x, y), yaw).
-    fn assess(&self, samples: impl Iterator<Item = (f64, [f64; 2], f64)>) -> Value {
+    /// What a run given as samples (t, CG (x, y), yaw) did to each gate, and the CG's last x.
+    fn records(&self, samples: impl Iterator<Item = Sample>) -> ([GateRecord; 3], f64) {
         let mut records = [GateRecord {
             reached: false,
             completed: false,
@@ -241,6 +244,12 @@ impl Iso3888Track {
                 }
             }
         }
+        (records, last_x)
+    }
+
+    /// The report over a run given as samples (t, CG (x, y), yaw).
+    fn assess(&self, samples: impl Iterator<Item = Sample>) -> Value {
+        let (records, last_x) = self.records(samples);
         let mut problems = Vec::new();
         let mut cones_hit = 0;
         let mut gates_json = Vec::new();
@@ -335,13 +344,57 @@ impl Block for Iso3888Track {
     }
 
     fn report(&self, history: &History) -> Option<Value> {
-        let samples = history.t.iter().enumerate().map(|(k, &t)| {
-            let (p, e) = (history.sample(0, k), history.sample(1, k));
-            (t, [p[0], p[1]], e[2])
-        });
-        Some(self.assess(samples))
+        Some(self.assess(samples(history)))
+    }
+
+    fn course_drawing(&self, history: &History) -> Option<CourseDrawing> {
+        let (records, _) = self.records(samples(history));
+        let clearance_m = records
+            .iter()
+            .map(|r| r.reached.then_some(r.left.0.min(r.right.0)))
+            .try_fold(f64::INFINITY, |least, m| Some(least.min(m?)));
+        let mut outlines = Vec::new();
+        let mut last: Option<[f64; 2]> = None;
+        for (_, cg, yaw) in samples(history) {
+            let far_enough =
+                last.is_none_or(|p| (cg[0] - p[0]).hypot(cg[1] - p[1]) >= OUTLINE_SPACING_M);
+            if far_enough && cg.iter().all(|v| v.is_finite()) && yaw.is_finite() {
+                outlines.push(self.footprint(cg[0], cg[1], yaw));
+                last = Some(cg);
+            }
+        }
+        let gates = self
+            .gates
+            .iter()
+            .map(|g| ConeGate {
+                x_start: g.x_start,
+                x_end: g.x_end,
+                y_left: g.y_left,
+                y_right: g.y_right,
+            })
+            .collect();
+        Some(CourseDrawing {
+            gates,
+            outlines,
+            clearance_m,
+        })
     }
 }
+
+/// One sample of a run as the track reads it: t (s), CG (x, y) (m), yaw (rad).
+type Sample = (f64, [f64; 2], f64);
+
+/// The samples of the block's input history.
+fn samples(history: &History) -> impl Iterator<Item = Sample> + '_ {
+    history.t.iter().enumerate().map(|(k, &t)| {
+        let (p, e) = (history.sample(0, k), history.sample(1, k));
+        (t, [p[0], p[1]], e[2])
+    })
+}
+
+/// The distance the CG travels between two footprint outlines of a figure (m): about one car
+/// length, so that the outlines along a lane change neither overlap nor leave gaps.
+const OUTLINE_SPACING_M: f64 = 6.0;
 
 fn build_iso3888_track(p: &Params) -> Result<Box<dyn Block>, BuildError> {
     Ok(Box::new(Iso3888Track::new(Iso3888TrackParams::read(p)?)?))
@@ -366,6 +419,11 @@ mod tests {
     /// A run through the block's `report`, CG at `path(x)` with yaw 0, x every 5 cm.
     fn drive(x_end: f64, path: impl Fn(f64) -> (f64, f64)) -> Value {
         let block = build(&ISO3888_TRACK, vec![("entry_x", num(ENTRY))]);
+        block.report(&history(x_end, path)).unwrap()
+    }
+
+    /// The input history of a run with the CG at `path(x)` (y, yaw), x every 5 cm.
+    fn history(x_end: f64, path: impl Fn(f64) -> (f64, f64)) -> History {
         let mut history = History {
             t: Vec::new(),
             ports: vec![(3, Vec::new()), (3, Vec::new())],
@@ -378,7 +436,7 @@ mod tests {
             history.ports[1].1.extend([0.0, 0.0, yaw]);
             x += 0.05;
         }
-        block.report(&history).unwrap()
+        history
     }
 
     fn gate(report: &Value, k: usize) -> &Value {
@@ -446,6 +504,31 @@ mod tests {
             "{}",
             report["reason"]
         );
+    }
+
+    #[test]
+    fn the_drawing_has_the_cones_the_least_clearance_and_a_footprint_every_six_metres() {
+        let block = build(&ISO3888_TRACK, vec![("entry_x", num(ENTRY))]);
+        let drawing = block
+            .course_drawing(&history(180.0, |_| (0.0, 0.0)))
+            .unwrap();
+        let g3 = track().gates()[1];
+        assert_eq!(drawing.gates[1].x_start, g3.x_start);
+        assert_eq!(drawing.gates[1].y_left, g3.y_left);
+        // the least clearance is gate 3's right cone line, crossed by the whole width
+        let w3 = 1.2 * B + 0.25;
+        let crossing = -B / 2.0 - (3.5 - w3 / 2.0);
+        assert!((drawing.clearance_m.unwrap() - crossing).abs() < 1e-9);
+        assert_eq!(drawing.outlines[0], track().footprint(0.0, 0.0, 0.0));
+        // samples 5 cm apart put each outline up to 5 cm past the next 6 m: 30 over 180 m
+        assert_eq!(drawing.outlines.len(), 30);
+        for pair in drawing.outlines.windows(2) {
+            let step = pair[1][0][0] - pair[0][0][0];
+            assert!((6.0..6.05 + 1e-9).contains(&step), "{step}");
+        }
+        // a run that stops before the offset lane reaches no gate 3: no clearance to give
+        let short = block.course_drawing(&history(60.0, |_| (0.0, 0.0)));
+        assert_eq!(short.unwrap().clearance_m, None);
     }
 
     #[test]

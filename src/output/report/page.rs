@@ -1,12 +1,14 @@
 //! The page itself: `assets/report/report.html` with the styles, the data (as JSON that cannot
 //! close its `<script>` element), uPlot and the inspector's script inlined.
 
+use plotters::style::RGBColor;
 use serde::Serialize;
 use serde_json::Value;
 
 use super::encode::{Blob, Blobs, Precision};
 use super::{ColumnData, DiagramPicture, ReportInput, RunData};
-use crate::output::plot::Gate;
+use crate::blocks::ConeGate;
+use crate::output::plot::{Footprints, case_colour};
 
 const TEMPLATE: &str = include_str!("../../../assets/report/report.html");
 const STYLE: [&str; 2] = [
@@ -42,6 +44,9 @@ struct PageRun<'a> {
     t: usize,
     columns: Vec<PageColumn<'a>>,
     figures: Vec<PageFigure<'a>>,
+    /// The case's colour (`#rrggbb`, as in the SVG overlays) and dash pattern.
+    colour: String,
+    dash: u8,
 }
 
 #[derive(Serialize)]
@@ -59,7 +64,8 @@ struct PageFigure<'a> {
     ylabel: &'a str,
     xy: bool,
     lines: Vec<PageLine<'a>>,
-    gates: &'a [Gate],
+    gates: &'a [ConeGate],
+    footprints: Option<&'a Footprints>,
 }
 
 #[derive(Serialize)]
@@ -81,7 +87,8 @@ pub fn render_html(input: &ReportInput) -> String {
     let runs = input
         .runs
         .iter()
-        .map(|run| page_run(run, &mut blobs))
+        .enumerate()
+        .map(|(k, run)| page_run(run, (k, input.runs.len()), &mut blobs))
         .collect();
     let page = Page {
         title: &input.title,
@@ -102,7 +109,8 @@ pub fn render_html(input: &ReportInput) -> String {
     })
 }
 
-fn page_run<'a>(run: &'a RunData, blobs: &mut Blobs) -> PageRun<'a> {
+/// The page's data of run `case.0` of `case.1`.
+fn page_run<'a>(run: &'a RunData, case: (usize, usize), blobs: &mut Blobs) -> PageRun<'a> {
     let every = stride(run.t.len());
     let columns = run
         .columns
@@ -144,6 +152,7 @@ fn page_run<'a>(run: &'a RunData, blobs: &mut Blobs) -> PageRun<'a> {
                 xy: f.xy,
                 lines,
                 gates: &f.figure.gates,
+                footprints: f.figure.footprints.as_ref(),
             }
         })
         .collect();
@@ -155,6 +164,11 @@ fn page_run<'a>(run: &'a RunData, blobs: &mut Blobs) -> PageRun<'a> {
         t: blobs.add(&thin(&run.t, every), Precision::Double),
         columns,
         figures,
+        colour: {
+            let RGBColor(r, g, b) = case_colour(case.0, case.1);
+            format!("#{r:02x}{g:02x}{b:02x}")
+        },
+        dash: run.dash,
     }
 }
 
@@ -270,10 +284,12 @@ mod tests {
                             look: Default::default(),
                         }],
                         gates: Vec::new(),
+                        footprints: None,
                     },
                     xy: true,
                 }],
                 t,
+                dash: 0,
             }],
             sweep: Some(vec![indexmap::IndexMap::from([(
                 "case".to_string(),
