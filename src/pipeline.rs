@@ -79,9 +79,16 @@ impl Checked {
         to_dot(&self.flat, &self.wiring)
     }
 
-    /// Compiles into a model and the diagram's remaining information.
+    /// Compiles into a model and the diagram's remaining information (with the widths of its
+    /// interface's outputs, known now).
     pub fn compile(self) -> (Model, DiagramInfo) {
-        Model::compile(self.flat, &self.wiring, self.schedule)
+        let (model, mut info) = Model::compile(self.flat, &self.wiring, self.schedule);
+        for port in &mut info.interface {
+            if port.direction == crate::diagram::Direction::Output {
+                port.width = model.columns(&port.signal).map_or(0, |c| c.len());
+            }
+        }
+        (model, info)
     }
 }
 

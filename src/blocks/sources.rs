@@ -15,7 +15,7 @@ use super::params::typed::{NonNegative, Positive};
 use super::{Block, BlockSpec, BlockType, Context, Family, Fault, Inline, Outputs, PortSpec};
 
 /// The sources block types.
-pub const TYPES: &[BlockType] = &[CONSTANT, STEP, RAMP, SINE, PULSE, CLOCK, FROM_TABLE];
+pub const TYPES: &[BlockType] = &[CONSTANT, INPORT, STEP, RAMP, SINE, PULSE, CLOCK, FROM_TABLE];
 
 /// A scalar signal of time, turned into a source block by [`Source`].
 pub(crate) trait Signal: std::fmt::Debug + Send + Sync + 'static {
@@ -104,6 +104,68 @@ impl Block for Constant {
 
     fn inline(&self) -> Option<Inline<'_>> {
         Some(Inline::Values(&self.value))
+    }
+}
+
+crate::block_params! {
+    /// The parameters of `inport`.
+    struct InportParams {
+        value: Vec<f64> = 0.0, "-", "the value until an importer sets it: the input's `default` (a list for a vector signal)";
+    }
+}
+
+/// `inport`: a top-level input of the diagram.
+pub const INPORT: BlockType = BlockType {
+    name: "inport",
+    family: Family::Sources,
+    summary: "A top-level input of the diagram: its default, or what an FMU's importer sets",
+    doc: "out = the input's value, held as a discrete state: `value` (the `default` of the \
+          diagram's `inputs:` entry) from the start, replaced only between steps by whoever runs \
+          the diagram as an FMU (fmi2SetReal, fmi3SetFloat64). The resolver makes one for each \
+          entry of a top-level diagram's `inputs:`, named like it.\n\
+          Simulink: Inport (root level); bdsim: —.",
+    params: InportParams::SPECS,
+    build: |p| {
+        let InportParams { value } = InportParams::read(p)?;
+        if value.is_empty() {
+            return Err(BuildError::param(
+                "value",
+                "`value` is empty; give one number per element",
+            ));
+        }
+        Ok(Box::new(Inport { value }))
+    },
+};
+
+#[derive(Debug)]
+struct Inport {
+    value: Vec<f64>,
+}
+
+impl Block for Inport {
+    fn spec(&self) -> BlockSpec {
+        BlockSpec {
+            n_discrete: self.value.len(),
+            ..BlockSpec::source(vec![PortSpec::new(
+                "out",
+                self.value.len(),
+                "-",
+                "the input's value",
+            )])
+        }
+    }
+
+    fn initial_state(&self, _x0: &mut [f64], xd0: &mut [f64]) {
+        xd0.copy_from_slice(&self.value);
+    }
+
+    fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
+        y.port(0).copy_from_slice(ctx.xd);
+        Ok(())
+    }
+
+    fn inline(&self) -> Option<Inline<'_>> {
+        Some(Inline::DiscreteState)
     }
 }
 

@@ -3,6 +3,7 @@
 //! 2 usage error, 3 the simulation failed numerically, 130 interrupted.
 
 pub mod catalogue;
+pub mod export_fmu;
 pub mod run;
 pub mod search;
 pub mod sweep;
@@ -75,7 +76,7 @@ pub fn check(path: &Path, overrides: &Overrides) -> Exit {
         return Exit::diagram(e);
     }
     let mut text = format!(
-        "ok: `{}`: {} blocks, {} connections, {} continuous and {} discrete states, {} steps of {} s ({})\nschedule:\n",
+        "ok: `{}`: {} blocks, {} connections, {} continuous and {} discrete states, {} steps of {} s ({})\n",
         info.name,
         model.blocks.len(),
         n_conn,
@@ -85,6 +86,22 @@ pub fn check(path: &Path, overrides: &Overrides) -> Exit {
         info.solver.dt,
         info.solver.method.name()
     );
+    if !info.interface.is_empty() {
+        text.push_str("interface:\n");
+        for port in &info.interface {
+            let (direction, detail) = match port.direction {
+                crate::diagram::Direction::Input => {
+                    ("input ", format!("default {:?}", port.default))
+                }
+                crate::diagram::Direction::Output => ("output", format!("from {}", port.signal)),
+            };
+            text.push_str(&format!(
+                "  {direction}  {}  width {}  [{}]  {detail}\n",
+                port.name, port.width, port.unit
+            ));
+        }
+    }
+    text.push_str("schedule:\n");
     for (i, line) in lines.iter().enumerate() {
         text.push_str(&format!("  {:>4}  {line}\n", i + 1));
     }

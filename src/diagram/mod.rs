@@ -166,6 +166,38 @@ pub struct DiagramInfo {
     /// Every file the diagram read (canonical path, content hash), sorted: an output folder
     /// holding one is never replaced, and sweep shards compare them.
     pub files: Vec<(PathBuf, String)>,
+    /// The top-level file's `inputs:` and `outputs:`: what the diagram exposes as an FMU.
+    pub interface: Vec<InterfacePort>,
+}
+
+/// One entry of a top-level diagram's `inputs:` or `outputs:`. An input is an `inport` block
+/// of its name (its signal `NAME.out`); an output names the signal it comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InterfacePort {
+    /// Its name.
+    pub name: String,
+    /// Input or output.
+    pub direction: Direction,
+    /// Its width.
+    pub width: usize,
+    /// SI unit (`-` when not given).
+    pub unit: String,
+    /// Free text.
+    pub doc: String,
+    /// An input's value until an importer sets it; an output's start values are not known
+    /// before the model is evaluated (empty).
+    pub default: Vec<f64>,
+    /// The signal behind it: the inport's `NAME.out`, or the output's `from`.
+    pub signal: String,
+}
+
+/// Which way an interface port points.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Direction {
+    /// Set from outside.
+    Input,
+    /// Read from outside.
+    Output,
 }
 
 impl DiagramInfo {

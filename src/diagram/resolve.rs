@@ -23,8 +23,8 @@ use super::endpoint::{Endpoint, is_identifier, parse_connection, parse_local};
 use super::load::{LoadedFile, ParsedFiles};
 use super::schema::{BlockEntry, DiagramFile, Spanned};
 use super::{
-    DiagramInfo, FlatBlock, FlatConnection, FlatDiagram, InRef, Method, OutRef, RawEntry,
-    SolverSettings, SubsystemInfo,
+    DiagramInfo, Direction, FlatBlock, FlatConnection, FlatDiagram, InRef, InterfacePort, Method,
+    OutRef, RawEntry, SolverSettings, SubsystemInfo,
 };
 use crate::blocks::params::{BuildError, coerce, parse_literal};
 use crate::blocks::{BlockType, ParamDefault, ParamKind, ParamValue, find_block_type, registry};
@@ -134,6 +134,7 @@ fn resolve_in(
     r.cache.insert(canonical.clone(), top.clone());
     r.stack.push(canonical);
     let scope = r.expand_file(&top, "", IndexMap::new(), 0)?;
+    let interface = r.top_level_interface(&top, &scope)?;
     r.finish_checks()?;
     let mut files: Vec<(PathBuf, String)> = r
         .cache
@@ -198,6 +199,7 @@ fn resolve_in(
         metrics: raw(&d.metrics),
         plots: raw(&d.plots),
         files,
+        interface,
     };
     Ok(FlatDiagram {
         info,
@@ -943,6 +945,167 @@ impl Resolver {
             variant: variant.map(str::to_string),
         });
         Ok(scope.interface)
+    }
+
+    /// The top-level file's `inputs:` become `inport` blocks of their names, wired to what
+    /// they feed; its `outputs:` name the signals they come from.
+    fn top_level_interface(
+        &mut self,
+        top: &LoadedFile,
+        scope: &Scope,
+    ) -> Result<Vec<InterfacePort>> {
+        let mut ports = Vec::new();
+        for input in &top.diagram.inputs {
+            let decl = &input.value;
+            let name = &decl.name.value;
+            let loc = top.loc(&decl.name);
+            self.refuse_block_named(name, loc.as_ref())?;
+            // `--set NAME.value=…` replaces the default, as for any block's parameter
+            let key = format!("{name}.value");
+            let cli = self.sets.iter_mut().find(|p| p.key == key).map(|p| {
+                p.used = true;
+                p.value.clone()
+            });
+            let cli = cli
+                .map(|text| {
+                    parse_literal(&text)
+                        .map_err(|m| DiagramError::general(format!("--set {key}={text}: {m}")))
+                })
+                .transpose()?;
+            let default = self.input_default(top, scope, decl, cli)?;
+            let block_type = &crate::blocks::sources::INPORT;
+            let value = ParamValue::List(default.iter().map(|v| ParamValue::Number(*v)).collect());
+            let built = block_type
+                .params_with(vec![("value", value)], false)
+                .and_then(|params| Ok(((block_type.build)(&params)?, params)));
+            let (block, params) = built.map_err(|e| {
+                DiagramError::at(loc.as_ref(), format!("input `{name}`: {}", e.message))
+            })?;
+            let index = self.blocks.len();
+            self.blocks.push(FlatBlock {
+                path: name.clone(),
+                block_type,
+                params,
+                block,
+                loc: loc.clone(),
+                data_files: Vec::new(),
+            });
+            for dest in scope.interface.inputs.get(name).into_iter().flatten() {
+                self.connections.push(FlatConnection {
+                    from: OutRef {
+                        block: index,
+                        port: "out".into(),
+                        index: None,
+                    },
+                    to: dest.clone(),
+                    text: format!("input {name}"),
+                    loc: loc.clone(),
+                });
+            }
+            ports.push(InterfacePort {
+                name: name.clone(),
+                direction: Direction::Input,
+                width: default.len(),
+                unit: decl.unit.clone().unwrap_or_else(|| "-".into()),
+                doc: decl.doc.clone().unwrap_or_default(),
+                default,
+                signal: format!("{name}.out"),
+            });
+        }
+        for output in &top.diagram.outputs {
+            let decl = &output.value;
+            let name = &decl.name.value;
+            ports.push(InterfacePort {
+                name: name.clone(),
+                direction: Direction::Output,
+                // known once the diagram is wired (`Checked::compile`)
+                width: 0,
+                unit: decl.unit.clone().unwrap_or_else(|| "-".into()),
+                doc: decl.doc.clone().unwrap_or_default(),
+                default: Vec::new(),
+                signal: decl.from.value.clone(),
+            });
+        }
+        Ok(ports)
+    }
+
+    /// Refuses a top-level input named like a block: it becomes a block of its name.
+    fn refuse_block_named(&self, name: &str, loc: Option<&Loc>) -> Result<()> {
+        let nested = format!("{name}.");
+        match self
+            .blocks
+            .iter()
+            .find(|b| b.path == name || b.path.starts_with(&nested))
+        {
+            Some(b) => Err(DiagramError::at(
+                loc,
+                format!(
+                    "input `{name}` is named like block `{}`: a top-level input becomes a block of its name",
+                    b.path
+                ),
+            )
+            .with_help("rename the input or the block")),
+            None => Ok(()),
+        }
+    }
+
+    /// A top-level input's values until an importer sets them: `cli` (`--set NAME.value=…`)
+    /// or `default` (a number, an expression over the parameters or a list), spread to
+    /// `width`; 0 when neither is given.
+    fn input_default(
+        &self,
+        top: &LoadedFile,
+        scope: &Scope,
+        decl: &crate::diagram::schema::BoundaryInput,
+        cli: Option<ParamValue>,
+    ) -> Result<Vec<f64>> {
+        let name = &decl.name.value;
+        let given = match (cli, &decl.default) {
+            (Some(value), _) => Some((value, None)),
+            (None, Some(d)) => Some((d.value.clone(), top.loc(d))),
+            (None, None) => None,
+        };
+        let (values, loc) = match given {
+            None => (vec![0.0], None),
+            Some((value, loc)) => {
+                let items = match value {
+                    ParamValue::List(items) => items.clone(),
+                    single => vec![single.clone()],
+                };
+                let values = items
+                    .iter()
+                    .map(|v| eval_number("default", v, &scope.params))
+                    .collect::<std::result::Result<Vec<f64>, BuildError>>()
+                    .map_err(|e| {
+                        DiagramError::at(
+                            loc.as_ref(),
+                            format!("input `{name}`: `default`: {}", e.message),
+                        )
+                    })?;
+                (values, loc)
+            }
+        };
+        let width = decl.width.as_ref().map(|w| (w.value, top.loc(w)));
+        match width {
+            Some((0, wloc)) => Err(DiagramError::at(
+                wloc.as_ref(),
+                format!("input `{name}` has width 0: give 1 or more"),
+            )),
+            None if values.is_empty() => Err(DiagramError::at(
+                loc.as_ref(),
+                format!("input `{name}`: `default` is an empty list; give one number per element"),
+            )),
+            None => Ok(values),
+            Some((w, _)) if values.len() == 1 => Ok(vec![values[0]; w]),
+            Some((w, _)) if values.len() == w => Ok(values),
+            Some((w, wloc)) => Err(DiagramError::at(
+                wloc.as_ref(),
+                format!(
+                    "input `{name}` has width {w} but {} default values: give one value, or {w}",
+                    values.len()
+                ),
+            )),
+        }
     }
 
     /// Builds a primitive block and consumes the `--set` pairs aimed at it.

@@ -172,6 +172,13 @@ pub struct BoundaryInput {
     pub unit: Option<String>,
     /// Free text.
     pub doc: Option<String>,
+    /// A top-level diagram's input: its width; default the length of `default`, else 1.
+    #[schemars(with = "Option<usize>")]
+    pub width: Option<Spanned<usize>>,
+    /// A top-level diagram's input: its value until an importer sets it (a number, an
+    /// expression over the parameters or a list); default 0.
+    #[schemars(with = "Option<ParamValue>")]
+    pub default: Option<Spanned<ParamValue>>,
 }
 
 /// A subsystem's boundary output: the inner output that drives it.

@@ -247,6 +247,8 @@ pub struct Run<'m> {
     next_output: u64,
     /// The most rows a recorder may hold.
     max_rows: Option<usize>,
+    /// A variable step ends here, and the run pauses ([`Run::advance_to`]).
+    horizon: f64,
     stop_message: Option<String>,
     x: Vec<f64>,
     xd: Vec<f64>,
@@ -327,6 +329,7 @@ impl<'m> Run<'m> {
                 .then(|| Box::new(StepInterpolant::new(x.len()))),
             next_output: 1,
             max_rows: recording.max_rows,
+            horizon: f64::INFINITY,
             stop_message: None,
             solver: new_solver(
                 settings.method,
@@ -386,9 +389,38 @@ impl<'m> Run<'m> {
         &self.xd
     }
 
+    /// Why the run failed, once it has.
+    pub fn failure(&self) -> Option<&Failure> {
+        self.failure.as_ref()
+    }
+
     /// The current signal buffer (outputs at the last major time).
     pub fn signals(&self) -> &[f64] {
         &self.ws.signals
+    }
+
+    /// Advances to time `t` (a co-simulation's communication point), stopping early at the end,
+    /// at a fault or when `interrupt` is set: a fixed-step method takes its grid's steps up to
+    /// the point nearest `t`, a variable-step method ends a step exactly on `t`.
+    pub fn advance_to(&mut self, t: f64, interrupt: Option<&AtomicBool>) {
+        if self.settings.method.is_variable_step() {
+            self.horizon = t;
+            self.advance(u64::MAX, interrupt);
+            self.horizon = f64::INFINITY;
+        } else {
+            let grid = ((t - self.settings.t0) / self.settings.dt).round().max(0.0) as u64;
+            self.advance(grid.saturating_sub(self.done), interrupt);
+        }
+    }
+
+    /// Replaces discrete states `range` (a top-level input's `inport`) between steps, and
+    /// evaluates the outputs at the current time again with them.
+    pub fn set_discrete_state(&mut self, range: std::ops::Range<usize>, values: &[f64]) {
+        self.xd[range].copy_from_slice(values);
+        self.solver.rhs_changed();
+        if let Err(fault) = self.model.outputs(self.t, &self.x, &self.xd, &mut self.ws) {
+            self.fail(fault);
+        }
     }
 
     /// Takes up to `n` steps, stopping early at the end, at a fault or when `interrupt` is set.
@@ -399,7 +431,11 @@ impl<'m> Run<'m> {
         let last_step = self.done.saturating_add(n).min(self.steps);
         let (dt, t_end) = (self.settings.dt, self.settings.t_end);
         let variable = self.settings.method.is_variable_step();
-        while self.status.is_none() && self.done < last_step && !self.reached_end() {
+        while self.status.is_none()
+            && self.done < last_step
+            && !self.reached_end()
+            && self.t < self.horizon
+        {
             if interrupt.is_some_and(|i| i.load(Ordering::Relaxed)) {
                 self.status = Some(Status::Interrupted);
                 break;
@@ -413,7 +449,7 @@ impl<'m> Run<'m> {
             // returns to the grid after an event); a variable step goes at most to the next
             // breakpoint or `t_end`
             let stop = if variable {
-                model.next_breakpoint(t).min(t_end)
+                model.next_breakpoint(t).min(t_end).min(self.horizon)
             } else {
                 t_end
             };
