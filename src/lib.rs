@@ -13,6 +13,7 @@ pub mod events;
 pub mod expr;
 pub mod fault;
 pub mod files;
+pub mod fmi;
 pub mod graph;
 pub mod interrupt;
 pub mod metrics;

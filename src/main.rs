@@ -52,6 +52,20 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Export the diagram as a co-simulation FMU (FMI 2.0 or 3.0, x86_64 Linux).
+    ExportFmu {
+        #[command(flatten)]
+        diagram: DiagramArgs,
+        /// The FMU to write: NAME.fmu (NAME becomes its model identifier).
+        #[arg(long, value_name = "NAME.fmu")]
+        out: PathBuf,
+        /// The FMI version: 2 or 3.
+        #[arg(long, value_name = "2|3", default_value = "3", value_parser = blocksim::fmi::description::FmiVersion::parse)]
+        fmi: blocksim::fmi::description::FmiVersion,
+        /// Replace the FMU if it exists.
+        #[arg(long)]
+        force: bool,
+    },
     /// Print the JSON Schema of the diagram format (for editor completion and checks).
     Schema,
     /// The diagram as Graphviz DOT (or SVG through Graphviz).
@@ -396,6 +410,18 @@ fn main() -> ExitCode {
                 .unwrap_or_default(),
         ),
         Command::Check(d) => commands::check(&d.diagram, &d.overrides()),
+        Command::ExportFmu {
+            diagram,
+            out,
+            fmi,
+            force,
+        } => commands::export_fmu::command(&commands::export_fmu::ExportSpec {
+            diagram: diagram.diagram.clone(),
+            overrides: diagram.overrides(),
+            out,
+            version: fmi,
+            force,
+        }),
         Command::Blocks { markdown: true, .. } => {
             commands::Exit::stdout(0, commands::catalogue::markdown())
         }

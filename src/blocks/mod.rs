@@ -26,6 +26,7 @@ pub mod data;
 pub mod delay;
 pub mod discrete;
 pub mod discrete_systems;
+pub mod fmu;
 pub mod fuzzy;
 pub mod generators;
 pub(crate) mod kit;

@@ -177,6 +177,7 @@ pub fn registry() -> &'static [BlockType] {
             super::delay::TYPES,
             super::discrete::TYPES,
             super::discrete_systems::TYPES,
+            super::fmu::TYPES,
             super::sinks::TYPES,
             super::vehicle::TYPES,
             super::fuzzy::TYPES,
