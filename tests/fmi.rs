@@ -380,3 +380,65 @@ fn a_diagram_shows_its_interface_and_runs_on_its_defaults() {
         body.iter().fold(0.0_f64, |m, z| m.max(z.abs()))
     );
 }
+
+#[test]
+fn an_fmu_of_a_variable_step_diagram_locates_its_events_between_communication_points() {
+    // the bouncing ball (rk45, impacts located as events) behind an FMU, sampled every 0.05 s:
+    // its height at each communication point is the closed form's
+    let scratch = Scratch::new("ball");
+    let ball = std::fs::read_to_string(common::path("diagrams/bouncing_ball.yaml")).unwrap()
+        + "outputs:\n  - {name: height, from: x.out, unit: m}\n";
+    let diagram = scratch.join("ball.yaml");
+    std::fs::write(&diagram, ball).unwrap();
+    let fmu = scratch.join("ball.fmu");
+    export(&diagram.to_string_lossy(), &fmu, "3", &[]);
+    let harness = scratch.join("drive.yaml");
+    std::fs::write(&harness, "blocksim: 1\nsolver: {method: rk4, dt: 0.05, t_end: 6.0}\nblocks:\n  ball: {type: fmu, params: {file: ball.fmu, sample_time: 0.05}}\nlog: [ball.height]\n").unwrap();
+    let (_, _, outcome) = common::run(&harness, &Default::default());
+    let (g, e, h0) = (9.81_f64, 0.8_f64, 10.0_f64);
+    let exact = |t: f64| {
+        let t1 = (2.0 * h0 / g).sqrt();
+        if t < t1 {
+            return h0 - g * t * t / 2.0;
+        }
+        let (mut start, mut v) = (t1, e * g * t1);
+        while t >= start + 2.0 * v / g {
+            start += 2.0 * v / g;
+            v *= e;
+        }
+        v * (t - start) - g * (t - start).powi(2) / 2.0
+    };
+    let heights = common::series(&outcome, "ball.height");
+    for (t, h) in outcome.log.t.iter().zip(&heights) {
+        assert!(
+            (h - exact(*t)).abs() < 1e-7,
+            "t = {t}: {h} against {}",
+            exact(*t)
+        );
+    }
+    assert!(
+        heights.iter().filter(|h| **h < 0.5).count() > 3,
+        "it bounced"
+    );
+}
+
+#[test]
+fn an_fmu_reports_its_diagrams_errors_with_their_place() {
+    // a parameter set from the importing diagram that the exported diagram refuses: the
+    // FMU's error names the file, line and column inside it, through FMI's logger
+    let scratch = Scratch::new("located");
+    let fmu = scratch.join("corner.fmu");
+    export("examples/fmi/quarter_car_corner.yaml", &fmu, "2", &[]);
+    let diagram = scratch.join("drive.yaml");
+    std::fs::write(&diagram, "blocksim: 1\nsolver: {method: rk4, dt: 0.001, t_end: 0.01}\nblocks:\n  corner: {type: fmu, params: {file: corner.fmu, sample_time: 0.001, parameters: {wheel_mass: -60}}}\n  road: {type: constant, params: {value: 0.0}}\nconnections:\n  - road.out -> corner.road\n").unwrap();
+    let (d, o) = (diagram.to_string_lossy(), scratch.join("run"));
+    let out = blocksim(&["run", &d, "--out", &o.to_string_lossy()], &[]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{stderr}");
+    assert!(stderr.contains("fmi2ExitInitializationMode"), "{stderr}");
+    assert!(
+        stderr.contains("quarter_car_corner.yaml:"),
+        "the FMU's message locates the error: {stderr}"
+    );
+    assert!(stderr.contains("mass"), "{stderr}");
+}

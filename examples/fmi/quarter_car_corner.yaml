@@ -5,7 +5,8 @@ description: >
   The paper's front corner as a quarter car driven by the road height under its tire: the
   corner's share of the chassis on the Eq. 11 spring and the passive damper, the 60 kg wheel,
   the trilinear tire (diagrams/quarter_car_paper.yaml with a road input). It starts at rest in
-  its static equilibrium over a level road. Exported as an FMU by examples/fmi/README.md.
+  its static equilibrium over a level road (to the 0.1 mm of the static compression; the body
+  settles 2 µm). examples/fmi/README.md exports it as an FMU.
 solver: {method: rk4, dt: 0.001, t_end: 5.0}
 parameters:
   corner_load: "1715 * 9.81 * 1.885 / (2 * 3.537)"   # N, front corner load at rest (4483 N) [P, S: statics]

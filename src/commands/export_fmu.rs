@@ -173,9 +173,11 @@ fn library_path() -> Result<PathBuf, String> {
     let exe =
         std::env::current_exe().map_err(|e| format!("cannot find the blocksim executable: {e}"))?;
     let dir = exe.parent().unwrap_or(Path::new("."));
-    // `cargo test` runs test binaries from target/<profile>/deps
-    let candidates = [dir.join(LIBRARY), dir.join("..").join(LIBRARY)];
-    candidates.iter().find(|p| p.is_file()).cloned().ok_or_else(|| {
+    // `cargo build` puts it beside the executable; `cargo test` builds it in deps/ only and
+    // leaves the one beside the executable as the last `cargo build` made it: the newer wins
+    let modified = |p: &PathBuf| std::fs::metadata(p).and_then(|m| m.modified()).ok();
+    let candidates = [dir.join(LIBRARY), dir.join("deps").join(LIBRARY)];
+    candidates.into_iter().filter_map(|p| Some((modified(&p)?, p))).max().map(|(_, p)| p).ok_or_else(|| {
         format!(
             "the FMU's binary `{}` is missing beside `{}`: `cargo build --release` builds it with the executable",
             LIBRARY,

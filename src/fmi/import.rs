@@ -189,7 +189,8 @@ impl Messages {
 }
 
 // FMI 2's logger is variadic; a stable Rust function cannot be. Its fixed arguments arrive the
-// same way on x86_64, so this reads those and shows the message (a format) as it is.
+// same way on x86_64, so this reads those and shows the message, a printf format, with `%%`
+// read as `%` and any other conversion left unexpanded (and said so).
 unsafe extern "C" fn fmi2_logger(
     env: *mut c_void,
     _instance: *const c_char,
@@ -202,8 +203,17 @@ unsafe extern "C" fn fmi2_logger(
     }
     // SAFETY: `env` is the `Messages` this module passed as the component environment.
     let messages = unsafe { &*(env as *const Messages) };
-    let text = unsafe { std::ffi::CStr::from_ptr(message) }.to_string_lossy();
-    messages.push(text.into_owned());
+    let format = unsafe { std::ffi::CStr::from_ptr(message) }.to_string_lossy();
+    let text = format.replace("%%", "\u{0}");
+    let text = if text.contains('%') {
+        format!(
+            "{} (its printf arguments are not shown)",
+            text.replace('\u{0}', "%")
+        )
+    } else {
+        text.replace('\u{0}', "%")
+    };
+    messages.push(text);
 }
 
 unsafe extern "C" fn fmi3_logger(
@@ -212,8 +222,13 @@ unsafe extern "C" fn fmi3_logger(
     _category: *const c_char,
     message: *const c_char,
 ) {
-    // SAFETY: as for `fmi2_logger`.
-    unsafe { fmi2_logger(env, std::ptr::null(), 0, std::ptr::null(), message) }
+    if env.is_null() || message.is_null() {
+        return;
+    }
+    // SAFETY: as for `fmi2_logger`; FMI 3's message is plain text.
+    let messages = unsafe { &*(env as *const Messages) };
+    let text = unsafe { std::ffi::CStr::from_ptr(message) }.to_string_lossy();
+    messages.push(text.into_owned());
 }
 
 unsafe extern "C" {

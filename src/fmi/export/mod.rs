@@ -223,9 +223,11 @@ impl Instance {
     }
 }
 
-/// Reports through `logger` (FMI 2's is variadic: the message goes through `%s`).
+/// Reports through `logger`. FMI 2's logger takes a printf format: the message is passed as
+/// the format itself with every `%` doubled, so that an importer that cannot expand arguments
+/// (one written in a language without C varargs) still reads it whole.
 fn log_to(logger: &Logger, name: &str, status: Status, message: &str) {
-    let text = std::ffi::CString::new(message.replace('\0', " ")).unwrap_or_default();
+    let clean = message.replace('\0', " ");
     let category = if status == Status::Ok {
         c"logStatusOK"
     } else {
@@ -234,19 +236,21 @@ fn log_to(logger: &Logger, name: &str, status: Status, message: &str) {
     match *logger {
         Logger::Two(Some(log), env) => {
             let name = std::ffi::CString::new(name.replace('\0', " ")).unwrap_or_default();
-            // SAFETY: the importer gave this function for exactly these arguments.
+            let format = std::ffi::CString::new(clean.replace('%', "%%")).unwrap_or_default();
+            // SAFETY: the importer gave this function for exactly these arguments; the format
+            // has no conversion that would read a variadic argument.
             unsafe {
                 log(
                     env,
                     name.as_ptr(),
                     status as i32,
                     category.as_ptr(),
-                    c"%s".as_ptr(),
-                    text.as_ptr(),
+                    format.as_ptr(),
                 )
             }
         }
         Logger::Three(Some(log), env) => {
+            let text = std::ffi::CString::new(clean).unwrap_or_default();
             // SAFETY: as above.
             unsafe { log(env, status as i32, category.as_ptr(), text.as_ptr()) }
         }
