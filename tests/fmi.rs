@@ -355,6 +355,27 @@ fn bad_fmus_are_refused_naming_the_file_and_the_variable() {
 }
 
 #[test]
+fn parameters_written_with_units_carry_them_into_the_model_description() {
+    let scratch = Scratch::new("units");
+    for version in ["2", "3"] {
+        let fmu = scratch.join(&format!("corner{version}.fmu"));
+        export("examples/fmi/quarter_car_corner.yaml", &fmu, version, &[]);
+        let dir = blocksim::fmi::package::unpack(&fmu).unwrap();
+        let md = blocksim::fmi::import::read_description(&dir, &fmu).unwrap();
+        let c = md.variables.iter().find(|v| v.name == "c").unwrap();
+        assert_eq!(
+            (c.causality.as_str(), c.unit.as_str(), c.start),
+            ("parameter", "N.s/m", Some(3200.0))
+        );
+        let road = md.variables.iter().find(|v| v.name == "road").unwrap();
+        assert_eq!(
+            (road.causality.as_str(), road.unit.as_str()),
+            ("input", "m")
+        );
+    }
+}
+
+#[test]
 fn a_diagram_shows_its_interface_and_runs_on_its_defaults() {
     let out = ok(&blocksim(
         &["check", "examples/fmi/quarter_car_corner.yaml"],

@@ -9,13 +9,13 @@ description: >
   settles 2 µm). examples/fmi/README.md exports it as an FMU.
 solver: {method: rk4, dt: 0.001, t_end: 5.0}
 parameters:
-  corner_load: "1715 * 9.81 * 1.885 / (2 * 3.537)"   # N, front corner load at rest (4483 N) [P, S: statics]
-  g: 9.81                                            # m/s² [S]
-  sprung_mass: "corner_load / g"                     # kg carried by this corner
-  wheel_mass: 60.0                                   # kg [P]
-  c: 3200.0                                          # N·s/m [P]
-  compression0: 0.0847                               # m, static spring compression (MODEL.md) [S]
-  tire_deflection0: "(corner_load + wheel_mass * g) / 200000"   # m, static tire deflection [S]
+  corner_load: {value: "1715 * 9.81 * 1.885 / (2 * 3.537)", unit: N, doc: "front corner load at rest (4483 N) [P, S: statics]"}
+  g: {value: 9.81, unit: m/s2, doc: "[S]"}
+  sprung_mass: {value: "corner_load / g", unit: kg, doc: carried by this corner}
+  wheel_mass: {value: 60.0, unit: kg, doc: "[P]"}
+  c: {value: 3200.0, unit: N.s/m, doc: "passive damping [P]"}
+  compression0: {value: 0.0847, unit: m, doc: "static spring compression (MODEL.md) [S]"}
+  tire_deflection0: {value: "(corner_load + wheel_mass * g) / 200000", unit: m, doc: "static tire deflection [S]"}
 inputs:
   - {name: road, to: tire_deflection.in1, unit: m, default: 0.0, doc: road height under the tire}
 outputs:

@@ -168,6 +168,17 @@ pub struct DiagramInfo {
     pub files: Vec<(PathBuf, String)>,
     /// The top-level file's `inputs:` and `outputs:`: what the diagram exposes as an FMU.
     pub interface: Vec<InterfacePort>,
+    /// What the top-level parameters say of themselves (`{value: 3200, unit: N.s/m, doc: …}`).
+    pub parameter_notes: IndexMap<String, ParameterNote>,
+}
+
+/// A parameter's unit and description, when it is written as `{value: …, unit: …, doc: …}`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ParameterNote {
+    /// Its unit.
+    pub unit: Option<String>,
+    /// Free text.
+    pub doc: Option<String>,
 }
 
 /// One entry of a top-level diagram's `inputs:` or `outputs:`. An input is an `inport` block

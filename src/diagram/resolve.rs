@@ -24,7 +24,7 @@ use super::load::{LoadedFile, ParsedFiles};
 use super::schema::{BlockEntry, DiagramFile, Spanned};
 use super::{
     DiagramInfo, Direction, FlatBlock, FlatConnection, FlatDiagram, InRef, InterfacePort, Method,
-    OutRef, RawEntry, SolverSettings, SubsystemInfo,
+    OutRef, ParameterNote, RawEntry, SolverSettings, SubsystemInfo,
 };
 use crate::blocks::params::{BuildError, coerce, parse_literal};
 use crate::blocks::{BlockType, ParamDefault, ParamKind, ParamValue, find_block_type, registry};
@@ -200,6 +200,11 @@ fn resolve_in(
         plots: raw(&d.plots),
         files,
         interface,
+        parameter_notes: d
+            .parameters
+            .iter()
+            .filter_map(|(name, v)| Some((name.clone(), declared_value(&v.value).ok()?.1)))
+            .collect(),
     };
     Ok(FlatDiagram {
         info,
@@ -1222,7 +1227,15 @@ impl ParameterEvaluation<'_> {
                 parse_literal(text).unwrap_or_else(|_| ParamValue::Text(text.clone())),
                 true,
             ),
-            None => (spanned.value.clone(), false),
+            None => (
+                declared_value(&spanned.value)
+                    .map_err(|m| {
+                        DiagramError::at(loc.as_ref(), format!("parameter `{name}`: {m}"))
+                    })?
+                    .0
+                    .clone(),
+                false,
+            ),
         };
         let where_ = || {
             if from_cli {
@@ -1314,6 +1327,39 @@ fn merge_params(
 }
 
 /// Evaluates a value that must be a number (or an expression) in the scope `params`.
+/// A declared parameter's value and what it says of itself: the value itself (a number or an
+/// expression), or a map `{value: …, unit: …, doc: …}`.
+pub fn declared_value(
+    declared: &ParamValue,
+) -> std::result::Result<(&ParamValue, ParameterNote), String> {
+    let ParamValue::Map(map) = declared else {
+        return Ok((declared, ParameterNote::default()));
+    };
+    if let Some(key) = map
+        .keys()
+        .find(|k| !matches!(k.as_str(), "value" | "unit" | "doc"))
+    {
+        return Err(format!(
+            "a parameter written as a map takes `value`, `unit` and `doc`, not `{key}`"
+        ));
+    }
+    let value = map
+        .get("value")
+        .ok_or("a parameter written as a map needs `value:` (and may have `unit:` and `doc:`)")?;
+    let text = |key: &str| match map.get(key) {
+        None => Ok(None),
+        Some(ParamValue::Text(u)) => Ok(Some(u.clone())),
+        Some(other) => Err(format!("`{key}` is text, not {}", other.shape())),
+    };
+    Ok((
+        value,
+        ParameterNote {
+            unit: text("unit")?,
+            doc: text("doc")?,
+        },
+    ))
+}
+
 fn eval_number(
     name: &str,
     value: &ParamValue,

@@ -93,12 +93,15 @@ pub fn variables(model: &Model, info: &DiagramInfo) -> Result<Vec<Variable>, Dia
     );
     for (name, value) in &info.parameters {
         let place = Place::Parameter(name.clone());
+        let note = info.parameter_notes.get(name);
+        let unit = note.and_then(|n| n.unit.as_deref()).unwrap_or("-");
+        let doc = note.and_then(|n| n.doc.as_deref()).unwrap_or("");
         push(
             name.clone(),
             Causality::Parameter,
             place,
-            "-",
-            "",
+            unit,
+            doc,
             Some(*value),
         );
     }
