@@ -532,32 +532,11 @@ impl Instance {
 
     /// Sets variables `(vr, value)`.
     pub fn set(&self, values: &[(u32, f64)]) -> Result<(), String> {
-        if values.is_empty() {
-            return Ok(());
-        }
         let (vrs, vals): (Vec<u32>, Vec<f64>) = values.iter().copied().unzip();
-        // SAFETY: as in `initialize`.
-        unsafe {
-            match &self.api {
-                Api::Two(api) => self.check(
-                    "fmi2SetReal",
-                    (api.set_real)(self.handle, vrs.as_ptr(), vrs.len(), vals.as_ptr()),
-                ),
-                Api::Three(api) => self.check(
-                    "fmi3SetFloat64",
-                    (api.set_float64)(
-                        self.handle,
-                        vrs.as_ptr(),
-                        vrs.len(),
-                        vals.as_ptr(),
-                        vals.len(),
-                    ),
-                ),
-            }
-        }
+        self.set_inputs(&vrs, &vals)
     }
 
-    /// Sets the inputs `vrs` to `values` (no allocation).
+    /// Sets variables `vrs` to `values` (no allocation: the step loop's call).
     pub fn set_inputs(&self, vrs: &[u32], values: &[f64]) -> Result<(), String> {
         if vrs.is_empty() {
             return Ok(());

@@ -3,7 +3,7 @@
 
 use std::ffi::{c_char, c_int, c_void};
 
-use super::{Instance, Logger, Status, resource_path, slices, text, with_instance};
+use super::{Instance, Logger, Request, Status, free, instantiate, slices, text, with_instance};
 
 /// `fmi2CallbackLogger`: (environment, instance name, status, category, format, ...).
 pub type CallbackLogger =
@@ -47,48 +47,31 @@ pub unsafe extern "C" fn fmi2Instantiate(
     _visible: c_int,
     logging_on: c_int,
 ) -> *mut c_void {
-    let result = std::panic::catch_unwind(|| {
-        // SAFETY: FMI passes NUL-terminated strings and a valid callback table (or null).
-        let (name, guid, location) = unsafe {
-            (
-                text(instance_name, "blocksim"),
-                text(guid, ""),
-                text(resource_location, ""),
-            )
-        };
-        let (log, env) = match unsafe { functions.as_ref() } {
-            Some(f) => (f.logger, f.component_environment),
-            None => (None, std::ptr::null_mut()),
-        };
-        let logger = Logger::Two(log, env);
-        if fmu_type != CO_SIMULATION {
-            super::log_to(
-                &logger,
-                &name,
-                Status::Error,
-                "this FMU is for co-simulation only (fmi2CoSimulation); model exchange is not supported",
-            );
-            return std::ptr::null_mut();
-        }
-        let resources = match resource_path(&location) {
-            Ok(p) => p,
-            Err(e) => {
-                super::log_to(&logger, &name, Status::Error, &e);
-                return std::ptr::null_mut();
-            }
-        };
-        match Instance::new(name.clone(), &resources, &guid, logger) {
-            Ok(mut instance) => {
-                instance.logging = logging_on != 0;
-                Box::into_raw(Box::new(instance)) as *mut c_void
-            }
-            Err((logger, e)) => {
-                super::log_to(&logger, &name, Status::Error, &e);
-                std::ptr::null_mut()
-            }
-        }
-    });
-    result.unwrap_or(std::ptr::null_mut())
+    // SAFETY: FMI passes NUL-terminated strings and a valid callback table (or null).
+    let (name, guid, location) = unsafe {
+        (
+            text(instance_name, "blocksim"),
+            text(guid, ""),
+            text(resource_location, ""),
+        )
+    };
+    let (log, env) = match unsafe { functions.as_ref() } {
+        Some(f) => (f.logger, f.component_environment),
+        None => (None, std::ptr::null_mut()),
+    };
+    let logger = Logger::Two(log, env);
+    if fmu_type != CO_SIMULATION {
+        let refusal = "this FMU is for co-simulation only (fmi2CoSimulation); model exchange is not supported";
+        super::log_to(&logger, &name, Status::Error, refusal);
+        return std::ptr::null_mut();
+    }
+    let request = Request {
+        name: &name,
+        token: &guid,
+        resources: &location,
+        logging: logging_on != 0,
+    };
+    instantiate(&request, logger)
 }
 
 /// Frees an instance.
@@ -97,10 +80,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
 /// `c` is null or an instance of this library not yet freed.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2FreeInstance(c: *mut c_void) {
-    if !c.is_null() {
-        // SAFETY: `c` came from `Box::into_raw` in `fmi2Instantiate`.
-        drop(unsafe { Box::from_raw(c as *mut Instance) });
-    }
+    unsafe { free(c) }
 }
 
 /// Turns the instance's logging of OK messages on or off (categories are not distinguished).

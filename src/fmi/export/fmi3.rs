@@ -3,7 +3,7 @@
 
 use std::ffi::{c_char, c_int, c_void};
 
-use super::{Instance, Logger, Status, resource_path, slices, text, with_instance};
+use super::{Instance, Logger, Request, Status, free, instantiate, slices, text, with_instance};
 
 /// `fmi3LogMessageCallback`: (environment, status, category, message).
 pub type LogMessage = unsafe extern "C" fn(*mut c_void, c_int, *const c_char, *const c_char);
@@ -34,35 +34,21 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     log_message: Option<LogMessage>,
     _intermediate_update: *const c_void,
 ) -> *mut c_void {
-    let result = std::panic::catch_unwind(|| {
-        // SAFETY: FMI passes NUL-terminated strings (or null).
-        let (name, token, location) = unsafe {
-            (
-                text(instance_name, "blocksim"),
-                text(token, ""),
-                text(resource_path_arg, ""),
-            )
-        };
-        let logger = Logger::Three(log_message, environment);
-        let resources = match resource_path(&location) {
-            Ok(p) => p,
-            Err(e) => {
-                super::log_to(&logger, &name, Status::Error, &e);
-                return std::ptr::null_mut();
-            }
-        };
-        match Instance::new(name.clone(), &resources, &token, logger) {
-            Ok(mut instance) => {
-                instance.logging = logging_on;
-                Box::into_raw(Box::new(instance)) as *mut c_void
-            }
-            Err((logger, e)) => {
-                super::log_to(&logger, &name, Status::Error, &e);
-                std::ptr::null_mut()
-            }
-        }
-    });
-    result.unwrap_or(std::ptr::null_mut())
+    // SAFETY: FMI passes NUL-terminated strings (or null).
+    let (name, token, location) = unsafe {
+        (
+            text(instance_name, "blocksim"),
+            text(token, ""),
+            text(resource_path_arg, ""),
+        )
+    };
+    let request = Request {
+        name: &name,
+        token: &token,
+        resources: &location,
+        logging: logging_on,
+    };
+    instantiate(&request, Logger::Three(log_message, environment))
 }
 
 /// Model exchange is not provided: null.
@@ -102,10 +88,7 @@ pub extern "C" fn fmi3InstantiateScheduledExecution(
 /// `c` is null or an instance of this library not yet freed.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3FreeInstance(c: *mut c_void) {
-    if !c.is_null() {
-        // SAFETY: `c` came from `Box::into_raw` in `fmi3InstantiateCoSimulation`.
-        drop(unsafe { Box::from_raw(c as *mut Instance) });
-    }
+    unsafe { free(c) }
 }
 
 /// Turns the logging of OK messages on or off (categories are not distinguished).

@@ -223,6 +223,49 @@ impl Instance {
     }
 }
 
+/// What an instantiate call was given, as text.
+pub(crate) struct Request<'a> {
+    name: &'a str,
+    token: &'a str,
+    /// FMI 2's resource URI or FMI 3's resource path.
+    resources: &'a str,
+    logging: bool,
+}
+
+/// A new instance as the pointer an instantiate function returns, or null with the reason
+/// logged; a panic is caught (an FMU must not unwind into its importer).
+fn instantiate(request: &Request, logger: Logger) -> *mut std::ffi::c_void {
+    let created = catch_unwind(AssertUnwindSafe(|| {
+        let resources = match resource_path(request.resources) {
+            Ok(p) => p,
+            Err(e) => return Err((logger, e)),
+        };
+        Instance::new(request.name.to_string(), &resources, request.token, logger)
+    }));
+    match created {
+        Ok(Ok(mut instance)) => {
+            instance.logging = request.logging;
+            Box::into_raw(Box::new(instance)) as *mut std::ffi::c_void
+        }
+        Ok(Err((logger, e))) => {
+            log_to(&logger, request.name, Status::Error, &e);
+            std::ptr::null_mut()
+        }
+        Err(_) => std::ptr::null_mut(),
+    }
+}
+
+/// Frees an instance made by [`instantiate`].
+///
+/// # Safety
+/// `c` is null or an instance of this library not yet freed.
+unsafe fn free(c: *mut std::ffi::c_void) {
+    if !c.is_null() {
+        // SAFETY: `c` came from `Box::into_raw` in `instantiate`.
+        drop(unsafe { Box::from_raw(c as *mut Instance) });
+    }
+}
+
 /// Reports through `logger`. FMI 2's logger takes a printf format: the message is passed as
 /// the format itself with every `%` doubled, so that an importer that cannot expand arguments
 /// (one written in a language without C varargs) still reads it whole.
