@@ -463,3 +463,65 @@ fn an_fmu_reports_its_diagrams_errors_with_their_place() {
     );
     assert!(stderr.contains("mass"), "{stderr}");
 }
+
+#[test]
+fn an_archive_entry_that_would_land_outside_its_folder_is_refused() {
+    let scratch = Scratch::new("slip");
+    let fmu = scratch.join("slip.fmu");
+    zip(
+        &fmu,
+        &[
+            ("modelDescription.xml", b"<x/>"),
+            ("../../escaped.txt", b"no"),
+        ],
+    );
+    let e = blocksim::fmi::package::unpack(&fmu).unwrap_err();
+    assert!(
+        e.contains("slip.fmu") && e.contains("outside the archive"),
+        "{e}"
+    );
+    let cache = std::env::temp_dir().join("blocksim-fmu");
+    assert!(!cache.join("../escaped.txt").exists() && !cache.join("../../escaped.txt").exists());
+}
+
+#[test]
+fn a_sweep_runs_one_fmu_instance_per_case_in_parallel() {
+    // each case has its own instance of the same binary: k set per case, the responses apart
+    let scratch = Scratch::new("sweep");
+    let diagram = scratch.join("lag.yaml");
+    let fmu = common::path("tests/fmu/lag.fmu");
+    std::fs::write(
+        &diagram,
+        format!(
+            "blocksim: 1\nsolver: {{method: rk4, dt: 0.05, t_end: 1.0}}\nparameters: {{gain: 1.0}}\nblocks:\n  u: {{type: constant, params: {{value: 1.0}}}}\n  lag: {{type: fmu, params: {{file: {}, sample_time: 0.05, parameters: {{k: gain}}}}}}\nconnections:\n  - u.out -> lag.u\nmetrics:\n  y_end: {{signal: lag.y, reduce: final}}\n",
+            fmu.display()
+        ),
+    )
+    .unwrap();
+    let out = scratch.join("sweep");
+    let (d, o) = (diagram.to_string_lossy(), out.to_string_lossy());
+    ok(&blocksim(
+        &[
+            "sweep",
+            &d,
+            "--set",
+            "gain=1,2,3,4,5,6",
+            "--jobs",
+            "2",
+            "--out",
+            &o,
+        ],
+        &[],
+    ));
+    let rows = common::csv_rows(&out.join("sweep.csv"));
+    assert_eq!(rows.len(), 6);
+    for row in rows {
+        let gain: f64 = row["gain"].parse().unwrap();
+        let y: f64 = row["y_end"].parse().unwrap();
+        let exact = gain * (1.0 - (-1.0_f64 / 0.5).exp());
+        assert!(
+            (y - exact).abs() < 1e-12,
+            "gain {gain}: {y} against {exact}"
+        );
+    }
+}

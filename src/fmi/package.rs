@@ -36,8 +36,33 @@ pub fn write_fmu(path: &Path, entries: &[(String, Vec<u8>)]) -> std::io::Result<
 }
 
 /// Unpacks the FMU `fmu` into a cache folder of its own (keyed by its content, so an FMU that
-/// changes is unpacked again and one that does not is unpacked once); returns the folder.
+/// changes is unpacked again and one that does not is unpacked once); returns the folder. Within
+/// one process an FMU whose size and modification time have not changed is not even read again
+/// (a sweep builds its `fmu` blocks once per case).
 pub fn unpack(fmu: &Path) -> Result<PathBuf, String> {
+    type Seen = std::collections::HashMap<PathBuf, (u64, std::time::SystemTime, PathBuf)>;
+    static SEEN: std::sync::Mutex<Option<Seen>> = std::sync::Mutex::new(None);
+    let stamp = std::fs::metadata(fmu).and_then(|m| Ok((m.len(), m.modified()?)));
+    if let Ok((len, modified)) = stamp {
+        let seen = SEEN.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((l, m, dir)) = seen.as_ref().and_then(|s| s.get(fmu))
+            && (*l, *m) == (len, modified)
+            && dir.join("modelDescription.xml").is_file()
+        {
+            return Ok(dir.clone());
+        }
+    }
+    let dir = unpack_content(fmu)?;
+    if let Ok((len, modified)) = stamp {
+        let mut seen = SEEN.lock().unwrap_or_else(|e| e.into_inner());
+        seen.get_or_insert_with(Default::default)
+            .insert(fmu.to_path_buf(), (len, modified, dir.clone()));
+    }
+    Ok(dir)
+}
+
+/// [`unpack`] by the FMU's content hash.
+fn unpack_content(fmu: &Path) -> Result<PathBuf, String> {
     let named = |m: String| format!("`{}`: {m}", fmu.display());
     let bytes = std::fs::read(fmu).map_err(|e| named(format!("cannot read the FMU: {e}")))?;
     let hash = crate::files::content_hash(&bytes);
