@@ -1,11 +1,12 @@
 //! The pipeline from a diagram file to a runnable model, in one place for the CLI and the tests:
 //! resolve → wire → schedule → compile.
 
+use std::collections::HashMap;
 use std::path::Path;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use crate::diagram::load::ParsedFiles;
-use crate::diagram::resolve::resolve_cached;
+use crate::diagram::resolve::{Recipe, replay, resolve_cached, resolve_recording};
 use crate::diagram::{DiagramInfo, FlatDiagram, Overrides, resolve};
 use crate::error::Result;
 use crate::graph::{Step, Wiring, dot::to_dot, schedule, wire};
@@ -82,13 +83,62 @@ impl Checked {
     /// Compiles into a model and the diagram's remaining information (with the widths of its
     /// interface's outputs, known now).
     pub fn compile(self) -> (Model, DiagramInfo) {
-        let (model, mut info) = Model::compile(self.flat, &self.wiring, self.schedule);
-        for port in &mut info.interface {
-            if port.direction == crate::diagram::Direction::Output {
-                port.width = model.columns(&port.signal).map_or(0, |c| c.len());
-            }
+        compile(self.flat, &self.wiring, self.schedule)
+    }
+}
+
+/// Compiles a wired, scheduled diagram, with the widths of its interface's outputs filled in.
+fn compile(flat: FlatDiagram, wiring: &Wiring, schedule: Vec<Step>) -> (Model, DiagramInfo) {
+    let (model, mut info) = Model::compile(flat, wiring, schedule);
+    for port in &mut info.interface {
+        if port.direction == crate::diagram::Direction::Output {
+            port.width = model.columns(&port.signal).map_or(0, |c| c.len());
         }
-        (model, info)
+    }
+    (model, info)
+}
+
+/// What the runs of a sweep share: the parsed files, and for each structure (the diagram, its
+/// variants, the names `--set` gives) the first run's resolution with its wiring and schedule,
+/// into which the next runs re-bind their parameter values (compile once).
+#[derive(Debug, Default)]
+pub struct BuildCache {
+    /// The parsed diagram files.
+    pub files: Arc<ParsedFiles>,
+    templates: Mutex<HashMap<String, Arc<Template>>>,
+    /// How many builds re-bound into a template.
+    replays: std::sync::atomic::AtomicUsize,
+}
+
+/// A structure's recorded resolution, wiring and schedule.
+#[derive(Debug)]
+struct Template {
+    recipe: Recipe,
+    wiring: Wiring,
+    schedule: Vec<Step>,
+}
+
+impl BuildCache {
+    /// The key of the structure the run of `path` with `overrides` has: everything but the
+    /// values `--set` gives.
+    fn key(path: &Path, overrides: &Overrides) -> String {
+        let names: Vec<&str> = overrides.sets.iter().map(|(k, _)| k.as_str()).collect();
+        format!(
+            "{}|{:?}|{names:?}|{:?}|{:?}",
+            path.display(),
+            overrides.variants,
+            overrides.access,
+            overrides.max_blocks
+        )
+    }
+
+    fn template(&self, key: &str) -> Option<Arc<Template>> {
+        self.templates.lock().ok()?.get(key).cloned()
+    }
+
+    /// How many builds so far re-bound their parameters into an earlier build's structure.
+    pub fn replays(&self) -> usize {
+        self.replays.load(std::sync::atomic::Ordering::Relaxed)
     }
 }
 
@@ -97,11 +147,39 @@ pub fn build(path: &Path, overrides: &Overrides) -> Result<(Model, DiagramInfo)>
     Ok(Checked::load(path, overrides)?.compile())
 }
 
-/// [`build`] with the files parsed through `files` (shared by a sweep's runs).
+/// [`build`] for one of a sweep's runs: its files parsed once, and a run whose structure an
+/// earlier run had re-binds its parameter values into that run's resolution, wiring and
+/// schedule (every block built again with its own values; a block whose ports, widths or
+/// states come out different makes it a full build).
 pub fn build_cached(
     path: &Path,
     overrides: &Overrides,
-    files: &Arc<ParsedFiles>,
+    cache: &BuildCache,
 ) -> Result<(Model, DiagramInfo)> {
-    Ok(Checked::load_cached(path, overrides, files)?.compile())
+    let key = BuildCache::key(path, overrides);
+    if let Some(template) = cache.template(&key)
+        && let Some(flat) = replay(
+            &template.recipe,
+            &template.wiring.specs,
+            overrides,
+            &cache.files,
+        )?
+    {
+        cache
+            .replays
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        return Ok(compile(flat, &template.wiring, template.schedule.clone()));
+    }
+    let (flat, recipe) = resolve_recording(path, overrides, &cache.files)?;
+    let checked = Checked::from_flat(flat)?;
+    if let (Some(recipe), Ok(mut templates)) = (recipe, cache.templates.lock()) {
+        templates.entry(key).or_insert_with(|| {
+            Arc::new(Template {
+                recipe,
+                wiring: checked.wiring.clone(),
+                schedule: checked.schedule.clone(),
+            })
+        });
+    }
+    Ok(checked.compile())
 }

@@ -336,3 +336,97 @@ fn a_parquet_sweep_holds_the_same_numbers_as_the_csv_one() {
         );
     }
 }
+
+/// Every logged value of a build, bit for bit.
+fn logged_bits(model: &blocksim::model::Model, info: &blocksim::diagram::DiagramInfo) -> Vec<u64> {
+    let recording = blocksim::sim::Recording {
+        log: model.all_columns(),
+        log_every: 1,
+        probes: Vec::new(),
+        max_rows: None,
+    };
+    let outcome = blocksim::sim::simulate(model, &info.solver, recording, None);
+    outcome
+        .log
+        .data
+        .iter()
+        .chain(&outcome.log.t)
+        .map(|v| v.to_bits())
+        .collect()
+}
+
+#[test]
+fn a_sweep_compiles_once_per_structure_and_each_case_equals_its_own_build() {
+    use blocksim::pipeline::{BuildCache, build, build_cached};
+    let path = common::path("diagrams/dlc.yaml");
+    let cache = BuildCache::default();
+    type Pairs<'a> = &'a [(&'a str, &'a str)];
+    let cases: [(Pairs, Pairs); 6] = [
+        (
+            &[("speed_kmh", "40"), ("lane_change_length", "34.29")],
+            &[("suspension", "mr")],
+        ),
+        (
+            &[("speed_kmh", "60"), ("lane_change_length", "25")],
+            &[("suspension", "mr")],
+        ),
+        (
+            &[("speed_kmh", "55"), ("lane_change_length", "30")],
+            &[("suspension", "mr")],
+        ),
+        (
+            &[("speed_kmh", "60"), ("lane_change_length", "25")],
+            &[("suspension", "passive")],
+        ),
+        (
+            &[("speed_kmh", "45"), ("lane_change_length", "27")],
+            &[("suspension", "passive")],
+        ),
+        (
+            &[("speed_kmh", "70"), ("lane_change_length", "40")],
+            &[("suspension", "passive")],
+        ),
+    ];
+    for (sets, variants) in cases {
+        let mut overrides = common::sets(sets);
+        overrides.variants = variants
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
+        let (rebound, rebound_info) = build_cached(&path, &overrides, &cache).unwrap();
+        let (fresh, fresh_info) = build(&path, &overrides).unwrap();
+        assert_eq!(rebound_info.parameters, fresh_info.parameters, "{sets:?}");
+        assert_eq!(rebound_info.solver, fresh_info.solver, "{sets:?}");
+        assert_eq!(
+            logged_bits(&rebound, &rebound_info),
+            logged_bits(&fresh, &fresh_info),
+            "{sets:?} {variants:?}"
+        );
+    }
+    // one full build per variant, the other four cases re-bound
+    assert_eq!(cache.replays(), 4);
+}
+
+#[test]
+fn a_case_whose_values_change_the_structure_is_built_afresh() {
+    use blocksim::pipeline::{BuildCache, build_cached};
+    let (_dir, path) = common::temp_diagram(
+        "widths.yaml",
+        "blocksim: 1\nparameters: {k: 2}\nblocks:\n  src: {type: constant, params: {value: [1.0]}}\n  g: {type: gain, params: {k: k}}\nconnections:\n  - src.out -> g.in\n",
+    );
+    let cache = BuildCache::default();
+    let widths = |value: &str| {
+        let overrides = common::sets(&[("k", "3"), ("src.value", value)]);
+        let (model, _) = build_cached(&path, &overrides, &cache).unwrap();
+        model.columns("g.out").unwrap().len()
+    };
+    assert_eq!(widths("[1.0]"), 1);
+    assert_eq!(
+        widths("[1.0, 2.0]"),
+        2,
+        "a wider constant: a full build, not the template's"
+    );
+    assert_eq!(cache.replays(), 0);
+    assert_eq!(widths("[5.0]"), 1);
+    assert_eq!(cache.replays(), 1);
+}

@@ -151,13 +151,24 @@ impl BlockType {
     }
 }
 
-fn parse_default(spec: &ParamSpec, text: &str) -> Result<ParamValue, BuildError> {
-    parse_literal(text).map_err(|e| {
+/// A built-in default (or example) token as a value, parsed once per thread: a sweep builds
+/// every block once per case, and YAML parsing is most of filling in defaults.
+fn parse_default(spec: &ParamSpec, text: &'static str) -> Result<ParamValue, BuildError> {
+    thread_local! {
+        static PARSED: std::cell::RefCell<std::collections::HashMap<&'static str, ParamValue>> =
+            std::cell::RefCell::default();
+    }
+    if let Some(value) = PARSED.with(|p| p.borrow().get(text).cloned()) {
+        return Ok(value);
+    }
+    let value = parse_literal(text).map_err(|e| {
         BuildError::param(
             spec.name,
             format!("the built-in default `{text}` does not parse: {e}"),
         )
-    })
+    })?;
+    PARSED.with(|p| p.borrow_mut().insert(text, value.clone()));
+    Ok(value)
 }
 
 /// Every block type, grouped by family and sorted by name within it.

@@ -5,7 +5,6 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
-use crate::diagram::load::ParsedFiles;
 use crate::diagram::{DiagramInfo, Overrides};
 use crate::error::DiagramError;
 use crate::interrupt::Interrupt;
@@ -16,6 +15,7 @@ use crate::output::plot::{Figure, PlotSet, write_figures};
 use crate::output::report::{DiagramPicture, ReportInput, RunData, render_html};
 use crate::output::summary::Summary;
 use crate::output::{Format, OutDir, csv::write_signals, parquet, write_atomic};
+use crate::pipeline::BuildCache;
 use crate::pipeline::{build, build_cached};
 use crate::sim::{Outcome, Recorder, Recording, Status, simulate};
 
@@ -49,8 +49,9 @@ pub struct RunSpec {
     pub case: Option<serde_json::Value>,
     /// Which files beside `summary.json` the run writes.
     pub files: RunFiles,
-    /// Diagram files already parsed (a sweep's runs share them); `None` parses afresh.
-    pub parsed: Option<Arc<ParsedFiles>>,
+    /// What a sweep's runs share: the parsed files and the compiled structures (`None`: a
+    /// run of its own).
+    pub parsed: Option<Arc<BuildCache>>,
 }
 
 /// The files a run writes beside `summary.json` (always written).

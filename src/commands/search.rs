@@ -20,7 +20,6 @@ use serde_json::Value;
 use super::Exit;
 use super::run::{Folder, RunError, RunFiles, RunSpec, Signals, execute};
 use super::sweep::{Case, cases, with_settings};
-use crate::diagram::load::ParsedFiles;
 use crate::diagram::resolve::resolve_cached;
 use crate::expr::{Binding, Expr};
 use crate::interrupt::Interrupt;
@@ -28,6 +27,7 @@ use crate::output::OutDir;
 use crate::output::folder::Policy;
 use crate::output::plot::{Figure, Line, write_figures};
 use crate::output::summary::Summary;
+use crate::pipeline::BuildCache;
 use crate::sim::Status;
 
 /// What to search.
@@ -151,7 +151,7 @@ fn numbers(prefix: &str, value: &Value, out: &mut IndexMap<String, f64>) {
 struct Evaluator<'a> {
     spec: &'a SearchSpec,
     criterion: Criterion,
-    parsed: Arc<ParsedFiles>,
+    parsed: Arc<BuildCache>,
     evals: PathBuf,
     interrupt: &'a Interrupt,
 }
@@ -270,8 +270,8 @@ pub fn command(spec: &SearchSpec, interrupt: &Interrupt) -> Exit {
         Ok(c) => c,
         Err(m) => return Exit::message(2, m),
     };
-    let parsed = Arc::new(ParsedFiles::default());
-    let flat = match resolve_cached(&spec.base.diagram, &spec.base.overrides, &parsed) {
+    let parsed = Arc::new(BuildCache::default());
+    let flat = match resolve_cached(&spec.base.diagram, &spec.base.overrides, &parsed.files) {
         Ok(f) => f,
         Err(e) => return Exit::diagram(e),
     };

@@ -15,7 +15,6 @@ use serde_json::Value;
 use super::Exit;
 use super::run::{Folder, ReportMode, RunError, RunFiles, RunSpec, Signals, execute, log_columns};
 use crate::diagram::Overrides;
-use crate::diagram::load::ParsedFiles;
 use crate::diagram::resolve::resolve_cached;
 use crate::error::DiagramError;
 use crate::interrupt::Interrupt;
@@ -25,6 +24,7 @@ use crate::output::folder::Policy;
 use crate::output::parquet::{self, SignalsWriter};
 use crate::output::plot::{Figure, overlay, write_figures};
 use crate::output::report::{DiagramPicture, ReportInput, RunData, render_html};
+use crate::pipeline::BuildCache;
 use crate::pipeline::build_cached;
 
 /// What to sweep.
@@ -276,8 +276,8 @@ pub fn command(spec: &SweepSpec, interrupt: &Interrupt) -> Exit {
         Err(e) => return Exit::message(1, format!("cannot start worker threads: {e}")),
     };
     // every case reads the same files: parse them once
-    let parsed = Arc::new(ParsedFiles::default());
-    let flat = match resolve_cached(&spec.base.diagram, &spec.base.overrides, &parsed) {
+    let parsed = Arc::new(BuildCache::default());
+    let flat = match resolve_cached(&spec.base.diagram, &spec.base.overrides, &parsed.files) {
         Ok(f) => f,
         Err(e) => return Exit::diagram(e),
     };
@@ -506,7 +506,7 @@ fn run_case(
     spec: &SweepSpec,
     case: &Case,
     set_names: &[&String],
-    (root, parsed, signals): (&Path, &Arc<ParsedFiles>, Option<&Mutex<SignalsWriter>>),
+    (root, parsed, signals): (&Path, &Arc<BuildCache>, Option<&Mutex<SignalsWriter>>),
     interrupt: &Interrupt,
 ) -> Result<CaseResult, Box<(Case, RunError)>> {
     let mut run = case_spec(spec, case, set_names);
@@ -627,7 +627,7 @@ fn signals_file(
     spec: &SweepSpec,
     cases: &[Case],
     set_names: &[&String],
-    parsed: &Arc<ParsedFiles>,
+    parsed: &Arc<BuildCache>,
     dir: &Path,
 ) -> Result<Option<SignalsWriter>, String> {
     if spec.format != Format::Parquet || !spec.signals_asked() {

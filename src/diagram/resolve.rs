@@ -107,20 +107,32 @@ pub fn resolve_cached(
     overrides: &Overrides,
     files: &Arc<ParsedFiles>,
 ) -> Result<FlatDiagram> {
-    resolve_in(files.load(path)?, overrides, files.clone())
+    resolve_in(files.load(path)?, overrides, files.clone(), false).map(|(flat, _)| flat)
+}
+
+/// [`resolve_cached`], also returning how the resolution went ([`Recipe`]) when it can be
+/// replayed with other parameter values (a diagram with top-level inputs cannot).
+pub fn resolve_recording(
+    path: &Path,
+    overrides: &Overrides,
+    files: &Arc<ParsedFiles>,
+) -> Result<(FlatDiagram, Option<Recipe>)> {
+    resolve_in(files.load(path)?, overrides, files.clone(), true)
 }
 
 /// Resolves an already loaded top-level file.
 pub fn resolve_loaded(top: Arc<LoadedFile>, overrides: &Overrides) -> Result<FlatDiagram> {
-    resolve_in(top, overrides, Arc::default())
+    resolve_in(top, overrides, Arc::default(), false).map(|(flat, _)| flat)
 }
 
-/// Resolves the loaded top-level file `top`, its subsystem files parsed through `files`.
+/// Resolves the loaded top-level file `top`, its subsystem files parsed through `files`, and
+/// keeps its [`Recipe`] when `record`.
 fn resolve_in(
     top: Arc<LoadedFile>,
     overrides: &Overrides,
     files: Arc<ParsedFiles>,
-) -> Result<FlatDiagram> {
+    record: bool,
+) -> Result<(FlatDiagram, Option<Recipe>)> {
     if top.diagram.blocks.is_empty() {
         return Err(DiagramError::at(
             Some(&Loc::line_start(&top.source, 1)),
@@ -130,6 +142,12 @@ fn resolve_in(
     }
     check_file_names(&top)?;
     let mut r = Resolver::new(&top, overrides, files)?;
+    if record {
+        r.recipe = Some(Recipe {
+            top: Some(top.clone()),
+            ..Recipe::default()
+        });
+    }
     let canonical = canonical(&top.source.path);
     r.cache.insert(canonical.clone(), top.clone());
     r.stack.push(canonical);
@@ -206,12 +224,21 @@ fn resolve_in(
             .filter_map(|(name, v)| Some((name.clone(), declared_value(&v.value).ok()?.1)))
             .collect(),
     };
-    Ok(FlatDiagram {
+    let recipe = r.recipe.take().filter(|_| top.diagram.inputs.is_empty());
+    let recipe = recipe.map(|mut recipe| {
+        recipe.data_files = r.data_files.clone();
+        recipe.info = Some(info.clone());
+        recipe.connections = r.connections.clone();
+        recipe.aliases = r.aliases.clone();
+        recipe
+    });
+    let flat = FlatDiagram {
         info,
         blocks: r.blocks,
         connections: r.connections,
         aliases: r.aliases,
-    })
+    };
+    Ok((flat, recipe))
 }
 
 /// A fixed step must divide every sample period and offset (to 1e-9 relative), else samples
@@ -353,6 +380,166 @@ struct Resolver {
     /// The data files the blocks read (canonical paths, `from_csv`).
     data_files: Vec<PathBuf>,
     max_blocks: usize,
+    /// What the resolution does, kept for replaying it (when asked).
+    recipe: Option<Recipe>,
+    /// The file instances being expanded (indices into the recipe's), innermost last.
+    instances: Vec<usize>,
+    /// The `use:` entry of the subsystem instance about to be expanded.
+    origin: Option<Origin>,
+}
+
+/// How a resolution went, to replay it with other parameter values ([`super::replay`]): every
+/// file instance with the `use:` entry that made it, and every primitive block with the entry
+/// it was built from, in the order the resolution met them.
+#[derive(Debug, Clone, Default)]
+pub struct Recipe {
+    /// The top-level file.
+    pub(super) top: Option<Arc<LoadedFile>>,
+    /// The file instances, the top-level file first; a parent before its children.
+    pub(super) instances: Vec<InstanceRecipe>,
+    /// The primitive blocks, in [`FlatDiagram::blocks`] order.
+    pub(super) primitives: Vec<PrimitiveRecipe>,
+    /// The data files the blocks read.
+    pub(super) data_files: Vec<PathBuf>,
+    /// What the resolution found besides the blocks.
+    pub(super) info: Option<DiagramInfo>,
+    pub(super) connections: Vec<FlatConnection>,
+    pub(super) aliases: Vec<(String, OutRef)>,
+}
+
+/// The diagram `recipe` describes, resolved again with `overrides` (the variants of the
+/// recipe's resolution, other parameter values): every file instance's parameters evaluated
+/// and every block built again in the recorded order, the connections, aliases and variant
+/// choices taken from the recipe. `None` when a block comes out with another spec than in
+/// `specs` (the recorded resolution's): its ports, widths or states changed, and the caller
+/// resolves afresh. The unchosen choices of a variant are not checked again.
+pub fn replay(
+    recipe: &Recipe,
+    specs: &[crate::blocks::BlockSpec],
+    overrides: &Overrides,
+    files: &Arc<ParsedFiles>,
+) -> Result<Option<FlatDiagram>> {
+    let (Some(top), Some(info)) = (&recipe.top, &recipe.info) else {
+        return Ok(None);
+    };
+    let mut r = Resolver::new(top, overrides, files.clone())?;
+    r.accept_variants();
+    let mut scopes: Vec<ParamScope> = Vec::with_capacity(recipe.instances.len());
+    for instance in &recipe.instances {
+        let inherited = match &instance.origin {
+            None => IndexMap::new(),
+            Some(o) => subsystem_overrides(
+                &o.referring,
+                &o.use_file,
+                &o.given,
+                &scopes[o.parent],
+                &instance.prefix,
+                &instance.file,
+            )?,
+        };
+        let scope = r.eval_parameters(&instance.file, &instance.prefix, inherited)?;
+        scopes.push(Arc::new(scope));
+    }
+    for (primitive, spec) in recipe.primitives.iter().zip(specs) {
+        let block = r.build_primitive(PrimitiveSite {
+            file: &recipe.instances[primitive.instance].file,
+            params: &scopes[primitive.instance],
+            path: &primitive.path,
+            kind: &primitive.kind,
+            given: &primitive.given,
+            loc: primitive.loc.clone(),
+        })?;
+        if block.block.spec() != *spec {
+            return Ok(None);
+        }
+        r.blocks.push(block);
+    }
+    r.finish_checks()?;
+    if r.data_files != recipe.data_files {
+        return Ok(None);
+    }
+    let top_scope = scopes.first().map(|s| (**s).clone()).unwrap_or_default();
+    let solver = solver_settings(top, &top_scope, overrides)?;
+    check_sample_times(&r.blocks, &solver)?;
+    let info = DiagramInfo {
+        solver,
+        parameters: top_scope,
+        ..info.clone()
+    };
+    Ok(Some(FlatDiagram {
+        info,
+        blocks: r.blocks,
+        connections: recipe.connections.clone(),
+        aliases: recipe.aliases.clone(),
+    }))
+}
+
+/// One file instance of a [`Recipe`].
+#[derive(Debug, Clone)]
+pub(super) struct InstanceRecipe {
+    pub(super) file: Arc<LoadedFile>,
+    /// Its path (empty at the top level).
+    pub(super) prefix: String,
+    /// The `use:` entry that made it (none for the top-level file).
+    pub(super) origin: Option<Origin>,
+}
+
+/// The `use:` entry of a subsystem instance: where it is written and the parameters it gives.
+#[derive(Debug, Clone)]
+pub(super) struct Origin {
+    /// The file holding the entry.
+    pub(super) referring: Arc<LoadedFile>,
+    /// The instance of that file (index in the recipe).
+    pub(super) parent: usize,
+    pub(super) use_file: Spanned<String>,
+    /// Its `params:`, merged with a variant's shared ones.
+    pub(super) given: IndexMap<String, Spanned<ParamValue>>,
+}
+
+/// One primitive block of a [`Recipe`].
+#[derive(Debug, Clone)]
+pub(super) struct PrimitiveRecipe {
+    /// Its file instance (index in the recipe).
+    pub(super) instance: usize,
+    pub(super) path: String,
+    pub(super) kind: Spanned<String>,
+    /// Its `params:`, merged with a variant's shared ones.
+    pub(super) given: IndexMap<String, Spanned<ParamValue>>,
+    pub(super) loc: Option<Loc>,
+}
+
+/// The values the `use:` entry (`use_file` with `given` in `referring`) gives its subsystem
+/// `sub`'s parameters, evaluated in the referring instance's `params`; an unknown name is an
+/// error at the entry.
+pub(super) fn subsystem_overrides(
+    referring: &LoadedFile,
+    use_file: &Spanned<String>,
+    given: &IndexMap<String, Spanned<ParamValue>>,
+    params: &IndexMap<String, f64>,
+    path: &str,
+    sub: &LoadedFile,
+) -> Result<IndexMap<String, (f64, Option<Loc>)>> {
+    let declared: Vec<&str> = sub.diagram.parameters.keys().map(String::as_str).collect();
+    let mut overrides = IndexMap::new();
+    for (name, value) in given {
+        let vloc = referring.loc(value);
+        if !sub.diagram.parameters.contains_key(name) {
+            return Err(DiagramError::at(
+                vloc.as_ref(),
+                format!(
+                    "subsystem `{path}` ({}) has no parameter `{name}`{}",
+                    use_file.value,
+                    did_you_mean(name, declared.iter().copied())
+                ),
+            )
+            .with_help(format!("its parameters: {}", declared.join(", "))));
+        }
+        let x = eval_number(name, &value.value, params).map_err(|e| {
+            DiagramError::at(vloc.as_ref(), format!("block `{path}`: {}", e.message))
+        })?;
+        overrides.insert(name.clone(), (x, vloc));
+    }
+    Ok(overrides)
 }
 
 /// The project of a diagram in the canonical folder `dir`: the nearest folder at or above it
@@ -437,11 +624,38 @@ impl Resolver {
             },
             max_blocks: overrides.max_blocks.unwrap_or(DEFAULT_MAX_BLOCKS),
             data_files: Vec::new(),
+            recipe: None,
+            instances: Vec::new(),
+            origin: None,
         })
     }
 
     /// Expands one file instance at `prefix`, with parameter overrides already evaluated.
     fn expand_file(
+        &mut self,
+        file: &Arc<LoadedFile>,
+        prefix: &str,
+        overrides: IndexMap<String, (f64, Option<Loc>)>,
+        depth: usize,
+    ) -> Result<Scope> {
+        let origin = self.origin.take();
+        if let Some(recipe) = &mut self.recipe {
+            self.instances.push(recipe.instances.len());
+            recipe.instances.push(InstanceRecipe {
+                file: file.clone(),
+                prefix: prefix.to_string(),
+                origin,
+            });
+        }
+        let scope = self.expand_file_contents(file, prefix, overrides, depth);
+        if self.recipe.is_some() {
+            self.instances.pop();
+        }
+        scope
+    }
+
+    /// [`Resolver::expand_file`] once the instance is recorded.
+    fn expand_file_contents(
         &mut self,
         file: &Arc<LoadedFile>,
         prefix: &str,
@@ -630,6 +844,15 @@ impl Resolver {
                     ),
                 )
                 .with_help("check the `use:` fan-out, or raise the limit with `--max-blocks N`"));
+            }
+            if let (Some(recipe), Some(&instance)) = (&mut self.recipe, self.instances.last()) {
+                recipe.primitives.push(PrimitiveRecipe {
+                    instance,
+                    path: path.to_string(),
+                    kind: kind.clone(),
+                    given: merged.clone(),
+                    loc: loc.clone(),
+                });
             }
             let block = self.build_primitive(PrimitiveSite {
                 file,
@@ -921,25 +1144,14 @@ impl Resolver {
             ));
         }
         self.cache.insert(key.clone(), sub.clone());
-        let declared: Vec<&str> = sub.diagram.parameters.keys().map(String::as_str).collect();
-        let mut overrides = IndexMap::new();
-        for (name, value) in given {
-            let vloc = file.loc(value);
-            if !sub.diagram.parameters.contains_key(name) {
-                return Err(DiagramError::at(
-                    vloc.as_ref(),
-                    format!(
-                        "subsystem `{path}` ({}) has no parameter `{name}`{}",
-                        use_file.value,
-                        did_you_mean(name, declared.iter().copied())
-                    ),
-                )
-                .with_help(format!("its parameters: {}", declared.join(", "))));
-            }
-            let x = eval_number(name, &value.value, params).map_err(|e| {
-                DiagramError::at(vloc.as_ref(), format!("block `{path}`: {}", e.message))
-            })?;
-            overrides.insert(name.clone(), (x, vloc));
+        let overrides = subsystem_overrides(file, use_file, given, params, path, &sub)?;
+        if self.recipe.is_some() {
+            self.origin = Some(Origin {
+                referring: file.clone(),
+                parent: self.instances.last().copied().unwrap_or(0),
+                use_file: use_file.clone(),
+                given: given.clone(),
+            });
         }
         self.stack.push(key);
         let scope = self.expand_file(&sub, path, overrides, depth + 1)?;
@@ -1136,6 +1348,19 @@ impl Resolver {
     /// Builds a primitive without registering it or consuming `--set` (variant port checks).
     fn dry_build(&self, site: PrimitiveSite) -> Result<FlatBlock> {
         build_block(site, &[], &self.roots)
+    }
+
+    /// Takes the command line's variants as chosen: a replay uses the recorded resolution's
+    /// choices, which were checked then.
+    fn accept_variants(&mut self) {
+        for pair in &mut self.cli_variants {
+            pair.used = true;
+        }
+        for binding in &mut self.bindings {
+            for block in &mut binding.blocks {
+                block.2 = true;
+            }
+        }
     }
 
     /// Refuses command-line names that matched nothing, and bindings naming no variant block.
