@@ -22,7 +22,7 @@ use crate::output::Format;
 use crate::output::OutDir;
 use crate::output::folder::Policy;
 use crate::output::parquet::{self, SignalsWriter};
-use crate::output::plot::{Figure, overlay, write_figures};
+use crate::output::plot::{Figure, course_clearance, overlaid_spread, overlay, write_figures};
 use crate::output::report::{DiagramPicture, ReportInput, RunData, render_html};
 use crate::pipeline::BuildCache;
 use crate::pipeline::build_cached;
@@ -222,12 +222,31 @@ pub fn shard(cases: Vec<Case>, shard: Option<(usize, usize)>) -> Vec<Case> {
     }
 }
 
-/// One finished case: its row of `sweep.csv` and its figures.
+/// One finished case: its row of `sweep.csv`, and its figures when the overlays draw them.
 struct CaseResult {
     case: Case,
     row: IndexMap<String, String>,
-    figures: Vec<Figure>,
+    figures: Option<Vec<Figure>>,
     report: Option<(DiagramPicture, RunData)>,
+}
+
+/// The worst course case met so far among those the overlays' spread leaves out: (its least
+/// clearance, its position, the case, its figures). The sweep keeps no other figures than the
+/// spread's and this one, so its memory does not grow with the number of cases.
+type WorstCase = Option<(f64, usize, Case, Vec<Figure>)>;
+
+/// Offers a finished case left out of the spread as the worst one.
+fn offer_worst(worst: &Mutex<WorstCase>, at: usize, case: &Case, figures: Vec<Figure>) {
+    let Some(clearance) = course_clearance(&figures) else {
+        return;
+    };
+    let mut worst = worst.lock().unwrap_or_else(|e| e.into_inner());
+    let worse = worst
+        .as_ref()
+        .is_none_or(|(c, p, _, _)| clearance.total_cmp(c).then(at.cmp(p)).is_lt());
+    if worse {
+        *worst = Some((clearance, at, case.clone(), figures));
+    }
 }
 
 /// The identity of a sweep (or of one shard), written as `sweep.json`: `sweep-merge` joins only
@@ -308,16 +327,27 @@ pub fn command(spec: &SweepSpec, interrupt: &Interrupt) -> Exit {
         Err(e) => return Exit::message(1, e),
     };
     let bar = progress_bar(spec.progress, mine.len());
+    let spread = overlaid_spread(mine.len());
+    let worst: Mutex<WorstCase> = Mutex::new(None);
     let results: Vec<Result<CaseResult, Box<(Case, RunError)>>> = pool.install(|| {
         mine.par_iter()
-            .map(|case| {
+            .enumerate()
+            .map(|(at, case)| {
                 let result = run_case(
                     spec,
                     case,
                     &set_names,
                     (staging.staging(), &parsed, signals.as_ref()),
                     interrupt,
-                );
+                )
+                .map(|mut r| {
+                    if spread.binary_search(&at).is_err()
+                        && let Some(figures) = r.figures.take()
+                    {
+                        offer_worst(&worst, at, case, figures);
+                    }
+                    r
+                });
                 bar.inc(1);
                 result
             })
@@ -358,10 +388,12 @@ pub fn command(spec: &SweepSpec, interrupt: &Interrupt) -> Exit {
     let mut picture = None;
     let mut runs = Vec::new();
     let mut done = Vec::new();
-    for result in results {
+    for (at, result) in results.into_iter().enumerate() {
         match result.map_err(|b| *b) {
             Ok(r) => {
-                figures.push((legend(&r.case), dash(&r.case), r.figures));
+                if let Some(kept) = r.figures {
+                    figures.push((at, (legend(&r.case), dash(&r.case), kept)));
+                }
                 done.push(r.case.index);
                 rows.push(r.row);
                 if let Some((diagram, mut run)) = r.report {
@@ -425,7 +457,11 @@ pub fn command(spec: &SweepSpec, interrupt: &Interrupt) -> Exit {
             let dir = staging.staging().join("figures");
             std::fs::create_dir_all(&dir)?;
             // on the sweep's workers: `--jobs 1` uses one core to the end
-            pool.install(|| write_figures(&dir, &overlay(&figures)))
+            if let Some((_, at, case, kept)) = worst.into_inner().unwrap_or_else(|e| e.into_inner())
+            {
+                figures.push((at, (legend(&case), dash(&case), kept)));
+            }
+            pool.install(|| write_figures(&dir, &overlay(&figures, mine.len())))
         })
         .and_then(|_| staging.commit());
     let dir = match written {
@@ -567,7 +603,7 @@ fn run_case(
     Ok(CaseResult {
         case: case.clone(),
         row,
-        figures: report.figures,
+        figures: Some(report.figures),
         report: report.report,
     })
 }

@@ -374,31 +374,50 @@ fn course_of(outcome: &Outcome, model: &Model, block: usize) -> Option<CourseDra
 /// One case of a sweep for [`overlay`]: its label, its dash pattern and its figures.
 pub type OverlaidCase = (String, u8, Vec<Figure>);
 
-/// Overlays the same-named figures of several cases, each line labelled with its case and drawn
-/// in its case's colour with its dash; of more than [`MAX_OVERLAID`] cases, that many evenly
-/// spread ones and the worst. A figure with cones (a course) keeps its first series per case
-/// (the CG) and the footprints of the worst case: the least clearance to the cones, a case that
-/// never reached a gate first.
-pub fn overlay(cases: &[OverlaidCase]) -> Vec<Figure> {
-    let mut merged: Vec<Figure> = Vec::new();
-    // past MAX_OVERLAID cases a figure is unreadable and costly to draw: it shows that many,
-    // evenly spread over the list (the first and the last among them), and says so
-    let mut shown: Vec<usize> = if cases.len() <= MAX_OVERLAID {
-        (0..cases.len()).collect()
+/// The cases of a sweep of `n` whose figures its overlays draw, by position: all of them up to
+/// [`MAX_OVERLAID`], else that many evenly spread (the first and the last among them). The
+/// worst course case ([`course_clearance`]) is drawn too, wherever it is.
+pub fn overlaid_spread(n: usize) -> Vec<usize> {
+    if n <= MAX_OVERLAID {
+        (0..n).collect()
     } else {
         (0..MAX_OVERLAID)
-            .map(|i| i * (cases.len() - 1) / (MAX_OVERLAID - 1))
+            .map(|i| i * (n - 1) / (MAX_OVERLAID - 1))
             .collect()
-    };
-    let worst = worst_case(cases);
-    if let Some(w) = worst.filter(|w| !shown.contains(w)) {
-        shown.push(w);
-        shown.sort_unstable();
     }
-    let note = (shown.len() < cases.len())
-        .then(|| format!(" ({} of {} cases shown)", shown.len(), cases.len()));
-    for (k, &i) in shown.iter().enumerate() {
-        let (case, dash, figures) = &cases[i];
+}
+
+/// How bad a case's course went, for choosing the worst one to outline: its least clearance
+/// to the cones (a run that never reached a gate is the worst of all); `None` without a course
+/// figure. The smallest is the worst; an equal one at a later position is not worse.
+pub fn course_clearance(figures: &[Figure]) -> Option<f64> {
+    figures
+        .iter()
+        .find_map(|f| f.footprints.as_ref())
+        .map(|f| f.clearance_m.unwrap_or(f64::NEG_INFINITY))
+}
+
+/// Overlays the same-named figures of the cases of a sweep of `total`, given by position (a
+/// sweep passes only those [`overlaid_spread`] picks and the worst course case; any others are
+/// left out). Each line is labelled with its case and drawn in its case's colour with its
+/// dash. A figure with cones (a course) keeps its first series per case (the CG) and the
+/// footprints of the worst case.
+pub fn overlay(cases: &[(usize, OverlaidCase)], total: usize) -> Vec<Figure> {
+    let mut merged: Vec<Figure> = Vec::new();
+    let spread = overlaid_spread(total);
+    let worst = cases
+        .iter()
+        .filter_map(|(at, (_, _, figures))| Some((course_clearance(figures)?, *at)))
+        .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
+        .map(|(_, at)| at);
+    let mut shown: Vec<&(usize, OverlaidCase)> = cases
+        .iter()
+        .filter(|(at, _)| spread.binary_search(at).is_ok() || worst == Some(*at))
+        .collect();
+    shown.sort_by_key(|(at, _)| *at);
+    // past MAX_OVERLAID cases a figure is unreadable and costly to draw: it says so
+    let note = (shown.len() < total).then(|| format!(" ({} of {total} cases shown)", shown.len()));
+    for (k, (at, (case, dash, figures))) in shown.iter().map(|c| (c.0, &c.1)).enumerate() {
         for fig in figures {
             let kept = if fig.gates.is_empty() {
                 fig.lines.len()
@@ -420,7 +439,7 @@ pub fn overlay(cases: &[OverlaidCase]) -> Vec<Figure> {
             let footprints = fig
                 .footprints
                 .as_ref()
-                .filter(|_| worst == Some(i))
+                .filter(|_| worst == Some(at))
                 .map(|f| Footprints {
                     label: format!(
                         "footprint of the worst case:\n{case}\n{}",
@@ -453,22 +472,6 @@ pub fn overlay(cases: &[OverlaidCase]) -> Vec<Figure> {
         }
     }
     merged
-}
-
-/// The case whose course figure has the least clearance to the cones (a case that never
-/// reached a gate before any other), if any case has a course figure.
-fn worst_case(cases: &[OverlaidCase]) -> Option<usize> {
-    let clearance = |i: usize| {
-        cases[i]
-            .2
-            .iter()
-            .find_map(|f| f.footprints.as_ref())
-            .map(|f| f.clearance_m.unwrap_or(f64::NEG_INFINITY))
-    };
-    (0..cases.len())
-        .filter_map(|i| Some((i, clearance(i)?)))
-        .min_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|(i, _)| i)
 }
 
 /// The legend's note of a run's clearance: `least clearance 0.18 m`, or that it crossed.
@@ -612,9 +615,14 @@ fn draw<DB: DrawingBackend>(
 ) -> std::result::Result<(), String> {
     {
         root.fill(&WHITE).map_err(|e| e.to_string())?;
-        // the caption spans the figure, legend included
+        // the caption spans the figure, legend included, in a smaller font when it is long
+        let caption = if fig.title.chars().count() > 80 {
+            14
+        } else {
+            18
+        };
         let root = root
-            .titled(&fig.title, ("sans-serif", 18))
+            .titled(&fig.title, ("sans-serif", caption))
             .map_err(|e| e.to_string())?;
         let xs = fig.lines.iter().flat_map(|l| l.points.iter().map(|p| p.0));
         let gate_x = fig.gates.iter().flat_map(|g| [g.x_start, g.x_end]);
@@ -721,8 +729,17 @@ fn draw<DB: DrawingBackend>(
             }
         }
         if let Some(area) = &legend {
-            // one row per line, as many as fit
-            let rows = ((SIZE.1 as usize).saturating_sub(40) / 15).max(1);
+            // one row per line, as many as fit with the rows of the footprints' label and of
+            // the count of lines left out
+            let height = area.dim_in_pixel().1 as usize;
+            let reserved = fig
+                .footprints
+                .as_ref()
+                .map_or(0, |f| f.label.lines().count());
+            let fit = (height.saturating_sub(40) / 15)
+                .saturating_sub(reserved)
+                .max(1);
+            let rows = if fig.lines.len() > fit { fit - 1 } else { fit }.max(1);
             for (i, line) in fig.lines.iter().take(rows).enumerate() {
                 let y = 40 + 15 * i as i32;
                 let style = style_of(i, line);
@@ -840,7 +857,13 @@ mod tests {
             [1.0, 0.5],
             "footprints in course coordinates too"
         );
-        let merged = overlay(&[("40".into(), 0, vec![slow]), ("60".into(), 1, vec![fast])]);
+        let merged = overlay(
+            &[
+                (0, ("40".into(), 0, vec![slow])),
+                (1, ("60".into(), 1, vec![fast])),
+            ],
+            2,
+        );
         let lines = &merged[0].lines;
         assert_eq!(lines.len(), 2, "the CG of each case only");
         assert_eq!(lines[1].label, "60");
@@ -887,16 +910,12 @@ mod tests {
                 clearance_m,
             }),
         };
-        let case = |i: usize, clearance_m| (format!("{i}"), 0, vec![course(clearance_m)]);
-        let mut cases: Vec<OverlaidCase> =
+        let case = |i: usize, clearance_m| (i, (format!("{i}"), 0, vec![course(clearance_m)]));
+        let mut cases: Vec<(usize, OverlaidCase)> =
             (0..200).map(|i| case(i, Some(1.0 + i as f64))).collect();
         cases[7] = case(7, Some(-0.25));
-        assert_eq!(
-            worst_case(&cases),
-            Some(7),
-            "a crossing is worse than any clearance"
-        );
-        let merged = overlay(&cases);
+        assert_eq!(course_clearance(&cases[7].1.2), Some(-0.25));
+        let merged = overlay(&cases, 200);
         let label = &merged[0].footprints.as_ref().unwrap().label;
         assert_eq!(
             label,
@@ -909,13 +928,31 @@ mod tests {
             "the even spread and the worst"
         );
         assert!(shown.contains(&"7"), "{shown:?}");
-        cases[150] = case(150, None);
+        assert_eq!(merged[0].title, " (51 of 200 cases shown)");
+        // a sweep passes only what it keeps: the spread and its worst case
+        let spread = overlaid_spread(200);
+        let kept: Vec<(usize, OverlaidCase)> = cases
+            .iter()
+            .filter(|(at, _)| spread.contains(at) || *at == 7)
+            .cloned()
+            .collect();
         assert_eq!(
-            worst_case(&cases),
-            Some(150),
+            overlay(&kept, 200),
+            merged,
+            "the same figure from what a sweep keeps"
+        );
+        cases[150] = case(150, None);
+        let worst = overlay(&cases, 200);
+        assert!(
+            worst[0]
+                .footprints
+                .as_ref()
+                .unwrap()
+                .label
+                .contains("\n150\nnever reached a gate"),
             "never reaching a gate is worst"
         );
-        assert_eq!(worst_case(&cases[..0]), None);
+        assert_eq!(course_clearance(&[]), None);
     }
 
     #[test]
@@ -933,15 +970,15 @@ mod tests {
             gates: Vec::new(),
             footprints: None,
         };
-        let cases: Vec<OverlaidCase> = (0..1000)
-            .map(|i| (format!("case {i}"), 0, vec![figure()]))
+        let cases: Vec<(usize, OverlaidCase)> = (0..1000)
+            .map(|i| (i, (format!("case {i}"), 0, vec![figure()])))
             .collect();
-        let merged = overlay(&cases);
+        let merged = overlay(&cases, 1000);
         assert_eq!(merged[0].lines.len(), MAX_OVERLAID);
         assert_eq!(merged[0].lines[0].label, "case 0");
         assert_eq!(merged[0].lines[MAX_OVERLAID - 1].label, "case 999");
         assert_eq!(merged[0].title, "roll (50 of 1000 cases shown)");
-        let few = overlay(&cases[..3]);
+        let few = overlay(&cases[..3], 3);
         assert_eq!((few[0].lines.len(), few[0].title.as_str()), (3, "roll"));
     }
 }
