@@ -211,11 +211,13 @@ fn fmpy_validates_the_exported_fmus_and_simulates_them_as_blocksim_runs() {
             ("body_acc", "body_acc.out"),
             ("tire_force", "tire.fz"),
         ] {
+            // the issue asks for 1e-12; the same arithmetic gives the same bits, so this asks
+            // for them (Python's repr and Rust's parse round-trip every double)
             assert_close(
                 &format!("FMI {version} {output}"),
                 &fmpy[output],
                 &common::series(&run, signal),
-                1e-12,
+                0.0,
             );
         }
     }

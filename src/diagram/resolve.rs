@@ -388,7 +388,7 @@ struct Resolver {
     origin: Option<Origin>,
 }
 
-/// How a resolution went, to replay it with other parameter values ([`super::replay`]): every
+/// How a resolution went, to replay it with other parameter values ([`replay`]): every
 /// file instance with the `use:` entry that made it, and every primitive block with the entry
 /// it was built from, in the order the resolution met them.
 #[derive(Debug, Clone, Default)]
