@@ -96,21 +96,28 @@ fn assert_close(what: &str, a: &[f64], b: &[f64], tol: f64) {
     }
 }
 
-#[test]
-fn an_imported_fmu_gives_its_exact_step_response() {
-    // the hand-written lag FMU steps y' = (k u - y)/T exactly: at every communication point
-    // y = k u (1 - exp(-t/T)), here with k = 3 set from the diagram
-    let scratch = Scratch::new("lag");
+/// A diagram in `scratch` that drives the hand-written lag FMU with u = 1, its gain `k` from
+/// `gain` and `extra` sections appended (`parameters:`, `metrics:`).
+fn lag_diagram(scratch: &Scratch, solver: &str, gain: &str, extra: &str) -> PathBuf {
     let diagram = scratch.join("lag.yaml");
     let fmu = common::path("tests/fmu/lag.fmu");
     std::fs::write(
         &diagram,
         format!(
-            "blocksim: 1\nsolver: {{method: rk4, dt: 0.01, t_end: 2.0}}\nblocks:\n  u: {{type: constant, params: {{value: 1.0}}}}\n  lag: {{type: fmu, params: {{file: {}, sample_time: 0.05, parameters: {{k: 3}}}}}}\nconnections:\n  - u.out -> lag.u\n",
+            "blocksim: 1\nsolver: {solver}\nblocks:\n  u: {{type: constant, params: {{value: 1.0}}}}\n  lag: {{type: fmu, params: {{file: {}, sample_time: 0.05, parameters: {{k: {gain}}}}}}}\nconnections:\n  - u.out -> lag.u\n{extra}",
             fmu.display()
         ),
     )
     .unwrap();
+    diagram
+}
+
+#[test]
+fn an_imported_fmu_gives_its_exact_step_response() {
+    // the hand-written lag FMU steps y' = (k u - y)/T exactly: at every communication point
+    // y = k u (1 - exp(-t/T)), here with k = 3 set from the diagram
+    let scratch = Scratch::new("lag");
+    let diagram = lag_diagram(&scratch, "{method: rk4, dt: 0.01, t_end: 2.0}", "3", "");
     let (_, _, outcome) = common::run(&diagram, &Default::default());
     let t = &outcome.log.t;
     let y = common::series(&outcome, "lag.y");
@@ -490,16 +497,12 @@ fn an_archive_entry_that_would_land_outside_its_folder_is_refused() {
 fn a_sweep_runs_one_fmu_instance_per_case_in_parallel() {
     // each case has its own instance of the same binary: k set per case, the responses apart
     let scratch = Scratch::new("sweep");
-    let diagram = scratch.join("lag.yaml");
-    let fmu = common::path("tests/fmu/lag.fmu");
-    std::fs::write(
-        &diagram,
-        format!(
-            "blocksim: 1\nsolver: {{method: rk4, dt: 0.05, t_end: 1.0}}\nparameters: {{gain: 1.0}}\nblocks:\n  u: {{type: constant, params: {{value: 1.0}}}}\n  lag: {{type: fmu, params: {{file: {}, sample_time: 0.05, parameters: {{k: gain}}}}}}\nconnections:\n  - u.out -> lag.u\nmetrics:\n  y_end: {{signal: lag.y, reduce: final}}\n",
-            fmu.display()
-        ),
-    )
-    .unwrap();
+    let diagram = lag_diagram(
+        &scratch,
+        "{method: rk4, dt: 0.05, t_end: 1.0}",
+        "gain",
+        "parameters: {gain: 1.0}\nmetrics:\n  y_end: {signal: lag.y, reduce: final}\n",
+    );
     let out = scratch.join("sweep");
     let (d, o) = (diagram.to_string_lossy(), out.to_string_lossy());
     ok(&blocksim(
