@@ -127,7 +127,7 @@ impl Instance {
         log_to(&self.logger, &self.name, status, message);
     }
 
-    /// `result` as a status, an error logged (and the instance failed, when `fatal_to_run`).
+    /// `result` as a status, an error logged (and the instance failed, when `fails_run`).
     fn report(&mut self, result: Result<(), String>, fails_run: bool) -> Status {
         match result {
             Ok(()) => Status::Ok,
@@ -195,16 +195,10 @@ impl Instance {
 
     /// Reads `n` variables into `out` (`out` has room for `n`).
     fn get(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
-        let mut r = Ok(());
-        for (vr, value) in vrs.iter().zip(out.iter_mut()) {
-            match self.slave.get(*vr) {
-                Ok(v) => *value = v,
-                Err(e) => {
-                    r = Err(e);
-                    break;
-                }
-            }
-        }
+        let r = vrs.iter().zip(out.iter_mut()).try_for_each(|(vr, value)| {
+            *value = self.slave.get(*vr)?;
+            Ok(())
+        });
         self.report(r, false)
     }
 
