@@ -422,6 +422,9 @@ pub fn replay(
     let (Some(top), Some(info)) = (&recipe.top, &recipe.info) else {
         return Ok(None);
     };
+    if specs.len() != recipe.primitives.len() {
+        return Ok(None);
+    }
     let mut r = Resolver::new(top, overrides, files.clone())?;
     r.accept_variants();
     let mut scopes: Vec<ParamScope> = Vec::with_capacity(recipe.instances.len());
