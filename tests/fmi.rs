@@ -231,6 +231,35 @@ fn fmpy_validates_the_exported_fmus_and_simulates_them_as_blocksim_runs() {
 }
 
 #[test]
+fn an_exported_fmu_reset_runs_again_as_new() {
+    // FMPy's low-level API: instantiate, initialise with an input, 500 steps, reset, the same
+    // again; both runs end on the same bits, in FMI 2.0 and 3.0
+    let Some(python) = python() else { return };
+    let scratch = Scratch::new("reset");
+    for version in ["2", "3"] {
+        let fmu = scratch.join(&format!("corner{version}.fmu"));
+        export("examples/fmi/quarter_car_corner.yaml", &fmu, version, &[]);
+        let out = Command::new(&python)
+            .arg(common::path("tests/fmu/fmpy_reset.py"))
+            .arg(&fmu)
+            .args(["body_z", "500", "0.001"])
+            .output()
+            .unwrap();
+        let said = format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(out.status.success(), "FMI {version}: {said}");
+        let values: Vec<f64> = said
+            .split_whitespace()
+            .map(|v| v.parse().unwrap())
+            .collect();
+        assert!(values[0] > 0.01, "the road input moved the body: {said}");
+    }
+}
+
+#[test]
 fn a_pythonfmu_fmu_runs_in_blocksim_as_in_fmpy() {
     let Some(python) = python() else { return };
     let scratch = Scratch::new("pythonfmu");
