@@ -10,6 +10,7 @@
  *                         gates: [{x_start, x_end, y_left, y_right}],
  *                         footprints: null | {label, corners: [[[x, y] × 4]], clearance_m}}] }],
  *     sweep: null | { columns: [name], rows: [[text]] },
+ *     course_margin_m: [before the first gate, past the last],
  *     blobs: [ {f: 32 | 64, b: base64 of little-endian floats} | {c: value, n: count} ] }
  * `t`, `data`, `x` and `y` are indices into `blobs`, decoded when first plotted.
  *
@@ -818,9 +819,14 @@
       lo = [Math.min(lo[0], x), Math.min(lo[1], y)];
       hi = [Math.max(hi[0], x), Math.max(hi[1], y)];
     };
-    for (const s of spec.series) for (let k = 0; k < s.x.length; k++) grow(s.x[k], s.y[k]);
+    // a course's view shows the course and a little either side (as the SVG figures), not
+    // the whole run-up; zooming out or double-clicking does not reach past it either
+    const first = spec.gates[0], last = spec.gates[spec.gates.length - 1];
+    const [before, after] = D.course_margin_m || [Infinity, Infinity];
+    const within = (x) => !first || (x >= first.x_start - before && x <= last.x_end + after);
+    for (const s of spec.series) for (let k = 0; k < s.x.length; k++) if (within(s.x[k])) grow(s.x[k], s.y[k]);
     for (const g of spec.gates) { grow(g.x_start, g.y_left); grow(g.x_end, g.y_right); }
-    if (spec.footprints) for (const quad of spec.footprints.corners) for (const [x, y] of quad) grow(x, y);
+    if (spec.footprints) for (const quad of spec.footprints.corners) for (const [x, y] of quad) if (within(x)) grow(x, y);
     if (!Number.isFinite(lo[0])) { lo = [0, 0]; hi = [1, 1]; }
     const pad = (a, b) => (b > a ? 0.04 * (b - a) : 0.5 * Math.max(Math.abs(a), 1e-9));
     const full = { x0: lo[0] - pad(lo[0], hi[0]), x1: hi[0] + pad(lo[0], hi[0]), y0: lo[1] - pad(lo[1], hi[1]), y1: hi[1] + pad(lo[1], hi[1]) };

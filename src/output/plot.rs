@@ -604,7 +604,7 @@ fn legend_sample(
 }
 
 /// How far a course figure reaches before the first gate and past the last (m).
-const COURSE_MARGIN_M: (f64, f64) = (25.0, 40.0);
+pub const COURSE_MARGIN_M: (f64, f64) = (25.0, 40.0);
 
 /// Figure size in pixels.
 const SIZE: (u32, u32) = (960, 540);

@@ -8,7 +8,7 @@ use serde_json::Value;
 use super::encode::{Blob, Blobs, Precision};
 use super::{ColumnData, DiagramPicture, ReportInput, RunData};
 use crate::blocks::ConeGate;
-use crate::output::plot::{Footprints, case_colour};
+use crate::output::plot::{COURSE_MARGIN_M, Footprints, case_colour};
 
 const TEMPLATE: &str = include_str!("../../../assets/report/report.html");
 const STYLE: [&str; 2] = [
@@ -30,6 +30,9 @@ struct Page<'a> {
     runs: Vec<PageRun<'a>>,
     sweep: Option<SweepTable>,
     blobs: Vec<Blob>,
+    /// How far an x–y view of a course reaches before its first gate and past its last (m),
+    /// as the SVG figures do.
+    course_margin_m: (f64, f64),
 }
 
 #[derive(Serialize)]
@@ -96,6 +99,7 @@ pub fn render_html(input: &ReportInput) -> String {
         runs,
         sweep: input.sweep.as_deref().map(sweep_table),
         blobs: blobs.into_list(),
+        course_margin_m: COURSE_MARGIN_M,
     };
     let json = serde_json::to_string(&page)
         .unwrap_or_else(|e| serde_json::json!({ "error": e.to_string() }).to_string());
