@@ -151,7 +151,7 @@ fn resolve_in(
     let canonical = canonical(&top.source.path);
     r.cache.insert(canonical.clone(), top.clone());
     r.stack.push(canonical);
-    let scope = r.expand_file(&top, "", IndexMap::new(), 0)?;
+    let scope = r.expand_file(&top, "", IndexMap::new(), None, 0)?;
     let interface = r.top_level_interface(&top, &scope)?;
     r.finish_checks()?;
     let mut files: Vec<(PathBuf, String)> = r
@@ -384,8 +384,6 @@ struct Resolver {
     recipe: Option<Recipe>,
     /// The file instances being expanded (indices into the recipe's), innermost last.
     instances: Vec<usize>,
-    /// The `use:` entry of the subsystem instance about to be expanded.
-    origin: Option<Origin>,
 }
 
 /// How a resolution went, to replay it with other parameter values ([`replay`]): every
@@ -629,19 +627,19 @@ impl Resolver {
             data_files: Vec::new(),
             recipe: None,
             instances: Vec::new(),
-            origin: None,
         })
     }
 
-    /// Expands one file instance at `prefix`, with parameter overrides already evaluated.
+    /// Expands one file instance at `prefix`, with parameter overrides already evaluated;
+    /// `origin` is the `use:` entry that made it (for the recipe, when one is recorded).
     fn expand_file(
         &mut self,
         file: &Arc<LoadedFile>,
         prefix: &str,
         overrides: IndexMap<String, (f64, Option<Loc>)>,
+        origin: Option<Origin>,
         depth: usize,
     ) -> Result<Scope> {
-        let origin = self.origin.take();
         if let Some(recipe) = &mut self.recipe {
             self.instances.push(recipe.instances.len());
             recipe.instances.push(InstanceRecipe {
@@ -1148,16 +1146,14 @@ impl Resolver {
         }
         self.cache.insert(key.clone(), sub.clone());
         let overrides = subsystem_overrides(file, use_file, given, params, path, &sub)?;
-        if self.recipe.is_some() {
-            self.origin = Some(Origin {
-                referring: file.clone(),
-                parent: self.instances.last().copied().unwrap_or(0),
-                use_file: use_file.clone(),
-                given: given.clone(),
-            });
-        }
+        let origin = self.recipe.is_some().then(|| Origin {
+            referring: file.clone(),
+            parent: self.instances.last().copied().unwrap_or(0),
+            use_file: use_file.clone(),
+            given: given.clone(),
+        });
         self.stack.push(key);
-        let scope = self.expand_file(&sub, path, overrides, depth + 1)?;
+        let scope = self.expand_file(&sub, path, overrides, origin, depth + 1)?;
         self.stack.pop();
         self.subsystems.push(SubsystemInfo {
             path: path.to_string(),

@@ -315,13 +315,11 @@ impl PlotSet {
                             outlines,
                             clearance_m,
                         }) => {
-                            let mut footprints = Footprints {
-                                label: String::new(),
+                            let footprints = Footprints {
+                                label: format!("footprint:\n{}", clearance_text(clearance_m)),
                                 corners: outlines,
                                 clearance_m,
                             };
-                            footprints.label =
-                                format!("footprint:\n{}", clearance_text(&footprints));
                             (gates, Some(footprints))
                         }
                         None => (Vec::new(), None),
@@ -443,7 +441,7 @@ pub fn overlay(cases: &[(usize, OverlaidCase)], total: usize) -> Vec<Figure> {
                 .map(|f| Footprints {
                     label: format!(
                         "footprint of the worst case:\n{case}\n{}",
-                        clearance_text(f)
+                        clearance_text(f.clearance_m)
                     ),
                     ..f.clone()
                 });
@@ -475,8 +473,8 @@ pub fn overlay(cases: &[(usize, OverlaidCase)], total: usize) -> Vec<Figure> {
 }
 
 /// The legend's note of a run's clearance: `least clearance 0.18 m`, or that it crossed.
-fn clearance_text(f: &Footprints) -> String {
-    match f.clearance_m {
+fn clearance_text(clearance_m: Option<f64>) -> String {
+    match clearance_m {
         Some(m) if m < 0.0 => format!("crossed a cone line by {:.2} m", -m),
         Some(m) => format!("least clearance {m:.2} m"),
         None => "never reached a gate".into(),
