@@ -105,10 +105,115 @@ pub fn is_constant(name: &str) -> bool {
     CONSTANTS.iter().any(|(n, _)| *n == name)
 }
 
-#[derive(Debug, Clone, Copy)]
-enum Func {
-    Unary(fn(f64) -> f64),
-    Binary(fn(f64, f64) -> f64),
+/// A built-in function of one number.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub(crate) enum Unary {
+    Sin,
+    Cos,
+    Tan,
+    Asin,
+    Acos,
+    Atan,
+    Sinh,
+    Cosh,
+    Tanh,
+    Exp,
+    Ln,
+    Log10,
+    Sqrt,
+    Abs,
+    Sign,
+    Floor,
+    Ceil,
+    Round,
+    Deg,
+    Rad,
+}
+
+impl Unary {
+    /// The function's value at `x`.
+    #[inline]
+    pub(crate) fn apply(self, x: f64) -> f64 {
+        match self {
+            Unary::Sin => x.sin(),
+            Unary::Cos => x.cos(),
+            Unary::Tan => x.tan(),
+            Unary::Asin => x.asin(),
+            Unary::Acos => x.acos(),
+            Unary::Atan => x.atan(),
+            Unary::Sinh => x.sinh(),
+            Unary::Cosh => x.cosh(),
+            Unary::Tanh => x.tanh(),
+            Unary::Exp => x.exp(),
+            Unary::Ln => x.ln(),
+            Unary::Log10 => x.log10(),
+            Unary::Sqrt => x.sqrt(),
+            Unary::Abs => x.abs(),
+            Unary::Sign => sign(x),
+            Unary::Floor => x.floor(),
+            Unary::Ceil => x.ceil(),
+            Unary::Round => x.round(),
+            Unary::Deg => x.to_degrees(),
+            Unary::Rad => x.to_radians(),
+        }
+    }
+}
+
+/// An operator or built-in function of two numbers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub(crate) enum Binary {
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Rem,
+    Pow,
+    Eq,
+    Ne,
+    Gt,
+    Lt,
+    Ge,
+    Le,
+    And,
+    Or,
+    Atan2,
+    Hypot,
+    Min,
+    Max,
+}
+
+impl Binary {
+    /// The operation's value on `a` and `b` (comparisons and logic give 1 or 0).
+    #[inline]
+    pub(crate) fn apply(self, a: f64, b: f64) -> f64 {
+        match self {
+            Binary::Add => a + b,
+            Binary::Sub => a - b,
+            Binary::Mul => a * b,
+            Binary::Div => a / b,
+            Binary::Rem => a % b,
+            Binary::Pow => a.powf(b),
+            Binary::Eq => truth(a == b),
+            Binary::Ne => truth(a != b),
+            Binary::Gt => truth(a > b),
+            Binary::Lt => truth(a < b),
+            Binary::Ge => truth(a >= b),
+            Binary::Le => truth(a <= b),
+            Binary::And => truth(a != 0.0 && b != 0.0),
+            Binary::Or => truth(a != 0.0 || b != 0.0),
+            Binary::Atan2 => a.atan2(b),
+            Binary::Hypot => a.hypot(b),
+            Binary::Min => a.min(b),
+            Binary::Max => a.max(b),
+        }
+    }
+}
+
+/// A call of a built-in function.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub(crate) enum Func {
+    Unary(Unary),
+    Binary(Binary),
     Min,
     Max,
     If,
@@ -116,13 +221,20 @@ enum Func {
     PolyRoot,
 }
 
-#[derive(Debug, Clone, Copy)]
-enum Op {
+/// One instruction of an expression's postfix program.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Op {
+    /// Push a number.
     Const(f64),
+    /// Push variable `i` of the slice given to [`Expr::eval`].
     Var(usize),
+    /// Negate the top.
     Neg,
+    /// The top's logical negation (1 where it is 0, else 0).
     Not,
-    Binary(fn(f64, f64) -> f64),
+    /// Replace the top two (left below right) by the operation's value.
+    Binary(Binary),
+    /// Replace the top `n` (the first argument deepest) by the function's value.
     Call(Func, usize),
 }
 
@@ -136,7 +248,7 @@ pub enum Binding {
 }
 
 /// A compiled expression: evaluate it with [`Expr::eval`] against a slice of variable values.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Expr {
     ops: Vec<Op>,
     /// The deepest the evaluation stack gets.
@@ -276,6 +388,11 @@ impl Expr {
         Ok(expr.eval(values))
     }
 
+    /// The postfix program the expression runs (what an accelerated model compiles).
+    pub(crate) fn ops(&self) -> &[Op] {
+        &self.ops
+    }
+
     /// The text the expression was compiled from.
     pub fn source(&self) -> &str {
         &self.source
@@ -309,9 +426,9 @@ impl Expr {
                 }
                 Op::Neg => stack[top - 1] = -stack[top - 1],
                 Op::Not => stack[top - 1] = truth(stack[top - 1] == 0.0),
-                Op::Binary(f) => {
+                Op::Binary(b) => {
                     top -= 1;
-                    stack[top - 1] = f(stack[top - 1], stack[top]);
+                    stack[top - 1] = b.apply(stack[top - 1], stack[top]);
                 }
                 Op::Call(func, n) => {
                     let args = &stack[top - n..top];
@@ -332,10 +449,14 @@ fn truth(b: bool) -> f64 {
 
 fn call(func: Func, args: &[f64]) -> f64 {
     match func {
-        Func::Unary(f) => f(args[0]),
-        Func::Binary(f) => f(args[0], args[1]),
-        Func::Min => args.iter().copied().fold(f64::INFINITY, f64::min),
-        Func::Max => args.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        Func::Unary(f) => f.apply(args[0]),
+        Func::Binary(f) => f.apply(args[0], args[1]),
+        Func::Min => args
+            .iter()
+            .fold(f64::INFINITY, |acc, &a| Binary::Min.apply(acc, a)),
+        Func::Max => args
+            .iter()
+            .fold(f64::NEG_INFINITY, |acc, &a| Binary::Max.apply(acc, a)),
         Func::If => {
             if args[0] != 0.0 {
                 args[1]
@@ -408,7 +529,7 @@ fn compile_node(
     ops: &mut Vec<Op>,
 ) -> Result<(), ExprError> {
     let children = node.children();
-    let binary = |f: fn(f64, f64) -> f64| Some(Op::Binary(f));
+    let binary = |b: Binary| Some(Op::Binary(b));
     let op = match node.operator() {
         Operator::RootNode => {
             return match children {
@@ -430,20 +551,20 @@ fn compile_node(
         }
         Operator::Neg => Some(Op::Neg),
         Operator::Not => Some(Op::Not),
-        Operator::Add => binary(|a, b| a + b),
-        Operator::Sub => binary(|a, b| a - b),
-        Operator::Mul => binary(|a, b| a * b),
-        Operator::Div => binary(|a, b| a / b),
-        Operator::Mod => binary(|a, b| a % b),
-        Operator::Exp => binary(f64::powf),
-        Operator::Eq => binary(|a, b| truth(a == b)),
-        Operator::Neq => binary(|a, b| truth(a != b)),
-        Operator::Gt => binary(|a, b| truth(a > b)),
-        Operator::Lt => binary(|a, b| truth(a < b)),
-        Operator::Geq => binary(|a, b| truth(a >= b)),
-        Operator::Leq => binary(|a, b| truth(a <= b)),
-        Operator::And => binary(|a, b| truth(a != 0.0 && b != 0.0)),
-        Operator::Or => binary(|a, b| truth(a != 0.0 || b != 0.0)),
+        Operator::Add => binary(Binary::Add),
+        Operator::Sub => binary(Binary::Sub),
+        Operator::Mul => binary(Binary::Mul),
+        Operator::Div => binary(Binary::Div),
+        Operator::Mod => binary(Binary::Rem),
+        Operator::Exp => binary(Binary::Pow),
+        Operator::Eq => binary(Binary::Eq),
+        Operator::Neq => binary(Binary::Ne),
+        Operator::Gt => binary(Binary::Gt),
+        Operator::Lt => binary(Binary::Lt),
+        Operator::Geq => binary(Binary::Ge),
+        Operator::Leq => binary(Binary::Le),
+        Operator::And => binary(Binary::And),
+        Operator::Or => binary(Binary::Or),
         other => {
             return Err(ExprError::new(format!(
                 "`{other}` is not allowed here: an expression computes one number \
@@ -535,29 +656,29 @@ fn compile_call(
         compile_node(arg, lookup, known, ops)?;
     }
     let func = match name {
-        "sin" => Func::Unary(f64::sin),
-        "cos" => Func::Unary(f64::cos),
-        "tan" => Func::Unary(f64::tan),
-        "asin" => Func::Unary(f64::asin),
-        "acos" => Func::Unary(f64::acos),
-        "atan" => Func::Unary(f64::atan),
-        "sinh" => Func::Unary(f64::sinh),
-        "cosh" => Func::Unary(f64::cosh),
-        "tanh" => Func::Unary(f64::tanh),
-        "exp" => Func::Unary(f64::exp),
-        "ln" | "log" => Func::Unary(f64::ln),
-        "log10" => Func::Unary(f64::log10),
-        "sqrt" => Func::Unary(f64::sqrt),
-        "abs" => Func::Unary(f64::abs),
-        "sign" => Func::Unary(sign),
-        "floor" => Func::Unary(f64::floor),
-        "ceil" => Func::Unary(f64::ceil),
-        "round" => Func::Unary(f64::round),
-        "deg" => Func::Unary(f64::to_degrees),
-        "rad" => Func::Unary(f64::to_radians),
-        "atan2" => Func::Binary(f64::atan2),
-        "pow" => Func::Binary(f64::powf),
-        "hypot" => Func::Binary(f64::hypot),
+        "sin" => Func::Unary(Unary::Sin),
+        "cos" => Func::Unary(Unary::Cos),
+        "tan" => Func::Unary(Unary::Tan),
+        "asin" => Func::Unary(Unary::Asin),
+        "acos" => Func::Unary(Unary::Acos),
+        "atan" => Func::Unary(Unary::Atan),
+        "sinh" => Func::Unary(Unary::Sinh),
+        "cosh" => Func::Unary(Unary::Cosh),
+        "tanh" => Func::Unary(Unary::Tanh),
+        "exp" => Func::Unary(Unary::Exp),
+        "ln" | "log" => Func::Unary(Unary::Ln),
+        "log10" => Func::Unary(Unary::Log10),
+        "sqrt" => Func::Unary(Unary::Sqrt),
+        "abs" => Func::Unary(Unary::Abs),
+        "sign" => Func::Unary(Unary::Sign),
+        "floor" => Func::Unary(Unary::Floor),
+        "ceil" => Func::Unary(Unary::Ceil),
+        "round" => Func::Unary(Unary::Round),
+        "deg" => Func::Unary(Unary::Deg),
+        "rad" => Func::Unary(Unary::Rad),
+        "atan2" => Func::Binary(Binary::Atan2),
+        "pow" => Func::Binary(Binary::Pow),
+        "hypot" => Func::Binary(Binary::Hypot),
         "min" => Func::Min,
         "max" => Func::Max,
         "if" => Func::If,

@@ -9,8 +9,8 @@ use super::nonlinear::ordered_as;
 use super::params::BuildError;
 use super::params::typed::{Count, Matrix, Positive};
 use super::{
-    Block, BlockSpec, BlockType, Context, Crossing, Direction, EventAction, Family, Fault,
-    Feedthrough, Outputs, PortSpec,
+    Block, BlockSpec, BlockType, Context, Crossing, DerivativeForm, Direction, EventAction, Family,
+    Fault, Feedthrough, Inline, Outputs, PortSpec,
 };
 
 /// The continuous block types.
@@ -228,6 +228,16 @@ impl Block for Integrator {
         Ok(())
     }
 
+    /// Without limits or reset the output is the state itself.
+    fn inline(&self) -> Option<Inline<'_>> {
+        self.is_plain().then_some(Inline::ContinuousState)
+    }
+
+    /// Without limits or reset the derivative is the input itself.
+    fn derivative_form(&self) -> Option<DerivativeForm> {
+        self.is_plain().then_some(DerivativeForm::Input(0))
+    }
+
     fn derivatives(&self, ctx: &Context, dx: &mut [f64]) -> Result<(), Fault> {
         for (i, ((d, &x), &u)) in dx.iter_mut().zip(ctx.x).zip(ctx.u.port(0)).enumerate() {
             let stopped = match self.held_limit(ctx, i) {
@@ -241,6 +251,11 @@ impl Block for Integrator {
 }
 
 impl Integrator {
+    /// Whether it has neither limits nor a reset: `out = x`, `ẋ = in`.
+    fn is_plain(&self) -> bool {
+        self.reset.is_none() && self.lower == f64::NEG_INFINITY && self.upper == f64::INFINITY
+    }
+
     /// The zero-crossing function of element `i`'s upper limit, when it has one.
     fn upper_function(&self, i: usize) -> Option<usize> {
         let first = usize::from(self.reset.is_some());

@@ -949,6 +949,10 @@ impl Block for ExprBlock {
             self.evaluate::<{ MAX_EXPR_INPUTS + 1 }>(ctx, y)
         }
     }
+
+    fn inline(&self) -> Option<Inline<'_>> {
+        Some(Inline::Exprs(&self.exprs))
+    }
 }
 
 /// The variables of the `expr` blocks with fewer inputs than this live in a small array.

@@ -376,6 +376,22 @@ pub enum Inline<'a> {
     Values(&'a [f64]),
     /// The outputs, port after port, are the block's discrete states.
     DiscreteState,
+    /// The outputs, port after port, are the block's continuous states (an integrator
+    /// without limits or reset). The interpreter calls such a block; an accelerated model
+    /// ([`crate::accel`]) reads its states directly.
+    ContinuousState,
+    /// The one output's elements are these expressions, each read with the variables `in…`
+    /// (the scalar inputs, in order) then `t`, as the `expr` block does; a value that is not
+    /// finite is a fault. Compiled to arithmetic by an accelerated model.
+    Exprs(&'a [crate::expr::Expr]),
+}
+
+/// A block's derivatives in a form an accelerated model evaluates itself
+/// ([`Block::derivative_form`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DerivativeForm {
+    /// The derivatives are the elements of this input port (an integrator without limits).
+    Input(usize),
 }
 
 /// Everything a block may read in one evaluation: time, its own states, its inputs.
@@ -670,6 +686,13 @@ pub trait Block: Send + Sync + fmt::Debug {
     /// [`Block::outputs`] for its exact fault message when something goes wrong. A block that
     /// offers a form must compute exactly that in [`Block::outputs`].
     fn inline(&self) -> Option<Inline<'_>> {
+        None
+    }
+
+    /// The derivatives as a [`DerivativeForm`], when the block has one: an accelerated model
+    /// then computes them without a call. A block that offers a form must compute exactly that
+    /// in [`Block::derivatives`].
+    fn derivative_form(&self) -> Option<DerivativeForm> {
         None
     }
 

@@ -269,7 +269,7 @@ mod tests {
     /// feedthrough from an input unmoved by it, and an inline form equal to `outputs`. The
     /// violations found, as messages.
     fn contract_violations(block: &dyn crate::blocks::Block) -> Vec<String> {
-        use crate::blocks::{Inline, Width};
+        use crate::blocks::{DerivativeForm, Inline, Width};
         // deterministic inputs in a range every block's domain accepts (sqrt, log, acos, an
         // index that rounds to 1)
         let mut seed = 12345u64;
@@ -354,12 +354,27 @@ mod tests {
             Inline::Concat => inputs.concat(),
             Inline::Values(values) => values.to_vec(),
             Inline::DiscreteState => xd.clone(),
+            Inline::ContinuousState => x.clone(),
+            Inline::Exprs(exprs) => {
+                // the variables: the scalar inputs, then t (the context's 0.3 s)
+                let vars: Vec<f64> = inputs.iter().map(|u| u[0]).chain([0.3]).collect();
+                exprs.iter().map(|e| e.eval(&vars)).collect()
+            }
         });
         if let Some(expected) = expected
             && bits(&expected) != bits(&y)
         {
             found.push(format!(
                 "the inline form gives {expected:?}, `outputs` gives {y:?}"
+            ));
+        }
+        // the derivative form computes what `derivatives` computes
+        if let Some(DerivativeForm::Input(port)) = block.derivative_form()
+            && bits(&inputs[port]) != bits(&dx)
+        {
+            found.push(format!(
+                "the derivative form gives {:?}, `derivatives` gives {dx:?}",
+                inputs[port]
             ));
         }
         found
