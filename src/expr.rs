@@ -131,6 +131,30 @@ pub(crate) enum Unary {
 }
 
 impl Unary {
+    /// Every function, in declaration order (`ALL[f as usize] == f`).
+    pub(crate) const ALL: [Unary; 20] = [
+        Unary::Sin,
+        Unary::Cos,
+        Unary::Tan,
+        Unary::Asin,
+        Unary::Acos,
+        Unary::Atan,
+        Unary::Sinh,
+        Unary::Cosh,
+        Unary::Tanh,
+        Unary::Exp,
+        Unary::Ln,
+        Unary::Log10,
+        Unary::Sqrt,
+        Unary::Abs,
+        Unary::Sign,
+        Unary::Floor,
+        Unary::Ceil,
+        Unary::Round,
+        Unary::Deg,
+        Unary::Rad,
+    ];
+
     /// The function's value at `x`.
     #[inline]
     pub(crate) fn apply(self, x: f64) -> f64 {
@@ -183,6 +207,28 @@ pub(crate) enum Binary {
 }
 
 impl Binary {
+    /// Every operation, in declaration order (`ALL[b as usize] == b`).
+    pub(crate) const ALL: [Binary; 18] = [
+        Binary::Add,
+        Binary::Sub,
+        Binary::Mul,
+        Binary::Div,
+        Binary::Rem,
+        Binary::Pow,
+        Binary::Eq,
+        Binary::Ne,
+        Binary::Gt,
+        Binary::Lt,
+        Binary::Ge,
+        Binary::Le,
+        Binary::And,
+        Binary::Or,
+        Binary::Atan2,
+        Binary::Hypot,
+        Binary::Min,
+        Binary::Max,
+    ];
+
     /// The operation's value on `a` and `b` (comparisons and logic give 1 or 0).
     #[inline]
     pub(crate) fn apply(self, a: f64, b: f64) -> f64 {
@@ -706,6 +752,17 @@ mod tests {
 
     fn eval(src: &str, names: &[&str], values: &[f64]) -> f64 {
         Expr::evaluate(src, names, values).unwrap()
+    }
+
+    #[test]
+    fn the_operation_tables_list_each_variant_at_its_index() {
+        assert!(Unary::ALL.iter().enumerate().all(|(i, &f)| f as usize == i));
+        assert!(
+            Binary::ALL
+                .iter()
+                .enumerate()
+                .all(|(i, &b)| b as usize == i)
+        );
     }
 
     #[test]

@@ -5,6 +5,7 @@
 //! into flat arrays ([`model`]) and stepped by a fixed-step solver ([`solver`], [`sim`]); the
 //! results are written as CSV and JSON ([`output`]).
 
+pub mod accel;
 pub mod blocks;
 pub mod commands;
 pub mod diagram;

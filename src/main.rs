@@ -154,6 +154,10 @@ struct SolverArgs {
     /// Log rows on this regular grid (s) instead of at the steps.
     #[arg(long, value_name = "S", value_parser = positive)]
     output_dt: Option<f64>,
+    /// Compile the model's evaluations to machine code (same results, faster; see
+    /// docs/accelerate.md).
+    #[arg(long)]
+    accelerate: bool,
 }
 
 #[derive(Args)]
@@ -279,6 +283,7 @@ impl SolverArgs {
         overrides.atol = self.atol;
         overrides.max_step = self.max_step;
         overrides.output_dt = self.output_dt;
+        overrides.accelerate = self.accelerate;
     }
 }
 

@@ -5,6 +5,7 @@ use std::collections::HashMap;
 use std::path::Path;
 use std::sync::{Arc, Mutex};
 
+use crate::accel::Constants;
 use crate::diagram::load::ParsedFiles;
 use crate::diagram::resolve::{Recipe, replay, resolve_cached, resolve_recording};
 use crate::diagram::{DiagramInfo, FlatDiagram, Overrides, resolve};
@@ -83,13 +84,22 @@ impl Checked {
     /// Compiles into a model and the diagram's remaining information (with the widths of its
     /// interface's outputs, known now).
     pub fn compile(self) -> (Model, DiagramInfo) {
-        compile(self.flat, &self.wiring, self.schedule)
+        compile(self.flat, &self.wiring, self.schedule, Constants::InCode)
     }
 }
 
-/// Compiles a wired, scheduled diagram, with the widths of its interface's outputs filled in.
-fn compile(flat: FlatDiagram, wiring: &Wiring, schedule: Vec<Step>) -> (Model, DiagramInfo) {
-    let (model, mut info) = Model::compile(flat, wiring, schedule);
+/// Compiles a wired, scheduled diagram, with the widths of its interface's outputs filled in;
+/// accelerated, when its solver asks, with its parameters' numbers where `constants` says.
+fn compile(
+    flat: FlatDiagram,
+    wiring: &Wiring,
+    schedule: Vec<Step>,
+    constants: Constants,
+) -> (Model, DiagramInfo) {
+    let (mut model, mut info) = Model::compile(flat, wiring, schedule);
+    if info.solver.accelerate {
+        info.acceleration = Some(model.accelerate(constants));
+    }
     for port in &mut info.interface {
         if port.direction == crate::diagram::Direction::Output {
             port.width = model.columns(&port.signal).map_or(0, |c| c.len());
@@ -168,7 +178,12 @@ pub fn build_cached(
         cache
             .replays
             .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        return Ok(compile(flat, &template.wiring, template.schedule.clone()));
+        return Ok(compile(
+            flat,
+            &template.wiring,
+            template.schedule.clone(),
+            Constants::Table,
+        ));
     }
     let (flat, recipe) = resolve_recording(path, overrides, &cache.files)?;
     let checked = Checked::from_flat(flat)?;
@@ -181,5 +196,10 @@ pub fn build_cached(
             })
         });
     }
-    Ok(checked.compile())
+    Ok(compile(
+        checked.flat,
+        &checked.wiring,
+        checked.schedule,
+        Constants::Table,
+    ))
 }

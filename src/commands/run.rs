@@ -156,6 +156,12 @@ pub fn execute(spec: &RunSpec, interrupt: &Interrupt) -> Result<RunReport, RunEr
         Some(files) => build_cached(&spec.diagram, &spec.overrides, files)?,
         None => build(&spec.diagram, &spec.overrides)?,
     };
+    if let Some(Err(reason)) = &info.acceleration {
+        say_once(format!(
+            "{}: not accelerated, running interpreted: {reason}",
+            info.path.display()
+        ));
+    }
     let metrics = MetricSet::new(&info, &model)?;
     let plots = PlotSet::new(&info, &model, &spec.plots)?;
     let log = log_columns(&model, &info, &spec.log)?;
@@ -302,6 +308,16 @@ pub struct Written<'a> {
     pub files: RunFiles,
     /// A second interrupt stops the writing.
     pub interrupt: &'a Interrupt,
+}
+
+/// Prints `line` to stderr unless this process printed it before (a sweep's cases share it).
+fn say_once(line: String) {
+    static SAID: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+    let mut said = SAID.lock().unwrap_or_else(|e| e.into_inner());
+    if !said.contains(&line) {
+        eprintln!("{line}");
+        said.push(line);
+    }
 }
 
 /// Writes the run's files into the folder `dir` and returns the summary written.

@@ -40,6 +40,9 @@ pub struct SolverSettings {
     /// Log rows on this regular grid (s), read from each step's interpolant, instead of at the
     /// steps (`output_dt`, `--output-dt`).
     pub output_dt: Option<f64>,
+    /// Whether the model's evaluations are compiled to machine code (`accelerate: true`,
+    /// `--accelerate`; see [`crate::accel`]).
+    pub accelerate: bool,
 }
 
 impl SolverSettings {
@@ -170,6 +173,9 @@ pub struct DiagramInfo {
     pub interface: Vec<InterfacePort>,
     /// What the top-level parameters say of themselves (`{value: 3200, unit: N.s/m, doc: …}`).
     pub parameter_notes: IndexMap<String, ParameterNote>,
+    /// What acceleration did, when the solver asked for it: the compiled code's report, or
+    /// why the model runs interpreted.
+    pub acceleration: Option<Result<crate::accel::Report, String>>,
 }
 
 /// A parameter's unit and description, when it is written as `{value: …, unit: …, doc: …}`.

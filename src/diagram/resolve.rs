@@ -79,6 +79,8 @@ pub struct Overrides {
     pub access: Access,
     /// `--max-blocks` (default [`DEFAULT_MAX_BLOCKS`]).
     pub max_blocks: Option<usize>,
+    /// `--accelerate`.
+    pub accelerate: bool,
 }
 
 impl Overrides {
@@ -223,6 +225,7 @@ fn resolve_in(
             .iter()
             .filter_map(|(name, v)| Some((name.clone(), declared_value(&v.value).ok()?.1)))
             .collect(),
+        acceleration: None,
     };
     let recipe = r.recipe.take().filter(|_| top.diagram.inputs.is_empty());
     let recipe = recipe.map(|mut recipe| {
@@ -2176,6 +2179,10 @@ fn solver_settings(
             .and_then(|s| s.zero_crossing.as_ref())
             .is_some_and(|z| z.value),
         max_events_per_s,
+        accelerate: overrides.accelerate
+            || section
+                .and_then(|s| s.accelerate.as_ref())
+                .is_some_and(|a| a.value),
     };
     let ratio = (t_end - t0) / dt;
     if !method.is_variable_step() && ratio > MAX_STEPS as f64 {

@@ -115,6 +115,10 @@ pub struct SolverSection {
     /// default 1e4.
     #[schemars(with = "Option<ParamValue>")]
     pub max_events_per_s: Option<Spanned<ParamValue>>,
+    /// Compile the model's evaluations to machine code (the accelerated mode, as
+    /// `--accelerate`); default false.
+    #[schemars(with = "Option<bool>")]
+    pub accelerate: Option<Spanned<bool>>,
 }
 
 /// One entry under `blocks:`: exactly one of `type:` (a primitive), `use:` (a subsystem file)

@@ -70,6 +70,10 @@ pub struct Summary {
     pub stats: crate::solver::Stats,
     /// The located events: zero crossings, resets, stops.
     pub events: Vec<crate::events::EventRecord>,
+    /// The accelerated mode, when asked for: `{"compiled": report}` or `{"interpreted":
+    /// reason}`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accelerate: Option<Value>,
     /// The sweep case (`index` and every setting in full), when the run is one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub case: Option<Value>,
@@ -123,6 +127,10 @@ impl Summary {
             blocksim_version: env!("CARGO_PKG_VERSION"),
             stats: outcome.stats,
             events: outcome.events.clone(),
+            accelerate: info.acceleration.as_ref().map(|a| match a {
+                Ok(report) => serde_json::json!({ "compiled": report }),
+                Err(reason) => serde_json::json!({ "interpreted": reason }),
+            }),
             case: None,
         }
     }

@@ -28,6 +28,8 @@
 //! evaluation is a pure function of (t, t_step, x, xd), so the reference finds the same problem
 //! and reports it exactly as an unoptimised engine would: the first block, signal and time.
 
+mod accelerated;
+
 use std::ops::Range;
 
 use crate::blocks::{Block, Context, Fault, FoldOp, Inline, Inputs, Outputs, Slot, Wanted};
@@ -271,6 +273,8 @@ pub struct Model {
     n_discrete: usize,
     scratch_len: usize,
     xd_scratch_len: usize,
+    /// The compiled evaluations, once [`Model::accelerate`] made them.
+    accelerated: Option<accelerated::Accelerated>,
 }
 
 impl Model {
@@ -436,6 +440,7 @@ impl Model {
             n_discrete: nxd,
             scratch_len,
             xd_scratch_len,
+            accelerated: None,
         };
         let model = model.with_plans(wiring);
         (model, flat.info)
@@ -913,6 +918,9 @@ impl Model {
         scratch: &mut [f64],
         mut dx: Option<&mut [f64]>,
     ) -> bool {
+        if let Some(accelerated) = &self.accelerated {
+            return self.fast_compiled(accelerated, plan, p, signals, scratch, dx);
+        }
         let base = signals.as_mut_ptr();
         for task in &plan.tasks {
             // SAFETY: the buffers have the model's sizes (`check_lengths`), every slot and

@@ -1,0 +1,263 @@
+//! The straight-line program one evaluation of a model runs, as the code generator reads it.
+//!
+//! The model lowers each of its evaluation plans ([`crate::model`]) into a [`Program`]: the
+//! inline kernels, the plain integrators and the `expr` formulas as arithmetic on buffer
+//! indices, every other block as a call into the engine. Numbers that come from parameters are
+//! not part of the program: they are slots of a table the model supplies at run time, so the
+//! cases of a sweep, which differ only in values, share one compiled program.
+//!
+//! # Which values are checked
+//!
+//! The interpreter scans the whole signal buffer for a non-finite value after each evaluation.
+//! The program checks fewer: a value is not checked when one of its readers carries a
+//! non-finite value on into a value that is itself checked or carried on ([`Program::checked`]).
+//! Adding, subtracting, multiplying, scaling and copying carry it (`inf · 0` and `inf − inf`
+//! are NaN); a division carries its dividend, not its divisor (`1/inf = 0`); `min`, `max`, the
+//! `expr` formulas and the blocks called are not trusted to (what a called block writes is
+//! checked after the call, like any other value). So a non-finite value anywhere still makes
+//! the evaluation fail, and the model's reference evaluation then names it.
+
+use std::fmt::Write as _;
+
+use crate::blocks::FoldOp;
+use crate::expr::{Binary, Func, Op};
+
+/// Where an `expr` formula's variable comes from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ExprOp {
+    /// A number of the table.
+    Const(usize),
+    /// A signal of the buffer.
+    Signal(usize),
+    /// The stage time.
+    Time,
+    /// Negation of the top.
+    Neg,
+    /// Logical negation of the top.
+    Not,
+    /// An operator on the top two.
+    Binary(Binary),
+    /// A function of the top `n`.
+    Call(Func, usize),
+}
+
+/// One instruction of a program. Indices are into the signal buffer unless named otherwise.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Instr {
+    /// `signals[out] = fold(consts[init], terms)`.
+    Fold {
+        init: usize,
+        terms: Vec<(FoldOp, usize)>,
+        out: usize,
+    },
+    /// `signals[to + k] = consts[gain] · signals[from + k]`.
+    Scale {
+        gain: usize,
+        from: usize,
+        to: usize,
+        len: usize,
+    },
+    /// `signals[to + k] = signals[from + k]`.
+    Copy { from: usize, to: usize, len: usize },
+    /// `signals[to + k] = consts[from + k]`.
+    Values { from: usize, to: usize, len: usize },
+    /// `signals[to + k] = xd[from + k]`.
+    Discrete { from: usize, to: usize, len: usize },
+    /// `signals[to + k] = x[from + k]`.
+    State { from: usize, to: usize, len: usize },
+    /// `signals[out] = formula`, a postfix program; a non-finite value fails.
+    Expr { ops: Vec<ExprOp>, out: usize },
+    /// Task `task` of the plan, through the engine, which writes the ranges `(start, len)`.
+    Call {
+        task: usize,
+        writes: Vec<(usize, usize)>,
+    },
+    /// `dx[to + k] = signals[from + k]`.
+    Derivative { from: usize, to: usize, len: usize },
+    /// Block `block`'s derivatives, through the engine (which checks them).
+    CallDerivatives { block: usize },
+}
+
+/// One evaluation as straight-line code: its instructions and which signals it checks.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Program {
+    /// In evaluation order.
+    pub instrs: Vec<Instr>,
+    /// Per signal: whether the program checks it where it writes it.
+    pub checked: Vec<bool>,
+}
+
+impl Program {
+    /// The program of `instrs` over a buffer of `n_signals`, with the checks it needs.
+    pub fn new(instrs: Vec<Instr>, n_signals: usize) -> Self {
+        let checked = checks(&instrs, n_signals);
+        Self { instrs, checked }
+    }
+
+    /// The program written out: what the cache of compiled code is keyed by.
+    pub fn key(&self) -> String {
+        let mut key = String::new();
+        for instr in &self.instrs {
+            let _ = writeln!(key, "{instr:?}");
+        }
+        let checked: Vec<usize> = (0..self.checked.len())
+            .filter(|&i| self.checked[i])
+            .collect();
+        let _ = write!(key, "checked {checked:?} of {}", self.checked.len());
+        key
+    }
+}
+
+/// The expression `ops` of an `expr` block whose scalar inputs are at `inputs`, its constants
+/// appended to `consts`; `None` when it calls a function the code generator does not compile
+/// (`polyroot`).
+pub fn expr_ops(ops: &[Op], inputs: &[usize], consts: &mut Vec<f64>) -> Option<Vec<ExprOp>> {
+    ops.iter()
+        .map(|op| {
+            Some(match *op {
+                Op::Const(c) => {
+                    consts.push(c);
+                    ExprOp::Const(consts.len() - 1)
+                }
+                Op::Var(i) if i < inputs.len() => ExprOp::Signal(inputs[i]),
+                Op::Var(i) if i == inputs.len() => ExprOp::Time,
+                Op::Var(_) => {
+                    consts.push(f64::NAN);
+                    ExprOp::Const(consts.len() - 1)
+                }
+                Op::Neg => ExprOp::Neg,
+                Op::Not => ExprOp::Not,
+                Op::Binary(b) => ExprOp::Binary(b),
+                Op::Call(Func::PolyRoot, _) => return None,
+                Op::Call(f, n) => ExprOp::Call(f, n),
+            })
+        })
+        .collect()
+}
+
+/// Which signals a program must check where it writes them: those that no later instruction
+/// carries on into a checked or carried value (see the module docs).
+fn checks(instrs: &[Instr], n_signals: usize) -> Vec<bool> {
+    let mut carried = vec![false; n_signals];
+    let mut checked = vec![false; n_signals];
+    for instr in instrs.iter().rev() {
+        // what this instruction writes: checked unless carried on by a later reader
+        let mut decide = |range: std::ops::Range<usize>| {
+            for i in range {
+                checked[i] = !carried[i];
+            }
+        };
+        match *instr {
+            Instr::Fold { out, .. } => decide(out..out + 1),
+            Instr::Scale { to, len, .. }
+            | Instr::Copy { to, len, .. }
+            | Instr::Values { to, len, .. }
+            | Instr::Discrete { to, len, .. }
+            | Instr::State { to, len, .. } => decide(to..to + len),
+            Instr::Call { ref writes, .. } => {
+                for &(start, len) in writes {
+                    decide(start..start + len);
+                }
+            }
+            // checked where they are computed
+            Instr::Expr { .. } | Instr::Derivative { .. } | Instr::CallDerivatives { .. } => {}
+        }
+        // what this instruction carries on: every output it writes is checked or carried on
+        match *instr {
+            Instr::Fold { ref terms, .. } => {
+                // a term's input is carried when it enters by + − · and no min or max after it
+                // can hide it (a divisor is hidden, a dividend is not)
+                let mut hidden_after = false;
+                for &(op, i) in terms.iter().rev() {
+                    if !hidden_after && matches!(op, FoldOp::Add | FoldOp::Sub | FoldOp::Mul) {
+                        carried[i] = true;
+                    }
+                    hidden_after |= matches!(op, FoldOp::Min | FoldOp::Max);
+                }
+            }
+            Instr::Scale { from, len, .. } | Instr::Copy { from, len, .. } => {
+                carried[from..from + len].fill(true);
+            }
+            Instr::Derivative { from, len, .. } => carried[from..from + len].fill(true),
+            _ => {}
+        }
+    }
+    checked
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_chain_of_gains_is_checked_only_where_it_leaves_the_arithmetic() {
+        // x (state) → g1 → g2 → derivative; g2 also feeds a called block
+        let instrs = vec![
+            Instr::State {
+                from: 0,
+                to: 0,
+                len: 1,
+            },
+            Instr::Scale {
+                gain: 0,
+                from: 0,
+                to: 1,
+                len: 1,
+            },
+            Instr::Scale {
+                gain: 1,
+                from: 1,
+                to: 2,
+                len: 1,
+            },
+            Instr::Derivative {
+                from: 2,
+                to: 0,
+                len: 1,
+            },
+        ];
+        assert_eq!(Program::new(instrs, 3).checked, [false, false, false]);
+    }
+
+    #[test]
+    fn what_min_max_or_a_divisor_can_hide_is_checked() {
+        let fold = |ops: &[FoldOp]| Instr::Fold {
+            init: 0,
+            terms: ops.iter().enumerate().map(|(i, &op)| (op, i)).collect(),
+            out: 3,
+        };
+        let values = Instr::Values {
+            from: 0,
+            to: 0,
+            len: 3,
+        };
+        let checked = |ops: &[FoldOp]| Program::new(vec![values.clone(), fold(ops)], 4).checked;
+        use FoldOp::*;
+        // the sum's output is read by nothing: checked; its inputs carried
+        assert_eq!(checked(&[Add, Sub, Mul]), [false, false, false, true]);
+        // a divisor hides; the dividend before it is carried
+        assert_eq!(checked(&[Add, Div, Add]), [false, true, false, true]);
+        // a min hides what came before it, and its own input
+        assert_eq!(checked(&[Add, Min, Add]), [true, true, false, true]);
+    }
+
+    #[test]
+    fn a_value_read_only_by_a_call_or_an_expr_is_checked() {
+        let instrs = vec![
+            Instr::State {
+                from: 0,
+                to: 0,
+                len: 2,
+            },
+            Instr::Call {
+                task: 0,
+                writes: vec![(2, 1)],
+            },
+            Instr::Expr {
+                ops: vec![ExprOp::Signal(1)],
+                out: 3,
+            },
+        ];
+        assert_eq!(Program::new(instrs, 4).checked, [true, true, true, false]);
+    }
+}

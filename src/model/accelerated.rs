@@ -1,0 +1,324 @@
+//! The model's side of the accelerated mode ([`crate::accel`]): its plans lowered into
+//! programs, and the helpers through which the compiled code calls the blocks it does not
+//! inline.
+
+use std::ffi::c_void;
+
+use super::{Kernel, Model, Plan, Point, Task};
+use crate::accel::program::{Instr, Program, expr_ops};
+use crate::accel::runtime::{Frame, Helpers, binary, unary};
+use crate::accel::{Compiled, Constants, Report};
+use crate::blocks::{DerivativeForm, Inline};
+
+/// The most signals, states or numbers an accelerated model may index (the code's offsets
+/// are 32-bit).
+const MAX_INDEX: usize = 1 << 28;
+
+/// A model's compiled evaluations: `entries[plan][with derivatives]`.
+#[derive(Debug)]
+pub(super) struct Accelerated {
+    compiled: Compiled,
+}
+
+/// The function of each (plan, with derivatives): full without, full with, after-update
+/// without, after-update with.
+fn entry_index(after_update: bool, with_dx: bool) -> usize {
+    2 * usize::from(after_update) + usize::from(with_dx)
+}
+
+/// What the helpers need during one compiled evaluation.
+struct Env<'a> {
+    model: &'a Model,
+    plan: &'a Plan,
+    p: &'a Point<'a>,
+    base: *mut f64,
+    scratch: &'a mut [f64],
+    /// The derivatives (the model's `n_states`), null when the evaluation computes none.
+    dx: *mut f64,
+}
+
+/// The evaluation's derivatives at `dx` (`n` values), when it computes them (`dx` not null).
+///
+/// # Safety
+/// A non-null `dx` points to `n` values that nothing else uses while the slice lives (the
+/// compiled code waits for the helper).
+unsafe fn derivatives<'a>(dx: *mut f64, n: usize) -> Option<&'a mut [f64]> {
+    // SAFETY: as the caller promises.
+    (!dx.is_null()).then(|| unsafe { std::slice::from_raw_parts_mut(dx, n) })
+}
+
+static HELPERS: Helpers = Helpers {
+    task: task_helper,
+    derivatives: derivatives_helper,
+    unary,
+    binary,
+};
+
+/// Runs task `index` of the plan through the block (the compiled code checks what it wrote;
+/// the derivatives it computes are checked here).
+///
+/// # Safety
+/// `env` is the [`Env`] of the running evaluation.
+unsafe extern "C" fn task_helper(env: *mut c_void, index: u64) -> u32 {
+    // SAFETY: the compiled code passes back the frame's env (caller).
+    let Env {
+        model,
+        plan,
+        p,
+        base,
+        scratch,
+        dx,
+    } = unsafe { &mut *env.cast::<Env>() };
+    // SAFETY: the index is a task of the plan the program was lowered from.
+    let task = unsafe { plan.tasks.get_unchecked(index as usize) };
+    // SAFETY: as in `Model::fast`: the buffers have the model's sizes and only `base`
+    // reaches the signal buffer during the evaluation; the code waits for the call.
+    let mut dx = unsafe { derivatives(*dx, model.n_states) };
+    let fine = unsafe { model.run_task(task, p, *base, scratch, dx.as_deref_mut()) }.is_ok();
+    let derivatives_finite = match dx {
+        Some(dx) if task.derivatives => dx[task.x.clone()].iter().all(|v| v.is_finite()),
+        _ => true,
+    };
+    u32::from(!(fine && derivatives_finite))
+}
+
+/// Computes block `index`'s derivatives through the block, then checks them.
+///
+/// # Safety
+/// `env` is the [`Env`] of the running evaluation, with derivatives.
+unsafe extern "C" fn derivatives_helper(env: *mut c_void, index: u64) -> u32 {
+    // SAFETY: as in `task_helper`.
+    let env = unsafe { &*env.cast::<Env>() };
+    let b = index as usize;
+    let model = env.model;
+    // SAFETY: the code waits for the call.
+    let Some(dx) = (unsafe { derivatives(env.dx, model.n_states) }) else {
+        return 1;
+    };
+    // SAFETY: the signal buffer is read only, between the code's writes.
+    let signals = unsafe { std::slice::from_raw_parts(env.base, model.n_signals) };
+    let fine = model.block_derivatives(b, env.p, signals, dx).is_ok();
+    u32::from(!(fine && dx[model.blocks[b].x.clone()].iter().all(|v| v.is_finite())))
+}
+
+impl Model {
+    /// Compiles the model's evaluations ([`crate::accel`]); afterwards every evaluation runs
+    /// the compiled code. `Err` says why it cannot be (the model then stays interpreted).
+    pub fn accelerate(&mut self, constants: Constants) -> Result<Report, String> {
+        if [self.n_signals, self.n_states, self.n_discrete]
+            .iter()
+            .any(|&n| n > MAX_INDEX)
+        {
+            return Err(format!(
+                "the model has more than {MAX_INDEX} signals or states"
+            ));
+        }
+        if let Some(&(i, v)) = self.defaults.iter().find(|(_, v)| !v.is_finite()) {
+            return Err(format!(
+                "the unconnected input at signal {i} reads {v}: every evaluation would fail"
+            ));
+        }
+        let mut consts = Vec::new();
+        let mut called = vec![false; self.blocks.len()];
+        let mut programs = Vec::with_capacity(4);
+        for plan in [&self.full, &self.after_update] {
+            for with_dx in [false, true] {
+                programs.push(self.program(plan, with_dx, &mut consts, &mut called));
+            }
+        }
+        let n_called = called.iter().filter(|&&c| c).count();
+        let (compiled, report) = Compiled::new(
+            &programs,
+            consts,
+            constants,
+            (self.blocks.len() - n_called, n_called),
+        )?;
+        self.accelerated = Some(Accelerated { compiled });
+        Ok(report)
+    }
+
+    /// Plan `plan` as a program (with the derivatives it computes when `with_dx`), its
+    /// numbers appended to `consts`; `called` marks the blocks it calls through the engine.
+    fn program(
+        &self,
+        plan: &Plan,
+        with_dx: bool,
+        consts: &mut Vec<f64>,
+        called: &mut [bool],
+    ) -> Program {
+        let mut instrs = Vec::with_capacity(plan.tasks.len());
+        let slot = |consts: &mut Vec<f64>, v: f64| {
+            consts.push(v);
+            consts.len() - 1
+        };
+        for (index, task) in plan.tasks.iter().enumerate() {
+            let before = instrs.len();
+            match task.kernel {
+                Kernel::Call => {}
+                Kernel::Fold {
+                    init,
+                    ref terms,
+                    out,
+                } => instrs.push(Instr::Fold {
+                    init: slot(consts, init),
+                    terms: self.kernels.fold_terms[terms.clone()].to_vec(),
+                    out,
+                }),
+                Kernel::Scale {
+                    gain,
+                    from,
+                    to,
+                    len,
+                } => instrs.push(Instr::Scale {
+                    gain: slot(consts, gain),
+                    from,
+                    to,
+                    len,
+                }),
+                Kernel::Copy { ref pieces } => {
+                    instrs.extend(
+                        self.kernels.copies[pieces.clone()]
+                            .iter()
+                            .map(|&(from, to, len)| Instr::Copy { from, to, len }),
+                    );
+                }
+                Kernel::Values { from, to, len } => {
+                    let start = consts.len();
+                    consts.extend_from_slice(&self.kernels.constants[from..from + len]);
+                    instrs.push(Instr::Values {
+                        from: start,
+                        to,
+                        len,
+                    });
+                }
+                Kernel::Discrete { from, to, len } => {
+                    instrs.push(Instr::Discrete { from, to, len })
+                }
+            }
+            if task.kernel == Kernel::Call {
+                let mark = consts.len();
+                match self.task_forms(task, with_dx, consts) {
+                    Some(forms) => instrs.extend(forms),
+                    None => consts.truncate(mark),
+                }
+            }
+            if instrs.len() == before {
+                let writes = self
+                    .port_ranges(task)
+                    .map(|r| (r.start, r.end - r.start))
+                    .collect();
+                instrs.push(Instr::Call {
+                    task: index,
+                    writes,
+                });
+                called[task.block] = true;
+            }
+        }
+        if with_dx {
+            for &b in &plan.derivatives {
+                instrs.push(self.derivative_form(b).unwrap_or_else(|| {
+                    called[b] = true;
+                    Instr::CallDerivatives { block: b }
+                }));
+            }
+        }
+        Program::new(instrs, self.n_signals)
+    }
+
+    /// A called task as compiled arithmetic, when each part of it has a form and its block
+    /// holds no mode: the outputs it writes (all of the block's, or none) and the derivatives
+    /// it computes with them; its numbers appended to `consts`.
+    fn task_forms(&self, task: &Task, with_dx: bool, consts: &mut Vec<f64>) -> Option<Vec<Instr>> {
+        let cb = &self.blocks[task.block];
+        if cb.zc.clone().any(|k| self.crossing_matters[k]) {
+            return None;
+        }
+        let inputs = &self.input_slots[cb.inputs.clone()];
+        let written: usize = self.port_ranges(task).map(|r| r.len()).sum();
+        let mut instrs = Vec::new();
+        if written > 0 {
+            match cb.block.inline()? {
+                _ if written != cb.out_len => return None,
+                Inline::ContinuousState if cb.x.len() == cb.out_len => instrs.push(Instr::State {
+                    from: cb.x.start,
+                    to: cb.out_start,
+                    len: cb.out_len,
+                }),
+                Inline::Exprs(exprs)
+                    if task.in_place
+                        && exprs.len() == cb.out_len
+                        && inputs.iter().all(|s| s.len == 1) =>
+                {
+                    let vars: Vec<usize> = inputs.iter().map(|s| s.start).collect();
+                    for (k, e) in exprs.iter().enumerate() {
+                        instrs.push(Instr::Expr {
+                            ops: expr_ops(e.ops(), &vars, consts)?,
+                            out: cb.out_start + k,
+                        });
+                    }
+                }
+                _ => return None,
+            }
+        }
+        if task.derivatives && with_dx {
+            instrs.push(self.derivative_form(task.block)?);
+        }
+        Some(instrs)
+    }
+
+    /// Block `b`'s derivatives as compiled arithmetic, when it has a form and no crossing.
+    fn derivative_form(&self, b: usize) -> Option<Instr> {
+        let cb = &self.blocks[b];
+        let inputs = &self.input_slots[cb.inputs.clone()];
+        match cb.block.derivative_form()? {
+            DerivativeForm::Input(port)
+                if inputs.get(port).is_some_and(|s| s.len == cb.x.len()) && cb.zc.is_empty() =>
+            {
+                Some(Instr::Derivative {
+                    from: inputs[port].start,
+                    to: cb.x.start,
+                    len: cb.x.len(),
+                })
+            }
+            _ => None,
+        }
+    }
+
+    /// Plan `plan`'s compiled evaluation (with the derivatives when `dx` is given): whether
+    /// it went well, as [`Model::fast`].
+    pub(super) fn fast_compiled(
+        &self,
+        accelerated: &Accelerated,
+        plan: &Plan,
+        p: &Point,
+        signals: &mut [f64],
+        scratch: &mut [f64],
+        dx: Option<&mut [f64]>,
+    ) -> bool {
+        let after_update = std::ptr::eq(plan, &self.after_update);
+        let entry = entry_index(after_update, dx.is_some());
+        let base = signals.as_mut_ptr();
+        let dx = dx.map_or(std::ptr::null_mut(), |dx| dx.as_mut_ptr());
+        let mut env = Env {
+            model: self,
+            plan,
+            p,
+            base,
+            scratch,
+            dx,
+        };
+        let mut frame = Frame {
+            signals: base,
+            x: p.x.as_ptr(),
+            xd: p.xd.as_ptr(),
+            dx,
+            consts: std::ptr::null(),
+            t: p.t,
+            env: (&raw mut env).cast(),
+            helpers: &HELPERS,
+        };
+        // SAFETY: the buffers have the model's sizes (`check_lengths`), the programs were
+        // lowered from this model, and the env is this evaluation's.
+        unsafe { accelerated.compiled.run(entry, &mut frame) }
+    }
+}
