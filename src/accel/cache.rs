@@ -46,8 +46,10 @@ pub fn find_or_compile(
     key: &str,
     compile: impl FnOnce() -> Result<Vec<Vec<u8>>, String>,
 ) -> Result<(Arc<Code>, Source, Option<String>), String> {
-    if let Some(code) = memory().lock().ok().and_then(|m| m.get(key).cloned()) {
-        return Ok((code, Source::Memory, None));
+    // held while compiling, so that the parallel cases of a sweep compile a structure once
+    let mut memory = memory().lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(code) = memory.get(key) {
+        return Ok((code.clone(), Source::Memory, None));
     }
     let file = directory().map(|dir| dir.join(format!("{:032x}.bin", hash(key))));
     let (code, source, note) = match file.as_ref().and_then(|f| read(f, key)) {
@@ -63,9 +65,7 @@ pub fn find_or_compile(
         }
     };
     let code = Arc::new(code);
-    if let Ok(mut m) = memory().lock() {
-        m.insert(key.to_string(), code.clone());
-    }
+    memory.insert(key.to_string(), code.clone());
     Ok((code, source, note))
 }
 

@@ -94,6 +94,25 @@ impl Program {
         Self { instrs, checked }
     }
 
+    /// How many scalar operations the program's code holds (a call counts as one).
+    pub fn scalar_ops(&self) -> usize {
+        self.instrs
+            .iter()
+            .map(|instr| match instr {
+                Instr::Fold { terms, .. } => terms.len(),
+                Instr::Scale { len, .. }
+                | Instr::Copy { len, .. }
+                | Instr::Values { len, .. }
+                | Instr::Discrete { len, .. }
+                | Instr::State { len, .. }
+                | Instr::Derivative { len, .. } => *len,
+                Instr::Expr { ops, .. } => ops.len(),
+                Instr::Call { writes, .. } => 1 + writes.iter().map(|w| w.1).sum::<usize>(),
+                Instr::CallDerivatives { .. } => 1,
+            })
+            .sum()
+    }
+
     /// The program written out: what the cache of compiled code is keyed by.
     pub fn key(&self) -> String {
         let mut key = String::new();

@@ -14,6 +14,10 @@ use crate::blocks::{DerivativeForm, Inline};
 /// are 32-bit).
 const MAX_INDEX: usize = 1 << 28;
 
+/// The most scalar operations one compiled evaluation may hold: the code is straight-line
+/// (no loops), so a model of wider signals runs interpreted rather than compile for minutes.
+pub const MAX_PROGRAM_OPS: usize = 1_000_000;
+
 /// A model's compiled evaluations: `entries[plan][with derivatives]`.
 #[derive(Debug)]
 pub(super) struct Accelerated {
@@ -125,6 +129,16 @@ impl Model {
             for with_dx in [false, true] {
                 programs.push(self.program(plan, with_dx, &mut consts, &mut called));
             }
+        }
+        if let Some(ops) = programs
+            .iter()
+            .map(Program::scalar_ops)
+            .find(|&ops| ops > MAX_PROGRAM_OPS)
+        {
+            return Err(format!(
+                "an evaluation of this model is {ops} scalar operations, more than the \
+                 {MAX_PROGRAM_OPS} the accelerated mode compiles (its code has no loops)"
+            ));
         }
         let n_called = called.iter().filter(|&&c| c).count();
         let (compiled, report) = Compiled::new(

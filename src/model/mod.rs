@@ -30,6 +30,8 @@
 
 mod accelerated;
 
+pub use accelerated::MAX_PROGRAM_OPS;
+
 use std::ops::Range;
 
 use crate::blocks::{Block, Context, Fault, FoldOp, Inline, Inputs, Outputs, Slot, Wanted};

@@ -1,0 +1,372 @@
+//! The accelerated mode gives what the interpreter gives: every diagram, every solver, the
+//! faults, the sweeps; and it says when it cannot.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use blocksim::diagram::Overrides;
+use blocksim::pipeline::build;
+use blocksim::sim::{Outcome, Recording, simulate};
+
+/// A run of `path` with every output logged, accelerated or not; `None` when the diagram does
+/// not build (then neither mode runs it).
+fn run(path: &Path, overrides: &Overrides, accelerate: bool) -> Option<Outcome> {
+    let overrides = Overrides {
+        accelerate,
+        ..overrides.clone()
+    };
+    let (model, info) = build(path, &overrides).ok()?;
+    if accelerate {
+        let report = info
+            .acceleration
+            .clone()
+            .expect("acceleration was asked for");
+        report.unwrap_or_else(|e| panic!("{}: not accelerated: {e}", path.display()));
+    }
+    let recording = Recording {
+        log: model.all_columns(),
+        log_every: 1,
+        probes: Vec::new(),
+        max_rows: None,
+    };
+    Some(simulate(&model, &info.solver, recording, None))
+}
+
+/// Asserts that two runs are the same to the bit: every logged value, the steps, the events,
+/// the solver's work, the failure.
+fn assert_same(what: &str, interpreted: &Outcome, accelerated: &Outcome) {
+    assert_eq!(interpreted.status, accelerated.status, "{what}: status");
+    assert_eq!(interpreted.failure, accelerated.failure, "{what}: failure");
+    assert_eq!(interpreted.steps, accelerated.steps, "{what}: steps");
+    assert_eq!(interpreted.stats, accelerated.stats, "{what}: solver stats");
+    assert_eq!(
+        format!("{:?}", interpreted.events),
+        format!("{:?}", accelerated.events),
+        "{what}: events"
+    );
+    let (a, b) = (&interpreted.log, &accelerated.log);
+    assert_eq!(a.len(), b.len(), "{what}: rows");
+    for k in 0..a.len() {
+        let bits = |row: &[f64]| row.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        if bits(a.row(k)) != bits(b.row(k)) {
+            let c = (0..a.columns.len())
+                .find(|&c| a.row(k)[c].to_bits() != b.row(k)[c].to_bits())
+                .unwrap();
+            panic!(
+                "{what}: row {k}, column {}: interpreted {} against accelerated {}",
+                a.columns[c].name,
+                a.row(k)[c],
+                b.row(k)[c]
+            );
+        }
+    }
+}
+
+/// Every diagram that runs on its own: `diagrams/` and the examples.
+fn diagrams() -> Vec<PathBuf> {
+    let mut files = Vec::new();
+    for dir in ["diagrams", "examples/fmi"] {
+        for entry in std::fs::read_dir(common::path(dir)).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|x| x == "yaml") {
+                files.push(path);
+            }
+        }
+    }
+    files.sort();
+    files
+}
+
+#[test]
+fn every_diagram_gives_the_same_bits_accelerated() {
+    let mut ran = 0;
+    for path in diagrams() {
+        let Some(interpreted) = run(&path, &Overrides::default(), false) else {
+            continue;
+        };
+        let accelerated = run(&path, &Overrides::default(), true).unwrap();
+        assert_same(&path.display().to_string(), &interpreted, &accelerated);
+        ran += 1;
+    }
+    assert!(ran >= 14, "only {ran} diagrams ran");
+}
+
+#[test]
+fn the_lane_change_gives_the_same_bits_accelerated_mr_and_passive_at_both_speeds() {
+    let path = common::path("diagrams/dlc.yaml");
+    for suspension in ["passive", "mr"] {
+        for speed in ["40", "60"] {
+            let overrides = Overrides {
+                variants: vec![("suspension".into(), suspension.into())],
+                ..common::sets(&[("speed_kmh", speed)])
+            };
+            let interpreted = run(&path, &overrides, false).unwrap();
+            let accelerated = run(&path, &overrides, true).unwrap();
+            assert_same(
+                &format!("dlc {suspension} {speed} km/h"),
+                &interpreted,
+                &accelerated,
+            );
+        }
+    }
+}
+
+#[test]
+fn every_solver_gives_the_same_bits_accelerated() {
+    // variable-step, stiff (Jacobians by finite differences on the compiled evaluation) and
+    // events (the bouncing ball, the thermostat's relay); a fixed step on a stiff or event
+    // diagram fails, the same way in both modes
+    let mut ran = 0;
+    for diagram in [
+        "quarter_car",
+        "two_mass_stiff",
+        "bouncing_ball",
+        "thermostat",
+        "dc_motor_pi_sampled",
+    ] {
+        let path = common::path(&format!("diagrams/{diagram}.yaml"));
+        for &method in blocksim::solver::Method::NAMES {
+            let overrides = Overrides {
+                method: Some(method.to_string()),
+                ..Overrides::default()
+            };
+            let interpreted = run(&path, &overrides, false).unwrap();
+            let accelerated = run(&path, &overrides, true).unwrap();
+            assert_same(
+                &format!("{diagram} by {method}"),
+                &interpreted,
+                &accelerated,
+            );
+            ran += 1;
+        }
+    }
+    assert_eq!(ran, 5 * blocksim::solver::Method::NAMES.len());
+}
+
+/// A diagram whose run fails: an integrator's state through `chain`, then into `x.in`.
+fn failing(chain: &str) -> String {
+    format!(
+        "blocksim: 1\nname: fails\nsolver: {{method: rk4, dt: 0.01, t_end: 2.0}}\nblocks:\n\
+         \x20 x: {{type: integrator, params: {{x0: 1.0}}}}\n{chain}"
+    )
+}
+
+#[test]
+fn faults_name_the_same_block_signal_and_time_accelerated() {
+    let cases = [
+        // a blow-up: x' = 1e3·x² (the product is compiled arithmetic)
+        (
+            "blow_up",
+            "  sq: {type: product}\n  k: {type: gain, params: {k: 1e3}}\n\
+             connections:\n  - x.out -> sq.in1\n  - x.out -> sq.in2\n  - sq.out -> k.in\n  - k.out -> x.in\n",
+        ),
+        // a non-finite value hidden by a min that only the log reads (compiled arithmetic),
+        // so it must be checked where it is made
+        (
+            "hidden_by_min",
+            "  big: {type: gain, params: {k: 1e308}}\n  huge: {type: gain, params: {k: 1e3}}\n\
+             \x20 one: {type: constant, params: {value: 1.0}}\n  cap: {type: min}\n\
+             \x20 slow: {type: gain, params: {k: 0.5}}\n\
+             connections:\n  - x.out -> big.in\n  - big.out -> huge.in\n  - huge.out -> cap.in1\n\
+             \x20 - one.out -> cap.in2\n  - x.out -> slow.in\n  - slow.out -> x.in\n",
+        ),
+        // a division by zero in a compiled fold
+        (
+            "division",
+            "  zero: {type: constant, params: {value: 0.0}}\n  q: {type: divide}\n\
+             connections:\n  - x.out -> q.in1\n  - zero.out -> q.in2\n  - q.out -> x.in\n",
+        ),
+        // an expression outside its domain (compiled formula)
+        (
+            "expr_domain",
+            "  f: {type: expr, params: {inputs: [u], expr: \"-1 - u\"}}\n  r: {type: expr, params: {inputs: [u], expr: \"ln(u)\"}}\n\
+             connections:\n  - x.out -> f.u\n  - f.out -> r.u\n  - r.out -> x.in\n",
+        ),
+    ];
+    for (name, chain) in cases {
+        let (_dir, path) = common::temp_diagram(&format!("{name}.yaml"), &failing(chain));
+        let interpreted = run(&path, &Overrides::default(), false)
+            .unwrap_or_else(|| panic!("{name} does not build"));
+        assert!(interpreted.failure.is_some(), "{name} should fail");
+        let accelerated = run(&path, &Overrides::default(), true).unwrap();
+        assert_same(name, &interpreted, &accelerated);
+    }
+}
+
+fn blocksim(args: &[&str], cache: &Path) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_blocksim"))
+        .args(args)
+        .env("BLOCKSIM_CACHE_DIR", cache)
+        .output()
+        .expect("blocksim runs")
+}
+
+fn accelerate_report(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
+    summary["accelerate"].clone()
+}
+
+#[test]
+fn a_second_run_reads_the_compiled_code_from_the_disk_cache() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cache = tmp.path().join("cache");
+    let diagram = common::path("diagrams/quarter_car.yaml");
+    let sources: Vec<String> = (0..2)
+        .map(|i| {
+            let out = tmp.path().join(format!("run{i}"));
+            let o = blocksim(
+                &[
+                    "run",
+                    diagram.to_str().unwrap(),
+                    "--accelerate",
+                    "--out",
+                    out.to_str().unwrap(),
+                ],
+                &cache,
+            );
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            let report = accelerate_report(&out);
+            assert!(report["compiled"]["compile_s"].as_f64().unwrap() >= 0.0);
+            report["compiled"]["source"].as_str().unwrap().to_string()
+        })
+        .collect();
+    assert_eq!(sources, ["compiled", "disk"]);
+    let signals = |i: usize| std::fs::read(tmp.path().join(format!("run{i}/signals.csv"))).unwrap();
+    assert_eq!(signals(0), signals(1));
+    // a cache file that is not whole is not used (nor replaced): the run compiles again
+    let file = std::fs::read_dir(&cache)
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let bytes = std::fs::read(&file).unwrap();
+    std::fs::write(&file, &bytes[..bytes.len() - 1]).unwrap();
+    let out = tmp.path().join("run2");
+    let o = blocksim(
+        &[
+            "run",
+            diagram.to_str().unwrap(),
+            "--accelerate",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &cache,
+    );
+    assert!(o.status.success());
+    let report = accelerate_report(&out);
+    assert_eq!(report["compiled"]["source"], "compiled");
+    assert!(
+        report["compiled"]["cache_note"]
+            .as_str()
+            .unwrap()
+            .contains("exists with another model"),
+        "{report}"
+    );
+    assert_eq!(std::fs::read(&file).unwrap(), &bytes[..bytes.len() - 1]);
+}
+
+#[test]
+fn a_sweep_compiles_once_and_its_cases_equal_the_interpreted_ones() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cache = tmp.path().join("cache");
+    let diagram = common::path("diagrams/quarter_car.yaml");
+    let sweep = |out: &Path, accelerate: bool| {
+        let mut args = vec![
+            "sweep",
+            diagram.to_str().unwrap(),
+            "--set",
+            "cs=1000,2000,3000,4000",
+            "--set",
+            "ks=20000,30000",
+            "--log",
+            "all",
+            "--jobs",
+            "2",
+            "--no-progress",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        if accelerate {
+            args.push("--accelerate");
+        }
+        let o = blocksim(&args, &cache);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    let (plain, fast) = (tmp.path().join("plain"), tmp.path().join("fast"));
+    sweep(&plain, false);
+    sweep(&fast, true);
+    let mut sources = Vec::new();
+    let mut cases: Vec<PathBuf> = std::fs::read_dir(&plain)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.join("summary.json").exists())
+        .collect();
+    cases.sort();
+    assert_eq!(cases.len(), 8);
+    for a in cases {
+        let b = fast.join(a.file_name().unwrap());
+        assert_eq!(
+            std::fs::read(a.join("signals.csv")).unwrap(),
+            std::fs::read(b.join("signals.csv")).unwrap(),
+            "{}",
+            b.display()
+        );
+        sources.push(accelerate_report(&b)["compiled"]["source"].clone());
+    }
+    let compiled = sources.iter().filter(|s| *s == "compiled").count();
+    assert_eq!(compiled, 1, "one compilation for the sweep: {sources:?}");
+    assert!(sources.iter().all(|s| *s == "compiled" || *s == "memory"));
+}
+
+#[test]
+fn a_model_too_wide_to_compile_says_so_and_runs_interpreted() {
+    // blocks of 10 000 elements (the most a block may have), more in all than a compiled
+    // evaluation may hold
+    let n = blocksim::model::MAX_PROGRAM_OPS / 10_000 + 1;
+    let mut yaml = String::from(
+        "blocksim: 1\nname: wide\nsolver: {method: rk4, dt: 0.1, t_end: 0.2, accelerate: true}\n\
+         blocks:\n",
+    );
+    let zeros = vec!["0"; 10_000].join(", ");
+    yaml.push_str(&format!(
+        "  src: {{type: constant, params: {{value: [{zeros}]}}}}\n"
+    ));
+    for i in 0..n {
+        yaml.push_str(&format!(
+            "  d{i}: {{type: derivative, params: {{width: 10000}}}}\n  k{i}: {{type: gain, params: {{k: 2.0}}}}\n"
+        ));
+    }
+    yaml.push_str("connections:\n");
+    for i in 0..n {
+        yaml.push_str(&format!(
+            "  - src.out -> d{i}.in\n  - d{i}.out -> k{i}.in\n"
+        ));
+    }
+    let (dir, path) = common::temp_diagram("wide.yaml", &yaml);
+    let out = dir.path().join("out");
+    let o = blocksim(
+        &[
+            "run",
+            path.to_str().unwrap(),
+            "--log",
+            "none",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &dir.path().join("cache"),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let said: Vec<&str> = stderr
+        .lines()
+        .filter(|l| l.contains("not accelerated"))
+        .collect();
+    assert_eq!(said.len(), 1, "{stderr}");
+    assert!(said[0].contains("scalar operations"), "{stderr}");
+    let reason = accelerate_report(&out)["interpreted"].clone();
+    assert!(reason.as_str().unwrap().contains("no loops"), "{reason}");
+}
