@@ -116,8 +116,7 @@ fn the_lane_change_gives_the_same_bits_accelerated_mr_and_passive_at_both_speeds
 #[test]
 fn every_solver_gives_the_same_bits_accelerated() {
     // variable-step, stiff (Jacobians by finite differences on the compiled evaluation) and
-    // events (the bouncing ball, the thermostat's relay); a fixed step on a stiff or event
-    // diagram fails, the same way in both modes
+    // events (the bouncing ball, the thermostat's relay)
     let mut ran = 0;
     for diagram in [
         "quarter_car",
@@ -132,17 +131,18 @@ fn every_solver_gives_the_same_bits_accelerated() {
                 method: Some(method.to_string()),
                 ..Overrides::default()
             };
-            let interpreted = run(&path, &overrides, false).unwrap();
+            let what = format!("{diagram} by {method}");
+            // a fixed step is refused where the diagram sets tolerances
+            let Some(interpreted) = run(&path, &overrides, false) else {
+                continue;
+            };
             let accelerated = run(&path, &overrides, true).unwrap();
-            assert_same(
-                &format!("{diagram} by {method}"),
-                &interpreted,
-                &accelerated,
-            );
+            assert_same(&what, &interpreted, &accelerated);
             ran += 1;
         }
     }
-    assert_eq!(ran, 5 * blocksim::solver::Method::NAMES.len());
+    // all but rk4 and euler on the three diagrams with tolerances
+    assert_eq!(ran, 5 * blocksim::solver::Method::NAMES.len() - 6);
 }
 
 /// A diagram whose run fails: an integrator's state through `chain`, then into `x.in`.
