@@ -9,6 +9,7 @@
 
 use std::fmt;
 
+use crate::blocks::emit::{Emitter, Num};
 use evalexpr::{DefaultNumericTypes, Node, Operator, Value};
 
 /// The most operands an expression may hold on its evaluation stack at once.
@@ -107,32 +108,54 @@ pub fn is_constant(name: &str) -> bool {
 
 /// A built-in function of one number.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub(crate) enum Unary {
+pub enum Unary {
+    /// sine.
     Sin,
+    /// cosine.
     Cos,
+    /// tangent.
     Tan,
+    /// arc sine.
     Asin,
+    /// arc cosine.
     Acos,
+    /// arc tangent.
     Atan,
+    /// hyperbolic sine.
     Sinh,
+    /// hyperbolic cosine.
     Cosh,
+    /// hyperbolic tangent.
     Tanh,
+    /// e^x.
     Exp,
+    /// natural logarithm.
     Ln,
+    /// base-10 logarithm.
     Log10,
+    /// square root.
     Sqrt,
+    /// absolute value.
     Abs,
+    /// −1, 0 or 1 ([`sign`]).
     Sign,
+    /// largest integer not above.
     Floor,
+    /// smallest integer not below.
     Ceil,
+    /// nearest integer, halves away from zero.
     Round,
+    /// radians to degrees.
     Deg,
+    /// degrees to radians.
     Rad,
+    /// −x.
+    Neg,
 }
 
 impl Unary {
     /// Every function, in declaration order (`ALL[f as usize] == f`).
-    pub(crate) const ALL: [Unary; 20] = [
+    pub(crate) const ALL: [Unary; 21] = [
         Unary::Sin,
         Unary::Cos,
         Unary::Tan,
@@ -153,11 +176,12 @@ impl Unary {
         Unary::Round,
         Unary::Deg,
         Unary::Rad,
+        Unary::Neg,
     ];
 
     /// The function's value at `x`.
     #[inline]
-    pub(crate) fn apply(self, x: f64) -> f64 {
+    pub fn apply(self, x: f64) -> f64 {
         match self {
             Unary::Sin => x.sin(),
             Unary::Cos => x.cos(),
@@ -179,30 +203,49 @@ impl Unary {
             Unary::Round => x.round(),
             Unary::Deg => x.to_degrees(),
             Unary::Rad => x.to_radians(),
+            Unary::Neg => -x,
         }
     }
 }
 
 /// An operator or built-in function of two numbers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub(crate) enum Binary {
+pub enum Binary {
+    /// a + b.
     Add,
+    /// a − b.
     Sub,
+    /// a · b.
     Mul,
+    /// a / b.
     Div,
+    /// remainder, with the sign of a.
     Rem,
+    /// a^b.
     Pow,
+    /// a == b (1 or 0).
     Eq,
+    /// a != b.
     Ne,
+    /// a > b.
     Gt,
+    /// a < b.
     Lt,
+    /// a >= b.
     Ge,
+    /// a <= b.
     Le,
+    /// a ≠ 0 and b ≠ 0.
     And,
+    /// a ≠ 0 or b ≠ 0.
     Or,
+    /// atan2(a, b).
     Atan2,
+    /// hypot(a, b).
     Hypot,
+    /// Rust's `f64::min` (a NaN loses).
     Min,
+    /// Rust's `f64::max` (a NaN loses).
     Max,
 }
 
@@ -231,7 +274,7 @@ impl Binary {
 
     /// The operation's value on `a` and `b` (comparisons and logic give 1 or 0).
     #[inline]
-    pub(crate) fn apply(self, a: f64, b: f64) -> f64 {
+    pub fn apply(self, a: f64, b: f64) -> f64 {
         match self {
             Binary::Add => a + b,
             Binary::Sub => a - b,
@@ -256,8 +299,8 @@ impl Binary {
 }
 
 /// A call of a built-in function.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub(crate) enum Func {
+#[derive(Debug, Clone, Copy)]
+enum Func {
     Unary(Unary),
     Binary(Binary),
     Min,
@@ -268,8 +311,8 @@ pub(crate) enum Func {
 }
 
 /// One instruction of an expression's postfix program.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum Op {
+#[derive(Debug, Clone, Copy)]
+enum Op {
     /// Push a number.
     Const(f64),
     /// Push variable `i` of the slice given to [`Expr::eval`].
@@ -294,7 +337,7 @@ pub enum Binding {
 }
 
 /// A compiled expression: evaluate it with [`Expr::eval`] against a slice of variable values.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct Expr {
     ops: Vec<Op>,
     /// The deepest the evaluation stack gets.
@@ -434,9 +477,56 @@ impl Expr {
         Ok(expr.eval(values))
     }
 
-    /// The postfix program the expression runs (what an accelerated model compiles).
-    pub(crate) fn ops(&self) -> &[Op] {
-        &self.ops
+    /// The expression as arithmetic ([`crate::blocks::emit`]), `vars[i]` standing for the
+    /// variable that `lookup` mapped to `i`; `None` when it calls `polyroot` (a bisection, not
+    /// straight-line arithmetic).
+    pub fn emit(&self, e: &mut dyn Emitter, vars: &[Num]) -> Option<Num> {
+        let mut stack: Vec<Num> = Vec::with_capacity(self.depth);
+        for op in &self.ops {
+            let v = match *op {
+                Op::Const(c) => e.constant(c),
+                Op::Var(i) => match vars.get(i) {
+                    Some(&v) => v,
+                    None => e.constant(f64::NAN),
+                },
+                Op::Neg => {
+                    let a = stack.pop()?;
+                    e.unary(Unary::Neg, a)
+                }
+                Op::Not => {
+                    let (a, zero) = (stack.pop()?, e.constant(0.0));
+                    e.binary(Binary::Eq, a, zero)
+                }
+                Op::Binary(b) => {
+                    let r = stack.pop()?;
+                    let l = stack.pop()?;
+                    e.binary(b, l, r)
+                }
+                Op::Call(func, n) => {
+                    let args = stack.split_off(stack.len().checked_sub(n)?);
+                    match func {
+                        Func::Unary(f) => e.unary(f, args[0]),
+                        Func::Binary(f) => e.binary(f, args[0], args[1]),
+                        Func::Min | Func::Max => {
+                            let (start, op) = match func {
+                                Func::Min => (f64::INFINITY, Binary::Min),
+                                _ => (f64::NEG_INFINITY, Binary::Max),
+                            };
+                            let start = e.constant(start);
+                            args.iter().fold(start, |acc, &a| e.binary(op, acc, a))
+                        }
+                        Func::If => e.select(args[0], args[1], args[2]),
+                        Func::Clamp => {
+                            let low = e.binary(Binary::Max, args[0], args[1]);
+                            e.binary(Binary::Min, low, args[2])
+                        }
+                        Func::PolyRoot => return None,
+                    }
+                }
+            };
+            stack.push(v);
+        }
+        stack.pop()
     }
 
     /// The text the expression was compiled from.

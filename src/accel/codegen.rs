@@ -17,10 +17,10 @@ use cranelift_codegen::isa::OwnedTargetIsa;
 use cranelift_codegen::settings::{self, Configurable};
 use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
 
-use super::program::{ExprOp, Instr, Program};
+use super::program::{FormulaOp, Instr, Program};
 use super::runtime::{Frame, Helpers};
 use crate::blocks::FoldOp;
-use crate::expr::{Binary, Func, Unary};
+use crate::blocks::emit::{Binary, Unary};
 
 /// The host's code generator, with the settings every program is compiled with.
 pub fn host_isa() -> Result<OwnedTargetIsa, String> {
@@ -244,10 +244,15 @@ impl<'a> Emitter<'a> {
                     self.write(to + k, v);
                 }
             }
-            Instr::Expr { ref ops, out } => {
-                let v = self.expr(ops);
-                self.add_check(v);
-                self.write(out, v);
+            Instr::Formula {
+                ref ops,
+                ref outputs,
+            } => {
+                let values = self.formula(ops);
+                for &(i, v) in outputs {
+                    self.add_check(values[v]);
+                    self.write(i, values[v]);
+                }
             }
             Instr::Call { task, ref writes } => {
                 self.call_engine(offset!(Helpers, task), task);
@@ -275,75 +280,43 @@ impl<'a> Emitter<'a> {
         }
     }
 
-    /// A postfix formula on a stack of values.
-    fn expr(&mut self, ops: &[ExprOp]) -> Value {
-        let mut stack: Vec<Value> = Vec::new();
+    /// The values of an emitted formula, in order.
+    fn formula(&mut self, ops: &[FormulaOp]) -> Vec<Value> {
+        let mut values: Vec<Value> = Vec::with_capacity(ops.len());
         for op in ops {
             let v = match *op {
-                ExprOp::Const(i) => self.constant(i),
-                ExprOp::Signal(i) => self.signal(i),
-                ExprOp::Time => self.frame.t,
-                ExprOp::Neg => {
-                    let a = stack.pop().expect("checked depth");
-                    self.b.ins().fneg(a)
-                }
-                ExprOp::Not => {
-                    let a = stack.pop().expect("checked depth");
+                FormulaOp::Const(i) => self.constant(i),
+                FormulaOp::Signal(i) => self.signal(i),
+                FormulaOp::Time => self.frame.t,
+                FormulaOp::Binary(op, a, b) => self.binary(op, values[a], values[b]),
+                FormulaOp::Unary(f, a) => self.unary(f, values[a]),
+                FormulaOp::Select(c, a, b) => {
                     let zero = self.b.ins().f64const(0.0);
-                    let c = self.b.ins().fcmp(FloatCC::Equal, a, zero);
-                    self.truth(c)
-                }
-                ExprOp::Binary(op) => {
-                    let r = stack.pop().expect("checked depth");
-                    let l = stack.pop().expect("checked depth");
-                    self.binary(op, l, r)
-                }
-                ExprOp::Call(func, n) => {
-                    let args = stack.split_off(stack.len() - n);
-                    self.call(func, &args)
+                    let c = self.b.ins().fcmp(FloatCC::NotEqual, values[c], zero);
+                    self.b.ins().select(c, values[a], values[b])
                 }
             };
-            stack.push(v);
+            values.push(v);
         }
-        stack[0]
+        values
     }
 
-    /// A function of the expressions, on its arguments.
-    fn call(&mut self, func: Func, args: &[Value]) -> Value {
-        match func {
-            Func::Unary(Unary::Abs) => self.b.ins().fabs(args[0]),
-            Func::Unary(Unary::Sqrt) => self.b.ins().sqrt(args[0]),
-            Func::Unary(f) => {
+    /// A function of the expressions: the machine's where it computes the same bits, else
+    /// the Rust one through the helper.
+    fn unary(&mut self, f: Unary, x: Value) -> Value {
+        match f {
+            Unary::Abs => self.b.ins().fabs(x),
+            Unary::Sqrt => self.b.ins().sqrt(x),
+            Unary::Neg => self.b.ins().fneg(x),
+            _ => {
                 let callee = self.helper(offset!(Helpers, unary));
                 let kind = self.b.ins().iconst(types::I32, f as i64);
                 let inst = self
                     .b
                     .ins()
-                    .call_indirect(self.sig_unary, callee, &[kind, args[0]]);
+                    .call_indirect(self.sig_unary, callee, &[kind, x]);
                 self.b.inst_results(inst)[0]
             }
-            Func::Binary(op) => self.binary(op, args[0], args[1]),
-            Func::Min | Func::Max => {
-                let (start, op) = match func {
-                    Func::Min => (f64::INFINITY, Binary::Min),
-                    _ => (f64::NEG_INFINITY, Binary::Max),
-                };
-                let mut acc = self.b.ins().f64const(start);
-                for &a in args {
-                    acc = self.binary(op, acc, a);
-                }
-                acc
-            }
-            Func::If => {
-                let zero = self.b.ins().f64const(0.0);
-                let c = self.b.ins().fcmp(FloatCC::NotEqual, args[0], zero);
-                self.b.ins().select(c, args[1], args[2])
-            }
-            Func::Clamp => {
-                let low = self.binary(Binary::Max, args[0], args[1]);
-                self.binary(Binary::Min, low, args[2])
-            }
-            Func::PolyRoot => unreachable!("programs do not hold polyroot (expr_ops)"),
         }
     }
 

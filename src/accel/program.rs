@@ -1,8 +1,9 @@
 //! The straight-line program one evaluation of a model runs, as the code generator reads it.
 //!
 //! The model lowers each of its evaluation plans ([`crate::model`]) into a [`Program`]: the
-//! inline kernels, the plain integrators and the `expr` formulas as arithmetic on buffer
-//! indices, every other block as a call into the engine. Numbers that come from parameters are
+//! inline kernels, the plain integrators and the blocks that emit their arithmetic (`expr`,
+//! the fuzzy controller) as operations on buffer indices, every other block as a call into
+//! the engine. Numbers that come from parameters are
 //! not part of the program: they are slots of a table the model supplies at run time, so the
 //! cases of a sweep, which differ only in values, share one compiled program.
 //!
@@ -13,32 +14,31 @@
 //! non-finite value on into a value that is itself checked or carried on ([`Program::checked`]).
 //! Adding, subtracting, multiplying, scaling and copying carry it (`inf · 0` and `inf − inf`
 //! are NaN); a division carries its dividend, not its divisor (`1/inf = 0`); `min`, `max`, the
-//! `expr` formulas and the blocks called are not trusted to (what a called block writes is
+//! emitted formulas and the blocks called are not trusted to (what a called block writes is
 //! checked after the call, like any other value). So a non-finite value anywhere still makes
 //! the evaluation fail, and the model's reference evaluation then names it.
 
 use std::fmt::Write as _;
 
 use crate::blocks::FoldOp;
-use crate::expr::{Binary, Func, Op};
+use crate::blocks::emit::{Binary, Unary};
 
-/// Where an `expr` formula's variable comes from.
+/// One step of a formula a block emitted ([`crate::blocks::emit`]): each makes a value,
+/// numbered in order; the operands are earlier values.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ExprOp {
+pub enum FormulaOp {
     /// A number of the table.
     Const(usize),
     /// A signal of the buffer.
     Signal(usize),
     /// The stage time.
     Time,
-    /// Negation of the top.
-    Neg,
-    /// Logical negation of the top.
-    Not,
-    /// An operator on the top two.
-    Binary(Binary),
-    /// A function of the top `n`.
-    Call(Func, usize),
+    /// An operator or function of two values.
+    Binary(Binary, usize, usize),
+    /// A function of one value.
+    Unary(Unary, usize),
+    /// The second value where the first is not 0, else the third.
+    Select(usize, usize, usize),
 }
 
 /// One instruction of a program. Indices are into the signal buffer unless named otherwise.
@@ -65,8 +65,12 @@ pub enum Instr {
     Discrete { from: usize, to: usize, len: usize },
     /// `signals[to + k] = x[from + k]`.
     State { from: usize, to: usize, len: usize },
-    /// `signals[out] = formula`, a postfix program; a non-finite value fails.
-    Expr { ops: Vec<ExprOp>, out: usize },
+    /// A block's emitted arithmetic: `signals[i] = value v` for each `(i, v)` of `outputs`;
+    /// a non-finite output fails.
+    Formula {
+        ops: Vec<FormulaOp>,
+        outputs: Vec<(usize, usize)>,
+    },
     /// Task `task` of the plan, through the engine, which writes the ranges `(start, len)`.
     Call {
         task: usize,
@@ -106,7 +110,7 @@ impl Program {
                 | Instr::Discrete { len, .. }
                 | Instr::State { len, .. }
                 | Instr::Derivative { len, .. } => *len,
-                Instr::Expr { ops, .. } => ops.len(),
+                Instr::Formula { ops, .. } => ops.len(),
                 Instr::Call { writes, .. } => 1 + writes.iter().map(|w| w.1).sum::<usize>(),
                 Instr::CallDerivatives { .. } => 1,
             })
@@ -125,33 +129,6 @@ impl Program {
         let _ = write!(key, "checked {checked:?} of {}", self.checked.len());
         key
     }
-}
-
-/// The expression `ops` of an `expr` block whose scalar inputs are at `inputs`, its constants
-/// appended to `consts`; `None` when it calls a function the code generator does not compile
-/// (`polyroot`).
-pub fn expr_ops(ops: &[Op], inputs: &[usize], consts: &mut Vec<f64>) -> Option<Vec<ExprOp>> {
-    ops.iter()
-        .map(|op| {
-            Some(match *op {
-                Op::Const(c) => {
-                    consts.push(c);
-                    ExprOp::Const(consts.len() - 1)
-                }
-                Op::Var(i) if i < inputs.len() => ExprOp::Signal(inputs[i]),
-                Op::Var(i) if i == inputs.len() => ExprOp::Time,
-                Op::Var(_) => {
-                    consts.push(f64::NAN);
-                    ExprOp::Const(consts.len() - 1)
-                }
-                Op::Neg => ExprOp::Neg,
-                Op::Not => ExprOp::Not,
-                Op::Binary(b) => ExprOp::Binary(b),
-                Op::Call(Func::PolyRoot, _) => return None,
-                Op::Call(f, n) => ExprOp::Call(f, n),
-            })
-        })
-        .collect()
 }
 
 /// Which signals a program must check where it writes them: those that no later instruction
@@ -179,7 +156,7 @@ fn checks(instrs: &[Instr], n_signals: usize) -> Vec<bool> {
                 }
             }
             // checked where they are computed
-            Instr::Expr { .. } | Instr::Derivative { .. } | Instr::CallDerivatives { .. } => {}
+            Instr::Formula { .. } | Instr::Derivative { .. } | Instr::CallDerivatives { .. } => {}
         }
         // what this instruction carries on: every output it writes is checked or carried on
         match *instr {
@@ -272,9 +249,9 @@ mod tests {
                 task: 0,
                 writes: vec![(2, 1)],
             },
-            Instr::Expr {
-                ops: vec![ExprOp::Signal(1)],
-                out: 3,
+            Instr::Formula {
+                ops: vec![FormulaOp::Signal(1)],
+                outputs: vec![(3, 0)],
             },
         ];
         assert_eq!(Program::new(instrs, 4).checked, [true, true, true, false]);

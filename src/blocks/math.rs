@@ -15,6 +15,7 @@ use super::{
     Block, BlockSpec, BlockType, Context, Crossing, Family, Fault, Inline, Inputs, Outputs,
     PortSpec,
 };
+use crate::blocks::emit::{Emitter, Num};
 use crate::expr::{Binding, Expr, horner, sign};
 
 /// The math block types.
@@ -950,8 +951,11 @@ impl Block for ExprBlock {
         }
     }
 
-    fn inline(&self) -> Option<Inline<'_>> {
-        Some(Inline::Exprs(&self.exprs))
+    /// Each expression, its variables the inputs then the time.
+    fn emit(&self, e: &mut dyn Emitter, inputs: &[Num]) -> Option<Vec<Num>> {
+        let mut vars = inputs.to_vec();
+        vars.push(e.time());
+        self.exprs.iter().map(|x| x.emit(e, &vars)).collect()
     }
 }
 

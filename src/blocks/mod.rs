@@ -26,6 +26,7 @@ pub mod data;
 pub mod delay;
 pub mod discrete;
 pub mod discrete_systems;
+pub mod emit;
 pub mod fmu;
 pub mod fuzzy;
 pub mod generators;
@@ -380,10 +381,6 @@ pub enum Inline<'a> {
     /// without limits or reset). The interpreter calls such a block; an accelerated model
     /// ([`crate::accel`]) reads its states directly.
     ContinuousState,
-    /// The one output's elements are these expressions, each read with the variables `in…`
-    /// (the scalar inputs, in order) then `t`, as the `expr` block does; a value that is not
-    /// finite is a fault. Compiled to arithmetic by an accelerated model.
-    Exprs(&'a [crate::expr::Expr]),
 }
 
 /// A block's derivatives in a form an accelerated model evaluates itself
@@ -686,6 +683,15 @@ pub trait Block: Send + Sync + fmt::Debug {
     /// [`Block::outputs`] for its exact fault message when something goes wrong. A block that
     /// offers a form must compute exactly that in [`Block::outputs`].
     fn inline(&self) -> Option<Inline<'_>> {
+        None
+    }
+
+    /// The outputs as arithmetic ([`emit`]), when the block can write them so: `inputs` are
+    /// the elements of its input ports, port after port; the answer is the elements of its
+    /// output ports, port after port. An accelerated model compiles them in place of a call.
+    /// A block that emits must emit exactly what [`Block::outputs`] computes, for every
+    /// output, without modes; its only fault may be a non-finite output.
+    fn emit(&self, _e: &mut dyn emit::Emitter, _inputs: &[emit::Num]) -> Option<Vec<emit::Num>> {
         None
     }
 

@@ -355,11 +355,6 @@ mod tests {
             Inline::Values(values) => values.to_vec(),
             Inline::DiscreteState => xd.clone(),
             Inline::ContinuousState => x.clone(),
-            Inline::Exprs(exprs) => {
-                // the variables: the scalar inputs, then t (the context's 0.3 s)
-                let vars: Vec<f64> = inputs.iter().map(|u| u[0]).chain([0.3]).collect();
-                exprs.iter().map(|e| e.eval(&vars)).collect()
-            }
         });
         if let Some(expected) = expected
             && bits(&expected) != bits(&y)
@@ -367,6 +362,14 @@ mod tests {
             found.push(format!(
                 "the inline form gives {expected:?}, `outputs` gives {y:?}"
             ));
+        }
+        // the emitted arithmetic computes what `outputs` computes (at the context's 0.3 s)
+        let (mut e, handles) = crate::blocks::emit::Evaluate::new(0.3, &inputs.concat());
+        if let Some(emitted) = block.emit(&mut e, &handles) {
+            let emitted: Vec<f64> = emitted.iter().map(|&n| e.value(n)).collect();
+            if bits(&emitted) != bits(&y) {
+                found.push(format!("it emits {emitted:?}, `outputs` gives {y:?}"));
+            }
         }
         // the derivative form computes what `derivatives` computes
         if let Some(DerivativeForm::Input(port)) = block.derivative_form()

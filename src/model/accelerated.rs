@@ -5,9 +5,10 @@
 use std::ffi::c_void;
 
 use super::{Kernel, Model, Plan, Point, Task};
-use crate::accel::program::{Instr, Program, expr_ops};
+use crate::accel::program::{FormulaOp, Instr, Program};
 use crate::accel::runtime::{Frame, Helpers, binary, unary};
 use crate::accel::{Compiled, Constants, Report};
+use crate::blocks::emit::{Binary, Emitter, Num, Unary};
 use crate::blocks::{DerivativeForm, Inline};
 
 /// The most signals, states or numbers an accelerated model may index (the code's offsets
@@ -49,6 +50,43 @@ struct Env<'a> {
 unsafe fn derivatives<'a>(dx: *mut f64, n: usize) -> Option<&'a mut [f64]> {
     // SAFETY: as the caller promises.
     (!dx.is_null()).then(|| unsafe { std::slice::from_raw_parts_mut(dx, n) })
+}
+
+/// The emitter that records a block's arithmetic as a formula of the program, its numbers
+/// appended to the model's table.
+struct Formula<'a> {
+    ops: Vec<FormulaOp>,
+    consts: &'a mut Vec<f64>,
+}
+
+impl Formula<'_> {
+    fn push(&mut self, op: FormulaOp) -> Num {
+        self.ops.push(op);
+        Num(self.ops.len() - 1)
+    }
+}
+
+impl Emitter for Formula<'_> {
+    fn constant(&mut self, value: f64) -> Num {
+        self.consts.push(value);
+        self.push(FormulaOp::Const(self.consts.len() - 1))
+    }
+
+    fn time(&mut self) -> Num {
+        self.push(FormulaOp::Time)
+    }
+
+    fn binary(&mut self, op: Binary, a: Num, b: Num) -> Num {
+        self.push(FormulaOp::Binary(op, a.0, b.0))
+    }
+
+    fn unary(&mut self, f: Unary, a: Num) -> Num {
+        self.push(FormulaOp::Unary(f, a.0))
+    }
+
+    fn select(&mut self, condition: Num, a: Num, b: Num) -> Num {
+        self.push(FormulaOp::Select(condition.0, a.0, b.0))
+    }
 }
 
 static HELPERS: Helpers = Helpers {
@@ -251,25 +289,35 @@ impl Model {
         let written: usize = self.port_ranges(task).map(|r| r.len()).sum();
         let mut instrs = Vec::new();
         if written > 0 {
-            match cb.block.inline()? {
-                _ if written != cb.out_len => return None,
-                Inline::ContinuousState if cb.x.len() == cb.out_len => instrs.push(Instr::State {
-                    from: cb.x.start,
-                    to: cb.out_start,
-                    len: cb.out_len,
-                }),
-                Inline::Exprs(exprs)
-                    if task.in_place
-                        && exprs.len() == cb.out_len
-                        && inputs.iter().all(|s| s.len == 1) =>
-                {
-                    let vars: Vec<usize> = inputs.iter().map(|s| s.start).collect();
-                    for (k, e) in exprs.iter().enumerate() {
-                        instrs.push(Instr::Expr {
-                            ops: expr_ops(e.ops(), &vars, consts)?,
-                            out: cb.out_start + k,
-                        });
+            if written != cb.out_len {
+                return None;
+            }
+            match cb.block.inline() {
+                Some(Inline::ContinuousState) if cb.x.len() == cb.out_len => {
+                    instrs.push(Instr::State {
+                        from: cb.x.start,
+                        to: cb.out_start,
+                        len: cb.out_len,
+                    })
+                }
+                _ if task.in_place => {
+                    let mut formula = Formula {
+                        ops: Vec::new(),
+                        consts,
+                    };
+                    let elements: Vec<Num> = inputs
+                        .iter()
+                        .flat_map(|s| s.range())
+                        .map(|i| formula.push(FormulaOp::Signal(i)))
+                        .collect();
+                    let outputs = cb.block.emit(&mut formula, &elements)?;
+                    if outputs.len() != cb.out_len {
+                        return None;
                     }
+                    instrs.push(Instr::Formula {
+                        ops: formula.ops,
+                        outputs: (cb.out_start..).zip(outputs.iter().map(|n| n.0)).collect(),
+                    });
                 }
                 _ => return None,
             }

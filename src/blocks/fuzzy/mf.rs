@@ -1,6 +1,7 @@
 //! Membership functions of fuzzy inputs, written in a diagram as `[shape, numbers…]`:
 //! `[tri, a, b, c]`, `[trap, a, b, c, d]`, `[gauss, sigma, c]`.
 
+use crate::blocks::emit::{Binary, Emitter, Num, Unary};
 use serde::de::{Deserialize, Deserializer, SeqAccess, Visitor};
 
 use crate::blocks::params::tree::Numeric;
@@ -121,6 +122,39 @@ impl Membership {
                 "has the unknown shape `{other}`; use tri, trap or gauss{}",
                 crate::suggest::did_you_mean(other, ["tri", "trap", "gauss"])
             )),
+        }
+    }
+
+    /// [`Membership::degree`] of `x` as arithmetic ([`crate::blocks::emit`]).
+    pub fn emit(&self, e: &mut dyn Emitter, x: Num) -> Num {
+        let c = |e: &mut dyn Emitter, v: f64| e.constant(v);
+        match *self {
+            Membership::Trapezoid { a, b, c: top, d } => {
+                let (a, b, top, d) = (c(e, a), c(e, b), c(e, top), c(e, d));
+                let below = e.binary(Binary::Lt, x, a);
+                let above = e.binary(Binary::Gt, x, d);
+                let outside = e.binary(Binary::Or, below, above);
+                let rise = e.binary(Binary::Sub, x, a);
+                let rise_width = e.binary(Binary::Sub, b, a);
+                let rising = e.binary(Binary::Div, rise, rise_width);
+                let fall = e.binary(Binary::Sub, d, x);
+                let fall_width = e.binary(Binary::Sub, d, top);
+                let falling = e.binary(Binary::Div, fall, fall_width);
+                let on_rise = e.binary(Binary::Lt, x, b);
+                let on_top = e.binary(Binary::Le, x, top);
+                let (zero, one) = (c(e, 0.0), c(e, 1.0));
+                let right = e.select(on_top, one, falling);
+                let inside = e.select(on_rise, rising, right);
+                e.select(outside, zero, inside)
+            }
+            Membership::Gaussian { sigma, centre } => {
+                let (sigma, centre, half) = (c(e, sigma), c(e, centre), c(e, -0.5));
+                let offset = e.binary(Binary::Sub, x, centre);
+                let z = e.binary(Binary::Div, offset, sigma);
+                let scaled = e.binary(Binary::Mul, half, z);
+                let exponent = e.binary(Binary::Mul, scaled, z);
+                e.unary(Unary::Exp, exponent)
+            }
         }
     }
 

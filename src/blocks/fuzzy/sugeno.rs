@@ -4,6 +4,7 @@
 use indexmap::IndexMap;
 use serde::Deserialize;
 
+use crate::blocks::emit::{Binary, Emitter, Num};
 use crate::blocks::params::tree::{Numeric, Ordered};
 use crate::blocks::params::typed::Tree;
 use crate::blocks::params::{BuildError, ParamValue, Params};
@@ -268,6 +269,48 @@ impl Block for Sugeno {
             inputs,
             vec![PortSpec::scalar("out", "-", "defuzzified output")],
         )
+    }
+
+    /// [`Sugeno::evaluate`] as arithmetic: the degrees, then the rules in order.
+    fn emit(&self, e: &mut dyn Emitter, inputs: &[Num]) -> Option<Vec<Num>> {
+        let mut degrees = Vec::with_capacity(self.n_degrees);
+        for (input, &u) in self.inputs.iter().zip(inputs) {
+            let gain = e.constant(input.gain);
+            let x = e.binary(Binary::Mul, gain, u);
+            // f64::clamp: below the range the low end, then above it the high end
+            let low = e.constant(input.low);
+            let below = e.binary(Binary::Lt, x, low);
+            let x = e.select(below, low, x);
+            let high = e.constant(input.high);
+            let above = e.binary(Binary::Gt, x, high);
+            let x = e.select(above, high, x);
+            degrees.extend(input.mfs.iter().map(|mf| mf.emit(e, x)));
+        }
+        let and = match self.and {
+            And::Prod => Binary::Mul,
+            And::Min => Binary::Min,
+        };
+        let zero = e.constant(0.0);
+        let (mut sum_w, mut sum_wz) = (zero, zero);
+        let starts = std::iter::once(0).chain(self.term_ends.iter().copied());
+        for ((start, &end), &z) in starts.zip(&self.term_ends).zip(&self.consequents) {
+            let mut w = e.constant(1.0);
+            for &i in &self.terms[start..end] {
+                w = e.binary(and, w, degrees[usize::from(i)]);
+            }
+            sum_w = e.binary(Binary::Add, sum_w, w);
+            let z = e.constant(z);
+            let wz = e.binary(Binary::Mul, w, z);
+            sum_wz = e.binary(Binary::Add, sum_wz, wz);
+        }
+        let value = if self.weighted_average {
+            e.binary(Binary::Div, sum_wz, sum_w)
+        } else {
+            sum_wz
+        };
+        let none_fired = e.binary(Binary::Eq, sum_w, zero);
+        let default = e.constant(self.default_output);
+        Some(vec![e.select(none_fired, default, value)])
     }
 
     fn outputs(&self, ctx: &Context, y: &mut Outputs) -> Result<(), Fault> {
@@ -728,6 +771,60 @@ mod tests {
                 rng.uniform(-9.0, 9.0),
             ];
             assert_eq!(run(&*a, u), run(&*b, u));
+        }
+    }
+
+    #[test]
+    fn the_emitted_arithmetic_is_the_evaluation_bit_for_bit() {
+        let two = "[{name: A, gain: 0.7, range: [-1, 1], mfs: {N: [trap, -3, -2, -1, 0], Z: [gauss, 0.4, 0.1], P: [tri, 0, 1, 2]}}, \
+                   {name: B, mfs: {N: [tri, -2, -1, 0], Z: [tri, -1, 0, 1], P: [trap, 0, 0.5, 1, 3]}}]";
+        let systems = [
+            paper(yaml(PAPER_RULES)),
+            vec![
+                ("inputs", yaml(two)),
+                ("outputs", yaml("{lo: -1, mid: 0.3, hi: 10}")),
+                ("rules", yaml("['N * -> lo', 'Z P -> mid', 'P any -> hi']")),
+                ("and", text("min")),
+                ("default_output", num(0.125)),
+            ],
+            vec![
+                ("inputs", yaml(two)),
+                ("outputs", yaml("{lo: -1, hi: 10}")),
+                ("rules", yaml("['N N -> lo', 'P Z -> hi']")),
+                ("defuzz", text("wtsum")),
+            ],
+        ];
+        let grid = [
+            -9.0,
+            -1.5,
+            -1.0,
+            -0.7,
+            -0.2,
+            0.0,
+            0.1,
+            0.45,
+            1.0,
+            1.3,
+            2.5,
+            f64::NAN,
+        ];
+        for given in systems {
+            let fis = sugeno(given);
+            let n = fis.inputs.len();
+            for (i, &a) in grid.iter().enumerate() {
+                for &b in &grid[i % 3..] {
+                    let u = [a, b, a - b][..n].to_vec();
+                    let (mut e, handles) = crate::blocks::emit::Evaluate::new(0.0, &u);
+                    let out = fis.emit(&mut e, &handles).unwrap();
+                    let emitted = e.value(out[0]);
+                    let evaluated = fis.evaluate(|k| u[k]);
+                    assert_eq!(
+                        emitted.to_bits(),
+                        evaluated.to_bits(),
+                        "{u:?}: {emitted} against {evaluated}"
+                    );
+                }
+            }
         }
     }
 
