@@ -98,7 +98,8 @@ fn compile(
 ) -> (Model, DiagramInfo) {
     let (mut model, mut info) = Model::compile(flat, wiring, schedule);
     if info.solver.accelerate {
-        info.acceleration = Some(model.accelerate(constants));
+        let holds_modes = info.solver.method.is_variable_step() || info.solver.zero_crossing;
+        info.acceleration = Some(model.accelerate(constants, holds_modes));
     }
     for port in &mut info.interface {
         if port.direction == crate::diagram::Direction::Output {

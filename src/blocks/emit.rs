@@ -84,3 +84,48 @@ impl Emitter for Evaluate {
         self.push(v)
     }
 }
+
+/// Shorthands for the arithmetic blocks emit, each exactly the Rust operation it names.
+impl dyn Emitter + '_ {
+    /// `a + b`.
+    pub fn add(&mut self, a: Num, b: Num) -> Num {
+        self.binary(Binary::Add, a, b)
+    }
+
+    /// `a − b`.
+    pub fn sub(&mut self, a: Num, b: Num) -> Num {
+        self.binary(Binary::Sub, a, b)
+    }
+
+    /// `a · b`.
+    pub fn mul(&mut self, a: Num, b: Num) -> Num {
+        self.binary(Binary::Mul, a, b)
+    }
+
+    /// `a / b`.
+    pub fn div(&mut self, a: Num, b: Num) -> Num {
+        self.binary(Binary::Div, a, b)
+    }
+
+    /// `x.clamp(low, high)` (Rust's: below `low` it is `low`, then above `high` it is `high`;
+    /// NaN stays NaN).
+    pub fn clamp(&mut self, x: Num, low: f64, high: f64) -> Num {
+        let low = self.constant(low);
+        let below = self.binary(Binary::Lt, x, low);
+        let x = self.select(below, low, x);
+        let high = self.constant(high);
+        let above = self.binary(Binary::Gt, x, high);
+        self.select(above, high, x)
+    }
+
+    /// The polynomial `coeffs` (highest power first) at `x` by Horner's rule, from 0 as
+    /// [`crate::expr::horner`].
+    pub fn horner(&mut self, coeffs: &[f64], x: Num) -> Num {
+        let zero = self.constant(0.0);
+        coeffs.iter().fold(zero, |acc, &c| {
+            let scaled = self.mul(acc, x);
+            let c = self.constant(c);
+            self.add(scaled, c)
+        })
+    }
+}

@@ -145,8 +145,14 @@ unsafe extern "C" fn derivatives_helper(env: *mut c_void, index: u64) -> u32 {
 
 impl Model {
     /// Compiles the model's evaluations ([`crate::accel`]); afterwards every evaluation runs
-    /// the compiled code. `Err` says why it cannot be (the model then stays interpreted).
-    pub fn accelerate(&mut self, constants: Constants) -> Result<Report, String> {
+    /// the compiled code. `holds_modes`: whether the run holds zero-crossing modes (it locates
+    /// crossings); if not, a block with kinks is compiled as it computes with no mode held.
+    /// `Err` says why it cannot be (the model then stays interpreted).
+    pub fn accelerate(
+        &mut self,
+        constants: Constants,
+        holds_modes: bool,
+    ) -> Result<Report, String> {
         if [self.n_signals, self.n_states, self.n_discrete]
             .iter()
             .any(|&n| n > MAX_INDEX)
@@ -165,7 +171,7 @@ impl Model {
         let mut programs = Vec::with_capacity(4);
         for plan in [&self.full, &self.after_update] {
             for with_dx in [false, true] {
-                programs.push(self.program(plan, with_dx, &mut consts, &mut called));
+                programs.push(self.program(plan, with_dx, holds_modes, &mut consts, &mut called));
             }
         }
         if let Some(ops) = programs
@@ -195,6 +201,7 @@ impl Model {
         &self,
         plan: &Plan,
         with_dx: bool,
+        holds_modes: bool,
         consts: &mut Vec<f64>,
         called: &mut [bool],
     ) -> Program {
@@ -249,7 +256,7 @@ impl Model {
             }
             if task.kernel == Kernel::Call {
                 let mark = consts.len();
-                match self.task_forms(task, with_dx, consts) {
+                match self.task_forms(task, with_dx, holds_modes, consts) {
                     Some(forms) => instrs.extend(forms),
                     None => consts.truncate(mark),
                 }
@@ -278,11 +285,18 @@ impl Model {
     }
 
     /// A called task as compiled arithmetic, when each part of it has a form and its block
-    /// holds no mode: the outputs it writes (all of the block's, or none) and the derivatives
-    /// it computes with them; its numbers appended to `consts`.
-    fn task_forms(&self, task: &Task, with_dx: bool, consts: &mut Vec<f64>) -> Option<Vec<Instr>> {
+    /// holds no mode (`holds_modes`: the run may hold them): the outputs it writes (all of the
+    /// block's, or none) and the derivatives it computes with them; its numbers appended to
+    /// `consts`.
+    fn task_forms(
+        &self,
+        task: &Task,
+        with_dx: bool,
+        holds_modes: bool,
+        consts: &mut Vec<f64>,
+    ) -> Option<Vec<Instr>> {
         let cb = &self.blocks[task.block];
-        if cb.zc.clone().any(|k| self.crossing_matters[k]) {
+        if holds_modes && cb.zc.clone().any(|k| self.crossing_matters[k]) {
             return None;
         }
         let inputs = &self.input_slots[cb.inputs.clone()];

@@ -276,14 +276,8 @@ impl Block for Sugeno {
         let mut degrees = Vec::with_capacity(self.n_degrees);
         for (input, &u) in self.inputs.iter().zip(inputs) {
             let gain = e.constant(input.gain);
-            let x = e.binary(Binary::Mul, gain, u);
-            // f64::clamp: below the range the low end, then above it the high end
-            let low = e.constant(input.low);
-            let below = e.binary(Binary::Lt, x, low);
-            let x = e.select(below, low, x);
-            let high = e.constant(input.high);
-            let above = e.binary(Binary::Gt, x, high);
-            let x = e.select(above, high, x);
+            let scaled = e.mul(gain, u);
+            let x = e.clamp(scaled, input.low, input.high);
             degrees.extend(input.mfs.iter().map(|mf| mf.emit(e, x)));
         }
         let and = match self.and {

@@ -2,6 +2,7 @@
 //! (hyperbolic-tangent) dampers and the anti-roll bar. Forces are on the chassis, up positive,
 //! for compression (x, v > 0 = wheel and chassis closing).
 
+use crate::blocks::emit::{Binary, Emitter, Num, Unary};
 use crate::blocks::params::typed::{NonNegative, Positive};
 use crate::blocks::params::{BuildError, Params};
 use crate::blocks::registry::{BlockType, Family};
@@ -108,6 +109,30 @@ impl Block for SpringPoly {
         };
         y.set(0, force);
         Ok(())
+    }
+
+    /// [`SpringPoly::force`], with no mode held.
+    fn emit(&self, e: &mut dyn Emitter, u: &[Num]) -> Option<Vec<Num>> {
+        let x = u[0];
+        let extend = |e: &mut dyn Emitter, end: &Tangent| {
+            let (value, slope, at) = (
+                e.constant(end.value),
+                e.constant(end.slope),
+                e.constant(end.x),
+            );
+            let offset = e.sub(x, at);
+            let rise = e.mul(slope, offset);
+            (e.add(value, rise), at)
+        };
+        let (low, low_x) = extend(e, &self.low);
+        let (high, high_x) = extend(e, &self.high);
+        let inside = e.horner(&self.coeffs, x);
+        let below = e.binary(Binary::Lt, x, low_x);
+        let above = e.binary(Binary::Gt, x, high_x);
+        let upper = e.select(above, high, inside);
+        let p = e.select(below, low, upper);
+        let scale = e.constant(self.unit_scale);
+        Some(vec![e.mul(scale, p)])
     }
 
     /// The ends of the polynomial's range, where the tangent extensions take over.
@@ -298,6 +323,38 @@ impl Block for DamperMrTanh {
         y.set(0, self.force(u.scalar(0), u.scalar(1), i));
         y.set(1, i);
         Ok(())
+    }
+
+    /// [`DamperMrTanh::force`] at the applied current, and the current.
+    fn emit(&self, e: &mut dyn Emitter, u: &[Num]) -> Option<Vec<Num>> {
+        let (v, x) = (u[0], u[1]);
+        let i = e.clamp(u[2], 0.0, self.i_max);
+        let k = |e: &mut dyn Emitter, value: f64| e.constant(value);
+        let [a0, a1, a2] = self.alpha;
+        let (c0, c1, a0, a1, a2) = (k(e, self.c0), k(e, self.c1), k(e, a0), k(e, a1), k(e, a2));
+        let c = e.mul(c1, i);
+        let c = e.add(c, c0);
+        let alpha = e.mul(a2, i);
+        let alpha = e.add(alpha, a1);
+        let alpha = e.mul(alpha, i);
+        let alpha = e.add(alpha, a0);
+        let (beta, stiffness, delta, f0) = (
+            k(e, self.beta),
+            k(e, self.k),
+            k(e, self.delta),
+            k(e, self.f0),
+        );
+        let viscous = e.mul(c, v);
+        let spring = e.mul(stiffness, x);
+        let sum = e.add(viscous, spring);
+        let bv = e.mul(beta, v);
+        let sx = e.unary(Unary::Sign, x);
+        let ds = e.mul(delta, sx);
+        let arg = e.add(bv, ds);
+        let th = e.unary(Unary::Tanh, arg);
+        let hysteresis = e.mul(alpha, th);
+        let sum = e.add(sum, hysteresis);
+        Some(vec![e.add(sum, f0), i])
     }
 }
 

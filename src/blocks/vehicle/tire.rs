@@ -1,5 +1,6 @@
 //! Tire blocks: the Pacejka '89 lateral force, the trilinear vertical spring and the slip angle.
 
+use crate::blocks::emit::{Binary, Emitter, Num, Unary};
 use crate::blocks::params::typed::Positive;
 use crate::blocks::params::{BuildError, Params};
 use crate::blocks::registry::{BlockType, Family};
@@ -93,6 +94,73 @@ impl Pacejka89 {
         };
         shaped + sv
     }
+
+    /// [`Pacejka89::lateral_force`] as arithmetic ([`crate::blocks::emit`]).
+    fn emit_lateral_force(&self, e: &mut dyn Emitter, alpha: Num, fz: Num, gamma: Num) -> Num {
+        let a: Vec<Num> = self.a.iter().map(|&v| e.constant(v)).collect();
+        let (zero, one, two, thousand) = (
+            e.constant(0.0),
+            e.constant(1.0),
+            e.constant(2.0),
+            e.constant(1000.0),
+        );
+        let unloaded = e.binary(Binary::Le, fz, zero);
+        let fz = e.div(fz, thousand);
+        let alpha = e.unary(Unary::Deg, alpha);
+        let gamma = e.unary(Unary::Deg, gamma);
+        let c = a[0];
+        let d = {
+            let t = e.mul(a[1], fz);
+            let t = e.add(t, a[2]);
+            e.mul(t, fz)
+        };
+        let bcd = {
+            let ratio = e.div(fz, a[4]);
+            let angle = e.unary(Unary::Atan, ratio);
+            let twice = e.mul(two, angle);
+            let s = e.unary(Unary::Sin, twice);
+            let t = e.mul(a[3], s);
+            let g = e.unary(Unary::Abs, gamma);
+            let g = e.mul(a[5], g);
+            let g = e.sub(one, g);
+            e.mul(t, g)
+        };
+        let e_curv = {
+            let t = e.mul(a[6], fz);
+            e.add(t, a[7])
+        };
+        let sh = {
+            let t = e.mul(a[8], gamma);
+            let u = e.mul(a[9], fz);
+            let t = e.add(t, u);
+            e.add(t, a[10])
+        };
+        let sv = {
+            let t = e.mul(a[11], fz);
+            let t = e.mul(t, gamma);
+            let u = e.mul(a[12], fz);
+            let t = e.add(t, u);
+            e.add(t, a[13])
+        };
+        let shaped = {
+            let cd = e.mul(c, d);
+            let b = e.div(bcd, cd);
+            let shifted = e.add(alpha, sh);
+            let bx = e.mul(b, shifted);
+            let atan_bx = e.unary(Unary::Atan, bx);
+            let t = e.sub(bx, atan_bx);
+            let t = e.mul(e_curv, t);
+            let t = e.sub(bx, t);
+            let t = e.unary(Unary::Atan, t);
+            let t = e.mul(c, t);
+            let t = e.unary(Unary::Sin, t);
+            let curve = e.mul(d, t);
+            let flat = e.binary(Binary::Eq, d, zero);
+            e.select(flat, zero, curve)
+        };
+        let loaded = e.add(shaped, sv);
+        e.select(unloaded, zero, loaded)
+    }
 }
 
 impl Block for Pacejka89 {
@@ -118,6 +186,11 @@ impl Block for Pacejka89 {
             -self.lateral_force(u.scalar(0), u.scalar(1), u.scalar(2)),
         );
         Ok(())
+    }
+
+    fn emit(&self, e: &mut dyn Emitter, u: &[Num]) -> Option<Vec<Num>> {
+        let fy = self.emit_lateral_force(e, u[0], u[1], u[2]);
+        Some(vec![e.unary(Unary::Neg, fy)])
     }
 }
 
@@ -218,6 +291,28 @@ impl Block for TireVertical {
         Ok(())
     }
 
+    /// [`TireVertical::force`] and the contact, with no mode held.
+    fn emit(&self, e: &mut dyn Emitter, u: &[Num]) -> Option<Vec<Num>> {
+        let d = u[0];
+        let (zero, kp, ka, d_break) = (
+            e.constant(0.0),
+            e.constant(self.kp),
+            e.constant(self.ka),
+            e.constant(self.d_break),
+        );
+        let linear = e.mul(kp, d);
+        let knee = e.mul(kp, d_break);
+        let beyond = e.sub(d, d_break);
+        let stiff = e.mul(ka, beyond);
+        let bottomed = e.add(knee, stiff);
+        let within = e.binary(Binary::Le, d, d_break);
+        let loaded = e.select(within, linear, bottomed);
+        let off = e.binary(Binary::Le, d, zero);
+        let force = e.select(off, zero, loaded);
+        let contact = e.binary(Binary::Gt, d, zero);
+        Some(vec![force, contact])
+    }
+
     /// The contact (d = 0: lift-off and touch-down) and the stiffness knee (d = d_break).
     fn zero_crossings(&self, _input_widths: &[usize]) -> usize {
         2
@@ -291,6 +386,19 @@ impl Block for SlipAngle {
         }
         y.set(0, uy.atan2(ux) - ctx.u.scalar(1));
         Ok(())
+    }
+
+    /// The slip angle; at rest NaN, so that the run stops and the block's fault is told.
+    fn emit(&self, e: &mut dyn Emitter, u: &[Num]) -> Option<Vec<Num>> {
+        let (ux, uy, steer) = (u[0], u[1], u[2]);
+        let angle = e.binary(Binary::Atan2, uy, ux);
+        let slip = e.sub(angle, steer);
+        let zero = e.constant(0.0);
+        let still_x = e.binary(Binary::Eq, ux, zero);
+        let still_y = e.binary(Binary::Eq, uy, zero);
+        let at_rest = e.binary(Binary::And, still_x, still_y);
+        let nan = e.constant(f64::NAN);
+        Some(vec![e.select(at_rest, nan, slip)])
     }
 }
 
