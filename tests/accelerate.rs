@@ -178,6 +178,12 @@ fn faults_name_the_same_block_signal_and_time_accelerated() {
             "  zero: {type: constant, params: {value: 0.0}}\n  q: {type: divide}\n\
              connections:\n  - x.out -> q.in1\n  - zero.out -> q.in2\n  - q.out -> x.in\n",
         ),
+        // a tire at rest has no slip angle (an emitted block's fault)
+        (
+            "slip_at_rest",
+            "  v: {type: constant, params: {value: [0.0, 0.0]}}\n  s: {type: slip_angle}\n\
+             connections:\n  - v.out -> s.contact_velocity\n  - x.out -> s.delta\n  - s.alpha -> x.in\n",
+        ),
         // an expression outside its domain (compiled formula)
         (
             "expr_domain",

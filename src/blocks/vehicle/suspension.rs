@@ -228,6 +228,11 @@ impl Block for DamperLinear {
         y.set(0, self.c * ctx.u.scalar(0));
         Ok(())
     }
+
+    fn emit(&self, e: &mut dyn Emitter, u: &[Num]) -> Option<Vec<Num>> {
+        let c = e.constant(self.c);
+        Some(vec![e.mul(c, u[0])])
+    }
 }
 
 fn build_damper_linear(p: &Params) -> Result<Box<dyn Block>, BuildError> {
@@ -435,6 +440,13 @@ impl Block for AntiRollBar {
         y.set(0, f);
         y.set(1, -f);
         Ok(())
+    }
+
+    fn emit(&self, e: &mut dyn Emitter, u: &[Num]) -> Option<Vec<Num>> {
+        let k = e.constant(self.k);
+        let difference = e.sub(u[0], u[1]);
+        let f = e.mul(k, difference);
+        Some(vec![f, e.unary(Unary::Neg, f)])
     }
 }
 
