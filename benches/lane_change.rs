@@ -18,10 +18,12 @@ use blocksim::sim::{Recording, simulate};
 use criterion::{Criterion, criterion_group, criterion_main};
 use dlc::{FusedDlc, Suspension};
 
-/// The lane change with `suspension` at the diagram's default speed.
-fn lane_change(suspension: &str) -> (Model, DiagramInfo) {
+/// The lane change with `suspension` at the diagram's default speed, interpreted or
+/// accelerated.
+fn lane_change(suspension: &str, accelerate: bool) -> (Model, DiagramInfo) {
     let overrides = Overrides {
         variants: vec![("suspension".into(), suspension.into())],
+        accelerate,
         ..Overrides::default()
     };
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("diagrams/dlc.yaml");
@@ -43,10 +45,16 @@ fn engine_vs_fused(c: &mut Criterion) {
     let mut group = c.benchmark_group("lane_change_40kmh");
     group.sample_size(30);
     for (name, suspension) in [("passive", Suspension::Passive), ("mr", Suspension::Mr)] {
-        let (model, info) = lane_change(name);
+        let (model, info) = lane_change(name, false);
         let none = recording(&model, &info, false);
         group.bench_function(format!("engine_{name}"), |b| {
             b.iter(|| simulate(&model, &info.solver, none.clone(), None))
+        });
+        let (fast, fast_info) = lane_change(name, true);
+        assert!(matches!(fast_info.acceleration, Some(Ok(_))), "accelerated");
+        let fast_none = recording(&fast, &fast_info, false);
+        group.bench_function(format!("accelerated_{name}"), |b| {
+            b.iter(|| simulate(&fast, &fast_info.solver, fast_none.clone(), None))
         });
         let fused = FusedDlc::new(40.0, suspension);
         let steps = FusedDlc::steps(fused.t_end());
@@ -66,7 +74,7 @@ fn engine_vs_fused(c: &mut Criterion) {
 fn logging(c: &mut Criterion) {
     let mut group = c.benchmark_group("lane_change_logging");
     group.sample_size(30);
-    let (model, info) = lane_change("mr");
+    let (model, info) = lane_change("mr", false);
     for (name, all) in [("none", false), ("all", true)] {
         let recording = recording(&model, &info, all);
         group.bench_function(format!("mr_log_{name}"), |b| {

@@ -17,10 +17,18 @@ use criterion::{Criterion, criterion_group, criterion_main};
 fn engine_vs_hand(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("diagrams/quarter_car.yaml");
     let (model, info) = build(&path, &Overrides::default()).expect("quarter_car.yaml builds");
+    let accelerated = Overrides {
+        accelerate: true,
+        ..Overrides::default()
+    };
+    let (fast, fast_info) = build(&path, &accelerated).expect("quarter_car.yaml builds");
     let (steps, h) = (info.solver.steps(), info.solver.dt);
     let mut group = c.benchmark_group("quarter_car");
     group.bench_function("engine", |b| {
         b.iter(|| simulate(&model, &info.solver, Recording::default(), None))
+    });
+    group.bench_function("accelerated", |b| {
+        b.iter(|| simulate(&fast, &fast_info.solver, Recording::default(), None))
     });
     group.bench_function("hand_rk4", |b| {
         b.iter(|| {

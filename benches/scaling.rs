@@ -38,12 +38,23 @@ fn per_block(c: &mut Criterion) {
     for n in [10, 100, 1_000, 10_000] {
         let file = dir.path().join(format!("chain_{n}.yaml"));
         std::fs::write(&file, chain(n)).expect("write the chain");
-        let (model, info) = build(&file, &Overrides::default()).expect("the chain builds");
-        let steps = info.solver.steps();
-        group.throughput(Throughput::Elements(steps * (n as u64 + 1)));
-        group.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
-            b.iter(|| simulate(&model, &info.solver, Recording::default(), None))
-        });
+        for accelerate in [false, true] {
+            let overrides = Overrides {
+                accelerate,
+                ..Overrides::default()
+            };
+            let (model, info) = build(&file, &overrides).expect("the chain builds");
+            let steps = info.solver.steps();
+            group.throughput(Throughput::Elements(steps * (n as u64 + 1)));
+            let mode = if accelerate {
+                "accelerated"
+            } else {
+                "interpreted"
+            };
+            group.bench_with_input(BenchmarkId::new(mode, n), &n, |b, _| {
+                b.iter(|| simulate(&model, &info.solver, Recording::default(), None))
+            });
+        }
     }
     group.finish();
 }

@@ -105,10 +105,12 @@ def rk4_reference(rule):
 # blocksim
 # --------------------------------------------------------------------------------------
 
-def run_blocksim(exe, outdir):
-    """One `blocksim run`; returns (wall_s of the step loop, process wall time, t, X, summary)."""
+def run_blocksim(exe, outdir, accelerate=False):
+    """One `blocksim run` (with `--accelerate` if asked); returns (wall_s of the step loop,
+    process wall time, t, X, summary)."""
     t0 = time.perf_counter()
-    subprocess.run([exe, "run", DIAGRAM, "--out", outdir], check=True,
+    extra = ["--accelerate"] if accelerate else []
+    subprocess.run([exe, "run", DIAGRAM, "--out", outdir, "--force", *extra], check=True,
                    stdout=subprocess.DEVNULL)
     proc = time.perf_counter() - t0
     with open(os.path.join(outdir, "summary.json")) as f:
@@ -356,6 +358,22 @@ def main():
     results.append(dict(tool="blocksim", version=blocksim_version(exe), sim_s=bs_wall,
                         process_s=min(procs), dev_blocksim=0.0, dev_exact=dev(X_b, X_exact)))
 
+    # --- blocksim --accelerate (compiled once, then from its cache) --------------------
+    with tempfile.TemporaryDirectory(prefix="qc_peers_fast_") as tmp:
+        walls, procs = [], []
+        for _ in range(args.repeats):
+            w, pr, t_a, X_a, fast_summary = run_blocksim(exe, tmp, accelerate=True)
+            walls.append(w)
+            procs.append(pr)
+    if "compiled" not in fast_summary.get("accelerate", {}):
+        raise SystemExit(f"blocksim --accelerate ran interpreted: {fast_summary.get('accelerate')}")
+    if not np.array_equal(X_a, X_b):
+        raise SystemExit("blocksim --accelerate differs from blocksim")
+    fast_wall = min(walls)
+    results.append(dict(tool="blocksim --accelerate", version=blocksim_version(exe),
+                        sim_s=fast_wall, process_s=min(procs), dev_blocksim=dev(X_a, X_b),
+                        dev_exact=dev(X_a, X_exact)))
+
     # --- bdsim ------------------------------------------------------------------------
     solver = make_rk4_solver()
     walls = []
@@ -406,7 +424,7 @@ def main():
     print()
     hdr = ("tool", "version", "sim wall (s)", "ratio", "process (s)",
            "max dev vs blocksim (m)", "max dev vs exact (m)")
-    rows = [(r["tool"], r["version"], f"{r['sim_s']:.4g}", f"{r['sim_s'] / bs_wall:.0f}x"
+    rows = [(r["tool"], r["version"], f"{r['sim_s']:.4g}", f"{r['sim_s'] / bs_wall:.3g}x"
              if r["tool"] != "blocksim" else "1x", f"{r['process_s']:.3g}",
              f"{r['dev_blocksim']:.2e}", f"{r['dev_exact']:.2e}") for r in results]
     widths = [max(len(h), *(len(row[i]) for row in rows)) for i, h in enumerate(hdr)]
@@ -420,6 +438,9 @@ def main():
     for k, v in refs.items():
         print(f"  {k}: {v:.2e}")
     print(f"  bdsim's largest deviation from blocksim is at t = {t_grid[i_bd]:.2f} s")
+    for r in results:
+        if r["tool"] in ("bdsim", "pathsim"):
+            print(f"  {r['tool']} / blocksim --accelerate: {r['sim_s'] / fast_wall:.0f}x")
     if ydot_calls is not None:
         print(f"  bdsim right-hand-side evaluations: {ydot_calls} (4 per step = {4 * N_STEPS})")
     if args.json:

@@ -88,6 +88,7 @@ struct Frame_ {
     dx: Value,
     consts: Value,
     t: Value,
+    t_step: Value,
     env: Value,
     helpers: Value,
 }
@@ -134,6 +135,7 @@ impl<'a> Emitter<'a> {
             dx: load(pointer, offset!(Frame, dx)),
             consts: load(pointer, offset!(Frame, consts)),
             t: load(types::F64, offset!(Frame, t)),
+            t_step: load(types::F64, offset!(Frame, t_step)),
             env: load(pointer, offset!(Frame, env)),
             helpers: load(pointer, offset!(Frame, helpers)),
         };
@@ -288,6 +290,7 @@ impl<'a> Emitter<'a> {
                 FormulaOp::Const(i) => self.constant(i),
                 FormulaOp::Signal(i) => self.signal(i),
                 FormulaOp::Time => self.frame.t,
+                FormulaOp::StepTime => self.frame.t_step,
                 FormulaOp::Binary(op, a, b) => self.binary(op, values[a], values[b]),
                 FormulaOp::Unary(f, a) => self.unary(f, values[a]),
                 FormulaOp::Select(c, a, b) => {

@@ -33,6 +33,8 @@ pub enum FormulaOp {
     Signal(usize),
     /// The stage time.
     Time,
+    /// The start of the current solver step.
+    StepTime,
     /// An operator or function of two values.
     Binary(Binary, usize, usize),
     /// A function of one value.

@@ -21,6 +21,8 @@ pub struct Frame {
     pub consts: *const f64,
     /// The stage time (s).
     pub t: f64,
+    /// The start of the current solver step (s).
+    pub t_step: f64,
     /// What the engine's helpers need (the model, its buffers), passed back to them.
     pub env: *mut c_void,
     /// The functions the code calls.

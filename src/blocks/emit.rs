@@ -19,6 +19,9 @@ pub trait Emitter {
     fn constant(&mut self, value: f64) -> Num;
     /// The stage time (s).
     fn time(&mut self) -> Num;
+    /// The start of the current solver step (s): what piecewise sources choose their piece
+    /// from (the left-limit rule, [`crate::blocks::Context::t_step`]).
+    fn step_time(&mut self) -> Num;
     /// `op(a, b)`, exactly as [`Binary::apply`].
     fn binary(&mut self, op: Binary, a: Num, b: Num) -> Num;
     /// `f(a)`, exactly as [`Unary::apply`].
@@ -32,16 +35,19 @@ pub trait Emitter {
 pub struct Evaluate {
     values: Vec<f64>,
     t: f64,
+    t_step: f64,
 }
 
 impl Evaluate {
-    /// An evaluation at time `t` with the given inputs; returns it and their handles.
-    pub fn new(t: f64, inputs: &[f64]) -> (Self, Vec<Num>) {
+    /// An evaluation at stage time `t` of the step that starts at `t_step`, with the given
+    /// inputs; returns it and their handles.
+    pub fn new(t: f64, t_step: f64, inputs: &[f64]) -> (Self, Vec<Num>) {
         let handles = (0..inputs.len()).map(Num).collect();
         (
             Self {
                 values: inputs.to_vec(),
                 t,
+                t_step,
             },
             handles,
         )
@@ -65,6 +71,10 @@ impl Emitter for Evaluate {
 
     fn time(&mut self) -> Num {
         self.push(self.t)
+    }
+
+    fn step_time(&mut self) -> Num {
+        self.push(self.t_step)
     }
 
     fn binary(&mut self, op: Binary, a: Num, b: Num) -> Num {

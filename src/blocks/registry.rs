@@ -364,7 +364,7 @@ mod tests {
             ));
         }
         // the emitted arithmetic computes what `outputs` computes (at the context's 0.3 s)
-        let (mut e, handles) = crate::blocks::emit::Evaluate::new(0.3, &inputs.concat());
+        let (mut e, handles) = crate::blocks::emit::Evaluate::new(0.3, 0.3, &inputs.concat());
         if let Some(emitted) = block.emit(&mut e, &handles) {
             let emitted: Vec<f64> = emitted.iter().map(|&n| e.value(n)).collect();
             if bits(&emitted) != bits(&y) {

@@ -9,6 +9,7 @@
 
 use std::f64::consts::TAU;
 
+use super::emit::{Binary, Emitter, Num, Unary};
 use super::kit::{Extrapolation, Rows, TIME_TOL, Table, ahead, reached};
 use super::params::BuildError;
 use super::params::typed::{NonNegative, Positive};
@@ -30,6 +31,11 @@ pub(crate) trait Signal: std::fmt::Debug + Send + Sync + 'static {
     fn next_breakpoint(&self, _t: f64) -> Option<f64> {
         None
     }
+
+    /// [`Signal::value`] as arithmetic (see [`Block::emit`]), when it can be written so.
+    fn emit(&self, _e: &mut dyn Emitter) -> Option<Num> {
+        None
+    }
 }
 
 /// A block with one scalar output `out` = the signal's value.
@@ -48,6 +54,10 @@ impl<S: Signal> Block for Source<S> {
 
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
         self.0.next_breakpoint(t)
+    }
+
+    fn emit(&self, e: &mut dyn Emitter, _inputs: &[Num]) -> Option<Vec<Num>> {
+        Some(vec![self.0.emit(e)?])
     }
 }
 
@@ -223,6 +233,15 @@ impl Signal for Step {
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
         ahead(t, self.time)
     }
+
+    fn emit(&self, e: &mut dyn Emitter) -> Option<Num> {
+        let t_step = e.step_time();
+        // `reached(t_step, time)` with its threshold computed here, as `reached` computes it
+        let threshold = e.constant(self.time - TIME_TOL * self.time.abs().max(1.0));
+        let reached = e.binary(Binary::Ge, t_step, threshold);
+        let (after, before) = (e.constant(self.after), e.constant(self.before));
+        Some(e.select(reached, after, before))
+    }
 }
 
 crate::block_params! {
@@ -329,6 +348,19 @@ impl Signal for Sine {
 
     fn value(&self, t: f64, _t_step: f64) -> f64 {
         self.bias + self.amplitude * (self.omega * t + self.phase).sin()
+    }
+
+    fn emit(&self, e: &mut dyn Emitter) -> Option<Num> {
+        let t = e.time();
+        let omega = e.constant(self.omega);
+        let angle = e.mul(omega, t);
+        let phase = e.constant(self.phase);
+        let angle = e.add(angle, phase);
+        let s = e.unary(Unary::Sin, angle);
+        let amplitude = e.constant(self.amplitude);
+        let wave = e.mul(amplitude, s);
+        let bias = e.constant(self.bias);
+        Some(e.add(bias, wave))
     }
 }
 

@@ -76,6 +76,10 @@ impl Emitter for Formula<'_> {
         self.push(FormulaOp::Time)
     }
 
+    fn step_time(&mut self) -> Num {
+        self.push(FormulaOp::StepTime)
+    }
+
     fn binary(&mut self, op: Binary, a: Num, b: Num) -> Num {
         self.push(FormulaOp::Binary(op, a.0, b.0))
     }
@@ -390,6 +394,7 @@ impl Model {
             dx,
             consts: std::ptr::null(),
             t: p.t,
+            t_step: p.t_step,
             env: (&raw mut env).cast(),
             helpers: &HELPERS,
         };

@@ -808,7 +808,7 @@ mod tests {
             for (i, &a) in grid.iter().enumerate() {
                 for &b in &grid[i % 3..] {
                     let u = [a, b, a - b][..n].to_vec();
-                    let (mut e, handles) = crate::blocks::emit::Evaluate::new(0.0, &u);
+                    let (mut e, handles) = crate::blocks::emit::Evaluate::new(0.0, 0.0, &u);
                     let out = fis.emit(&mut e, &handles).unwrap();
                     let emitted = e.value(out[0]);
                     let evaluated = fis.evaluate(|k| u[k]);
