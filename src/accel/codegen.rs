@@ -66,7 +66,12 @@ pub fn compile(
     let mut ctx = cranelift_codegen::Context::for_function(func);
     let code = ctx
         .compile(&**isa, &mut ControlPlane::default())
-        .map_err(|e| format!("code generation failed: {:?}", e.inner))?;
+        .map_err(|e| {
+            // the first line of Cranelift's report (a verifier's list can be long)
+            let report = format!("{:?}", e.inner);
+            let first: String = report.chars().take(300).collect();
+            format!("code generation failed: {first}")
+        })?;
     if !code.buffer.relocs().is_empty() {
         return Err("the generated code needs relocations".into());
     }
@@ -146,9 +151,8 @@ impl<'a> Emitter<'a> {
             sig
         };
         let sig_task = b.import_signature(signature(&[pointer, types::I64], types::I32));
-        let sig_unary = b.import_signature(signature(&[types::I32, types::F64], types::F64));
-        let sig_binary =
-            b.import_signature(signature(&[types::I32, types::F64, types::F64], types::F64));
+        let sig_unary = b.import_signature(signature(&[types::F64], types::F64));
+        let sig_binary = b.import_signature(signature(&[types::F64, types::F64], types::F64));
         let check = b.ins().f64const(0.0);
         let fail = b.create_block();
         Self {
@@ -312,12 +316,8 @@ impl<'a> Emitter<'a> {
             Unary::Sqrt => self.b.ins().sqrt(x),
             Unary::Neg => self.b.ins().fneg(x),
             _ => {
-                let callee = self.helper(offset!(Helpers, unary));
-                let kind = self.b.ins().iconst(types::I32, f as i64);
-                let inst = self
-                    .b
-                    .ins()
-                    .call_indirect(self.sig_unary, callee, &[kind, x]);
+                let callee = self.helper(offset!(Helpers, unary) + 8 * f as i32);
+                let inst = self.b.ins().call_indirect(self.sig_unary, callee, &[x]);
                 self.b.inst_results(inst)[0]
             }
         }
@@ -362,12 +362,8 @@ impl<'a> Emitter<'a> {
                 self.truth(c)
             }
             None => {
-                let callee = self.helper(offset!(Helpers, binary));
-                let kind = self.b.ins().iconst(types::I32, op as i64);
-                let inst = self
-                    .b
-                    .ins()
-                    .call_indirect(self.sig_binary, callee, &[kind, l, r]);
+                let callee = self.helper(offset!(Helpers, binary) + 8 * op as i32);
+                let inst = self.b.ins().call_indirect(self.sig_binary, callee, &[l, r]);
                 self.b.inst_results(inst)[0]
             }
         }

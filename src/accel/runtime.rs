@@ -41,25 +41,47 @@ pub struct Helpers {
     pub task: EngineCall,
     /// A block's derivatives.
     pub derivatives: EngineCall,
-    /// [`Unary::apply`] of `Unary::ALL[kind]`.
-    pub unary: extern "C" fn(kind: u32, x: f64) -> f64,
-    /// [`Binary::apply`] of `Binary::ALL[kind]`.
-    pub binary: extern "C" fn(kind: u32, a: f64, b: f64) -> f64,
+    /// [`Unary::apply`] of each function, in the order of `Unary::ALL`.
+    pub unary: [extern "C" fn(f64) -> f64; Unary::ALL.len()],
+    /// [`Binary::apply`] of each operation, in the order of `Binary::ALL`.
+    pub binary: [extern "C" fn(f64, f64) -> f64; Binary::ALL.len()],
 }
 
-/// The expressions' function `kind` at `x` (the same Rust code the interpreter runs).
-pub extern "C" fn unary(kind: u32, x: f64) -> f64 {
-    Unary::ALL
-        .get(kind as usize)
-        .map_or(f64::NAN, |f| f.apply(x))
+/// One `extern "C"` function per variant of `Unary`, calling the same Rust code the
+/// interpreter runs.
+macro_rules! unary_table {
+    ($($variant:ident),+ $(,)?) => {
+        [$({
+            extern "C" fn helper(x: f64) -> f64 {
+                Unary::$variant.apply(x)
+            }
+            helper as extern "C" fn(f64) -> f64
+        }),+]
+    };
 }
 
-/// The expressions' operation `kind` on `a` and `b`.
-pub extern "C" fn binary(kind: u32, a: f64, b: f64) -> f64 {
-    Binary::ALL
-        .get(kind as usize)
-        .map_or(f64::NAN, |op| op.apply(a, b))
+/// One `extern "C"` function per variant of `Binary`.
+macro_rules! binary_table {
+    ($($variant:ident),+ $(,)?) => {
+        [$({
+            extern "C" fn helper(a: f64, b: f64) -> f64 {
+                Binary::$variant.apply(a, b)
+            }
+            helper as extern "C" fn(f64, f64) -> f64
+        }),+]
+    };
 }
+
+/// The expressions' functions, in the order of `Unary::ALL`.
+pub const UNARY: [extern "C" fn(f64) -> f64; Unary::ALL.len()] = unary_table!(
+    Sin, Cos, Tan, Asin, Acos, Atan, Sinh, Cosh, Tanh, Exp, Ln, Log10, Sqrt, Abs, Sign, Floor,
+    Ceil, Round, Deg, Rad, Neg
+);
+
+/// The expressions' operations, in the order of `Binary::ALL`.
+pub const BINARY: [extern "C" fn(f64, f64) -> f64; Binary::ALL.len()] = binary_table!(
+    Add, Sub, Mul, Div, Rem, Pow, Eq, Ne, Gt, Lt, Ge, Le, And, Or, Atan2, Hypot, Min, Max
+);
 
 /// A compiled evaluation's entry point.
 pub type Entry = unsafe extern "C" fn(frame: *const Frame) -> u32;
@@ -108,5 +130,26 @@ impl Code {
     /// Bytes of machine code.
     pub fn len(&self) -> usize {
         self.map.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_helper_is_its_variant() {
+        for x in [-2.5, -0.0, 0.3, 7.0] {
+            for (f, &kind) in UNARY.iter().zip(&Unary::ALL) {
+                assert_eq!(f(x).to_bits(), kind.apply(x).to_bits(), "{kind:?}({x})");
+            }
+            for (f, &kind) in BINARY.iter().zip(&Binary::ALL) {
+                assert_eq!(
+                    f(x, 1.5).to_bits(),
+                    kind.apply(x, 1.5).to_bits(),
+                    "{kind:?}"
+                );
+            }
+        }
     }
 }

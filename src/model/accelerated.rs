@@ -6,7 +6,7 @@ use std::ffi::c_void;
 
 use super::{Kernel, Model, Plan, Point, Task};
 use crate::accel::program::{FormulaOp, Instr, Program};
-use crate::accel::runtime::{Frame, Helpers, binary, unary};
+use crate::accel::runtime::{BINARY, Frame, Helpers, UNARY};
 use crate::accel::{Compiled, Constants, Report};
 use crate::blocks::emit::{Binary, Emitter, Num, Unary};
 use crate::blocks::{DerivativeForm, Inline};
@@ -96,8 +96,8 @@ impl Emitter for Formula<'_> {
 static HELPERS: Helpers = Helpers {
     task: task_helper,
     derivatives: derivatives_helper,
-    unary,
-    binary,
+    unary: UNARY,
+    binary: BINARY,
 };
 
 /// Runs task `index` of the plan through the block (the compiled code checks what it wrote;
