@@ -365,7 +365,9 @@ impl Model {
     }
 
     /// Plan `plan`'s compiled evaluation (with the derivatives when `dx` is given): whether
-    /// it went well, as [`Model::fast`].
+    /// it went well, as [`Model::fast`]. Not inlined, so that the interpreter's loop in
+    /// `fast` keeps its registers.
+    #[inline(never)]
     pub(super) fn fast_compiled(
         &self,
         accelerated: &Accelerated,

@@ -831,7 +831,7 @@ impl Model {
             ..
         } = ws;
         let p = Point::new(t, t, x, xd, modes);
-        let derivatives = if self.fast(
+        let derivatives = if self.fast_path(
             &self.full,
             &p,
             signals,
@@ -885,8 +885,8 @@ impl Model {
             Held::Major { derivatives: false } => {
                 self.fast_derivatives(&self.stateful, &p, signals, dx)
             }
-            Held::Updated => self.fast(&self.after_update, &p, signals, scratch, Some(dx)),
-            Held::Stage => self.fast(&self.full, &p, signals, scratch, Some(dx)),
+            Held::Updated => self.fast_path(&self.after_update, &p, signals, scratch, Some(dx)),
+            Held::Stage => self.fast_path(&self.full, &p, signals, scratch, Some(dx)),
         };
         if done {
             return Ok(());
@@ -909,6 +909,23 @@ impl Model {
         );
     }
 
+    /// The fast path of an evaluation: the compiled code when the model is accelerated,
+    /// else [`Model::fast`].
+    #[inline(always)]
+    fn fast_path(
+        &self,
+        plan: &Plan,
+        p: &Point,
+        signals: &mut [f64],
+        scratch: &mut [f64],
+        dx: Option<&mut [f64]>,
+    ) -> bool {
+        match &self.accelerated {
+            Some(accelerated) => self.fast_compiled(accelerated, plan, p, signals, scratch, dx),
+            None => self.fast(plan, p, signals, scratch, dx),
+        }
+    }
+
     /// Runs `plan`'s tasks, then the derivatives it leaves (when `dx` is given), with checks
     /// deferred to one scan at the end. Returns whether everything was fine; if not, nothing
     /// is reported: the caller runs the reference evaluation.
@@ -920,9 +937,6 @@ impl Model {
         scratch: &mut [f64],
         mut dx: Option<&mut [f64]>,
     ) -> bool {
-        if let Some(accelerated) = &self.accelerated {
-            return self.fast_compiled(accelerated, plan, p, signals, scratch, dx);
-        }
         let base = signals.as_mut_ptr();
         for task in &plan.tasks {
             // SAFETY: the buffers have the model's sizes (`check_lengths`), every slot and
@@ -1292,7 +1306,7 @@ impl Model {
             ..
         } = ws;
         let p = Point::new(t, t_step, x, xd, modes);
-        if self.fast(&self.full, &p, signals, scratch, None) {
+        if self.fast_path(&self.full, &p, signals, scratch, None) {
             return Ok(());
         }
         self.checked_outputs(&p, signals, scratch)
