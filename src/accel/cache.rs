@@ -14,6 +14,7 @@ use std::io::Write as _;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex, OnceLock};
 
+use super::program::Program;
 use super::runtime::Code;
 
 /// The first bytes of a cache file.
@@ -34,38 +35,67 @@ pub enum Source {
     Disk,
 }
 
-/// The code of this process's models, by key.
-fn memory() -> &'static Mutex<HashMap<String, Arc<Code>>> {
-    static MEMORY: OnceLock<Mutex<HashMap<String, Arc<Code>>>> = OnceLock::new();
+/// Compiled code of this process, with what it was compiled from.
+struct Entry {
+    programs: Vec<Program>,
+    context: String,
+    code: Arc<Code>,
+}
+
+/// The code of this process's models, by a hash of their programs and context.
+fn memory() -> &'static Mutex<HashMap<u64, Vec<Entry>>> {
+    static MEMORY: OnceLock<Mutex<HashMap<u64, Vec<Entry>>>> = OnceLock::new();
     MEMORY.get_or_init(Mutex::default)
 }
 
-/// The code of `key`, compiled by `compile` when neither cache has it; with where it came
-/// from, and why it could not be written to disk (when it could not).
+/// The code of `programs` in `context` (blocksim's version, the target, the numbers written
+/// into the code), compiled by `compile` when neither cache has it; with where it came from,
+/// and why it could not be written to disk (when it could not). In this process, a hit costs
+/// a hash and a comparison of the programs; the written-out key is made for the disk only.
 pub fn find_or_compile(
-    key: &str,
+    programs: &[Program],
+    context: &str,
     compile: impl FnOnce() -> Result<Vec<Vec<u8>>, String>,
 ) -> Result<(Arc<Code>, Source, Option<String>), String> {
+    let hashed = {
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        programs.hash(&mut h);
+        context.hash(&mut h);
+        h.finish()
+    };
     // held while compiling, so that the parallel cases of a sweep compile a structure once
     let mut memory = memory().lock().unwrap_or_else(|e| e.into_inner());
-    if let Some(code) = memory.get(key) {
-        return Ok((code.clone(), Source::Memory, None));
+    let entries = memory.entry(hashed).or_default();
+    if let Some(e) = entries
+        .iter()
+        .find(|e| e.context == context && e.programs == programs)
+    {
+        return Ok((e.code.clone(), Source::Memory, None));
     }
-    let file = directory().map(|dir| dir.join(format!("{:032x}.bin", hash(key))));
-    let (code, source, note) = match file.as_ref().and_then(|f| read(f, key)) {
+    let mut key = context.to_string();
+    for program in programs {
+        key.push_str(&program.key());
+        key.push('\n');
+    }
+    let file = directory().map(|dir| dir.join(format!("{:032x}.bin", hash(&key))));
+    let (code, source, note) = match file.as_ref().and_then(|f| read(f, &key)) {
         Some(bodies) => (map(&bodies)?, Source::Disk, None),
         None => {
             let bodies = compile()?;
             let code = map(&bodies)?;
             let note = match &file {
-                Some(file) => write(file, key, &bodies).err(),
+                Some(file) => write(file, &key, &bodies).err(),
                 None => Some("no cache folder (set BLOCKSIM_CACHE_DIR or HOME)".to_string()),
             };
             (code, Source::Compiled, note)
         }
     };
     let code = Arc::new(code);
-    memory.insert(key.to_string(), code.clone());
+    entries.push(Entry {
+        programs: programs.to_vec(),
+        context: context.to_string(),
+        code: code.clone(),
+    });
     Ok((code, source, note))
 }
 

@@ -22,8 +22,16 @@ use super::runtime::{Frame, Helpers};
 use crate::blocks::FoldOp;
 use crate::blocks::emit::{Binary, Unary};
 
-/// The host's code generator, with the settings every program is compiled with.
-pub fn host_isa() -> Result<OwnedTargetIsa, String> {
+/// The host's code generator, with the settings every program is compiled with (made once
+/// per process).
+pub fn host_isa() -> Result<&'static OwnedTargetIsa, String> {
+    static ISA: std::sync::OnceLock<Result<OwnedTargetIsa, String>> = std::sync::OnceLock::new();
+    ISA.get_or_init(make_host_isa)
+        .as_ref()
+        .map_err(Clone::clone)
+}
+
+fn make_host_isa() -> Result<OwnedTargetIsa, String> {
     let mut flags = settings::builder();
     for (name, value) in [
         ("opt_level", "speed"),

@@ -93,25 +93,21 @@ impl Compiled {
     ) -> Result<(Compiled, Report), String> {
         let started = Instant::now();
         let isa = codegen::host_isa()?;
-        let mut key = format!(
+        let mut context = format!(
             "blocksim {} code generator {:016x} for {}\n",
             env!("CARGO_PKG_VERSION"),
             generator_hash(),
-            codegen::target_key(&isa)
+            codegen::target_key(isa)
         );
-        for program in programs {
-            key.push_str(&program.key());
-            key.push('\n');
-        }
         let in_code = (constants == Constants::InCode).then_some(&consts[..]);
         if let Some(values) = in_code {
             let bits: Vec<u64> = values.iter().map(|v| v.to_bits()).collect();
-            key.push_str(&format!("constants in code {bits:x?}\n"));
+            context.push_str(&format!("constants in code {bits:x?}\n"));
         }
-        let (code, source, cache_note) = cache::find_or_compile(&key, || {
+        let (code, source, cache_note) = cache::find_or_compile(programs, &context, || {
             programs
                 .iter()
-                .map(|p| codegen::compile(p, in_code, &isa))
+                .map(|p| codegen::compile(p, in_code, isa))
                 .collect()
         })?;
         let report = Report {

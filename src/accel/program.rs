@@ -25,7 +25,7 @@ use crate::blocks::emit::{Binary, Unary};
 
 /// One step of a formula a block emitted ([`crate::blocks::emit`]): each makes a value,
 /// numbered in order; the operands are earlier values.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum FormulaOp {
     /// A number of the table.
     Const(usize),
@@ -44,7 +44,7 @@ pub enum FormulaOp {
 }
 
 /// One instruction of a program. Indices are into the signal buffer unless named otherwise.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub enum Instr {
     /// `signals[out] = fold(consts[init], terms)`.
     Fold {
@@ -85,7 +85,7 @@ pub enum Instr {
 }
 
 /// One evaluation as straight-line code: its instructions and which signals it checks.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub struct Program {
     /// In evaluation order.
     pub instrs: Vec<Instr>,

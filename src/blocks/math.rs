@@ -105,7 +105,7 @@ impl Block for MatrixGain {
 }
 
 /// How one input enters a fold (sum, product, divide, min, max).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum FoldOp {
     /// `acc + u`.
     Add,
