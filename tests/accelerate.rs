@@ -215,6 +215,14 @@ fn accelerate_report(dir: &Path) -> serde_json::Value {
     summary["accelerate"].clone()
 }
 
+/// `blocksim run DIAGRAM --accelerate --out OUT` with the cache in `cache`; its `accelerate`.
+fn run_accelerated(diagram: &Path, out: &Path, cache: &Path) -> serde_json::Value {
+    let args = ["run", diagram.to_str().unwrap(), "--accelerate", "--out"];
+    let o = blocksim(&[&args[..], &[out.to_str().unwrap()]].concat(), cache);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    accelerate_report(out)
+}
+
 #[test]
 fn a_second_run_reads_the_compiled_code_from_the_disk_cache() {
     let tmp = tempfile::tempdir().unwrap();
@@ -222,19 +230,7 @@ fn a_second_run_reads_the_compiled_code_from_the_disk_cache() {
     let diagram = common::path("diagrams/quarter_car.yaml");
     let sources: Vec<String> = (0..2)
         .map(|i| {
-            let out = tmp.path().join(format!("run{i}"));
-            let o = blocksim(
-                &[
-                    "run",
-                    diagram.to_str().unwrap(),
-                    "--accelerate",
-                    "--out",
-                    out.to_str().unwrap(),
-                ],
-                &cache,
-            );
-            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-            let report = accelerate_report(&out);
+            let report = run_accelerated(&diagram, &tmp.path().join(format!("run{i}")), &cache);
             assert!(report["compiled"]["compile_s"].as_f64().unwrap() >= 0.0);
             report["compiled"]["source"].as_str().unwrap().to_string()
         })
@@ -251,19 +247,7 @@ fn a_second_run_reads_the_compiled_code_from_the_disk_cache() {
         .path();
     let bytes = std::fs::read(&file).unwrap();
     std::fs::write(&file, &bytes[..bytes.len() - 1]).unwrap();
-    let out = tmp.path().join("run2");
-    let o = blocksim(
-        &[
-            "run",
-            diagram.to_str().unwrap(),
-            "--accelerate",
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        &cache,
-    );
-    assert!(o.status.success());
-    let report = accelerate_report(&out);
+    let report = run_accelerated(&diagram, &tmp.path().join("run2"), &cache);
     assert_eq!(report["compiled"]["source"], "compiled");
     assert!(
         report["compiled"]["cache_note"]

@@ -226,8 +226,7 @@ impl<'a> Emitter<'a> {
                 len,
             } => {
                 for k in 0..len {
-                    // u · gain (the same product as gain · u): the gain's load then folds
-                    // into the multiplication on x86-64
+                    // u · gain: the same product as gain · u, the interpreter's
                     let u = self.signal(from + k);
                     let g = self.constant(gain);
                     let v = self.b.ins().fmul(u, g);

@@ -1,10 +1,10 @@
 //! The accelerated mode: a model's evaluations compiled to machine code.
 //!
 //! `solver: {accelerate: true}` or `--accelerate` asks for it. The model lowers each of its
-//! evaluation plans into a straight-line [`program::Program`] (the sums, gains, routing,
+//! evaluation plans into a straight-line `program::Program` (the sums, gains, routing,
 //! constants, memories, plain integrators and `expr` formulas as arithmetic; every other block
-//! called through the engine), and Cranelift compiles the programs ([`codegen`]) into one
-//! piece of executable memory ([`runtime::Code`]). The compiled evaluation replaces the
+//! called through the engine), and Cranelift compiles the programs (`codegen`) into one
+//! piece of executable memory (`runtime::Code`). The compiled evaluation replaces the
 //! interpreter's fast path inside [`crate::model::Model`], so every solver, the Jacobian's
 //! finite differences and the event location run on it unchanged. When it fails (a block's
 //! fault, a non-finite value), the model's reference evaluation runs as it does interpreted,
@@ -12,7 +12,7 @@
 //!
 //! It computes the same operations in the same order as the interpreter, on the same library
 //! functions, so its results are the same bits (`tests/accelerate.rs` runs every diagram both
-//! ways). Compiled code is cached by the programs' structure ([`cache`]): the numbers from
+//! ways). Compiled code is cached by the programs' structure (`cache`): the numbers from
 //! parameters are a table read at run time, so a sweep compiles once, and the next run of the
 //! same model compiles nothing.
 
