@@ -19,7 +19,7 @@ const MAX_INDEX: usize = 1 << 28;
 /// (no loops), so a model of wider signals runs interpreted rather than compile for minutes.
 pub const MAX_PROGRAM_OPS: usize = 1_000_000;
 
-/// A model's compiled evaluations: `entries[plan][with derivatives]`.
+/// A model's compiled evaluations (four functions, see [`entry_index`]).
 #[derive(Debug)]
 pub(super) struct Accelerated {
     compiled: Compiled,
@@ -101,11 +101,22 @@ static HELPERS: Helpers = Helpers {
 };
 
 /// Runs task `index` of the plan through the block (the compiled code checks what it wrote;
-/// the derivatives it computes are checked here).
+/// the derivatives it computes are checked here). A panic does not cross into the compiled
+/// code: it makes the evaluation fail, and the reference evaluation meets it again in Rust.
 ///
 /// # Safety
 /// `env` is the [`Env`] of the running evaluation.
 unsafe extern "C" fn task_helper(env: *mut c_void, index: u64) -> u32 {
+    // SAFETY: as the caller promises.
+    let call = || unsafe { run_task(env, index) };
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(call)).unwrap_or(1)
+}
+
+/// [`task_helper`]'s work.
+///
+/// # Safety
+/// As for [`task_helper`].
+unsafe fn run_task(env: *mut c_void, index: u64) -> u32 {
     // SAFETY: the compiled code passes back the frame's env (caller).
     let Env {
         model,
@@ -128,11 +139,22 @@ unsafe extern "C" fn task_helper(env: *mut c_void, index: u64) -> u32 {
     u32::from(!(fine && derivatives_finite))
 }
 
-/// Computes block `index`'s derivatives through the block, then checks them.
+/// Computes block `index`'s derivatives through the block, then checks them (a panic as in
+/// [`task_helper`]).
 ///
 /// # Safety
 /// `env` is the [`Env`] of the running evaluation, with derivatives.
 unsafe extern "C" fn derivatives_helper(env: *mut c_void, index: u64) -> u32 {
+    // SAFETY: as the caller promises.
+    let call = || unsafe { run_derivatives(env, index) };
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(call)).unwrap_or(1)
+}
+
+/// [`derivatives_helper`]'s work.
+///
+/// # Safety
+/// As for [`derivatives_helper`].
+unsafe fn run_derivatives(env: *mut c_void, index: u64) -> u32 {
     // SAFETY: as in `task_helper`.
     let env = unsafe { &*env.cast::<Env>() };
     let b = index as usize;
