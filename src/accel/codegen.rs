@@ -260,11 +260,16 @@ impl<'a> Emitter<'a> {
             Instr::Formula {
                 ref ops,
                 ref outputs,
+                ref derivatives,
             } => {
                 let values = self.formula(ops);
                 for &(i, v) in outputs {
                     self.add_check(values[v]);
                     self.write(i, values[v]);
+                }
+                for &(i, v) in derivatives {
+                    self.add_check(values[v]);
+                    self.store(self.frame.dx, i, values[v]);
                 }
             }
             Instr::Call { task, ref writes } => {
@@ -280,13 +285,6 @@ impl<'a> Emitter<'a> {
                     }
                 }
             }
-            Instr::Derivative { from, to, len } => {
-                for k in 0..len {
-                    let v = self.signal(from + k);
-                    self.add_check(v);
-                    self.store(self.frame.dx, to + k, v);
-                }
-            }
             Instr::CallDerivatives { block } => {
                 self.call_engine(offset!(Helpers, derivatives), block);
             }
@@ -300,6 +298,7 @@ impl<'a> Emitter<'a> {
             let v = match *op {
                 FormulaOp::Const(i) => self.constant(i),
                 FormulaOp::Signal(i) => self.signal(i),
+                FormulaOp::State(i) => self.load(self.frame.x, i),
                 FormulaOp::Time => self.frame.t,
                 FormulaOp::StepTime => self.frame.t_step,
                 FormulaOp::Binary(op, a, b) => self.binary(op, values[a], values[b]),

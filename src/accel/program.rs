@@ -31,6 +31,8 @@ pub enum FormulaOp {
     Const(usize),
     /// A signal of the buffer.
     Signal(usize),
+    /// A continuous state.
+    State(usize),
     /// The stage time.
     Time,
     /// The start of the current solver step.
@@ -67,19 +69,18 @@ pub enum Instr {
     Discrete { from: usize, to: usize, len: usize },
     /// `signals[to + k] = x[from + k]`.
     State { from: usize, to: usize, len: usize },
-    /// A block's emitted arithmetic: `signals[i] = value v` for each `(i, v)` of `outputs`;
-    /// a non-finite output fails.
+    /// A block's emitted arithmetic: `signals[i] = value v` for each `(i, v)` of `outputs`,
+    /// `dx[i] = value v` for each of `derivatives`; a non-finite value among them fails.
     Formula {
         ops: Vec<FormulaOp>,
         outputs: Vec<(usize, usize)>,
+        derivatives: Vec<(usize, usize)>,
     },
     /// Task `task` of the plan, through the engine, which writes the ranges `(start, len)`.
     Call {
         task: usize,
         writes: Vec<(usize, usize)>,
     },
-    /// `dx[to + k] = signals[from + k]`.
-    Derivative { from: usize, to: usize, len: usize },
     /// Block `block`'s derivatives, through the engine (which checks them).
     CallDerivatives { block: usize },
 }
@@ -110,8 +111,7 @@ impl Program {
                 | Instr::Copy { len, .. }
                 | Instr::Values { len, .. }
                 | Instr::Discrete { len, .. }
-                | Instr::State { len, .. }
-                | Instr::Derivative { len, .. } => *len,
+                | Instr::State { len, .. } => *len,
                 Instr::Formula { ops, .. } => ops.len(),
                 Instr::Call { writes, .. } => 1 + writes.iter().map(|w| w.1).sum::<usize>(),
                 Instr::CallDerivatives { .. } => 1,
@@ -158,7 +158,7 @@ fn checks(instrs: &[Instr], n_signals: usize) -> Vec<bool> {
                 }
             }
             // checked where they are computed
-            Instr::Formula { .. } | Instr::Derivative { .. } | Instr::CallDerivatives { .. } => {}
+            Instr::Formula { .. } | Instr::CallDerivatives { .. } => {}
         }
         // what this instruction carries on: every output it writes is checked or carried on
         match *instr {
@@ -176,7 +176,18 @@ fn checks(instrs: &[Instr], n_signals: usize) -> Vec<bool> {
             Instr::Scale { from, len, .. } | Instr::Copy { from, len, .. } => {
                 carried[from..from + len].fill(true);
             }
-            Instr::Derivative { from, len, .. } => carried[from..from + len].fill(true),
+            // a derivative that is a signal itself (an integrator's) is checked: it carries
+            Instr::Formula {
+                ref ops,
+                ref derivatives,
+                ..
+            } => {
+                for &(_, v) in derivatives {
+                    if let FormulaOp::Signal(i) = ops[v] {
+                        carried[i] = true;
+                    }
+                }
+            }
             _ => {}
         }
     }
@@ -208,10 +219,10 @@ mod tests {
                 to: 2,
                 len: 1,
             },
-            Instr::Derivative {
-                from: 2,
-                to: 0,
-                len: 1,
+            Instr::Formula {
+                ops: vec![FormulaOp::Signal(2)],
+                outputs: Vec::new(),
+                derivatives: vec![(0, 0)],
             },
         ];
         assert_eq!(Program::new(instrs, 3).checked, [false, false, false]);
@@ -254,6 +265,7 @@ mod tests {
             Instr::Formula {
                 ops: vec![FormulaOp::Signal(1)],
                 outputs: vec![(3, 0)],
+                derivatives: Vec::new(),
             },
         ];
         assert_eq!(Program::new(instrs, 4).checked, [true, true, true, false]);

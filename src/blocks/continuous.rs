@@ -5,12 +5,13 @@
 //! form (MATLAB's `tf2ss`). A block whose output does not read its input (D = 0, an integrator)
 //! declares no feedthrough, so it breaks algebraic loops.
 
+use super::emit::{Emitter, Num};
 use super::nonlinear::ordered_as;
 use super::params::BuildError;
 use super::params::typed::{Count, Matrix, Positive};
 use super::{
-    Block, BlockSpec, BlockType, Context, Crossing, DerivativeForm, Direction, EventAction, Family,
-    Fault, Feedthrough, Inline, Outputs, PortSpec,
+    Block, BlockSpec, BlockType, Context, Crossing, Direction, EventAction, Family, Fault,
+    Feedthrough, Inline, Outputs, PortSpec,
 };
 
 /// The continuous block types.
@@ -234,8 +235,13 @@ impl Block for Integrator {
     }
 
     /// Without limits or reset the derivative is the input itself.
-    fn derivative_form(&self) -> Option<DerivativeForm> {
-        self.is_plain().then_some(DerivativeForm::Input(0))
+    fn emit_derivatives(
+        &self,
+        _e: &mut dyn Emitter,
+        x: &[Num],
+        inputs: &[Num],
+    ) -> Option<Vec<Num>> {
+        self.is_plain().then(|| inputs[..x.len()].to_vec())
     }
 
     fn derivatives(&self, ctx: &Context, dx: &mut [f64]) -> Result<(), Fault> {

@@ -378,17 +378,9 @@ pub enum Inline<'a> {
     /// The outputs, port after port, are the block's discrete states.
     DiscreteState,
     /// The outputs, port after port, are the block's continuous states (an integrator
-    /// without limits or reset). The interpreter calls such a block; an accelerated model
-    /// ([`crate::accel`]) reads its states directly.
+    /// without limits or reset, a wheel). The interpreter calls such a block; an accelerated
+    /// model ([`crate::accel`]) reads its states directly.
     ContinuousState,
-}
-
-/// A block's derivatives in a form an accelerated model evaluates itself
-/// ([`Block::derivative_form`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum DerivativeForm {
-    /// The derivatives are the elements of this input port (an integrator without limits).
-    Input(usize),
 }
 
 /// Everything a block may read in one evaluation: time, its own states, its inputs.
@@ -695,10 +687,17 @@ pub trait Block: Send + Sync + fmt::Debug {
         None
     }
 
-    /// The derivatives as a [`DerivativeForm`], when the block has one: an accelerated model
-    /// then computes them without a call. A block that offers a form must compute exactly that
-    /// in [`Block::derivatives`].
-    fn derivative_form(&self) -> Option<DerivativeForm> {
+    /// The derivatives as arithmetic ([`emit`]), when the block can write them so: `x` are
+    /// its continuous states, `inputs` the elements of its input ports; the answer is one
+    /// derivative per state. An accelerated model compiles them in place of a call. A block
+    /// that emits them must emit exactly what [`Block::derivatives`] computes, with no mode
+    /// held; its only fault may be a non-finite derivative.
+    fn emit_derivatives(
+        &self,
+        _e: &mut dyn emit::Emitter,
+        _x: &[emit::Num],
+        _inputs: &[emit::Num],
+    ) -> Option<Vec<emit::Num>> {
         None
     }
 

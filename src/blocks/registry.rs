@@ -269,7 +269,7 @@ mod tests {
     /// feedthrough from an input unmoved by it, and an inline form equal to `outputs`. The
     /// violations found, as messages.
     fn contract_violations(block: &dyn crate::blocks::Block) -> Vec<String> {
-        use crate::blocks::{DerivativeForm, Inline, Width};
+        use crate::blocks::{Inline, Width};
         // deterministic inputs in a range every block's domain accepts (sqrt, log, acos, an
         // index that rounds to 1)
         let mut seed = 12345u64;
@@ -371,14 +371,17 @@ mod tests {
                 found.push(format!("it emits {emitted:?}, `outputs` gives {y:?}"));
             }
         }
-        // the derivative form computes what `derivatives` computes
-        if let Some(DerivativeForm::Input(port)) = block.derivative_form()
-            && bits(&inputs[port]) != bits(&dx)
-        {
-            found.push(format!(
-                "the derivative form gives {:?}, `derivatives` gives {dx:?}",
-                inputs[port]
-            ));
+        // the emitted derivatives compute what `derivatives` computes
+        let (mut e, handles) =
+            crate::blocks::emit::Evaluate::new(0.3, 0.3, &[x.clone(), inputs.concat()].concat());
+        let (x_handles, u_handles) = handles.split_at(x.len());
+        if let Some(emitted) = block.emit_derivatives(&mut e, x_handles, u_handles) {
+            let emitted: Vec<f64> = emitted.iter().map(|&n| e.value(n)).collect();
+            if bits(&emitted) != bits(&dx) {
+                found.push(format!(
+                    "it emits the derivatives {emitted:?}, `derivatives` gives {dx:?}"
+                ));
+            }
         }
         found
     }

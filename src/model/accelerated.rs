@@ -8,8 +8,8 @@ use super::{Kernel, Model, Plan, Point, Task};
 use crate::accel::program::{FormulaOp, Instr, Program};
 use crate::accel::runtime::{BINARY, Frame, Helpers, UNARY};
 use crate::accel::{Compiled, Constants, Report};
+use crate::blocks::Inline;
 use crate::blocks::emit::{Binary, Emitter, Num, Unary};
-use crate::blocks::{DerivativeForm, Inline};
 
 /// The most signals, states or numbers an accelerated model may index (the code's offsets
 /// are 32-bit).
@@ -50,6 +50,13 @@ struct Env<'a> {
 unsafe fn derivatives<'a>(dx: *mut f64, n: usize) -> Option<&'a mut [f64]> {
     // SAFETY: as the caller promises.
     (!dx.is_null()).then(|| unsafe { std::slice::from_raw_parts_mut(dx, n) })
+}
+
+/// Which of a block's emissions a formula holds.
+#[derive(Debug, Clone, Copy)]
+enum Emitted {
+    Outputs,
+    Derivatives,
 }
 
 /// The emitter that records a block's arithmetic as a formula of the program, its numbers
@@ -301,7 +308,10 @@ impl Model {
         }
         if with_dx {
             for &b in &plan.derivatives {
-                instrs.push(self.derivative_form(b).unwrap_or_else(|| {
+                let emitted = (!self.may_hold_modes(b, holds_modes))
+                    .then(|| self.formula(b, Emitted::Derivatives, consts))
+                    .flatten();
+                instrs.push(emitted.unwrap_or_else(|| {
                     called[b] = true;
                     Instr::CallDerivatives { block: b }
                 }));
@@ -322,10 +332,9 @@ impl Model {
         consts: &mut Vec<f64>,
     ) -> Option<Vec<Instr>> {
         let cb = &self.blocks[task.block];
-        if holds_modes && cb.zc.clone().any(|k| self.crossing_matters[k]) {
+        if self.may_hold_modes(task.block, holds_modes) {
             return None;
         }
-        let inputs = &self.input_slots[cb.inputs.clone()];
         let written: usize = self.port_ranges(task).map(|r| r.len()).sum();
         let mut instrs = Vec::new();
         if written > 0 {
@@ -341,49 +350,71 @@ impl Model {
                     })
                 }
                 _ if task.in_place => {
-                    let mut formula = Formula {
-                        ops: Vec::new(),
-                        consts,
-                    };
-                    let elements: Vec<Num> = inputs
-                        .iter()
-                        .flat_map(|s| s.range())
-                        .map(|i| formula.push(FormulaOp::Signal(i)))
-                        .collect();
-                    let outputs = cb.block.emit(&mut formula, &elements)?;
-                    if outputs.len() != cb.out_len {
-                        return None;
-                    }
-                    instrs.push(Instr::Formula {
-                        ops: formula.ops,
-                        outputs: (cb.out_start..).zip(outputs.iter().map(|n| n.0)).collect(),
-                    });
+                    instrs.push(self.formula(task.block, Emitted::Outputs, consts)?)
                 }
                 _ => return None,
             }
         }
         if task.derivatives && with_dx {
-            instrs.push(self.derivative_form(task.block)?);
+            instrs.push(self.formula(task.block, Emitted::Derivatives, consts)?);
         }
         Some(instrs)
     }
 
-    /// Block `b`'s derivatives as compiled arithmetic, when it has a form and no crossing.
-    fn derivative_form(&self, b: usize) -> Option<Instr> {
+    /// Whether block `b` may hold a zero-crossing mode in this run (`holds_modes`: the run
+    /// locates crossings): then it is called, as its evaluation depends on the mode.
+    fn may_hold_modes(&self, b: usize, holds_modes: bool) -> bool {
+        holds_modes && self.blocks[b].zc.clone().any(|k| self.crossing_matters[k])
+    }
+
+    /// What block `b` emits ([`Block::emit`](crate::blocks::Block::emit) or
+    /// [`Block::emit_derivatives`](crate::blocks::Block::emit_derivatives)) as one formula, its
+    /// numbers appended to `consts`; `None` (and `consts` as it was) when it emits none.
+    fn formula(&self, b: usize, what: Emitted, consts: &mut Vec<f64>) -> Option<Instr> {
         let cb = &self.blocks[b];
-        let inputs = &self.input_slots[cb.inputs.clone()];
-        match cb.block.derivative_form()? {
-            DerivativeForm::Input(port)
-                if inputs.get(port).is_some_and(|s| s.len == cb.x.len()) && cb.zc.is_empty() =>
-            {
-                Some(Instr::Derivative {
-                    from: inputs[port].start,
-                    to: cb.x.start,
-                    len: cb.x.len(),
-                })
+        let mark = consts.len();
+        let mut formula = Formula {
+            ops: Vec::new(),
+            consts,
+        };
+        let inputs: Vec<Num> = self.input_slots[cb.inputs.clone()]
+            .iter()
+            .flat_map(|s| s.range())
+            .map(|i| formula.push(FormulaOp::Signal(i)))
+            .collect();
+        let (values, first, n) = match what {
+            Emitted::Outputs => (
+                cb.block.emit(&mut formula, &inputs),
+                cb.out_start,
+                cb.out_len,
+            ),
+            Emitted::Derivatives => {
+                let x: Vec<Num> =
+                    cb.x.clone()
+                        .map(|i| formula.push(FormulaOp::State(i)))
+                        .collect();
+                let dx = cb.block.emit_derivatives(&mut formula, &x, &inputs);
+                (dx, cb.x.start, cb.x.len())
             }
-            _ => None,
-        }
+        };
+        let ops = formula.ops;
+        let Some(values) = values.filter(|v| v.len() == n) else {
+            consts.truncate(mark);
+            return None;
+        };
+        let targets: Vec<(usize, usize)> = (first..).zip(values.iter().map(|v| v.0)).collect();
+        Some(match what {
+            Emitted::Outputs => Instr::Formula {
+                ops,
+                outputs: targets,
+                derivatives: Vec::new(),
+            },
+            Emitted::Derivatives => Instr::Formula {
+                ops,
+                outputs: Vec::new(),
+                derivatives: targets,
+            },
+        })
     }
 
     /// Plan `plan`'s compiled evaluation (with the derivatives when `dx` is given): whether

@@ -1,9 +1,10 @@
 //! The unsprung mass: one wheel's vertical motion between its tire and its suspension.
 
+use crate::blocks::emit::{Emitter, Num};
 use crate::blocks::params::typed::{NonNegative, Positive};
 use crate::blocks::params::{BuildError, Params};
 use crate::blocks::registry::{BlockType, Family};
-use crate::blocks::{Block, BlockSpec, Context, Fault, Feedthrough, Outputs, PortSpec};
+use crate::blocks::{Block, BlockSpec, Context, Fault, Feedthrough, Inline, Outputs, PortSpec};
 
 use super::Finite;
 
@@ -72,10 +73,23 @@ impl Block for WheelVertical {
         Ok(())
     }
 
+    /// The outputs are the states (height, velocity).
+    fn inline(&self) -> Option<Inline<'_>> {
+        Some(Inline::ContinuousState)
+    }
+
     fn derivatives(&self, ctx: &Context, dx: &mut [f64]) -> Result<(), Fault> {
         dx[0] = ctx.x[1];
         dx[1] = (ctx.u.scalar(1) - ctx.u.scalar(0)) / self.mass - self.g;
         Ok(())
+    }
+
+    fn emit_derivatives(&self, e: &mut dyn Emitter, x: &[Num], u: &[Num]) -> Option<Vec<Num>> {
+        let net = e.sub(u[1], u[0]);
+        let mass = e.constant(self.mass);
+        let acceleration = e.div(net, mass);
+        let g = e.constant(self.g);
+        Some(vec![x[1], e.sub(acceleration, g)])
     }
 }
 
