@@ -2,6 +2,7 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
+use crate::blocks::emit::{Binary, Emitter, Num, Unary};
 use crate::blocks::kit::reached;
 use crate::blocks::params::typed::{NonNegative, Positive};
 use crate::blocks::params::{BuildError, Params};
@@ -83,6 +84,31 @@ impl Block for Ackermann {
         y.set(0, left);
         y.set(1, right);
         Ok(())
+    }
+
+    /// [`Ackermann::wheel_angles`]; NaN where the linkage has no solution, so that the run
+    /// stops and the block's fault is told.
+    fn emit(&self, e: &mut dyn Emitter, u: &[Num]) -> Option<Vec<Num>> {
+        let delta = u[0];
+        let size = e.unary(Unary::Abs, delta);
+        let quarter_turn = e.constant(FRAC_PI_2);
+        let beyond = e.binary(Binary::Ge, size, quarter_turn);
+        let t = e.unary(Unary::Tan, delta);
+        let (one, k, zero) = (e.constant(1.0), e.constant(self.k), e.constant(0.0));
+        let kt = e.mul(k, t);
+        let left = e.sub(one, kt);
+        let right = e.add(one, kt);
+        let left_past = e.binary(Binary::Le, left, zero);
+        let right_past = e.binary(Binary::Le, right, zero);
+        let past = e.binary(Binary::Or, left_past, right_past);
+        let bad = e.binary(Binary::Or, beyond, past);
+        let nan = e.constant(f64::NAN);
+        let angle = |e: &mut dyn Emitter, side: Num| {
+            let ratio = e.div(t, side);
+            let a = e.unary(Unary::Atan, ratio);
+            e.select(bad, nan, a)
+        };
+        Some(vec![angle(e, left), angle(e, right)])
     }
 }
 
