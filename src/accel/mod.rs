@@ -2,8 +2,9 @@
 //!
 //! `solver: {accelerate: true}` or `--accelerate` asks for it. The model lowers each of its
 //! evaluation plans into a straight-line `program::Program` (the sums, gains, routing,
-//! constants, memories, plain integrators and `expr` formulas as arithmetic; every other block
-//! called through the engine), and Cranelift compiles the programs (`codegen`) into one
+//! constants, memories, plain integrators and the blocks that emit their arithmetic
+//! ([`crate::blocks::emit`]) as operations; every other block called through the engine), and
+//! Cranelift compiles the programs (`codegen`) into one
 //! piece of executable memory (`runtime::Code`). The compiled evaluation replaces the
 //! interpreter's fast path inside [`crate::model::Model`], so every solver, the Jacobian's
 //! finite differences and the event location run on it unchanged. When it fails (a block's
@@ -29,11 +30,15 @@ use program::Program;
 use runtime::{Code, Entry, Frame};
 
 /// The code generator's own sources: their hash is part of every cache key, so that code
-/// compiled by another version of the generator (or of the frame it reads) is never reused.
-const GENERATOR_SOURCES: [&str; 3] = [
+/// compiled by another version of the generator, of the frame it reads, of the helper tables
+/// (their order is the expressions' operations', in `expr.rs`) or of the lowering is never
+/// reused.
+const GENERATOR_SOURCES: [&str; 5] = [
     include_str!("codegen.rs"),
     include_str!("runtime.rs"),
     include_str!("program.rs"),
+    include_str!("../expr.rs"),
+    include_str!("../model/accelerated.rs"),
 ];
 
 /// A hash of [`GENERATOR_SOURCES`].
