@@ -5,7 +5,7 @@
 //! written in the function stays in a register for its later readers; only the buffer writes
 //! remain. Every call (a block through the engine, a library function) goes through a pointer
 //! in the frame's [`Helpers`], so the code holds no address: it is position-independent and
-//! can be cached on disk and mapped again by another process ([`super::code`]).
+//! can be cached on disk and mapped again by another process (`super::cache`).
 
 use cranelift_codegen::control::ControlPlane;
 use cranelift_codegen::ir::condcodes::FloatCC;

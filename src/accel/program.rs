@@ -3,9 +3,10 @@
 //! The model lowers each of its evaluation plans ([`crate::model`]) into a [`Program`]: the
 //! inline kernels, the plain integrators and the blocks that emit their arithmetic (`expr`,
 //! the fuzzy controller) as operations on buffer indices, every other block as a call into
-//! the engine. Numbers that come from parameters are
-//! not part of the program: they are slots of a table the model supplies at run time, so the
-//! cases of a sweep, which differ only in values, share one compiled program.
+//! the engine. Numbers that come from parameters are not part of the program: they are slots
+//! of a table the model supplies, which a single run writes into the code and a sweep reads at
+//! run time, so that the cases of a sweep, which differ only in values, share one compiled
+//! program.
 //!
 //! # Which values are checked
 //!
@@ -15,8 +16,9 @@
 //! Adding, subtracting, multiplying, scaling and copying carry it (`inf · 0` and `inf − inf`
 //! are NaN); a division carries its dividend, not its divisor (`1/inf = 0`); `min`, `max`, the
 //! emitted formulas and the blocks called are not trusted to (what a called block writes is
-//! checked after the call, like any other value). So a non-finite value anywhere still makes
-//! the evaluation fail, and the model's reference evaluation then names it.
+//! checked after the call, like any other value). A derivative that is a signal itself (an
+//! integrator's) carries that signal, as the derivatives are all checked. So a non-finite value
+//! anywhere still makes the evaluation fail, and the model's reference evaluation then names it.
 
 use std::fmt::Write as _;
 
