@@ -70,7 +70,8 @@ pub fn compile(
     let mut func = Function::with_name_signature(UserFuncName::default(), sig);
     let mut fctx = FunctionBuilderContext::new();
     let builder = FunctionBuilder::new(&mut func, &mut fctx);
-    Emitter::new(builder, program, constants, pointer, call_conv).emit(isa.frontend_config());
+    FunctionWriter::new(builder, program, constants, pointer, call_conv)
+        .emit(isa.frontend_config());
     let mut ctx = cranelift_codegen::Context::for_function(func);
     let code = ctx
         .compile(&**isa, &mut ControlPlane::default())
@@ -94,7 +95,7 @@ macro_rules! offset {
 }
 
 /// The pointers and numbers of the frame, loaded once at the function's entry.
-struct Frame_ {
+struct FrameValues {
     signals: Value,
     x: Value,
     xd: Value,
@@ -106,13 +107,13 @@ struct Frame_ {
     helpers: Value,
 }
 
-/// Emits one program's function.
-struct Emitter<'a> {
+/// Writes one program's function.
+struct FunctionWriter<'a> {
     b: FunctionBuilder<'a>,
     program: &'a Program,
     /// The table's numbers, when they are written into the code.
     constants: Option<&'a [f64]>,
-    frame: Frame_,
+    frame: FrameValues,
     /// Each signal's value where this function computed it.
     known: Vec<Option<Value>>,
     /// The sum of `v − v` over the checked values: 0 while they are all finite.
@@ -128,7 +129,7 @@ fn flags() -> MemFlagsData {
     MemFlagsData::trusted()
 }
 
-impl<'a> Emitter<'a> {
+impl<'a> FunctionWriter<'a> {
     fn new(
         mut b: FunctionBuilder<'a>,
         program: &'a Program,
@@ -141,7 +142,7 @@ impl<'a> Emitter<'a> {
         b.switch_to_block(entry);
         let frame_ptr = b.block_params(entry)[0];
         let mut load = |ty, offset| b.ins().load(ty, flags(), frame_ptr, offset);
-        let frame = Frame_ {
+        let frame = FrameValues {
             signals: load(pointer, offset!(Frame, signals)),
             x: load(pointer, offset!(Frame, x)),
             xd: load(pointer, offset!(Frame, xd)),
