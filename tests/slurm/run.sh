@@ -23,10 +23,23 @@ host="$(hostname -s)"
 cpus="$(nproc)"
 conf="$work/slurm.conf"
 
+# Stops the daemon whose pid is in file $1 and waits (up to 10 s) until it has exited, so that
+# it no longer writes its state while the folder is removed.
+stop_daemon() {
+    [[ -f "$1" ]] || return 0
+    local pid
+    pid="$(cat "$1")"
+    kill "$pid" 2>/dev/null || return 0
+    for _ in $(seq 50); do
+        kill -0 "$pid" 2>/dev/null || return 0
+        sleep 0.2
+    done
+}
+
 stop() {
-    [[ -f "$work/slurmd.pid" ]] && kill "$(cat "$work/slurmd.pid")" 2>/dev/null || true
-    [[ -f "$work/slurmctld.pid" ]] && kill "$(cat "$work/slurmctld.pid")" 2>/dev/null || true
-    [[ -f "$work/munge/munged.pid" ]] && kill "$(cat "$work/munge/munged.pid")" 2>/dev/null || true
+    stop_daemon "$work/slurmd.pid"
+    stop_daemon "$work/slurmctld.pid"
+    stop_daemon "$work/munge/munged.pid"
     if [[ "${1:-}" == failed ]]; then
         echo "--- slurmctld log" >&2; tail -20 "$work/slurmctld.log" >&2 || true
         echo "--- slurmd log" >&2; tail -20 "$work/slurmd.log" >&2 || true
