@@ -109,45 +109,45 @@ pub fn is_constant(name: &str) -> bool {
 /// A built-in function of one number.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Unary {
-    /// sine.
+    /// Sine.
     Sin,
-    /// cosine.
+    /// Cosine.
     Cos,
-    /// tangent.
+    /// Tangent.
     Tan,
-    /// arc sine.
+    /// Arc sine.
     Asin,
-    /// arc cosine.
+    /// Arc cosine.
     Acos,
-    /// arc tangent.
+    /// Arc tangent.
     Atan,
-    /// hyperbolic sine.
+    /// Hyperbolic sine.
     Sinh,
-    /// hyperbolic cosine.
+    /// Hyperbolic cosine.
     Cosh,
-    /// hyperbolic tangent.
+    /// Hyperbolic tangent.
     Tanh,
-    /// e^x.
+    /// E^x.
     Exp,
-    /// natural logarithm.
+    /// Natural logarithm.
     Ln,
-    /// base-10 logarithm.
+    /// Base-10 logarithm.
     Log10,
-    /// square root.
+    /// Square root.
     Sqrt,
-    /// absolute value.
+    /// Absolute value.
     Abs,
     /// −1, 0 or 1 ([`sign`]).
     Sign,
-    /// largest integer not above.
+    /// Largest integer not above.
     Floor,
-    /// smallest integer not below.
+    /// Smallest integer not below.
     Ceil,
-    /// nearest integer, halves away from zero.
+    /// Nearest integer, halves away from zero.
     Round,
-    /// radians to degrees.
+    /// Radians to degrees.
     Deg,
-    /// degrees to radians.
+    /// Degrees to radians.
     Rad,
     /// −x.
     Neg,
@@ -211,15 +211,15 @@ impl Unary {
 /// An operator or built-in function of two numbers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Binary {
-    /// a + b.
+    /// `a + b`.
     Add,
-    /// a − b.
+    /// `a − b`.
     Sub,
-    /// a · b.
+    /// `a · b`.
     Mul,
-    /// a / b.
+    /// `a / b`.
     Div,
-    /// remainder, with the sign of a.
+    /// Remainder, with the sign of a.
     Rem,
     /// a^b.
     Pow,

@@ -57,12 +57,7 @@ pub fn find_or_compile(
     context: &str,
     compile: impl FnOnce() -> Result<Vec<Vec<u8>>, String>,
 ) -> Result<(Arc<Code>, Source, Option<String>), String> {
-    let hashed = {
-        let mut h = std::collections::hash_map::DefaultHasher::new();
-        programs.hash(&mut h);
-        context.hash(&mut h);
-        h.finish()
-    };
+    let hashed = hash64(&(programs, context), 0);
     // held while compiling, so that the parallel cases of a sweep compile a structure once
     let mut memory = memory().lock().unwrap_or_else(|e| e.into_inner());
     let entries = memory.entry(hashed).or_default();
@@ -117,13 +112,15 @@ pub fn directory() -> Option<PathBuf> {
 
 /// A 128-bit hash of the key (the file name; the file holds the whole key).
 fn hash(key: &str) -> u128 {
-    let half = |salt: u8| {
-        let mut h = std::collections::hash_map::DefaultHasher::new();
-        salt.hash(&mut h);
-        key.hash(&mut h);
-        h.finish()
-    };
-    (u128::from(half(0)) << 64) | u128::from(half(1))
+    (u128::from(hash64(&key, 0)) << 64) | u128::from(hash64(&key, 1))
+}
+
+/// A 64-bit hash of `value`, seeded by `salt` (the in-process keys and the file names).
+pub(crate) fn hash64(value: &impl Hash, salt: u8) -> u64 {
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    salt.hash(&mut h);
+    value.hash(&mut h);
+    h.finish()
 }
 
 /// The functions of a cache file, when it exists, holds exactly `key` and is whole.

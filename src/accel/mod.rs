@@ -43,10 +43,7 @@ const GENERATOR_SOURCES: [&str; 5] = [
 
 /// A hash of [`GENERATOR_SOURCES`].
 fn generator_hash() -> u64 {
-    use std::hash::{Hash, Hasher};
-    let mut h = std::collections::hash_map::DefaultHasher::new();
-    GENERATOR_SOURCES.hash(&mut h);
-    h.finish()
+    cache::hash64(&GENERATOR_SOURCES, 0)
 }
 
 /// Where compiled code reads the numbers that come from parameters.

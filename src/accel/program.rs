@@ -122,15 +122,12 @@ impl Program {
     }
 
     /// The program written out: what the cache of compiled code is keyed by.
+    /// (The checks are derived from the instructions, so they are not written.)
     pub fn key(&self) -> String {
         let mut key = String::new();
         for instr in &self.instrs {
             let _ = writeln!(key, "{instr:?}");
         }
-        let checked: Vec<usize> = (0..self.checked.len())
-            .filter(|&i| self.checked[i])
-            .collect();
-        let _ = write!(key, "checked {checked:?} of {}", self.checked.len());
         key
     }
 }
