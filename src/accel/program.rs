@@ -87,6 +87,68 @@ pub enum Instr {
     CallDerivatives { block: usize },
 }
 
+impl FormulaOp {
+    /// The values it reads.
+    fn operands(&self) -> impl Iterator<Item = usize> {
+        let (list, n) = match *self {
+            FormulaOp::Binary(_, a, b) => ([a, b, 0], 2),
+            FormulaOp::Unary(_, a) => ([a, 0, 0], 1),
+            FormulaOp::Select(c, a, b) => ([c, a, b], 3),
+            _ => ([0; 3], 0),
+        };
+        list.into_iter().take(n)
+    }
+
+    /// The same operation on the values `new[i]` in place of `i`.
+    fn renumbered(self, new: &[usize]) -> Self {
+        match self {
+            FormulaOp::Binary(op, a, b) => FormulaOp::Binary(op, new[a], new[b]),
+            FormulaOp::Unary(f, a) => FormulaOp::Unary(f, new[a]),
+            FormulaOp::Select(c, a, b) => FormulaOp::Select(new[c], new[a], new[b]),
+            other => other,
+        }
+    }
+}
+
+impl Instr {
+    /// The formula of `ops` that sets the signals and derivatives `(index, value)` of
+    /// `outputs` and `derivatives`, without the operations none of them needs (a block emits
+    /// all its outputs; a task keeps those it writes).
+    pub fn formula(
+        ops: Vec<FormulaOp>,
+        mut outputs: Vec<(usize, usize)>,
+        mut derivatives: Vec<(usize, usize)>,
+    ) -> Self {
+        let mut needed = vec![false; ops.len()];
+        for &(_, v) in outputs.iter().chain(&derivatives) {
+            needed[v] = true;
+        }
+        for k in (0..ops.len()).rev() {
+            if needed[k] {
+                for operand in ops[k].operands() {
+                    needed[operand] = true;
+                }
+            }
+        }
+        let mut new = vec![usize::MAX; ops.len()];
+        let mut kept = Vec::with_capacity(ops.len());
+        for (k, op) in ops.into_iter().enumerate() {
+            if needed[k] {
+                new[k] = kept.len();
+                kept.push(op.renumbered(&new));
+            }
+        }
+        for (_, v) in outputs.iter_mut().chain(&mut derivatives) {
+            *v = new[*v];
+        }
+        Instr::Formula {
+            ops: kept,
+            outputs,
+            derivatives,
+        }
+    }
+}
+
 /// One evaluation as straight-line code: its instructions and which signals it checks.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub struct Program {
@@ -196,6 +258,33 @@ fn checks(instrs: &[Instr], n_signals: usize) -> Vec<bool> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_formula_keeps_only_what_its_targets_need() {
+        use crate::blocks::emit::{Binary as B, Unary as U};
+        use FormulaOp::{Signal, State};
+        // 0: x0, 1: u5, 2: 2·x0 (an output), 3: u5 + x0 (unused), 4: sin(2·x0) (a derivative)
+        let ops = vec![
+            State(0),
+            Signal(5),
+            FormulaOp::Binary(B::Mul, 0, 0),
+            FormulaOp::Binary(B::Add, 1, 0),
+            FormulaOp::Unary(U::Sin, 2),
+        ];
+        let formula = Instr::formula(ops, vec![(7, 2)], vec![(3, 4)]);
+        assert_eq!(
+            formula,
+            Instr::Formula {
+                ops: vec![
+                    State(0),
+                    FormulaOp::Binary(B::Mul, 0, 0),
+                    FormulaOp::Unary(U::Sin, 1)
+                ],
+                outputs: vec![(7, 1)],
+                derivatives: vec![(3, 2)],
+            }
+        );
+    }
 
     #[test]
     fn a_chain_of_gains_is_checked_only_where_it_leaves_the_arithmetic() {

@@ -952,7 +952,7 @@ impl Block for ExprBlock {
     }
 
     /// Each expression, its variables the inputs then the time.
-    fn emit(&self, e: &mut dyn Emitter, inputs: &[Num]) -> Option<Vec<Num>> {
+    fn emit(&self, e: &mut dyn Emitter, _x: &[Num], inputs: &[Num]) -> Option<Vec<Num>> {
         let mut vars = inputs.to_vec();
         vars.push(e.time());
         self.exprs.iter().map(|x| x.emit(e, &vars)).collect()

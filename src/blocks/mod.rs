@@ -678,12 +678,19 @@ pub trait Block: Send + Sync + fmt::Debug {
         None
     }
 
-    /// The outputs as arithmetic ([`emit`]), when the block can write them so: `inputs` are
-    /// the elements of its input ports, port after port; the answer is the elements of its
-    /// output ports, port after port. An accelerated model compiles them in place of a call.
-    /// A block that emits must emit exactly what [`Block::outputs`] computes, for every
-    /// output, without modes; its only fault may be a non-finite output.
-    fn emit(&self, _e: &mut dyn emit::Emitter, _inputs: &[emit::Num]) -> Option<Vec<emit::Num>> {
+    /// The outputs as arithmetic ([`emit`]), when the block can write them so: `x` are its
+    /// continuous states, `inputs` the elements of its input ports, port after port; the
+    /// answer is the elements of its output ports, port after port. An accelerated model
+    /// compiles them in place of a call, keeping the outputs a task writes (an output that
+    /// reads no input is computed before the inputs are: it must not use them). A block that
+    /// emits must emit exactly what [`Block::outputs`] computes, for every output, without
+    /// modes; its only fault may be a non-finite output.
+    fn emit(
+        &self,
+        _e: &mut dyn emit::Emitter,
+        _x: &[emit::Num],
+        _inputs: &[emit::Num],
+    ) -> Option<Vec<emit::Num>> {
         None
     }
 

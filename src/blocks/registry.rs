@@ -364,8 +364,10 @@ mod tests {
             ));
         }
         // the emitted arithmetic computes what `outputs` computes (at the context's 0.3 s)
-        let (mut e, handles) = crate::blocks::emit::Evaluate::new(0.3, 0.3, &inputs.concat());
-        if let Some(emitted) = block.emit(&mut e, &handles) {
+        let (mut e, handles) =
+            crate::blocks::emit::Evaluate::new(0.3, 0.3, &[x.clone(), inputs.concat()].concat());
+        let (x_handles, u_handles) = handles.split_at(x.len());
+        if let Some(emitted) = block.emit(&mut e, x_handles, u_handles) {
             let emitted: Vec<f64> = emitted.iter().map(|&n| e.value(n)).collect();
             if bits(&emitted) != bits(&y) {
                 found.push(format!("it emits {emitted:?}, `outputs` gives {y:?}"));

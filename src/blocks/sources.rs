@@ -56,7 +56,7 @@ impl<S: Signal> Block for Source<S> {
         self.0.next_breakpoint(t)
     }
 
-    fn emit(&self, e: &mut dyn Emitter, _inputs: &[Num]) -> Option<Vec<Num>> {
+    fn emit(&self, e: &mut dyn Emitter, _x: &[Num], _inputs: &[Num]) -> Option<Vec<Num>> {
         Some(vec![self.0.emit(e)?])
     }
 }

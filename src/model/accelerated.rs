@@ -54,8 +54,9 @@ unsafe fn derivatives<'a>(dx: *mut f64, n: usize) -> Option<&'a mut [f64]> {
 
 /// Which of a block's emissions a formula holds.
 #[derive(Debug, Clone, Copy)]
-enum Emitted {
-    Outputs,
+enum Emitted<'t> {
+    /// The outputs the task writes.
+    Outputs(&'t Task),
     Derivatives,
 }
 
@@ -321,9 +322,8 @@ impl Model {
     }
 
     /// A called task as compiled arithmetic, when each part of it has a form and its block
-    /// holds no mode (`holds_modes`: the run may hold them): the outputs it writes (all of the
-    /// block's, or none) and the derivatives it computes with them; its numbers appended to
-    /// `consts`.
+    /// holds no mode (`holds_modes`: the run may hold them): the outputs it writes and the
+    /// derivatives it computes with them; its numbers appended to `consts`.
     fn task_forms(
         &self,
         task: &Task,
@@ -338,21 +338,19 @@ impl Model {
         let written: usize = self.port_ranges(task).map(|r| r.len()).sum();
         let mut instrs = Vec::new();
         if written > 0 {
-            if written != cb.out_len {
-                return None;
-            }
             match cb.block.inline() {
-                Some(Inline::ContinuousState) if cb.x.len() == cb.out_len => {
+                Some(Inline::ContinuousState)
+                    if cb.x.len() == cb.out_len && written == cb.out_len =>
+                {
                     instrs.push(Instr::State {
                         from: cb.x.start,
                         to: cb.out_start,
                         len: cb.out_len,
                     })
                 }
-                _ if task.in_place => {
-                    instrs.push(self.formula(task.block, Emitted::Outputs, consts)?)
-                }
-                _ => return None,
+                // a formula reads all its inputs before it writes an output, so it may write
+                // in place even where the block's call may not
+                _ => instrs.push(self.formula(task.block, Emitted::Outputs(task), consts)?),
             }
         }
         if task.derivatives && with_dx {
@@ -368,8 +366,9 @@ impl Model {
     }
 
     /// What block `b` emits ([`Block::emit`](crate::blocks::Block::emit) or
-    /// [`Block::emit_derivatives`](crate::blocks::Block::emit_derivatives)) as one formula, its
-    /// numbers appended to `consts`; `None` (and `consts` as it was) when it emits none.
+    /// [`Block::emit_derivatives`](crate::blocks::Block::emit_derivatives)) as one formula
+    /// (of the outputs, those the task writes), its numbers appended to `consts`; `None` (and
+    /// `consts` as it was) when it emits none.
     fn formula(&self, b: usize, what: Emitted, consts: &mut Vec<f64>) -> Option<Instr> {
         let cb = &self.blocks[b];
         let mark = consts.len();
@@ -382,38 +381,35 @@ impl Model {
             .flat_map(|s| s.range())
             .map(|i| formula.push(FormulaOp::Signal(i)))
             .collect();
-        let (values, first, n) = match what {
-            Emitted::Outputs => (
-                cb.block.emit(&mut formula, &inputs),
-                cb.out_start,
-                cb.out_len,
+        let x: Vec<Num> =
+            cb.x.clone()
+                .map(|i| formula.push(FormulaOp::State(i)))
+                .collect();
+        let (values, n) = match what {
+            Emitted::Outputs(_) => (cb.block.emit(&mut formula, &x, &inputs), cb.out_len),
+            Emitted::Derivatives => (
+                cb.block.emit_derivatives(&mut formula, &x, &inputs),
+                cb.x.len(),
             ),
-            Emitted::Derivatives => {
-                let x: Vec<Num> =
-                    cb.x.clone()
-                        .map(|i| formula.push(FormulaOp::State(i)))
-                        .collect();
-                let dx = cb.block.emit_derivatives(&mut formula, &x, &inputs);
-                (dx, cb.x.start, cb.x.len())
-            }
         };
         let ops = formula.ops;
         let Some(values) = values.filter(|v| v.len() == n) else {
             consts.truncate(mark);
             return None;
         };
-        let targets: Vec<(usize, usize)> = (first..).zip(values.iter().map(|v| v.0)).collect();
         Some(match what {
-            Emitted::Outputs => Instr::Formula {
-                ops,
-                outputs: targets,
-                derivatives: Vec::new(),
-            },
-            Emitted::Derivatives => Instr::Formula {
-                ops,
-                outputs: Vec::new(),
-                derivatives: targets,
-            },
+            Emitted::Outputs(task) => {
+                let outputs = self
+                    .port_ranges(task)
+                    .flatten()
+                    .map(|i| (i, values[i - cb.out_start].0))
+                    .collect();
+                Instr::formula(ops, outputs, Vec::new())
+            }
+            Emitted::Derivatives => {
+                let derivatives = cb.x.clone().zip(values.iter().map(|v| v.0)).collect();
+                Instr::formula(ops, Vec::new(), derivatives)
+            }
         })
     }
 

@@ -272,7 +272,7 @@ impl Block for Sugeno {
     }
 
     /// [`Sugeno::evaluate`] as arithmetic: the degrees, then the rules in order.
-    fn emit(&self, e: &mut dyn Emitter, inputs: &[Num]) -> Option<Vec<Num>> {
+    fn emit(&self, e: &mut dyn Emitter, _x: &[Num], inputs: &[Num]) -> Option<Vec<Num>> {
         let mut degrees = Vec::with_capacity(self.n_degrees);
         for (input, &u) in self.inputs.iter().zip(inputs) {
             let gain = e.constant(input.gain);
@@ -809,7 +809,7 @@ mod tests {
                 for &b in &grid[i % 3..] {
                     let u = [a, b, a - b][..n].to_vec();
                     let (mut e, handles) = crate::blocks::emit::Evaluate::new(0.0, 0.0, &u);
-                    let out = fis.emit(&mut e, &handles).unwrap();
+                    let out = fis.emit(&mut e, &[], &handles).unwrap();
                     let emitted = e.value(out[0]);
                     let evaluated = fis.evaluate(|k| u[k]);
                     assert_eq!(

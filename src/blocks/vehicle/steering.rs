@@ -88,7 +88,7 @@ impl Block for Ackermann {
 
     /// [`Ackermann::wheel_angles`]; NaN where the linkage has no solution, so that the run
     /// stops and the block's fault is told.
-    fn emit(&self, e: &mut dyn Emitter, u: &[Num]) -> Option<Vec<Num>> {
+    fn emit(&self, e: &mut dyn Emitter, _x: &[Num], u: &[Num]) -> Option<Vec<Num>> {
         let delta = u[0];
         let size = e.unary(Unary::Abs, delta);
         let quarter_turn = e.constant(FRAC_PI_2);

@@ -112,7 +112,7 @@ impl Block for SpringPoly {
     }
 
     /// [`SpringPoly::force`], with no mode held.
-    fn emit(&self, e: &mut dyn Emitter, u: &[Num]) -> Option<Vec<Num>> {
+    fn emit(&self, e: &mut dyn Emitter, _x: &[Num], u: &[Num]) -> Option<Vec<Num>> {
         let x = u[0];
         let extend = |e: &mut dyn Emitter, end: &Tangent| {
             let (value, slope, at) = (
@@ -229,7 +229,7 @@ impl Block for DamperLinear {
         Ok(())
     }
 
-    fn emit(&self, e: &mut dyn Emitter, u: &[Num]) -> Option<Vec<Num>> {
+    fn emit(&self, e: &mut dyn Emitter, _x: &[Num], u: &[Num]) -> Option<Vec<Num>> {
         let c = e.constant(self.c);
         Some(vec![e.mul(c, u[0])])
     }
@@ -331,7 +331,7 @@ impl Block for DamperMrTanh {
     }
 
     /// [`DamperMrTanh::force`] at the applied current, and the current.
-    fn emit(&self, e: &mut dyn Emitter, u: &[Num]) -> Option<Vec<Num>> {
+    fn emit(&self, e: &mut dyn Emitter, _x: &[Num], u: &[Num]) -> Option<Vec<Num>> {
         let (v, x) = (u[0], u[1]);
         let i = e.clamp(u[2], 0.0, self.i_max);
         let k = |e: &mut dyn Emitter, value: f64| e.constant(value);
@@ -442,7 +442,7 @@ impl Block for AntiRollBar {
         Ok(())
     }
 
-    fn emit(&self, e: &mut dyn Emitter, u: &[Num]) -> Option<Vec<Num>> {
+    fn emit(&self, e: &mut dyn Emitter, _x: &[Num], u: &[Num]) -> Option<Vec<Num>> {
         let k = e.constant(self.k);
         let difference = e.sub(u[0], u[1]);
         let f = e.mul(k, difference);

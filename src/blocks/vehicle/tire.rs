@@ -188,7 +188,7 @@ impl Block for Pacejka89 {
         Ok(())
     }
 
-    fn emit(&self, e: &mut dyn Emitter, u: &[Num]) -> Option<Vec<Num>> {
+    fn emit(&self, e: &mut dyn Emitter, _x: &[Num], u: &[Num]) -> Option<Vec<Num>> {
         let fy = self.emit_lateral_force(e, u[0], u[1], u[2]);
         Some(vec![e.unary(Unary::Neg, fy)])
     }
@@ -292,7 +292,7 @@ impl Block for TireVertical {
     }
 
     /// [`TireVertical::force`] and the contact, with no mode held.
-    fn emit(&self, e: &mut dyn Emitter, u: &[Num]) -> Option<Vec<Num>> {
+    fn emit(&self, e: &mut dyn Emitter, _x: &[Num], u: &[Num]) -> Option<Vec<Num>> {
         let d = u[0];
         let (zero, kp, ka, d_break) = (
             e.constant(0.0),
@@ -389,7 +389,7 @@ impl Block for SlipAngle {
     }
 
     /// The slip angle; at rest NaN, so that the run stops and the block's fault is told.
-    fn emit(&self, e: &mut dyn Emitter, u: &[Num]) -> Option<Vec<Num>> {
+    fn emit(&self, e: &mut dyn Emitter, _x: &[Num], u: &[Num]) -> Option<Vec<Num>> {
         let (ux, uy, steer) = (u[0], u[1], u[2]);
         let angle = e.binary(Binary::Atan2, uy, ux);
         let slip = e.sub(angle, steer);

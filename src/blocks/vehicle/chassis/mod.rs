@@ -5,6 +5,7 @@
 use nalgebra::{Matrix3, SMatrix, SVector};
 use nalgebra::{Rotation3, Vector3};
 
+use crate::blocks::emit::{Emitter, Num};
 use crate::blocks::params::typed::{NonNegative, Positive};
 use crate::blocks::params::{BuildError, Params};
 use crate::blocks::registry::{BlockType, Family};
@@ -13,6 +14,8 @@ use crate::blocks::{
 };
 
 use super::Finite;
+
+mod emitted;
 
 crate::block_params! {
     /// The parameters of `chassis_6dof`.
@@ -114,9 +117,13 @@ const VEL: usize = 3;
 const EULER: usize = 6;
 const OMEGA: usize = 9;
 
-// Input ports.
+// Input ports, and where f_tire's elements start among the inputs'.
 const F_SUSP: usize = 0;
 const F_TIRE: usize = 1;
+const F_TIRE_AT: usize = 4;
+
+/// Below this |cos θ| the Euler-angle rates are singular (gimbal lock).
+const GIMBAL_LOCK_COS: f64 = 1e-6;
 
 // Output ports, the state-only ones first.
 const POSITION: usize = 0;
@@ -171,7 +178,7 @@ fn vec3(x: &[f64], at: usize) -> Vector3<f64> {
 /// Euler-angle rates (φ̇, θ̇, ψ̇) from the body rates `w` (MODEL.md §2).
 fn euler_rates(roll: f64, pitch: f64, w: &Vector3<f64>) -> Result<Vector3<f64>, Fault> {
     let cos_pitch = pitch.cos();
-    if cos_pitch.abs() < 1e-6 {
+    if cos_pitch.abs() < GIMBAL_LOCK_COS {
         return Err(Fault::new(format!(
             "pitch is {pitch} rad, at ±90°: the Euler-angle rates are singular (gimbal lock)"
         )));
@@ -210,7 +217,7 @@ impl Chassis {
             speed_hold,
         } = q;
         let corners = [(a1, b1), (a1, -b2), (-a2, b1), (-a2, -b2)];
-        if pitch0.cos().abs() < 1e-6 {
+        if pitch0.cos().abs() < GIMBAL_LOCK_COS {
             return Err(BuildError::param(
                 "pitch0",
                 "`pitch0` at ±90° puts the Euler angles in gimbal lock",
@@ -412,6 +419,14 @@ impl Block for Chassis {
         let a = a.unwrap_or_else(|| self.accelerations(&k, &ctx.u));
         Self::write_derivatives(ctx.x, &k, &a, dx)
     }
+
+    fn emit(&self, e: &mut dyn Emitter, x: &[Num], u: &[Num]) -> Option<Vec<Num>> {
+        Some(self.emit_outputs(e, x, u))
+    }
+
+    fn emit_derivatives(&self, e: &mut dyn Emitter, x: &[Num], u: &[Num]) -> Option<Vec<Num>> {
+        Some(self.emit_state_derivatives(e, x, u))
+    }
 }
 
 impl Chassis {
@@ -447,11 +462,16 @@ mod tests {
     const ZERO_SUSP: [f64; 4] = [0.0; 4];
     const ZERO_TIRE: [f64; 8] = [0.0; 8];
 
-    fn all_outputs(block: &dyn Block, x: &[f64], f_susp: &[f64], f_tire: &[f64]) -> Vec<Vec<f64>> {
+    pub(super) fn all_outputs(
+        block: &dyn Block,
+        x: &[f64],
+        f_susp: &[f64],
+        f_tire: &[f64],
+    ) -> Vec<Vec<f64>> {
         outputs_at(block, &[f_susp, f_tire], (0.0, 0.0), x, &[], Wanted::All).unwrap()
     }
 
-    fn chassis(given: Vec<(&str, ParamValue)>) -> Chassis {
+    pub(super) fn chassis(given: Vec<(&str, ParamValue)>) -> Chassis {
         let params = CHASSIS_6DOF.params_with(given, false).unwrap();
         Chassis::new(ChassisParams::read(&params).unwrap()).unwrap()
     }
@@ -610,7 +630,7 @@ mod tests {
     }
 
     /// A random state and random inputs for the property tests.
-    fn random_case(rng: &mut Rng) -> ([f64; 12], [f64; 4], [f64; 8]) {
+    pub(super) fn random_case(rng: &mut Rng) -> ([f64; 12], [f64; 4], [f64; 8]) {
         let mut x = [0.0; 12];
         let ranges = [
             (-50.0, 50.0),
