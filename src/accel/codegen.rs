@@ -7,6 +7,8 @@
 //! in the frame's [`Helpers`], so the code holds no address: it is position-independent and
 //! can be cached on disk and mapped again by another process (`super::cache`).
 
+use std::collections::HashMap;
+
 use cranelift_codegen::control::ControlPlane;
 use cranelift_codegen::ir::condcodes::FloatCC;
 use cranelift_codegen::ir::{
@@ -107,6 +109,22 @@ struct FrameValues {
     helpers: Value,
 }
 
+/// A value that depends on nothing but its operands during an evaluation (the table, the
+/// states and the helpers do not change while it runs, the library functions are pure): the
+/// function computes each once, where its first reader needs it. Cranelift merges equal
+/// arithmetic itself, but not loads after stores nor calls.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+enum Pure {
+    Const(usize),
+    State(usize),
+    Helper(i32),
+    Unary(Unary, Value),
+    Binary(Binary, Value, Value),
+}
+
+/// How many sums the checked values go to.
+const CHECK_SUMS: usize = 4;
+
 /// Writes one program's function.
 struct FunctionWriter<'a> {
     b: FunctionBuilder<'a>,
@@ -116,8 +134,14 @@ struct FunctionWriter<'a> {
     frame: FrameValues,
     /// Each signal's value where this function computed it.
     known: Vec<Option<Value>>,
-    /// The sum of `v − v` over the checked values: 0 while they are all finite.
-    check: Value,
+    /// The pure values computed so far.
+    computed: HashMap<Pure, Value>,
+    /// Sums of the checked values, taken in turn: finite while they are all finite (a
+    /// finite sum that overflows only sends the evaluation to the reference one, which
+    /// finds nothing). Several, so that the additions do not wait on each other.
+    checks: [Value; CHECK_SUMS],
+    /// The sum the next checked value goes to.
+    next_check: usize,
     fail: IrBlock,
     sig_task: SigRef,
     sig_unary: SigRef,
@@ -162,7 +186,7 @@ impl<'a> FunctionWriter<'a> {
         let sig_task = b.import_signature(signature(&[pointer, types::I64], types::I32));
         let sig_unary = b.import_signature(signature(&[types::F64], types::F64));
         let sig_binary = b.import_signature(signature(&[types::F64, types::F64], types::F64));
-        let check = b.ins().f64const(0.0);
+        let zero = b.ins().f64const(0.0);
         let fail = b.create_block();
         Self {
             b,
@@ -170,7 +194,9 @@ impl<'a> FunctionWriter<'a> {
             constants,
             frame,
             known: vec![None; program.checked.len()],
-            check,
+            computed: HashMap::new(),
+            checks: [zero; CHECK_SUMS],
+            next_check: 0,
             fail,
             sig_task,
             sig_unary,
@@ -182,8 +208,13 @@ impl<'a> FunctionWriter<'a> {
         for instr in &self.program.instrs {
             self.instr(instr);
         }
+        let check = self.checks[1..]
+            .iter()
+            .fold(self.checks[0], |sum, &v| self.b.ins().fadd(sum, v));
+        // s − s is 0 for a finite s, NaN for an infinite or NaN one
+        let zero_if_finite = self.b.ins().fsub(check, check);
         let zero = self.b.ins().f64const(0.0);
-        let fine = self.b.ins().fcmp(FloatCC::Equal, self.check, zero);
+        let fine = self.b.ins().fcmp(FloatCC::Equal, zero_if_finite, zero);
         let done = self.b.create_block();
         self.b.ins().brif(fine, done, &[], self.fail, &[]);
         self.b.switch_to_block(done);
@@ -299,11 +330,17 @@ impl<'a> FunctionWriter<'a> {
             let v = match *op {
                 FormulaOp::Const(i) => self.constant(i),
                 FormulaOp::Signal(i) => self.signal(i),
-                FormulaOp::State(i) => self.load(self.frame.x, i),
+                FormulaOp::State(i) => self.once(Pure::State(i), |w| w.load(w.frame.x, i)),
                 FormulaOp::Time => self.frame.t,
                 FormulaOp::StepTime => self.frame.t_step,
-                FormulaOp::Binary(op, a, b) => self.binary(op, values[a], values[b]),
-                FormulaOp::Unary(f, a) => self.unary(f, values[a]),
+                FormulaOp::Binary(op, a, b) => {
+                    let (a, b) = (values[a], values[b]);
+                    self.once(Pure::Binary(op, a, b), |w| w.binary(op, a, b))
+                }
+                FormulaOp::Unary(f, a) => {
+                    let a = values[a];
+                    self.once(Pure::Unary(f, a), |w| w.unary(f, a))
+                }
                 FormulaOp::Select(c, a, b) => {
                     let zero = self.b.ins().f64const(0.0);
                     let c = self.b.ins().fcmp(FloatCC::NotEqual, values[c], zero);
@@ -322,6 +359,16 @@ impl<'a> FunctionWriter<'a> {
             Unary::Abs => self.b.ins().fabs(x),
             Unary::Sqrt => self.b.ins().sqrt(x),
             Unary::Neg => self.b.ins().fneg(x),
+            // Rust's `to_degrees` and `to_radians` are one product by these constants
+            Unary::Deg | Unary::Rad => {
+                let factor = if f == Unary::Deg {
+                    1f64.to_degrees()
+                } else {
+                    1f64.to_radians()
+                };
+                let factor = self.b.ins().f64const(factor);
+                self.b.ins().fmul(x, factor)
+            }
             _ => {
                 let callee = self.helper(offset!(Helpers, unary) + 8 * f as i32);
                 let inst = self.b.ins().call_indirect(self.sig_unary, callee, &[x]);
@@ -406,17 +453,27 @@ impl<'a> FunctionWriter<'a> {
         self.b.switch_to_block(next);
     }
 
+    /// The value of `key`, made by `make` the first time.
+    fn once(&mut self, key: Pure, make: impl FnOnce(&mut Self) -> Value) -> Value {
+        if let Some(&v) = self.computed.get(&key) {
+            return v;
+        }
+        let v = make(self);
+        self.computed.insert(key, v);
+        v
+    }
+
     fn helper(&mut self, offset: i32) -> Value {
-        let pointer = self.b.func.dfg.value_type(self.frame.helpers);
-        self.b
-            .ins()
-            .load(pointer, flags(), self.frame.helpers, offset)
+        self.once(Pure::Helper(offset), |w| {
+            let pointer = w.b.func.dfg.value_type(w.frame.helpers);
+            w.b.ins().load(pointer, flags(), w.frame.helpers, offset)
+        })
     }
 
     fn constant(&mut self, i: usize) -> Value {
         match self.constants {
             Some(values) => self.b.ins().f64const(values[i]),
-            None => self.load(self.frame.consts, i),
+            None => self.once(Pure::Const(i), |w| w.load(w.frame.consts, i)),
         }
     }
 
@@ -437,8 +494,9 @@ impl<'a> FunctionWriter<'a> {
     }
 
     fn add_check(&mut self, v: Value) {
-        let zero_if_finite = self.b.ins().fsub(v, v);
-        self.check = self.b.ins().fadd(self.check, zero_if_finite);
+        let k = self.next_check;
+        self.checks[k] = self.b.ins().fadd(self.checks[k], v);
+        self.next_check = (k + 1) % CHECK_SUMS;
     }
 
     fn load(&mut self, base: Value, i: usize) -> Value {
@@ -455,4 +513,112 @@ impl<'a> FunctionWriter<'a> {
 /// The byte offset of element `i` of an `f64` array (programs are limited so that it fits).
 fn element_offset(i: usize) -> i32 {
     i32::try_from(i * 8).expect("programs index fewer than 2^28 elements")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::accel::runtime::{BINARY, Code, UNARY};
+
+    unsafe extern "C" fn no_engine(_: *mut std::ffi::c_void, _: u64) -> u32 {
+        1
+    }
+
+    static HELPERS: Helpers = Helpers {
+        task: no_engine,
+        derivatives: no_engine,
+        unary: UNARY,
+        binary: BINARY,
+    };
+
+    /// Every operation of the expressions, compiled (inline or through a helper), gives the
+    /// bits the interpreter's gives, for a spread of operands and the special values.
+    #[test]
+    fn every_operation_compiles_to_the_interpreters_bits() {
+        let mut x = 0.4217_f64;
+        let mut operands: Vec<f64> = (0..300)
+            .map(|_| {
+                x = (x * 3.9 * (1.0 - x)).abs().fract();
+                (x - 0.5) * 10f64.powf(8.0 * x - 4.0)
+            })
+            .collect();
+        operands.extend([
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            0.5,
+            2.5,
+            -2.5,
+            1e308,
+            f64::INFINITY,
+            f64::NAN,
+        ]);
+        let n = operands.len();
+        // signals: the operands, then each unary of each, then each binary of each pair
+        // (a, b) = (operands[i], operands[n − 1 − i]), then a choice by each
+        let mut ops: Vec<FormulaOp> = (0..n).map(FormulaOp::Signal).collect();
+        let mut outputs = Vec::new();
+        let mut expected = Vec::new();
+        let mut push = |ops: &mut Vec<FormulaOp>, op, value: f64| {
+            ops.push(op);
+            outputs.push((n + outputs.len(), ops.len() - 1));
+            expected.push(value);
+        };
+        for &f in &Unary::ALL {
+            for (i, &a) in operands.iter().enumerate() {
+                push(&mut ops, FormulaOp::Unary(f, i), f.apply(a));
+            }
+        }
+        for &op in &Binary::ALL {
+            for (i, &a) in operands.iter().enumerate() {
+                let b = operands[n - 1 - i];
+                push(
+                    &mut ops,
+                    FormulaOp::Binary(op, i, n - 1 - i),
+                    op.apply(a, b),
+                );
+            }
+        }
+        for (i, &c) in operands.iter().enumerate() {
+            let chosen = if c != 0.0 { operands[0] } else { operands[1] };
+            push(&mut ops, FormulaOp::Select(i, 0, 1), chosen);
+        }
+        let size = n + expected.len();
+        let program = Program::new(
+            vec![Instr::Formula {
+                ops,
+                outputs,
+                derivatives: Vec::new(),
+            }],
+            size,
+        );
+        let code = compile(&program, Some(&[]), host_isa().unwrap()).unwrap();
+        let code = Code::map(&[code]).unwrap();
+        let mut signals = operands.clone();
+        signals.resize(size, 0.0);
+        let frame = Frame {
+            signals: signals.as_mut_ptr(),
+            x: std::ptr::null(),
+            xd: std::ptr::null(),
+            dx: std::ptr::null_mut(),
+            consts: std::ptr::null(),
+            t: 0.0,
+            t_step: 0.0,
+            env: std::ptr::null_mut(),
+            helpers: &HELPERS,
+        };
+        // SAFETY: the program reads and writes only `signals`, of its size.
+        let failed = unsafe { code.entry(0)(&frame) };
+        assert_eq!(failed, 1, "a NaN result fails the evaluation");
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for (k, (got, want)) in bits(&signals[n..]).iter().zip(bits(&expected)).enumerate() {
+            assert!(
+                *got == want || (f64::from_bits(*got).is_nan() && f64::from_bits(want).is_nan()),
+                "result {k}: {} for {}",
+                f64::from_bits(*got),
+                f64::from_bits(want)
+            );
+        }
+    }
 }

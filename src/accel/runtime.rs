@@ -47,41 +47,95 @@ pub struct Helpers {
     pub binary: [extern "C" fn(f64, f64) -> f64; Binary::ALL.len()],
 }
 
-/// One `extern "C"` function per variant of `Unary`, calling the same Rust code the
-/// interpreter runs.
-macro_rules! unary_table {
-    ($($variant:ident),+ $(,)?) => {
-        [$({
-            extern "C" fn helper(x: f64) -> f64 {
-                Unary::$variant.apply(x)
-            }
-            helper as extern "C" fn(f64) -> f64
-        }),+]
-    };
+/// The C library's functions that Rust's `f64` methods call (on every target blocksim
+/// builds for, `f64::sin` is a call of the C `sin`, and so on): the code calls them directly.
+mod libm {
+    unsafe extern "C" {
+        pub safe fn sin(x: f64) -> f64;
+        pub safe fn cos(x: f64) -> f64;
+        pub safe fn tan(x: f64) -> f64;
+        pub safe fn asin(x: f64) -> f64;
+        pub safe fn acos(x: f64) -> f64;
+        pub safe fn atan(x: f64) -> f64;
+        pub safe fn sinh(x: f64) -> f64;
+        pub safe fn cosh(x: f64) -> f64;
+        pub safe fn tanh(x: f64) -> f64;
+        pub safe fn exp(x: f64) -> f64;
+        pub safe fn log(x: f64) -> f64;
+        pub safe fn log10(x: f64) -> f64;
+        pub safe fn fmod(a: f64, b: f64) -> f64;
+        pub safe fn atan2(a: f64, b: f64) -> f64;
+        pub safe fn hypot(a: f64, b: f64) -> f64;
+    }
 }
 
-/// One `extern "C"` function per variant of `Binary`.
-macro_rules! binary_table {
-    ($($variant:ident),+ $(,)?) => {
-        [$({
-            extern "C" fn helper(a: f64, b: f64) -> f64 {
-                Binary::$variant.apply(a, b)
-            }
-            helper as extern "C" fn(f64, f64) -> f64
-        }),+]
-    };
+/// An `extern "C"` function of `Unary::$variant`, calling the same Rust code the interpreter
+/// runs.
+macro_rules! unary {
+    ($variant:ident) => {{
+        extern "C" fn helper(x: f64) -> f64 {
+            Unary::$variant.apply(x)
+        }
+        helper as extern "C" fn(f64) -> f64
+    }};
+}
+
+/// An `extern "C"` function of `Binary::$variant`.
+macro_rules! binary {
+    ($variant:ident) => {{
+        extern "C" fn helper(a: f64, b: f64) -> f64 {
+            Binary::$variant.apply(a, b)
+        }
+        helper as extern "C" fn(f64, f64) -> f64
+    }};
 }
 
 /// The expressions' functions, in the order of `Unary::ALL`.
-pub const UNARY: [extern "C" fn(f64) -> f64; Unary::ALL.len()] = unary_table!(
-    Sin, Cos, Tan, Asin, Acos, Atan, Sinh, Cosh, Tanh, Exp, Ln, Log10, Sqrt, Abs, Sign, Floor,
-    Ceil, Round, Deg, Rad, Neg
-);
+pub const UNARY: [extern "C" fn(f64) -> f64; Unary::ALL.len()] = [
+    libm::sin,
+    libm::cos,
+    libm::tan,
+    libm::asin,
+    libm::acos,
+    libm::atan,
+    libm::sinh,
+    libm::cosh,
+    libm::tanh,
+    libm::exp,
+    libm::log,
+    libm::log10,
+    unary!(Sqrt),
+    unary!(Abs),
+    unary!(Sign),
+    unary!(Floor),
+    unary!(Ceil),
+    unary!(Round),
+    unary!(Deg),
+    unary!(Rad),
+    unary!(Neg),
+];
 
 /// The expressions' operations, in the order of `Binary::ALL`.
-pub const BINARY: [extern "C" fn(f64, f64) -> f64; Binary::ALL.len()] = binary_table!(
-    Add, Sub, Mul, Div, Rem, Pow, Eq, Ne, Gt, Lt, Ge, Le, And, Or, Atan2, Hypot, Min, Max
-);
+pub const BINARY: [extern "C" fn(f64, f64) -> f64; Binary::ALL.len()] = [
+    binary!(Add),
+    binary!(Sub),
+    binary!(Mul),
+    binary!(Div),
+    libm::fmod,
+    binary!(Pow),
+    binary!(Eq),
+    binary!(Ne),
+    binary!(Gt),
+    binary!(Lt),
+    binary!(Ge),
+    binary!(Le),
+    binary!(And),
+    binary!(Or),
+    libm::atan2,
+    libm::hypot,
+    binary!(Min),
+    binary!(Max),
+];
 
 /// A compiled evaluation's entry point.
 pub type Entry = unsafe extern "C" fn(frame: *const Frame) -> u32;
@@ -139,16 +193,32 @@ mod tests {
 
     #[test]
     fn each_helper_is_its_variant() {
-        for x in [-2.5, -0.0, 0.3, 7.0] {
+        let mut x = 0.7318_f64;
+        let samples = (0..2000).map(|_| {
+            // a spread of magnitudes and signs, and every special value
+            x = (x * 3.9 * (1.0 - x)).abs().fract();
+            (x - 0.5) * 10f64.powf(6.0 * x - 3.0)
+        });
+        let special = [
+            -2.5,
+            -0.0,
+            0.0,
+            0.3,
+            7.0,
+            1e300,
+            -1e-310,
+            f64::INFINITY,
+            f64::NAN,
+        ];
+        for x in samples.chain(special) {
             for (f, &kind) in UNARY.iter().zip(&Unary::ALL) {
                 assert_eq!(f(x).to_bits(), kind.apply(x).to_bits(), "{kind:?}({x})");
             }
             for (f, &kind) in BINARY.iter().zip(&Binary::ALL) {
-                assert_eq!(
-                    f(x, 1.5).to_bits(),
-                    kind.apply(x, 1.5).to_bits(),
-                    "{kind:?}"
-                );
+                for (a, b) in [(x, 1.5), (-1.5, x)] {
+                    let (got, want) = (f(a, b), kind.apply(a, b));
+                    assert_eq!(got.to_bits(), want.to_bits(), "{kind:?}({a}, {b})");
+                }
             }
         }
     }
