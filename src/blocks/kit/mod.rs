@@ -9,4 +9,4 @@ mod time;
 pub(crate) use element_wise::{ElementWise, ScalarFn, element};
 pub(crate) use ports::numbered;
 pub(crate) use table::{Extrapolation, Rows, Table};
-pub(crate) use time::{TIME_TOL, ahead, reached};
+pub(crate) use time::{TIME_TOL, ahead, reached, reached_from};

@@ -3,7 +3,7 @@
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use crate::blocks::emit::{Binary, Emitter, Num, Unary};
-use crate::blocks::kit::reached;
+use crate::blocks::kit::{reached, reached_from};
 use crate::blocks::params::typed::{NonNegative, Positive};
 use crate::blocks::params::{BuildError, Params};
 use crate::blocks::registry::{BlockType, Family};
@@ -242,6 +242,48 @@ impl Block for LaneChange {
     fn next_breakpoint(&self, t: f64) -> Option<f64> {
         self.breakpoints().into_iter().find(|&b| !reached(t, b))
     }
+
+    /// [`LaneChange::steer`] with the piece's lobe chosen before it is computed (one cosine,
+    /// not four): its amplitude (0 off the lobes), start and period by the piece's number.
+    fn emit(&self, e: &mut dyn Emitter, _x: &[Num], _u: &[Num]) -> Option<Vec<Num>> {
+        let t_piece = e.step_time();
+        let zero = e.constant(0.0);
+        let piece = self.breakpoints().iter().fold(zero, |count, &b| {
+            let from = e.constant(reached_from(b));
+            let reached = e.binary(Binary::Ge, t_piece, from);
+            e.add(count, reached)
+        });
+        let [t0, t1, _, t3, t4, _] = self.breakpoints();
+        // (piece, amplitude, start, period) of each lobe; any other piece is 0
+        let lobes = [
+            (1.0, self.amplitude, t0, self.period),
+            (2.0, -self.amplitude, t1, self.period),
+            (4.0, -self.amplitude2, t3, self.period2),
+            (5.0, self.amplitude2, t4, self.period2),
+        ];
+        let (mut amplitude, mut start, mut period) = (zero, zero, e.constant(1.0));
+        for (number, a, t_start, length) in lobes {
+            let number = e.constant(number);
+            let on = e.binary(Binary::Eq, piece, number);
+            let (a, t_start, length) = (e.constant(a), e.constant(t_start), e.constant(length));
+            amplitude = e.select(on, a, amplitude);
+            start = e.select(on, t_start, start);
+            period = e.select(on, length, period);
+        }
+        // lobe(t, start, period) = 0.5 (1 − cos(2π (t − start) / period)), never negative,
+        // so a zero amplitude gives +0 as `steer` does
+        let t = e.time();
+        let since = e.sub(t, start);
+        let two_pi = e.constant(2.0 * PI);
+        let phase = e.mul(two_pi, since);
+        let phase = e.div(phase, period);
+        let cos = e.unary(Unary::Cos, phase);
+        let one = e.constant(1.0);
+        let rise = e.sub(one, cos);
+        let half = e.constant(0.5);
+        let lobe = e.mul(half, rise);
+        Some(vec![e.mul(amplitude, lobe)])
+    }
 }
 
 fn build_steer_lane_change(p: &Params) -> Result<Box<dyn Block>, BuildError> {
@@ -428,5 +470,36 @@ mod tests {
         assert_eq!(delta(t0 + 0.005, t0 - 0.005), 0.0);
         let err = build_error(&STEER_LANE_CHANGE, vec![("period2", num(0.0))]);
         assert_eq!(err.param.as_deref(), Some("period2"));
+    }
+
+    /// The emitted schedule is `steer` to the bit on every piece, at breakpoints within the
+    /// tolerance and past them, in steps that started before a breakpoint, and with a
+    /// negative amplitude and no dwell.
+    #[test]
+    fn lane_change_emits_its_steering_to_the_bit() {
+        use crate::blocks::emit::Evaluate;
+        let given = [
+            vec![],
+            vec![
+                ("amplitude", num(-0.05)),
+                ("dwell", num(0.0)),
+                ("period2", num(2.0)),
+            ],
+        ];
+        for given in given {
+            let lc = driver(given);
+            let mut times = vec![-1.0, 0.0, 100.0];
+            for b in lc.breakpoints() {
+                times.extend([b - 1e-3, b - 1e-10, b, b + 1e-10, b + 0.3]);
+            }
+            for &t_step in &times {
+                for t in [t_step, t_step + 0.004, t_step + 0.01] {
+                    let (mut e, _) = Evaluate::new(t, t_step, &[]);
+                    let out = lc.emit(&mut e, &[], &[]).unwrap();
+                    let (emitted, steered) = (e.value(out[0]), lc.steer(t_step, t));
+                    assert_eq!(emitted.to_bits(), steered.to_bits(), "t {t}, step {t_step}");
+                }
+            }
+        }
     }
 }
