@@ -136,6 +136,9 @@ struct FunctionWriter<'a> {
     known: Vec<Option<Value>>,
     /// The pure values computed so far.
     computed: HashMap<Pure, Value>,
+    /// The condition each truth value (1.0 or 0.0 of a comparison) was made from, so that a
+    /// choice or a logical operation by it tests the condition itself.
+    conditions: HashMap<Value, Value>,
     /// Sums of the checked values, taken in turn: finite while they are all finite (a
     /// finite sum that overflows only sends the evaluation to the reference one, which
     /// finds nothing). Several, so that the additions do not wait on each other.
@@ -195,6 +198,7 @@ impl<'a> FunctionWriter<'a> {
             frame,
             known: vec![None; program.checked.len()],
             computed: HashMap::new(),
+            conditions: HashMap::new(),
             checks: [zero; CHECK_SUMS],
             next_check: 0,
             fail,
@@ -342,8 +346,7 @@ impl<'a> FunctionWriter<'a> {
                     self.once(Pure::Unary(f, a), |w| w.unary(f, a))
                 }
                 FormulaOp::Select(c, a, b) => {
-                    let zero = self.b.ins().f64const(0.0);
-                    let c = self.b.ins().fcmp(FloatCC::NotEqual, values[c], zero);
+                    let c = self.condition(values[c]);
                     self.b.ins().select(c, values[a], values[b])
                 }
             };
@@ -392,9 +395,8 @@ impl<'a> FunctionWriter<'a> {
             Binary::Ge => compare(FloatCC::GreaterThanOrEqual),
             Binary::Le => compare(FloatCC::LessThanOrEqual),
             Binary::And | Binary::Or => {
-                let zero = self.b.ins().f64const(0.0);
-                let a = self.b.ins().fcmp(FloatCC::NotEqual, l, zero);
-                let c = self.b.ins().fcmp(FloatCC::NotEqual, r, zero);
+                let a = self.condition(l);
+                let c = self.condition(r);
                 let both = if op == Binary::And {
                     self.b.ins().band(a, c)
                 } else {
@@ -427,7 +429,20 @@ impl<'a> FunctionWriter<'a> {
     fn truth(&mut self, condition: Value) -> Value {
         let one = self.b.ins().f64const(1.0);
         let zero = self.b.ins().f64const(0.0);
-        self.b.ins().select(condition, one, zero)
+        let truth = self.b.ins().select(condition, one, zero);
+        self.conditions.insert(truth, condition);
+        truth
+    }
+
+    /// Whether `v` is not 0 (NaN included): the comparison it is the truth of, if it is one.
+    fn condition(&mut self, v: Value) -> Value {
+        match self.conditions.get(&v) {
+            Some(&condition) => condition,
+            None => {
+                let zero = self.b.ins().f64const(0.0);
+                self.b.ins().fcmp(FloatCC::NotEqual, v, zero)
+            }
+        }
     }
 
     /// Calls the engine's helper at `offset` for item `index`; a non-zero answer fails.
@@ -580,9 +595,31 @@ mod tests {
                 );
             }
         }
+        let choose = |c: f64, a: f64, b: f64| if c != 0.0 { a } else { b };
         for (i, &c) in operands.iter().enumerate() {
-            let chosen = if c != 0.0 { operands[0] } else { operands[1] };
-            push(&mut ops, FormulaOp::Select(i, 0, 1), chosen);
+            push(
+                &mut ops,
+                FormulaOp::Select(i, 0, 1),
+                choose(c, operands[0], operands[1]),
+            );
+        }
+        // choices and logic by comparisons (which test the comparison's condition itself)
+        for (i, &a) in operands.iter().enumerate() {
+            let (j, k) = (n - 1 - i, (i + 7) % n);
+            let (b, c) = (operands[j], operands[k]);
+            let less = Binary::Lt.apply(a, b);
+            push(&mut ops, FormulaOp::Binary(Binary::Lt, i, j), less);
+            let lt = ops.len() - 1;
+            let at_least = Binary::Ge.apply(a, c);
+            push(&mut ops, FormulaOp::Binary(Binary::Ge, i, k), at_least);
+            let ge = ops.len() - 1;
+            push(&mut ops, FormulaOp::Select(lt, j, i), choose(less, b, a));
+            for logic in [Binary::And, Binary::Or] {
+                let both = logic.apply(less, at_least);
+                push(&mut ops, FormulaOp::Binary(logic, lt, ge), both);
+                let l = ops.len() - 1;
+                push(&mut ops, FormulaOp::Select(l, k, i), choose(both, c, a));
+            }
         }
         let size = n + expected.len();
         let program = Program::new(
