@@ -7,13 +7,13 @@
 //! in the frame's [`Helpers`], so the code holds no address: it is position-independent and
 //! can be cached on disk and mapped again by another process (`super::cache`).
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 use cranelift_codegen::control::ControlPlane;
 use cranelift_codegen::ir::condcodes::FloatCC;
 use cranelift_codegen::ir::{
-    AbiParam, Block as IrBlock, Function, InstBuilder, MemFlagsData, SigRef, Signature,
-    UserFuncName, Value, types,
+    AbiParam, Block as IrBlock, Function, InstBuilder, MemFlagsData, SigRef, Signature, StackSlot,
+    StackSlotData, StackSlotKind, UserFuncName, Value, types,
 };
 use cranelift_codegen::isa::OwnedTargetIsa;
 use cranelift_codegen::settings::{self, Configurable};
@@ -149,6 +149,9 @@ struct FunctionWriter<'a> {
     sig_task: SigRef,
     sig_unary: SigRef,
     sig_binary: SigRef,
+    sig_sin_cos: SigRef,
+    /// Where a [`Helpers::sin_cos`] call writes its two values.
+    sin_cos_slot: StackSlot,
 }
 
 /// Memory that only this evaluation touches, in bounds and aligned.
@@ -189,6 +192,12 @@ impl<'a> FunctionWriter<'a> {
         let sig_task = b.import_signature(signature(&[pointer, types::I64], types::I32));
         let sig_unary = b.import_signature(signature(&[types::F64], types::F64));
         let sig_binary = b.import_signature(signature(&[types::F64, types::F64], types::F64));
+        let mut sig = Signature::new(call_conv);
+        sig.params
+            .extend([AbiParam::new(types::F64), AbiParam::new(pointer)]);
+        let sig_sin_cos = b.import_signature(sig);
+        let sin_cos_slot =
+            b.create_sized_stack_slot(StackSlotData::new(StackSlotKind::ExplicitSlot, 16, 3));
         let zero = b.ins().f64const(0.0);
         let fail = b.create_block();
         Self {
@@ -205,6 +214,8 @@ impl<'a> FunctionWriter<'a> {
             sig_task,
             sig_unary,
             sig_binary,
+            sig_sin_cos,
+            sin_cos_slot,
         }
     }
 
@@ -329,6 +340,16 @@ impl<'a> FunctionWriter<'a> {
 
     /// The values of an emitted formula, in order.
     fn formula(&mut self, ops: &[FormulaOp]) -> Vec<Value> {
+        // the operands whose sine and cosine both are needed: one call computes the two
+        let operands_of = |f: Unary| -> HashSet<usize> {
+            ops.iter()
+                .filter_map(|op| match *op {
+                    FormulaOp::Unary(g, a) if g == f => Some(a),
+                    _ => None,
+                })
+                .collect()
+        };
+        let both: HashSet<usize> = &operands_of(Unary::Sin) & &operands_of(Unary::Cos);
         let mut values: Vec<Value> = Vec::with_capacity(ops.len());
         for op in ops {
             let v = match *op {
@@ -340,6 +361,11 @@ impl<'a> FunctionWriter<'a> {
                 FormulaOp::Binary(op, a, b) => {
                     let (a, b) = (values[a], values[b]);
                     self.once(Pure::Binary(op, a, b), |w| w.binary(op, a, b))
+                }
+                FormulaOp::Unary(f @ (Unary::Sin | Unary::Cos), i) if both.contains(&i) => {
+                    let a = values[i];
+                    self.sin_cos(a);
+                    self.computed[&Pure::Unary(f, a)]
                 }
                 FormulaOp::Unary(f, a) => {
                     let a = values[a];
@@ -375,7 +401,9 @@ impl<'a> FunctionWriter<'a> {
             _ => {
                 let callee = self.helper(offset!(Helpers, unary) + 8 * f as i32);
                 let inst = self.b.ins().call_indirect(self.sig_unary, callee, &[x]);
-                self.b.inst_results(inst)[0]
+                let result = self.b.inst_results(inst)[0];
+                self.new_block();
+                result
             }
         }
     }
@@ -420,7 +448,9 @@ impl<'a> FunctionWriter<'a> {
             None => {
                 let callee = self.helper(offset!(Helpers, binary) + 8 * op as i32);
                 let inst = self.b.ins().call_indirect(self.sig_binary, callee, &[l, r]);
-                self.b.inst_results(inst)[0]
+                let result = self.b.inst_results(inst)[0];
+                self.new_block();
+                result
             }
         }
     }
@@ -443,6 +473,35 @@ impl<'a> FunctionWriter<'a> {
                 self.b.ins().fcmp(FloatCC::NotEqual, v, zero)
             }
         }
+    }
+
+    /// The sine and the cosine of `x`, by one call, as the pure values they are (unless they
+    /// are known already).
+    fn sin_cos(&mut self, x: Value) {
+        let keys = [Pure::Unary(Unary::Sin, x), Pure::Unary(Unary::Cos, x)];
+        if keys.iter().all(|k| self.computed.contains_key(k)) {
+            return;
+        }
+        let pointer = self.b.func.dfg.value_type(self.frame.helpers);
+        let callee = self.helper(offset!(Helpers, sin_cos));
+        let out = self.b.ins().stack_addr(pointer, self.sin_cos_slot, 0);
+        self.b
+            .ins()
+            .call_indirect(self.sig_sin_cos, callee, &[x, out]);
+        for (k, key) in keys.into_iter().enumerate() {
+            let v = (self.b.ins()).stack_load(pointer, types::F64, self.sin_cos_slot, 8 * k as i32);
+            self.computed.insert(key, v);
+        }
+        self.new_block();
+    }
+
+    /// Continues in a new block (falling through, so no jump is emitted): Cranelift makes a
+    /// constant again in each block that uses it rather than keep it in a register across
+    /// calls, where it would be spilled to the stack and reloaded.
+    fn new_block(&mut self) {
+        let next = self.b.create_block();
+        self.b.ins().jump(next, &[]);
+        self.b.switch_to_block(next);
     }
 
     /// Calls the engine's helper at `offset` for item `index`; a non-zero answer fails.
@@ -533,7 +592,7 @@ fn element_offset(i: usize) -> i32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::accel::runtime::{BINARY, Code, UNARY};
+    use crate::accel::runtime::{BINARY, Code, UNARY, sin_cos};
 
     unsafe extern "C" fn no_engine(_: *mut std::ffi::c_void, _: u64) -> u32 {
         1
@@ -544,6 +603,7 @@ mod tests {
         derivatives: no_engine,
         unary: UNARY,
         binary: BINARY,
+        sin_cos,
     };
 
     /// Every operation of the expressions, compiled (inline or through a helper), gives the

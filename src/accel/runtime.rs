@@ -45,6 +45,25 @@ pub struct Helpers {
     pub unary: [extern "C" fn(f64) -> f64; Unary::ALL.len()],
     /// [`Binary::apply`] of each operation, in the order of `Binary::ALL`.
     pub binary: [extern "C" fn(f64, f64) -> f64; Binary::ALL.len()],
+    /// [`sin_cos`]: both from one call, where a formula needs both of one value.
+    pub sin_cos: SinCos,
+}
+
+/// Writes `x.sin()` and `x.cos()` to `out[0]` and `out[1]`.
+pub type SinCos = unsafe extern "C" fn(x: f64, out: *mut f64);
+
+/// Rust's `f64::sin_cos` (which the C library's `sincos` computes where it has one, the same
+/// bits as `sin` and `cos`: the registry's contract test and this module's test compare them).
+///
+/// # Safety
+/// `out` points to two writable values.
+pub unsafe extern "C" fn sin_cos(x: f64, out: *mut f64) {
+    let (s, c) = x.sin_cos();
+    // SAFETY: as the caller promises.
+    unsafe {
+        *out = s;
+        *out.add(1) = c;
+    }
 }
 
 /// The C library's functions that Rust's `f64` methods call (on every target blocksim
@@ -214,6 +233,15 @@ mod tests {
             for (f, &kind) in UNARY.iter().zip(&Unary::ALL) {
                 assert_eq!(f(x).to_bits(), kind.apply(x).to_bits(), "{kind:?}({x})");
             }
+            let mut both = [0.0; 2];
+            // SAFETY: two values to write.
+            unsafe { sin_cos(x, both.as_mut_ptr()) };
+            let apart = [Unary::Sin.apply(x), Unary::Cos.apply(x)];
+            assert_eq!(
+                both.map(f64::to_bits),
+                apart.map(f64::to_bits),
+                "sin_cos({x})"
+            );
             for (f, &kind) in BINARY.iter().zip(&Binary::ALL) {
                 for (a, b) in [(x, 1.5), (-1.5, x)] {
                     let (got, want) = (f(a, b), kind.apply(a, b));

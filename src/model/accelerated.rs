@@ -6,7 +6,7 @@ use std::ffi::c_void;
 
 use super::{Kernel, Model, Plan, Point, Task};
 use crate::accel::program::{FormulaOp, Instr, Program};
-use crate::accel::runtime::{BINARY, Frame, Helpers, UNARY};
+use crate::accel::runtime::{BINARY, Frame, Helpers, UNARY, sin_cos};
 use crate::accel::{Compiled, Constants, Report};
 use crate::blocks::Inline;
 use crate::blocks::emit::{Binary, Emitter, Num, Unary};
@@ -106,6 +106,7 @@ static HELPERS: Helpers = Helpers {
     derivatives: derivatives_helper,
     unary: UNARY,
     binary: BINARY,
+    sin_cos,
 };
 
 /// Runs task `index` of the plan through the block (the compiled code checks what it wrote;
