@@ -311,7 +311,6 @@ impl<'a> FunctionWriter<'a> {
             } => {
                 let values = self.formula(ops);
                 for &(i, v) in outputs {
-                    self.add_check(values[v]);
                     self.write(i, values[v]);
                 }
                 for &(i, v) in derivatives {

@@ -14,11 +14,13 @@
 //! The program checks fewer: a value is not checked when one of its readers carries a
 //! non-finite value on into a value that is itself checked or carried on ([`Program::checked`]).
 //! Adding, subtracting, multiplying, scaling and copying carry it (`inf · 0` and `inf − inf`
-//! are NaN); a division carries its dividend, not its divisor (`1/inf = 0`); `min`, `max`, the
-//! emitted formulas and the blocks called are not trusted to (what a called block writes is
-//! checked after the call, like any other value). A derivative that is a signal itself (an
-//! integrator's) carries that signal, as the derivatives are all checked. So a non-finite value
-//! anywhere still makes the evaluation fail, and the model's reference evaluation then names it.
+//! are NaN); a division carries its dividend, not its divisor (`1/inf = 0`); in an emitted
+//! formula, so do the functions that are not finite where their argument is not (`sin`,
+//! `sqrt`, `ln`, `floor`, … but not `exp`, `atan`, `tanh` or `sign`, and no choice or
+//! comparison), from a signal it reads to an output or a derivative; `min`, `max` and the blocks
+//! called are not trusted to (what a called block writes is checked after the call, like any
+//! other value). The derivatives are all checked. So a non-finite value anywhere still makes the
+//! evaluation fail, and the model's reference evaluation then names it.
 
 use std::fmt::Write as _;
 
@@ -72,7 +74,8 @@ pub enum Instr {
     /// `signals[to + k] = x[from + k]`.
     State { from: usize, to: usize, len: usize },
     /// A block's emitted arithmetic: `signals[i] = value v` for each `(i, v)` of `outputs`,
-    /// `dx[i] = value v` for each of `derivatives`; a non-finite value among them fails.
+    /// `dx[i] = value v` for each of `derivatives`; a non-finite derivative fails, and so does
+    /// a non-finite output that is checked.
     Formula {
         ops: Vec<FormulaOp>,
         outputs: Vec<(usize, usize)>,
@@ -88,6 +91,20 @@ pub enum Instr {
 }
 
 impl FormulaOp {
+    /// The values it reads whose non-finite value makes its own non-finite (see the module
+    /// docs).
+    fn carried(&self) -> impl Iterator<Item = usize> {
+        let (list, n) = match *self {
+            FormulaOp::Binary(Binary::Add | Binary::Sub | Binary::Mul | Binary::Hypot, a, b) => {
+                ([a, b], 2)
+            }
+            FormulaOp::Binary(Binary::Div | Binary::Rem, a, _) => ([a, 0], 1),
+            FormulaOp::Unary(f, a) if unary_carries(f) => ([a, 0], 1),
+            _ => ([0; 2], 0),
+        };
+        list.into_iter().take(n)
+    }
+
     /// The values it reads.
     fn operands(&self) -> impl Iterator<Item = usize> {
         let (list, n) = match *self {
@@ -147,6 +164,12 @@ impl Instr {
             derivatives,
         }
     }
+}
+
+/// Whether `f` of a non-finite value is non-finite (`exp(−∞) = 0`, `atan(∞) = π/2`,
+/// `tanh(∞) = 1` and `sign(∞) = 1` are not).
+fn unary_carries(f: Unary) -> bool {
+    !matches!(f, Unary::Exp | Unary::Atan | Unary::Tanh | Unary::Sign)
 }
 
 /// One evaluation as straight-line code: its instructions and which signals it checks.
@@ -218,8 +241,13 @@ fn checks(instrs: &[Instr], n_signals: usize) -> Vec<bool> {
                     decide(start..start + len);
                 }
             }
-            // checked where they are computed
-            Instr::Formula { .. } | Instr::CallDerivatives { .. } => {}
+            Instr::Formula { ref outputs, .. } => {
+                for &(i, _) in outputs {
+                    decide(i..i + 1);
+                }
+            }
+            // checked by the engine
+            Instr::CallDerivatives { .. } => {}
         }
         // what this instruction carries on: every output it writes is checked or carried on
         match *instr {
@@ -237,14 +265,26 @@ fn checks(instrs: &[Instr], n_signals: usize) -> Vec<bool> {
             Instr::Scale { from, len, .. } | Instr::Copy { from, len, .. } => {
                 carried[from..from + len].fill(true);
             }
-            // a derivative that is a signal itself (an integrator's) is checked: it carries
+            // every output is checked or carried on, every derivative checked: a signal that
+            // reaches one by carrying operations is carried
             Instr::Formula {
                 ref ops,
+                ref outputs,
                 ref derivatives,
-                ..
             } => {
-                for &(_, v) in derivatives {
-                    if let FormulaOp::Signal(i) = ops[v] {
+                let mut reaches = vec![false; ops.len()];
+                for &(_, v) in outputs.iter().chain(derivatives) {
+                    reaches[v] = true;
+                }
+                for k in (0..ops.len()).rev() {
+                    if reaches[k] {
+                        for operand in ops[k].carried() {
+                            reaches[operand] = true;
+                        }
+                    }
+                }
+                for (op, _) in ops.iter().zip(&reaches).filter(|(_, r)| **r) {
+                    if let FormulaOp::Signal(i) = *op {
                         carried[i] = true;
                     }
                 }
@@ -339,7 +379,20 @@ mod tests {
     }
 
     #[test]
-    fn a_value_read_only_by_a_call_or_an_expr_is_checked() {
+    fn a_value_read_only_by_a_call_or_through_a_hiding_function_is_checked() {
+        use crate::blocks::emit::Unary as U;
+        // signals 0, 1: states; 2: a call's; 3 = 2·s1 and 4 = atan(s0) + s1, a formula's
+        let formula = Instr::Formula {
+            ops: vec![
+                FormulaOp::Signal(0),
+                FormulaOp::Signal(1),
+                FormulaOp::Binary(Binary::Mul, 1, 1),
+                FormulaOp::Unary(U::Atan, 0),
+                FormulaOp::Binary(Binary::Add, 3, 1),
+            ],
+            outputs: vec![(3, 2), (4, 4)],
+            derivatives: Vec::new(),
+        };
         let instrs = vec![
             Instr::State {
                 from: 0,
@@ -350,12 +403,68 @@ mod tests {
                 task: 0,
                 writes: vec![(2, 1)],
             },
-            Instr::Formula {
-                ops: vec![FormulaOp::Signal(1)],
-                outputs: vec![(3, 0)],
-                derivatives: Vec::new(),
-            },
+            formula,
         ];
-        assert_eq!(Program::new(instrs, 4).checked, [true, true, true, false]);
+        // s0 is hidden by the arc tangent, s1 carried by the product and the sum; the call's
+        // output and the formula's (read by nothing) are checked
+        assert_eq!(
+            Program::new(instrs, 5).checked,
+            [true, false, true, true, true]
+        );
+    }
+
+    #[test]
+    fn a_formula_carries_through_the_functions_that_keep_a_non_finite_value() {
+        use crate::blocks::emit::Unary as U;
+        let checked = |f: U| {
+            let instrs = vec![
+                Instr::State {
+                    from: 0,
+                    to: 0,
+                    len: 1,
+                },
+                Instr::Formula {
+                    ops: vec![FormulaOp::Signal(0), FormulaOp::Unary(f, 0)],
+                    outputs: Vec::new(),
+                    derivatives: vec![(0, 1)],
+                },
+            ];
+            Program::new(instrs, 1).checked[0]
+        };
+        for f in U::ALL {
+            let stays_non_finite = [f64::INFINITY, f64::NEG_INFINITY, f64::NAN]
+                .iter()
+                .all(|&x| !f.apply(x).is_finite());
+            assert_eq!(checked(f), !stays_non_finite, "{f:?}");
+        }
+        // each operand of each operation: carried exactly when a non-finite one makes the
+        // result non-finite whatever the other is
+        let others = [
+            0.0,
+            -0.0,
+            1.0,
+            -2.5,
+            1e308,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        let non_finite = [f64::INFINITY, f64::NEG_INFINITY, f64::NAN];
+        for op in Binary::ALL {
+            for position in [0, 1] {
+                let carried: Vec<usize> = FormulaOp::Binary(op, 1, 2).carried().collect();
+                let stays_non_finite = non_finite.iter().all(|&x| {
+                    others.iter().all(|&y| {
+                        let (a, b) = if position == 0 { (x, y) } else { (y, x) };
+                        !op.apply(a, b).is_finite()
+                    })
+                });
+                assert_eq!(
+                    carried.contains(&(1 + position)),
+                    stays_non_finite,
+                    "{op:?}, operand {position}"
+                );
+            }
+        }
     }
 }
