@@ -387,6 +387,15 @@ impl<'a> FunctionWriter<'a> {
             Unary::Abs => self.b.ins().fabs(x),
             Unary::Sqrt => self.b.ins().sqrt(x),
             Unary::Neg => self.b.ins().fneg(x),
+            // `sign`: 1 above 0, −1 below, else the value itself (±0, NaN)
+            Unary::Sign => {
+                let zero = self.b.ins().f64const(0.0);
+                let above = self.b.ins().fcmp(FloatCC::GreaterThan, x, zero);
+                let below = self.b.ins().fcmp(FloatCC::LessThan, x, zero);
+                let (one, minus_one) = (self.b.ins().f64const(1.0), self.b.ins().f64const(-1.0));
+                let other = self.b.ins().select(below, minus_one, x);
+                self.b.ins().select(above, one, other)
+            }
             // Rust's `to_degrees` and `to_radians` are one product by these constants
             Unary::Deg | Unary::Rad => {
                 let factor = if f == Unary::Deg {
