@@ -72,6 +72,14 @@ impl Formula<'_> {
         self.ops.push(op);
         Num(self.ops.len() - 1)
     }
+
+    /// The number of value `n` when it is a constant of the table.
+    fn constant_of(&self, n: Num) -> Option<f64> {
+        match self.ops[n.0] {
+            FormulaOp::Const(i) => Some(self.consts[i]),
+            _ => None,
+        }
+    }
 }
 
 impl Emitter for Formula<'_> {
@@ -88,12 +96,21 @@ impl Emitter for Formula<'_> {
         self.push(FormulaOp::StepTime)
     }
 
+    /// An operation on two constants is computed now (the same Rust operation, so the same
+    /// bits): in a sweep its result is one more number of each case's table.
     fn binary(&mut self, op: Binary, a: Num, b: Num) -> Num {
-        self.push(FormulaOp::Binary(op, a.0, b.0))
+        match (self.constant_of(a), self.constant_of(b)) {
+            (Some(x), Some(y)) => self.constant(op.apply(x, y)),
+            _ => self.push(FormulaOp::Binary(op, a.0, b.0)),
+        }
     }
 
+    /// A function of a constant is computed now, as [`Formula::binary`].
     fn unary(&mut self, f: Unary, a: Num) -> Num {
-        self.push(FormulaOp::Unary(f, a.0))
+        match self.constant_of(a) {
+            Some(x) => self.constant(f.apply(x)),
+            None => self.push(FormulaOp::Unary(f, a.0)),
+        }
     }
 
     fn select(&mut self, condition: Num, a: Num, b: Num) -> Num {
