@@ -5,7 +5,7 @@ use std::collections::HashMap;
 use std::path::Path;
 use std::sync::{Arc, Mutex};
 
-use crate::accel::Constants;
+use crate::accel::{Constants, SharedNumbers};
 use crate::diagram::load::ParsedFiles;
 use crate::diagram::resolve::{Recipe, replay, resolve_cached, resolve_recording};
 use crate::diagram::{DiagramInfo, FlatDiagram, Overrides, resolve};
@@ -98,8 +98,7 @@ fn compile(
 ) -> (Model, DiagramInfo) {
     let (mut model, mut info) = Model::compile(flat, wiring, schedule);
     if info.solver.accelerate {
-        let holds_modes = info.solver.method.is_variable_step() || info.solver.zero_crossing;
-        info.acceleration = Some(model.accelerate(constants, holds_modes));
+        info.acceleration = Some(model.accelerate(&constants, holds_modes(&info.solver)));
     }
     for port in &mut info.interface {
         if port.direction == crate::diagram::Direction::Output {
@@ -107,6 +106,12 @@ fn compile(
         }
     }
     (model, info)
+}
+
+/// Whether a run with these settings holds zero-crossing modes (what the accelerated mode
+/// compiles differently, [`Model::accelerate`]).
+fn holds_modes(solver: &crate::diagram::SolverSettings) -> bool {
+    solver.method.is_variable_step() || solver.zero_crossing
 }
 
 /// What the runs of a sweep share: the parsed files, and for each structure (the diagram, its
@@ -121,12 +126,14 @@ pub struct BuildCache {
     replays: std::sync::atomic::AtomicUsize,
 }
 
-/// A structure's recorded resolution, wiring and schedule.
+/// A structure's recorded resolution, wiring and schedule, and the numbers its accelerated
+/// cases share.
 #[derive(Debug)]
 struct Template {
     recipe: Recipe,
     wiring: Wiring,
     schedule: Vec<Step>,
+    numbers: Option<Arc<SharedNumbers>>,
 }
 
 impl BuildCache {
@@ -183,17 +190,26 @@ pub fn build_cached(
             flat,
             &template.wiring,
             template.schedule.clone(),
-            Constants::Table,
+            Constants::Table(template.numbers.clone()),
         ));
     }
     let (flat, recipe) = resolve_recording(path, overrides, &cache.files)?;
     let checked = Checked::from_flat(flat)?;
+    let numbers = checked
+        .flat
+        .info
+        .solver
+        .accelerate
+        .then(|| probe_numbers(path, overrides, &cache.files))
+        .flatten()
+        .map(Arc::new);
     if let (Some(recipe), Ok(mut templates)) = (recipe, cache.templates.lock()) {
         templates.entry(key).or_insert_with(|| {
             Arc::new(Template {
                 recipe,
                 wiring: checked.wiring.clone(),
                 schedule: checked.schedule.clone(),
+                numbers: numbers.clone(),
             })
         });
     }
@@ -201,6 +217,27 @@ pub fn build_cached(
         checked.flat,
         &checked.wiring,
         checked.schedule,
-        Constants::Table,
+        Constants::Table(numbers),
     ))
+}
+
+/// The numbers a sweep's structure shares, found with a probe: the diagram built with every
+/// value `--set` gives moved by a part in 10⁹ (and 10⁻⁹), whose compiled evaluations' table
+/// is compared with each case's ([`SharedNumbers`]). `None` (every number read from the
+/// table) when the probe cannot be built, as with a value that is not a number.
+fn probe_numbers(
+    path: &Path,
+    overrides: &Overrides,
+    files: &Arc<ParsedFiles>,
+) -> Option<SharedNumbers> {
+    let mut moved = overrides.clone();
+    for (_, value) in &mut moved.sets {
+        *value = format!("({value}) * 1.000000001 + 1e-9");
+    }
+    let (flat, _) = resolve_recording(path, &moved, files).ok()?;
+    let probe = Checked::from_flat(flat).ok()?;
+    let solver = probe.flat.info.solver.clone();
+    let (model, _) = Model::compile(probe.flat, &probe.wiring, probe.schedule);
+    let table = model.accelerated_numbers(holds_modes(&solver)).ok()?;
+    Some(SharedNumbers::new(table))
 }

@@ -259,27 +259,19 @@ fn a_second_run_reads_the_compiled_code_from_the_disk_cache() {
     assert_eq!(std::fs::read(&file).unwrap(), &bytes[..bytes.len() - 1]);
 }
 
-#[test]
-fn a_sweep_compiles_once_and_its_cases_equal_the_interpreted_ones() {
+/// Runs a sweep of `diagram` over `sets` interpreted and accelerated (every signal logged, on
+/// `jobs` workers), checks that each case's signals are the same bytes both ways, and returns
+/// the accelerated cases' code sources, in case order.
+fn sweep_both_ways(diagram: &Path, sets: &[&str], jobs: &str) -> Vec<serde_json::Value> {
     let tmp = tempfile::tempdir().unwrap();
     let cache = tmp.path().join("cache");
-    let diagram = common::path("diagrams/quarter_car.yaml");
     let sweep = |out: &Path, accelerate: bool| {
-        let mut args = vec![
-            "sweep",
-            diagram.to_str().unwrap(),
-            "--set",
-            "cs=1000,2000,3000,4000",
-            "--set",
-            "ks=20000,30000",
-            "--log",
-            "all",
-            "--jobs",
-            "2",
-            "--no-progress",
-            "--out",
-            out.to_str().unwrap(),
-        ];
+        let mut args = vec!["sweep", diagram.to_str().unwrap()];
+        for set in sets {
+            args.extend(["--set", set]);
+        }
+        args.extend(["--log", "all", "--jobs", jobs, "--no-progress"]);
+        args.extend(["--out", out.to_str().unwrap()]);
         if accelerate {
             args.push("--accelerate");
         }
@@ -289,27 +281,54 @@ fn a_sweep_compiles_once_and_its_cases_equal_the_interpreted_ones() {
     let (plain, fast) = (tmp.path().join("plain"), tmp.path().join("fast"));
     sweep(&plain, false);
     sweep(&fast, true);
-    let mut sources = Vec::new();
     let mut cases: Vec<PathBuf> = std::fs::read_dir(&plain)
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.join("summary.json").exists())
         .collect();
     cases.sort();
-    assert_eq!(cases.len(), 8);
-    for a in cases {
-        let b = fast.join(a.file_name().unwrap());
-        assert_eq!(
-            std::fs::read(a.join("signals.csv")).unwrap(),
-            std::fs::read(b.join("signals.csv")).unwrap(),
-            "{}",
-            b.display()
-        );
-        sources.push(accelerate_report(&b)["compiled"]["source"].clone());
-    }
+    cases
+        .iter()
+        .map(|a| {
+            let b = fast.join(a.file_name().unwrap());
+            assert_eq!(
+                std::fs::read(a.join("signals.csv")).unwrap(),
+                std::fs::read(b.join("signals.csv")).unwrap(),
+                "{}",
+                b.display()
+            );
+            accelerate_report(&b)["compiled"]["source"].clone()
+        })
+        .collect()
+}
+
+#[test]
+fn a_sweep_compiles_once_and_its_cases_equal_the_interpreted_ones() {
+    let diagram = common::path("diagrams/quarter_car.yaml");
+    let sources = sweep_both_ways(&diagram, &["cs=1000,2000,3000,4000", "ks=20000,30000"], "2");
+    assert_eq!(sources.len(), 8);
     let compiled = sources.iter().filter(|s| *s == "compiled").count();
     assert_eq!(compiled, 1, "one compilation for the sweep: {sources:?}");
     assert!(sources.iter().all(|s| *s == "compiled" || *s == "memory"));
+}
+
+#[test]
+fn a_case_that_moves_a_number_the_probe_found_shared_reads_its_whole_table() {
+    // max(k, 10) is 10 for the first case (k = 5) and its probe (k moved a little), so the
+    // sweep's code has it as a constant; k = 20 and 30 move it: their cases must read it
+    let tmp = tempfile::tempdir().unwrap();
+    let diagram = tmp.path().join("clamped.yaml");
+    std::fs::write(
+        &diagram,
+        "blocksim: 1\nname: clamped\nparameters: {k: 5}\n\
+         solver: {method: rk4, dt: 0.01, t_end: 0.5}\nblocks:\n\
+         \x20 rate: {type: expr, params: {inputs: [x], expr: \"max(k, 10) * x\"}}\n\
+         \x20 x: {type: integrator, params: {x0: 1.0}}\n\
+         connections:\n  - x.out -> rate.x\n  - rate.out -> x.in\n",
+    )
+    .unwrap();
+    let sources = sweep_both_ways(&diagram, &["k=5,6,20,30"], "1");
+    assert_eq!(sources, ["compiled", "memory", "compiled", "memory"]);
 }
 
 #[test]

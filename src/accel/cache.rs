@@ -39,6 +39,7 @@ pub enum Source {
 struct Entry {
     programs: Vec<Program>,
     context: String,
+    in_code: Vec<Option<u64>>,
     code: Arc<Code>,
 }
 
@@ -48,26 +49,36 @@ fn memory() -> &'static Mutex<HashMap<u64, Vec<Entry>>> {
     MEMORY.get_or_init(Mutex::default)
 }
 
-/// The code of `programs` in `context` (blocksim's version, the target, the numbers written
-/// into the code), compiled by `compile` when neither cache has it; with where it came from,
-/// and why it could not be written to disk (when it could not). In this process, a hit costs
-/// a hash and a comparison of the programs; the written-out key is made for the disk only.
+/// The code of `programs` in `context` (blocksim's version, the target) with the numbers
+/// `in_code` written into it, compiled by `compile` when neither cache has it; with where it
+/// came from, and why it could not be written to disk (when it could not). In this process, a
+/// hit costs a fast hash and a comparison of the programs; the written-out key is made for
+/// the disk only.
 pub fn find_or_compile(
     programs: &[Program],
     context: &str,
+    in_code: &[Option<f64>],
     compile: impl FnOnce() -> Result<Vec<Vec<u8>>, String>,
 ) -> Result<(Arc<Code>, Source, Option<String>), String> {
-    let hashed = hash64(&(programs, context), 0);
+    let in_code: Vec<Option<u64>> = in_code.iter().map(|v| v.map(f64::to_bits)).collect();
+    let hashed = {
+        let mut h = rustc_hash::FxHasher::default();
+        (programs, context, &in_code).hash(&mut h);
+        h.finish()
+    };
     // held while compiling, so that the parallel cases of a sweep compile a structure once
     let mut memory = memory().lock().unwrap_or_else(|e| e.into_inner());
     let entries = memory.entry(hashed).or_default();
     if let Some(e) = entries
         .iter()
-        .find(|e| e.context == context && e.programs == programs)
+        .find(|e| e.context == context && e.in_code == in_code && e.programs == programs)
     {
         return Ok((e.code.clone(), Source::Memory, None));
     }
     let mut key = context.to_string();
+    if in_code.iter().any(Option::is_some) {
+        key.push_str(&format!("constants in code {in_code:x?}\n"));
+    }
     for program in programs {
         key.push_str(&program.key());
         key.push('\n');
@@ -89,6 +100,7 @@ pub fn find_or_compile(
     entries.push(Entry {
         programs: programs.to_vec(),
         context: context.to_string(),
+        in_code,
         code: code.clone(),
     });
     Ok((code, source, note))

@@ -57,11 +57,11 @@ pub fn target_key(isa: &OwnedTargetIsa) -> String {
     format!("{} {} [{}]", isa.triple(), isa.flags(), isa_flags.join(" "))
 }
 
-/// The machine code of `program`, which must need no relocation; with `constants`, the
-/// numbers of the table are written into the code instead of read from the frame.
+/// The machine code of `program`, which must need no relocation; the numbers of the table
+/// that `in_code` gives are written into the code, the others read from the frame's table.
 pub fn compile(
     program: &Program,
-    constants: Option<&[f64]>,
+    in_code: &[Option<f64>],
     isa: &OwnedTargetIsa,
 ) -> Result<Vec<u8>, String> {
     let pointer = isa.pointer_type();
@@ -72,8 +72,7 @@ pub fn compile(
     let mut func = Function::with_name_signature(UserFuncName::default(), sig);
     let mut fctx = FunctionBuilderContext::new();
     let builder = FunctionBuilder::new(&mut func, &mut fctx);
-    FunctionWriter::new(builder, program, constants, pointer, call_conv)
-        .emit(isa.frontend_config());
+    FunctionWriter::new(builder, program, in_code, pointer, call_conv).emit(isa.frontend_config());
     let mut ctx = cranelift_codegen::Context::for_function(func);
     let code = ctx
         .compile(&**isa, &mut ControlPlane::default())
@@ -129,8 +128,8 @@ const CHECK_SUMS: usize = 4;
 struct FunctionWriter<'a> {
     b: FunctionBuilder<'a>,
     program: &'a Program,
-    /// The table's numbers, when they are written into the code.
-    constants: Option<&'a [f64]>,
+    /// The table's numbers that are written into the code.
+    in_code: &'a [Option<f64>],
     frame: FrameValues,
     /// Each signal's value where this function computed it.
     known: Vec<Option<Value>>,
@@ -163,7 +162,7 @@ impl<'a> FunctionWriter<'a> {
     fn new(
         mut b: FunctionBuilder<'a>,
         program: &'a Program,
-        constants: Option<&'a [f64]>,
+        in_code: &'a [Option<f64>],
         pointer: types::Type,
         call_conv: cranelift_codegen::isa::CallConv,
     ) -> Self {
@@ -203,7 +202,7 @@ impl<'a> FunctionWriter<'a> {
         Self {
             b,
             program,
-            constants,
+            in_code,
             frame,
             known: vec![None; program.checked.len()],
             computed: HashMap::new(),
@@ -553,8 +552,8 @@ impl<'a> FunctionWriter<'a> {
     }
 
     fn constant(&mut self, i: usize) -> Value {
-        match self.constants {
-            Some(values) => self.b.ins().f64const(values[i]),
+        match self.in_code[i] {
+            Some(value) => self.b.ins().f64const(value),
             None => self.once(Pure::Const(i), |w| w.load(w.frame.consts, i)),
         }
     }
@@ -698,7 +697,7 @@ mod tests {
             }],
             size,
         );
-        let code = compile(&program, Some(&[]), host_isa().unwrap()).unwrap();
+        let code = compile(&program, &[], host_isa().unwrap()).unwrap();
         let code = Code::map(&[code]).unwrap();
         let mut signals = operands.clone();
         signals.resize(size, 0.0);

@@ -13,9 +13,9 @@
 //!
 //! It computes the same operations in the same order as the interpreter, on the same library
 //! functions, so its results are the same bits (`tests/accelerate.rs` runs every diagram both
-//! ways). Compiled code is cached by the programs' structure (`cache`): the numbers from
-//! parameters are a table read at run time, so a sweep compiles once, and the next run of the
-//! same model compiles nothing.
+//! ways). Compiled code is cached by the programs' structure (`cache`): in a sweep the numbers
+//! from parameters that vary are a table read at run time, so a sweep compiles once, and the
+//! next run of the same model compiles nothing.
 
 pub(crate) mod cache;
 pub(crate) mod codegen;
@@ -41,20 +41,69 @@ const GENERATOR_SOURCES: [&str; 5] = [
     include_str!("../model/accelerated.rs"),
 ];
 
-/// A hash of [`GENERATOR_SOURCES`].
+/// A hash of [`GENERATOR_SOURCES`] (made once per process).
 fn generator_hash() -> u64 {
-    cache::hash64(&GENERATOR_SOURCES, 0)
+    static HASH: std::sync::OnceLock<u64> = std::sync::OnceLock::new();
+    *HASH.get_or_init(|| cache::hash64(&GENERATOR_SOURCES, 0))
 }
 
 /// Where compiled code reads the numbers that come from parameters.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone)]
 pub enum Constants {
     /// In the code itself (a single run: the fastest code; the numbers are part of the cache
     /// key).
     InCode,
     /// From a table given at run time (a sweep's cases: one compiled model serves every case
-    /// of a structure, whatever its values).
-    Table,
+    /// of a structure, whatever its values), except the numbers every case of the structure
+    /// shares, when they are known: those are in the code.
+    Table(Option<Arc<SharedNumbers>>),
+}
+
+/// Which numbers of a structure's table its cases share: those equal (to the bit) in the
+/// first case compiled and in a probe of the structure with every value `--set` gives moved
+/// a little. A case whose table has all of them compiles them into its code; one that does
+/// not (a value moved in a way the probe did not show) reads its whole table.
+#[derive(Debug)]
+pub struct SharedNumbers {
+    probe: Vec<f64>,
+    shared: std::sync::OnceLock<Vec<Option<f64>>>,
+}
+
+impl SharedNumbers {
+    /// The numbers shared with `probe`, the table of the structure with its varied values
+    /// moved.
+    pub fn new(probe: Vec<f64>) -> Self {
+        Self {
+            probe,
+            shared: std::sync::OnceLock::new(),
+        }
+    }
+
+    /// What a case with table `consts` has in its code: each shared number (`None`: read
+    /// from the table).
+    fn in_code(&self, consts: &[f64]) -> Vec<Option<f64>> {
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
+        let shared = self.shared.get_or_init(|| {
+            if consts.len() != self.probe.len() {
+                return vec![None; consts.len()];
+            }
+            consts
+                .iter()
+                .zip(&self.probe)
+                .map(|(&c, &p)| same(c, p).then_some(c))
+                .collect()
+        });
+        let has_them = shared.len() == consts.len()
+            && shared
+                .iter()
+                .zip(consts)
+                .all(|(s, &c)| s.is_none_or(|s| same(s, c)));
+        if has_them {
+            shared.clone()
+        } else {
+            vec![None; consts.len()]
+        }
+    }
 }
 
 /// What acceleration did for a model, as `summary.json`'s `accelerate` shows it.
@@ -90,28 +139,29 @@ impl Compiled {
     pub fn new(
         programs: &[Program],
         consts: Vec<f64>,
-        constants: Constants,
+        constants: &Constants,
         blocks: (usize, usize),
     ) -> Result<(Compiled, Report), String> {
         let started = Instant::now();
         let isa = codegen::host_isa()?;
-        let mut context = format!(
+        let context = format!(
             "blocksim {} code generator {:016x} for {}\n",
             env!("CARGO_PKG_VERSION"),
             generator_hash(),
             codegen::target_key(isa)
         );
-        let in_code = (constants == Constants::InCode).then_some(&consts[..]);
-        if let Some(values) = in_code {
-            let bits: Vec<u64> = values.iter().map(|v| v.to_bits()).collect();
-            context.push_str(&format!("constants in code {bits:x?}\n"));
-        }
-        let (code, source, cache_note) = cache::find_or_compile(programs, &context, || {
-            programs
-                .iter()
-                .map(|p| codegen::compile(p, in_code, isa))
-                .collect()
-        })?;
+        let in_code: Vec<Option<f64>> = match constants {
+            Constants::InCode => consts.iter().copied().map(Some).collect(),
+            Constants::Table(None) => vec![None; consts.len()],
+            Constants::Table(Some(shared)) => shared.in_code(&consts),
+        };
+        let (code, source, cache_note) =
+            cache::find_or_compile(programs, &context, &in_code, || {
+                programs
+                    .iter()
+                    .map(|p| codegen::compile(p, &in_code, isa))
+                    .collect()
+            })?;
         let report = Report {
             source,
             compile_s: started.elapsed().as_secs_f64(),
@@ -135,5 +185,23 @@ impl Compiled {
         let entry: Entry = unsafe { self.code.entry(i) };
         // SAFETY: as above; the frame is valid for the call.
         unsafe { entry(frame) == 0 }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_case_has_the_shared_numbers_in_its_code_only_when_its_table_has_them_all() {
+        let shared = SharedNumbers::new(vec![1.0, 2.0, 3.0, -0.0]);
+        // the first case fixes them: equal to the probe's, to the bit (−0 is not 0)
+        let first = shared.in_code(&[1.0, 5.0, 3.0, 0.0]);
+        assert_eq!(first, [Some(1.0), None, Some(3.0), None]);
+        // a case with them all: the same numbers in its code, whatever its others
+        assert_eq!(shared.in_code(&[1.0, 7.0, 3.0, 9.0]), first);
+        // one that differs in a shared number, or in its size, reads its whole table
+        assert_eq!(shared.in_code(&[1.0, 5.0, 4.0, 0.0]), [None; 4]);
+        assert_eq!(shared.in_code(&[1.0, 5.0, 3.0]), [None; 3]);
     }
 }

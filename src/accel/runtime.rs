@@ -68,7 +68,7 @@ pub unsafe extern "C" fn sin_cos(x: f64, out: *mut f64) {
 
 /// The C library's functions that Rust's `f64` methods call (on every target blocksim
 /// builds for, `f64::sin` is a call of the C `sin`, and so on): the code calls them directly.
-mod libm {
+mod c_math {
     unsafe extern "C" {
         pub safe fn sin(x: f64) -> f64;
         pub safe fn cos(x: f64) -> f64;
@@ -111,18 +111,18 @@ macro_rules! binary {
 
 /// The expressions' functions, in the order of `Unary::ALL`.
 pub const UNARY: [extern "C" fn(f64) -> f64; Unary::ALL.len()] = [
-    libm::sin,
-    libm::cos,
-    libm::tan,
-    libm::asin,
-    libm::acos,
-    libm::atan,
-    libm::sinh,
-    libm::cosh,
-    libm::tanh,
-    libm::exp,
-    libm::log,
-    libm::log10,
+    c_math::sin,
+    c_math::cos,
+    c_math::tan,
+    c_math::asin,
+    c_math::acos,
+    c_math::atan,
+    c_math::sinh,
+    c_math::cosh,
+    c_math::tanh,
+    c_math::exp,
+    c_math::log,
+    c_math::log10,
     unary!(Sqrt),
     unary!(Abs),
     unary!(Sign),
@@ -140,7 +140,7 @@ pub const BINARY: [extern "C" fn(f64, f64) -> f64; Binary::ALL.len()] = [
     binary!(Sub),
     binary!(Mul),
     binary!(Div),
-    libm::fmod,
+    c_math::fmod,
     binary!(Pow),
     binary!(Eq),
     binary!(Ne),
@@ -150,8 +150,8 @@ pub const BINARY: [extern "C" fn(f64, f64) -> f64; Binary::ALL.len()] = [
     binary!(Le),
     binary!(And),
     binary!(Or),
-    libm::atan2,
-    libm::hypot,
+    c_math::atan2,
+    c_math::hypot,
     binary!(Min),
     binary!(Max),
 ];

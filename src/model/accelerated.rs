@@ -2,6 +2,7 @@
 //! programs, and the helpers through which the compiled code calls the blocks it does not
 //! inline.
 
+use std::collections::HashMap;
 use std::ffi::c_void;
 
 use super::{Kernel, Model, Plan, Point, Task};
@@ -50,6 +51,39 @@ struct Env<'a> {
 unsafe fn derivatives<'a>(dx: *mut f64, n: usize) -> Option<&'a mut [f64]> {
     // SAFETY: as the caller promises.
     (!dx.is_null()).then(|| unsafe { std::slice::from_raw_parts_mut(dx, n) })
+}
+
+/// What a model's lowering shares between its programs.
+struct Lowering<'a> {
+    /// Whether the run holds zero-crossing modes ([`Model::accelerate`]).
+    holds_modes: bool,
+    /// The table of numbers the programs read.
+    consts: &'a mut Vec<f64>,
+    /// Per block, whether a program calls it through the engine.
+    called: &'a mut [bool],
+    /// Each block's compiled forms, made once for every program that has them (with their
+    /// numbers once in the table).
+    forms: &'a mut HashMap<Form, Option<Vec<Instr>>>,
+}
+
+/// Which of a block's forms: a task's, or the block's derivatives alone.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+enum Form {
+    /// The task of `block` that writes `ports` (and computes the derivatives).
+    Task {
+        block: usize,
+        ports: std::ops::Range<usize>,
+        derivatives: bool,
+    },
+    /// The derivatives of block `b`, in the plan's separate pass.
+    Derivatives(usize),
+}
+
+/// A model's programs, the table of numbers they read, and how many blocks they call.
+struct Lowered {
+    programs: Vec<Program>,
+    consts: Vec<f64>,
+    called: usize,
 }
 
 /// Which of a block's emissions a formula holds.
@@ -202,9 +236,33 @@ impl Model {
     /// `Err` says why it cannot be (the model then stays interpreted).
     pub fn accelerate(
         &mut self,
-        constants: Constants,
+        constants: &Constants,
         holds_modes: bool,
     ) -> Result<Report, String> {
+        let Lowered {
+            programs,
+            consts,
+            called,
+        } = self.lower(holds_modes)?;
+        let (compiled, report) = Compiled::new(
+            &programs,
+            consts,
+            constants,
+            (self.blocks.len() - called, called),
+        )?;
+        self.accelerated = Some(Accelerated { compiled });
+        Ok(report)
+    }
+
+    /// The table of numbers the model's compiled evaluations would read (what a sweep
+    /// compares between the cases of a structure, [`crate::accel::SharedNumbers`]).
+    pub fn accelerated_numbers(&self, holds_modes: bool) -> Result<Vec<f64>, String> {
+        Ok(self.lower(holds_modes)?.consts)
+    }
+
+    /// The model's plans as programs (the full plan and the after-update plan, each without
+    /// and with derivatives), or why they cannot be compiled.
+    fn lower(&self, holds_modes: bool) -> Result<Lowered, String> {
         if [self.n_signals, self.n_states, self.n_discrete]
             .iter()
             .any(|&n| n > MAX_INDEX)
@@ -221,9 +279,16 @@ impl Model {
         let mut consts = Vec::new();
         let mut called = vec![false; self.blocks.len()];
         let mut programs = Vec::with_capacity(4);
+        let mut forms = HashMap::new();
         for plan in [&self.full, &self.after_update] {
             for with_dx in [false, true] {
-                programs.push(self.program(plan, with_dx, holds_modes, &mut consts, &mut called));
+                let mut lowering = Lowering {
+                    holds_modes,
+                    consts: &mut consts,
+                    called: &mut called,
+                    forms: &mut forms,
+                };
+                programs.push(self.program(plan, with_dx, &mut lowering));
             }
         }
         if let Some(ops) = programs
@@ -236,27 +301,21 @@ impl Model {
                  {MAX_PROGRAM_OPS} the accelerated mode compiles (its code has no loops)"
             ));
         }
-        let n_called = called.iter().filter(|&&c| c).count();
-        let (compiled, report) = Compiled::new(
-            &programs,
+        Ok(Lowered {
+            programs,
             consts,
-            constants,
-            (self.blocks.len() - n_called, n_called),
-        )?;
-        self.accelerated = Some(Accelerated { compiled });
-        Ok(report)
+            called: called.iter().filter(|&&c| c).count(),
+        })
     }
 
-    /// Plan `plan` as a program (with the derivatives it computes when `with_dx`), its
-    /// numbers appended to `consts`; `called` marks the blocks it calls through the engine.
-    fn program(
-        &self,
-        plan: &Plan,
-        with_dx: bool,
-        holds_modes: bool,
-        consts: &mut Vec<f64>,
-        called: &mut [bool],
-    ) -> Program {
+    /// Plan `plan` as a program (with the derivatives it computes when `with_dx`).
+    fn program(&self, plan: &Plan, with_dx: bool, lowering: &mut Lowering) -> Program {
+        let Lowering {
+            holds_modes,
+            ref mut consts,
+            ref mut called,
+            ref mut forms,
+        } = *lowering;
         let mut instrs = Vec::with_capacity(plan.tasks.len());
         let slot = |consts: &mut Vec<f64>, v: f64| {
             consts.push(v);
@@ -307,11 +366,20 @@ impl Model {
                 }
             }
             if task.kernel == Kernel::Call {
-                let mark = consts.len();
-                match self.task_forms(task, with_dx, holds_modes, consts) {
-                    Some(forms) => instrs.extend(forms),
-                    None => consts.truncate(mark),
-                }
+                let key = Form::Task {
+                    block: task.block,
+                    ports: task.ports.clone(),
+                    derivatives: task.derivatives && with_dx,
+                };
+                let found = forms.entry(key).or_insert_with(|| {
+                    let mark = consts.len();
+                    let found = self.task_forms(task, with_dx, holds_modes, consts);
+                    if found.is_none() {
+                        consts.truncate(mark);
+                    }
+                    found
+                });
+                instrs.extend(found.iter().flatten().cloned());
             }
             if instrs.len() == before {
                 let writes = self
@@ -327,13 +395,19 @@ impl Model {
         }
         if with_dx {
             for &b in &plan.derivatives {
-                let emitted = (!self.may_hold_modes(b, holds_modes))
-                    .then(|| self.formula(b, Emitted::Derivatives, consts))
-                    .flatten();
-                instrs.push(emitted.unwrap_or_else(|| {
-                    called[b] = true;
-                    Instr::CallDerivatives { block: b }
-                }));
+                let emitted = forms.entry(Form::Derivatives(b)).or_insert_with(|| {
+                    (!self.may_hold_modes(b, holds_modes))
+                        .then(|| self.formula(b, Emitted::Derivatives, consts))
+                        .flatten()
+                        .map(|f| vec![f])
+                });
+                match emitted {
+                    Some(formula) => instrs.extend(formula.iter().cloned()),
+                    None => {
+                        called[b] = true;
+                        instrs.push(Instr::CallDerivatives { block: b });
+                    }
+                }
             }
         }
         Program::new(instrs, self.n_signals)
