@@ -51,10 +51,47 @@ fn make_host_isa() -> Result<OwnedTargetIsa, String> {
         .map_err(|e| format!("code generator: {e}"))
 }
 
-/// What identifies the code generator: the part of the cache key that is not the program.
+/// What identifies the code generator: the part of the cache key that is not the program
+/// (the target, the settings, and how this build's `min` and `max` break ties).
 pub fn target_key(isa: &OwnedTargetIsa) -> String {
     let isa_flags: Vec<String> = isa.isa_flags().iter().map(|v| v.to_string()).collect();
-    format!("{} {} [{}]", isa.triple(), isa.flags(), isa_flags.join(" "))
+    let ties = [Tie::of(Binary::Min), Tie::of(Binary::Max)];
+    format!(
+        "{} {} [{}] min/max ties {ties:?}",
+        isa.triple(),
+        isa.flags(),
+        isa_flags.join(" ")
+    )
+}
+
+/// Which of two equal operands Rust's `f64::min` or `max` returns, as this build computes it:
+/// equal values have the same bits except +0 and −0, whose order Rust leaves to the
+/// platform, so it is found by asking.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Tie {
+    First,
+    Second,
+    /// +0 (the bits of both, and-ed).
+    Positive,
+    /// −0 (or-ed).
+    Negative,
+}
+
+impl Tie {
+    fn of(op: Binary) -> Tie {
+        // at run time, as the interpreter computes it (the compiler folds constant operands
+        // by another rule)
+        let negative = |a: f64, b: f64| {
+            let (a, b) = std::hint::black_box((a, b));
+            op.apply(a, b).is_sign_negative()
+        };
+        match (negative(0.0, -0.0), negative(-0.0, 0.0)) {
+            (false, true) => Tie::First,
+            (true, false) => Tie::Second,
+            (false, false) => Tie::Positive,
+            (true, true) => Tie::Negative,
+        }
+    }
 }
 
 /// The machine code of `program`, which must need no relocation; the numbers of the table
@@ -439,13 +476,9 @@ impl<'a> FunctionWriter<'a> {
                 };
                 return self.truth(both);
             }
-            // library functions, and Rust's min and max (NaN-ignoring, unlike the machine's)
-            Binary::Rem
-            | Binary::Pow
-            | Binary::Atan2
-            | Binary::Hypot
-            | Binary::Min
-            | Binary::Max => None,
+            Binary::Min | Binary::Max => return self.min_max(op, l, r),
+            // library functions
+            Binary::Rem | Binary::Pow | Binary::Atan2 | Binary::Hypot => None,
         };
         match cc {
             Some(cc) => {
@@ -460,6 +493,29 @@ impl<'a> FunctionWriter<'a> {
                 result
             }
         }
+    }
+
+    /// Rust's `min` or `max` of `x` and `y`: a NaN gives the other operand (the machine's
+    /// `minsd` would not), and of two equal values the one [`Tie::of`] says.
+    fn min_max(&mut self, op: Binary, x: Value, y: Value) -> Value {
+        let beats = if op == Binary::Min {
+            FloatCC::LessThan
+        } else {
+            FloatCC::GreaterThan
+        };
+        // one choice: y where it beats x or x is NaN, else x
+        let y_beats = self.b.ins().fcmp(beats, y, x);
+        let x_nan = self.b.ins().fcmp(FloatCC::Unordered, x, x);
+        let take_y = self.b.ins().bor(y_beats, x_nan);
+        let picked = self.b.ins().select(take_y, y, x);
+        let tie = match Tie::of(op) {
+            Tie::First => return picked,
+            Tie::Second => y,
+            Tie::Positive => self.b.ins().band(x, y),
+            Tie::Negative => self.b.ins().bor(x, y),
+        };
+        let equal = self.b.ins().fcmp(FloatCC::Equal, x, y);
+        self.b.ins().select(equal, tie, picked)
     }
 
     /// 1.0 where the condition holds, else 0.0.
@@ -634,6 +690,7 @@ mod tests {
             -2.5,
             1e308,
             f64::INFINITY,
+            f64::NEG_INFINITY,
             f64::NAN,
         ]);
         let n = operands.len();
@@ -660,6 +717,34 @@ mod tests {
                     FormulaOp::Binary(op, i, n - 1 - i),
                     op.apply(a, b),
                 );
+            }
+        }
+        // every ordered pair of the special values, for every operation (the signed zeros and
+        // NaNs of min and max above all)
+        let special = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        let at = |v: f64| {
+            operands
+                .iter()
+                .position(|o| o.to_bits() == v.to_bits())
+                .unwrap()
+        };
+        for &op in &Binary::ALL {
+            for &a in &special {
+                for &b in &special {
+                    push(
+                        &mut ops,
+                        FormulaOp::Binary(op, at(a), at(b)),
+                        op.apply(a, b),
+                    );
+                }
             }
         }
         let choose = |c: f64, a: f64, b: f64| if c != 0.0 { a } else { b };
