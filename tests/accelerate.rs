@@ -184,6 +184,21 @@ fn faults_name_the_same_block_signal_and_time_accelerated() {
             "  v: {type: constant, params: {value: [0.0, 0.0]}}\n  s: {type: slip_angle}\n\
              connections:\n  - v.out -> s.contact_velocity\n  - x.out -> s.delta\n  - s.alpha -> x.in\n",
         ),
+        // an infinity read only through an arc tangent, which hides it: checked where made
+        (
+            "hidden_by_atan",
+            "  z: {type: constant, params: {value: 0.0}}\n  inv: {type: expr, params: {inputs: [u], expr: \"1 / u\"}}\n\
+             \x20 h: {type: expr, params: {inputs: [u], expr: \"atan(u) * 0.01\"}}\n\
+             connections:\n  - z.out -> inv.u\n  - inv.out -> h.u\n  - h.out -> x.in\n",
+        ),
+        // a NaN carried through another formula into a derivative: checked only there, and
+        // still named where it was made
+        (
+            "carried_by_formula",
+            "  f: {type: expr, params: {inputs: [u], expr: \"-1 - u\"}}\n  r: {type: expr, params: {inputs: [u], expr: \"sqrt(u)\"}}\n\
+             \x20 d: {type: expr, params: {inputs: [u], expr: \"2 * u\"}}\n\
+             connections:\n  - x.out -> f.u\n  - f.out -> r.u\n  - r.out -> d.u\n  - d.out -> x.in\n",
+        ),
         // an expression outside its domain (compiled formula)
         (
             "expr_domain",
