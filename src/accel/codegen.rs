@@ -69,12 +69,10 @@ pub fn target_key(isa: &OwnedTargetIsa) -> String {
 /// platform, so it is found by asking.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Tie {
+    /// The first operand (x86-64): the code computes it.
     First,
-    Second,
-    /// +0 (the bits of both, and-ed).
-    Positive,
-    /// −0 (or-ed).
-    Negative,
+    /// Another rule: the code calls Rust's own `min` or `max`.
+    Other,
 }
 
 impl Tie {
@@ -87,9 +85,7 @@ impl Tie {
         };
         match (negative(0.0, -0.0), negative(-0.0, 0.0)) {
             (false, true) => Tie::First,
-            (true, false) => Tie::Second,
-            (false, false) => Tie::Positive,
-            (true, true) => Tie::Negative,
+            _ => Tie::Other,
         }
     }
 }
@@ -476,9 +472,16 @@ impl<'a> FunctionWriter<'a> {
                 };
                 return self.truth(both);
             }
-            Binary::Min | Binary::Max => return self.min_max(op, l, r),
-            // library functions
-            Binary::Rem | Binary::Pow | Binary::Atan2 | Binary::Hypot => None,
+            Binary::Min | Binary::Max if Tie::of(op) == Tie::First => {
+                return self.min_max(op, l, r);
+            }
+            // library functions, and Rust's min and max where they break ties otherwise
+            Binary::Rem
+            | Binary::Pow
+            | Binary::Atan2
+            | Binary::Hypot
+            | Binary::Min
+            | Binary::Max => None,
         };
         match cc {
             Some(cc) => {
@@ -495,8 +498,9 @@ impl<'a> FunctionWriter<'a> {
         }
     }
 
-    /// Rust's `min` or `max` of `x` and `y`: a NaN gives the other operand (the machine's
-    /// `minsd` would not), and of two equal values the one [`Tie::of`] says.
+    /// Rust's `min` or `max` of `x` and `y` where it returns the first of two equal
+    /// operands ([`Tie::First`]): a NaN gives the other operand (the machine's `minsd` would
+    /// not).
     fn min_max(&mut self, op: Binary, x: Value, y: Value) -> Value {
         let beats = if op == Binary::Min {
             FloatCC::LessThan
@@ -507,15 +511,7 @@ impl<'a> FunctionWriter<'a> {
         let y_beats = self.b.ins().fcmp(beats, y, x);
         let x_nan = self.b.ins().fcmp(FloatCC::Unordered, x, x);
         let take_y = self.b.ins().bor(y_beats, x_nan);
-        let picked = self.b.ins().select(take_y, y, x);
-        let tie = match Tie::of(op) {
-            Tie::First => return picked,
-            Tie::Second => y,
-            Tie::Positive => self.b.ins().band(x, y),
-            Tie::Negative => self.b.ins().bor(x, y),
-        };
-        let equal = self.b.ins().fcmp(FloatCC::Equal, x, y);
-        self.b.ins().select(equal, tie, picked)
+        self.b.ins().select(take_y, y, x)
     }
 
     /// 1.0 where the condition holds, else 0.0.
@@ -552,7 +548,11 @@ impl<'a> FunctionWriter<'a> {
             .ins()
             .call_indirect(self.sig_sin_cos, callee, &[x, out]);
         for (k, key) in keys.into_iter().enumerate() {
-            let v = (self.b.ins()).stack_load(pointer, types::F64, self.sin_cos_slot, 8 * k as i32);
+            let offset = 8 * k as i32;
+            let v = self
+                .b
+                .ins()
+                .stack_load(pointer, types::F64, self.sin_cos_slot, offset);
             self.computed.insert(key, v);
         }
         self.new_block();
