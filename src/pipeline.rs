@@ -195,11 +195,8 @@ pub fn build_cached(
     }
     let (flat, recipe) = resolve_recording(path, overrides, &cache.files)?;
     let checked = Checked::from_flat(flat)?;
-    let numbers = checked
-        .flat
-        .info
-        .solver
-        .accelerate
+    // probed once per structure: only for one whose later cases re-bind into this one
+    let numbers = (recipe.is_some() && checked.flat.info.solver.accelerate)
         .then(|| probe_numbers(path, overrides, &cache.files))
         .flatten()
         .map(Arc::new);
