@@ -1,8 +1,9 @@
 //! Compiled code kept for the next model of the same structure: in this process (the cases of a
 //! sweep) and on disk (the next run).
 //!
-//! The key is the programs written out, the code generator's target and flags, and blocksim's
-//! version; numbers from parameters are not part of it ([`super::program`]). On disk each entry
+//! The key is the programs written out, the numbers written into the code (those a sweep's
+//! table holds are not part of it, [`super::program`]), the code generator's target and flags,
+//! and blocksim's version. On disk each entry
 //! is one file `<hash>.bin` under `$BLOCKSIM_CACHE_DIR` (default `$XDG_CACHE_HOME/blocksim/accel`,
 //! else `~/.cache/blocksim/accel`) holding the whole key and the functions' bytes; a file whose
 //! key differs is neither used nor replaced. A file is written under a temporary name and then
