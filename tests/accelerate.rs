@@ -331,17 +331,14 @@ fn a_sweep_compiles_once_and_its_cases_equal_the_interpreted_ones() {
 fn a_case_that_moves_a_number_the_probe_found_shared_reads_its_whole_table() {
     // max(k, 10) is 10 for the first case (k = 5) and its probe (k moved a little), so the
     // sweep's code has it as a constant; k = 20 and 30 move it: their cases must read it
-    let tmp = tempfile::tempdir().unwrap();
-    let diagram = tmp.path().join("clamped.yaml");
-    std::fs::write(
-        &diagram,
+    let (_dir, diagram) = common::temp_diagram(
+        "clamped.yaml",
         "blocksim: 1\nname: clamped\nparameters: {k: 5}\n\
          solver: {method: rk4, dt: 0.01, t_end: 0.5}\nblocks:\n\
          \x20 rate: {type: expr, params: {inputs: [x], expr: \"max(k, 10) * x\"}}\n\
          \x20 x: {type: integrator, params: {x0: 1.0}}\n\
          connections:\n  - x.out -> rate.x\n  - rate.out -> x.in\n",
-    )
-    .unwrap();
+    );
     let sources = sweep_both_ways(&diagram, &["k=5,6,20,30"], "1");
     assert_eq!(sources, ["compiled", "memory", "compiled", "memory"]);
 }
