@@ -41,10 +41,19 @@ const GENERATOR_SOURCES: [&str; 5] = [
     include_str!("../model/accelerated.rs"),
 ];
 
-/// A hash of [`GENERATOR_SOURCES`] (made once per process).
-fn generator_hash() -> u64 {
-    static HASH: std::sync::OnceLock<u64> = std::sync::OnceLock::new();
-    *HASH.get_or_init(|| cache::hash64(&GENERATOR_SOURCES, 0))
+/// What every cache key of this process starts with: blocksim's version, a hash of
+/// [`GENERATOR_SOURCES`] and `isa`, the host's code generator ([`codegen::host_isa`], the only
+/// one a process has: [`codegen::target_key`]); made once.
+fn generator_context(isa: &cranelift_codegen::isa::OwnedTargetIsa) -> &'static str {
+    static CONTEXT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    CONTEXT.get_or_init(|| {
+        format!(
+            "blocksim {} code generator {:016x} for {}\n",
+            env!("CARGO_PKG_VERSION"),
+            cache::hash64(&GENERATOR_SOURCES, 0),
+            codegen::target_key(isa)
+        )
+    })
 }
 
 /// Where compiled code reads the numbers that come from parameters.
@@ -144,19 +153,14 @@ impl Compiled {
     ) -> Result<(Compiled, Report), String> {
         let started = Instant::now();
         let isa = codegen::host_isa()?;
-        let context = format!(
-            "blocksim {} code generator {:016x} for {}\n",
-            env!("CARGO_PKG_VERSION"),
-            generator_hash(),
-            codegen::target_key(isa)
-        );
+        let context = generator_context(isa);
         let in_code: Vec<Option<f64>> = match constants {
             Constants::InCode => consts.iter().copied().map(Some).collect(),
             Constants::Table(None) => vec![None; consts.len()],
             Constants::Table(Some(shared)) => shared.in_code(&consts),
         };
         let (code, source, cache_note) =
-            cache::find_or_compile(programs, &context, &in_code, || {
+            cache::find_or_compile(programs, context, &in_code, || {
                 programs
                     .iter()
                     .map(|p| codegen::compile(p, &in_code, isa))
