@@ -621,12 +621,15 @@ impl<'a> FunctionWriter<'a> {
         }
     }
 
-    /// Writes signal `i`, checking it when the program says so.
+    /// Signal `i` is `v`: checked when the program says so, written to the buffer when it
+    /// writes its signals.
     fn write(&mut self, i: usize, v: Value) {
         if self.program.checked[i] {
             self.add_check(v);
         }
-        self.store(self.frame.signals, i, v);
+        if self.program.writes_signals {
+            self.store(self.frame.signals, i, v);
+        }
         self.known[i] = Some(v);
     }
 

@@ -179,13 +179,32 @@ pub struct Program {
     pub instrs: Vec<Instr>,
     /// Per signal: whether the program checks it where it writes it.
     pub checked: Vec<bool>,
+    /// Whether the signals it computes are written to the buffer (else they stay in
+    /// registers: [`Program::without_signal_writes`]).
+    pub writes_signals: bool,
 }
 
 impl Program {
-    /// The program of `instrs` over a buffer of `n_signals`, with the checks it needs.
+    /// The program of `instrs` over a buffer of `n_signals`, with the checks it needs; it
+    /// writes every signal it computes.
     pub fn new(instrs: Vec<Instr>, n_signals: usize) -> Self {
         let checked = checks(&instrs, n_signals);
-        Self { instrs, checked }
+        Self {
+            instrs,
+            checked,
+            writes_signals: true,
+        }
+    }
+
+    /// The same program for an evaluation whose signals nobody reads afterwards (a solver
+    /// stage's, which only its derivatives leave): it computes and checks them as before but
+    /// writes none to the buffer, unless it calls the engine, which reads its inputs there.
+    pub fn without_signal_writes(mut self) -> Self {
+        self.writes_signals = self
+            .instrs
+            .iter()
+            .any(|i| matches!(i, Instr::Call { .. } | Instr::CallDerivatives { .. }));
+        self
     }
 
     /// How many scalar operations the program's code holds (a call counts as one).
@@ -209,7 +228,7 @@ impl Program {
     /// The program written out: what the cache of compiled code is keyed by.
     /// (The checks are derived from the instructions, so they are not written.)
     pub fn key(&self) -> String {
-        let mut key = String::new();
+        let mut key = format!("writes signals: {}\n", self.writes_signals);
         for instr in &self.instrs {
             let _ = writeln!(key, "{instr:?}");
         }

@@ -5,7 +5,7 @@
 use std::collections::HashMap;
 use std::ffi::c_void;
 
-use super::{Kernel, Model, Plan, Point, Task};
+use super::{Evaluation, Kernel, Model, Plan, Point, Task};
 use crate::accel::program::{FormulaOp, Instr, Program};
 use crate::accel::runtime::{BINARY, Frame, Helpers, UNARY, sin_cos};
 use crate::accel::{Compiled, Constants, Report};
@@ -20,16 +20,11 @@ const MAX_INDEX: usize = 1 << 28;
 /// (no loops), so a model of wider signals runs interpreted rather than compile for minutes.
 pub const MAX_PROGRAM_OPS: usize = 1_000_000;
 
-/// A model's compiled evaluations (four functions, see [`entry_index`]).
+/// A model's compiled evaluations: one function for each of [`Model::compiled_evaluations`].
 #[derive(Debug)]
 pub(super) struct Accelerated {
     compiled: Compiled,
-}
-
-/// The function of each (plan, with derivatives): full without, full with, after-update
-/// without, after-update with.
-fn entry_index(after_update: bool, with_dx: bool) -> usize {
-    2 * usize::from(after_update) + usize::from(with_dx)
+    evaluations: &'static [Evaluation],
 }
 
 /// What the helpers need during one compiled evaluation.
@@ -250,8 +245,26 @@ impl Model {
             constants,
             (self.blocks.len() - called, called),
         )?;
-        self.accelerated = Some(Accelerated { compiled });
+        self.accelerated = Some(Accelerated {
+            compiled,
+            evaluations: self.compiled_evaluations(),
+        });
         Ok(report)
+    }
+
+    /// The evaluations the model's runs ask for, which it compiles: its outputs alone and
+    /// the two kinds of stage when it has discrete states; else its outputs with its
+    /// derivatives (which [`Model::outputs_within`] uses for the outputs alone) and a stage.
+    fn compiled_evaluations(&self) -> &'static [Evaluation] {
+        if self.n_discrete > 0 {
+            &[
+                Evaluation::Outputs,
+                Evaluation::Stage,
+                Evaluation::StageAfterUpdate,
+            ]
+        } else {
+            &[Evaluation::OutputsAndDerivatives, Evaluation::Stage]
+        }
     }
 
     /// The table of numbers the model's compiled evaluations would read (what a sweep
@@ -260,8 +273,8 @@ impl Model {
         Ok(self.lower(holds_modes)?.consts)
     }
 
-    /// The model's plans as programs (the full plan and the after-update plan, each without
-    /// and with derivatives), or why they cannot be compiled.
+    /// The model's [`Model::compiled_evaluations`] as programs, or why they cannot be
+    /// compiled.
     fn lower(&self, holds_modes: bool) -> Result<Lowered, String> {
         if [self.n_signals, self.n_states, self.n_discrete]
             .iter()
@@ -278,18 +291,21 @@ impl Model {
         }
         let mut consts = Vec::new();
         let mut called = vec![false; self.blocks.len()];
-        let mut programs = Vec::with_capacity(4);
         let mut forms = HashMap::new();
-        for plan in [&self.full, &self.after_update] {
-            for with_dx in [false, true] {
-                let mut lowering = Lowering {
-                    holds_modes,
-                    consts: &mut consts,
-                    called: &mut called,
-                    forms: &mut forms,
-                };
-                programs.push(self.program(plan, with_dx, &mut lowering));
-            }
+        let mut programs = Vec::new();
+        for &evaluation in self.compiled_evaluations() {
+            let mut lowering = Lowering {
+                holds_modes,
+                consts: &mut consts,
+                called: &mut called,
+                forms: &mut forms,
+            };
+            let with_dx = evaluation != Evaluation::Outputs;
+            let program = self.program(self.plan_of(evaluation), with_dx, &mut lowering);
+            programs.push(match evaluation {
+                Evaluation::Stage | Evaluation::StageAfterUpdate => program.without_signal_writes(),
+                Evaluation::Outputs | Evaluation::OutputsAndDerivatives => program,
+            });
         }
         if let Some(ops) = programs
             .iter()
@@ -505,21 +521,29 @@ impl Model {
         })
     }
 
-    /// Plan `plan`'s compiled evaluation (with the derivatives when `dx` is given): whether
+    /// `evaluation` compiled (`dx` given exactly when it computes the derivatives): whether
     /// it went well, as [`Model::fast`]. Not inlined, so that the interpreter's loop in
     /// `fast` keeps its registers.
     #[inline(never)]
     pub(super) fn fast_compiled(
         &self,
         accelerated: &Accelerated,
-        plan: &Plan,
+        evaluation: Evaluation,
         p: &Point,
         signals: &mut [f64],
         scratch: &mut [f64],
         dx: Option<&mut [f64]>,
     ) -> bool {
-        let after_update = std::ptr::eq(plan, &self.after_update);
-        let entry = entry_index(after_update, dx.is_some());
+        let Some(entry) = accelerated
+            .evaluations
+            .iter()
+            .position(|&e| e == evaluation)
+        else {
+            // not compiled for this model (no caller asks for it): the reference evaluation
+            return false;
+        };
+        debug_assert_eq!(dx.is_some(), evaluation != Evaluation::Outputs);
+        let plan = self.plan_of(evaluation);
         let base = signals.as_mut_ptr();
         let dx = dx.map_or(std::ptr::null_mut(), |dx| dx.as_mut_ptr());
         let mut env = Env {

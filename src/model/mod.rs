@@ -100,6 +100,23 @@ pub use crate::fault::ModelFault;
 /// would cost `signals × states` bits).
 pub const MAX_PATTERN_STATES: usize = 2048;
 
+/// The evaluations of a model's outputs and derivatives that its runs ask for (each one
+/// function of the compiled code, [`accelerated`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Evaluation {
+    /// The outputs at a major time or inside a step, left in the signal buffer.
+    Outputs,
+    /// The outputs at a major time with the derivatives there (a model without discrete
+    /// states: they are the next step's first stage, [`Held::Major`]).
+    OutputsAndDerivatives,
+    /// A solver stage: the derivatives, all outputs computed and checked on the way. What it
+    /// leaves in the signal buffer is not read (the next major evaluation writes it all).
+    Stage,
+    /// The first stage after a discrete update: the after-update plan's tasks and the
+    /// derivatives (the other outputs held from the major time), as [`Evaluation::Stage`].
+    StageAfterUpdate,
+}
+
 /// What the signal buffer holds, as far as the next stage's first evaluation is concerned.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Held {
@@ -831,13 +848,12 @@ impl Model {
             ..
         } = ws;
         let p = Point::new(t, t, x, xd, modes);
-        let derivatives = if self.fast_path(
-            &self.full,
-            &p,
-            signals,
-            scratch,
-            with_derivatives.then_some(&mut dx[..]),
-        ) {
+        let (evaluation, dx_there) = if with_derivatives {
+            (Evaluation::OutputsAndDerivatives, Some(&mut dx[..]))
+        } else {
+            (Evaluation::Outputs, None)
+        };
+        let derivatives = if self.fast_path(evaluation, &p, signals, scratch, dx_there) {
             with_derivatives
         } else {
             self.checked_outputs(&p, signals, scratch)?;
@@ -885,8 +901,10 @@ impl Model {
             Held::Major { derivatives: false } => {
                 self.fast_derivatives(&self.stateful, &p, signals, dx)
             }
-            Held::Updated => self.fast_path(&self.after_update, &p, signals, scratch, Some(dx)),
-            Held::Stage => self.fast_path(&self.full, &p, signals, scratch, Some(dx)),
+            Held::Updated => {
+                self.fast_path(Evaluation::StageAfterUpdate, &p, signals, scratch, Some(dx))
+            }
+            Held::Stage => self.fast_path(Evaluation::Stage, &p, signals, scratch, Some(dx)),
         };
         if done {
             return Ok(());
@@ -909,20 +927,30 @@ impl Model {
         );
     }
 
-    /// The fast path of an evaluation: the compiled code when the model is accelerated,
-    /// else [`Model::fast`].
+    /// The fast path of an evaluation (with the derivatives when `dx` is given): the compiled
+    /// code when the model is accelerated, else [`Model::fast`] of its plan.
     #[inline(always)]
     fn fast_path(
         &self,
-        plan: &Plan,
+        evaluation: Evaluation,
         p: &Point,
         signals: &mut [f64],
         scratch: &mut [f64],
         dx: Option<&mut [f64]>,
     ) -> bool {
         match &self.accelerated {
-            Some(accelerated) => self.fast_compiled(accelerated, plan, p, signals, scratch, dx),
-            None => self.fast(plan, p, signals, scratch, dx),
+            Some(accelerated) => {
+                self.fast_compiled(accelerated, evaluation, p, signals, scratch, dx)
+            }
+            None => self.fast(self.plan_of(evaluation), p, signals, scratch, dx),
+        }
+    }
+
+    /// The plan whose tasks `evaluation` runs.
+    fn plan_of(&self, evaluation: Evaluation) -> &Plan {
+        match evaluation {
+            Evaluation::StageAfterUpdate => &self.after_update,
+            _ => &self.full,
         }
     }
 
@@ -1302,11 +1330,25 @@ impl Model {
         let Workspace {
             signals,
             scratch,
+            dx,
             modes,
             ..
         } = ws;
         let p = Point::new(t, t_step, x, xd, modes);
-        if self.fast_path(&self.full, &p, signals, scratch, None) {
+        // a compiled model without discrete states has its outputs only with its
+        // derivatives: those go to the workspace's, no longer held
+        let fast = if self.accelerated.is_some() && self.n_discrete == 0 {
+            self.fast_path(
+                Evaluation::OutputsAndDerivatives,
+                &p,
+                signals,
+                scratch,
+                Some(&mut dx[..]),
+            )
+        } else {
+            self.fast_path(Evaluation::Outputs, &p, signals, scratch, None)
+        };
+        if fast {
             return Ok(());
         }
         self.checked_outputs(&p, signals, scratch)
