@@ -98,7 +98,8 @@ fn compile(
 ) -> (Model, DiagramInfo) {
     let (mut model, mut info) = Model::compile(flat, wiring, schedule);
     if info.solver.accelerate {
-        info.acceleration = Some(model.accelerate(&constants, holds_modes(&info.solver)));
+        let rk4 = info.solver.method == crate::solver::Method::Rk4;
+        info.acceleration = Some(model.accelerate(&constants, holds_modes(&info.solver), rk4));
     }
     for port in &mut info.interface {
         if port.direction == crate::diagram::Direction::Output {

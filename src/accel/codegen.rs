@@ -20,7 +20,7 @@ use cranelift_codegen::settings::{self, Configurable};
 use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
 
 use super::program::{FormulaOp, Instr, Program};
-use super::runtime::{Frame, Helpers};
+use super::runtime::{Frame, Helpers, StepFrame};
 use crate::blocks::FoldOp;
 use crate::blocks::emit::{Binary, Unary};
 
@@ -97,15 +97,55 @@ pub fn compile(
     in_code: &[Option<f64>],
     isa: &OwnedTargetIsa,
 ) -> Result<Vec<u8>, String> {
+    function(program, in_code, isa, 1, |w| {
+        w.instrs(program);
+        Ok(())
+    })
+}
+
+/// One fixed RK4 step as one function, `fn(frame: *const Frame, step: *const StepFrame) ->
+/// u32`: from the state `frame.x` and its derivatives `frame.dx` at `frame.t`, the three
+/// stages of `stage` (a solver stage's program, inline: the stage states stay in registers),
+/// the state at the end (`step.x_next`) and `outputs` there (the outputs with the derivatives,
+/// into the signals and `step.dx_next`), with the arithmetic of
+/// [`crate::solver::Rk4`] in its order. A program that calls the engine cannot be part of
+/// it (the engine's blocks read the state from the engine).
+pub fn compile_rk4_step(
+    stage: &Program,
+    outputs: &Program,
+    n_states: usize,
+    in_code: &[Option<f64>],
+    isa: &OwnedTargetIsa,
+) -> Result<Vec<u8>, String> {
+    if [stage, outputs].iter().any(|p| p.calls_the_engine()) {
+        return Err("a block is called through the engine".into());
+    }
+    function(stage, in_code, isa, 2, |w| {
+        w.rk4_step(stage, outputs, n_states)
+    })
+}
+
+/// A function of `params` pointers returning `u32`, its body written by `body` (the writer
+/// starts on `program`).
+fn function<'a>(
+    program: &'a Program,
+    in_code: &'a [Option<f64>],
+    isa: &OwnedTargetIsa,
+    params: usize,
+    body: impl FnOnce(&mut FunctionWriter<'_, 'a>) -> Result<(), String>,
+) -> Result<Vec<u8>, String> {
     let pointer = isa.pointer_type();
     let call_conv = isa.default_call_conv();
     let mut sig = Signature::new(call_conv);
-    sig.params.push(AbiParam::new(pointer));
+    sig.params
+        .extend(std::iter::repeat_n(AbiParam::new(pointer), params));
     sig.returns.push(AbiParam::new(types::I32));
     let mut func = Function::with_name_signature(UserFuncName::default(), sig);
     let mut fctx = FunctionBuilderContext::new();
     let builder = FunctionBuilder::new(&mut func, &mut fctx);
-    FunctionWriter::new(builder, program, in_code, pointer, call_conv).emit(isa.frontend_config());
+    let mut writer = FunctionWriter::new(builder, program, in_code, pointer, call_conv);
+    body(&mut writer)?;
+    writer.finish(isa.frontend_config());
     let mut ctx = cranelift_codegen::Context::for_function(func);
     let code = ctx
         .compile(&**isa, &mut ControlPlane::default())
@@ -158,8 +198,8 @@ enum Pure {
 const CHECK_SUMS: usize = 4;
 
 /// Writes one program's function.
-struct FunctionWriter<'a> {
-    b: FunctionBuilder<'a>,
+struct FunctionWriter<'b, 'a> {
+    b: FunctionBuilder<'b>,
     program: &'a Program,
     /// The table's numbers that are written into the code.
     in_code: &'a [Option<f64>],
@@ -184,6 +224,14 @@ struct FunctionWriter<'a> {
     sig_sin_cos: SigRef,
     /// Where a [`Helpers::sin_cos`] call writes its two values.
     sin_cos_slot: StackSlot,
+    /// The function's parameters (the frame, and a step's [`StepFrame`]).
+    params: Vec<Value>,
+    /// The states the program reads, when they are values of this function (an RK4 step's
+    /// stages) rather than the frame's `x`.
+    states: Option<Vec<Value>>,
+    /// The derivatives the program computes, kept as values rather than written to the
+    /// frame's `dx` (an RK4 step's stages).
+    derivatives: Option<Vec<Option<Value>>>,
 }
 
 /// Memory that only this evaluation touches, in bounds and aligned.
@@ -191,9 +239,9 @@ fn flags() -> MemFlagsData {
     MemFlagsData::trusted()
 }
 
-impl<'a> FunctionWriter<'a> {
+impl<'b, 'a> FunctionWriter<'b, 'a> {
     fn new(
-        mut b: FunctionBuilder<'a>,
+        mut b: FunctionBuilder<'b>,
         program: &'a Program,
         in_code: &'a [Option<f64>],
         pointer: types::Type,
@@ -202,7 +250,8 @@ impl<'a> FunctionWriter<'a> {
         let entry = b.create_block();
         b.append_block_params_for_function_params(entry);
         b.switch_to_block(entry);
-        let frame_ptr = b.block_params(entry)[0];
+        let params = b.block_params(entry).to_vec();
+        let frame_ptr = params[0];
         let mut load = |ty, offset| b.ins().load(ty, flags(), frame_ptr, offset);
         let frame = FrameValues {
             signals: load(pointer, offset!(Frame, signals)),
@@ -248,13 +297,106 @@ impl<'a> FunctionWriter<'a> {
             sig_binary,
             sig_sin_cos,
             sin_cos_slot,
+            params,
+            states: None,
+            derivatives: None,
         }
     }
 
-    fn emit(mut self, config: cranelift_codegen::isa::TargetFrontendConfig) {
-        for instr in &self.program.instrs {
+    /// The instructions of `program`, whose signals are all unknown to the function so far.
+    fn instrs(&mut self, program: &'a Program) {
+        self.program = program;
+        self.known.clear();
+        self.known.resize(program.checked.len(), None);
+        for instr in &program.instrs {
             self.instr(instr);
         }
+    }
+
+    /// The body of an RK4 step ([`compile_rk4_step`]).
+    fn rk4_step(
+        &mut self,
+        stage: &'a Program,
+        outputs: &'a Program,
+        n: usize,
+    ) -> Result<(), String> {
+        let step = self.params[1];
+        let pointer = self.b.func.dfg.value_type(step);
+        let field = |w: &mut Self, ty, offset| w.b.ins().load(ty, flags(), step, offset);
+        let h = field(self, types::F64, offset!(StepFrame, h));
+        let t_next = field(self, types::F64, offset!(StepFrame, t_next));
+        let x_next = field(self, pointer, offset!(StepFrame, x_next));
+        let dx_next = field(self, pointer, offset!(StepFrame, dx_next));
+        let (t, x0, dx0) = (self.frame.t, self.frame.x, self.frame.dx);
+        let x: Vec<Value> = (0..n).map(|i| self.load(x0, i)).collect();
+        let k1: Vec<Value> = (0..n).map(|i| self.load(dx0, i)).collect();
+        let half = self.b.ins().f64const(0.5);
+        let half = self.b.ins().fmul(half, h);
+        let t_half = self.b.ins().fadd(t, half);
+        let t_end = self.b.ins().fadd(t, h);
+        let k2 = self.stage(stage, &x, half, &k1, t_half)?;
+        let k3 = self.stage(stage, &x, half, &k2, t_half)?;
+        let k4 = self.stage(stage, &x, h, &k3, t_end)?;
+        // x + h/6 (k1 + 2 k2 + 2 k3 + k4)
+        let six = self.b.ins().f64const(6.0);
+        let sixth = self.b.ins().fdiv(h, six);
+        let two = self.b.ins().f64const(2.0);
+        let mut x_end = Vec::with_capacity(n);
+        for i in 0..n {
+            let b2 = self.b.ins().fmul(two, k2[i]);
+            let c2 = self.b.ins().fmul(two, k3[i]);
+            let sum = self.b.ins().fadd(k1[i], b2);
+            let sum = self.b.ins().fadd(sum, c2);
+            let sum = self.b.ins().fadd(sum, k4[i]);
+            let change = self.b.ins().fmul(sixth, sum);
+            let v = self.b.ins().fadd(x[i], change);
+            self.add_check(v);
+            self.store(x_next, i, v);
+            x_end.push(v);
+        }
+        self.states = Some(x_end);
+        self.derivatives = None;
+        self.frame.t = t_next;
+        self.frame.t_step = t_next;
+        self.frame.dx = dx_next;
+        self.instrs(outputs);
+        Ok(())
+    }
+
+    /// The derivatives of `stage` at the state `x + a·k` and time `t` (the frame's `t_step`,
+    /// the step's start, stays the sources' step time).
+    fn stage(
+        &mut self,
+        stage: &'a Program,
+        x: &[Value],
+        a: Value,
+        k: &[Value],
+        t: Value,
+    ) -> Result<Vec<Value>, String> {
+        let states = x
+            .iter()
+            .zip(k)
+            .map(|(&xi, &ki)| {
+                let change = self.b.ins().fmul(a, ki);
+                self.b.ins().fadd(xi, change)
+            })
+            .collect();
+        self.states = Some(states);
+        self.derivatives = Some(vec![None; x.len()]);
+        let start = self.frame.t;
+        self.frame.t = t;
+        self.instrs(stage);
+        self.frame.t = start;
+        self.derivatives
+            .take()
+            .into_iter()
+            .flatten()
+            .collect::<Option<Vec<Value>>>()
+            .ok_or_else(|| "a stage leaves a derivative unset".into())
+    }
+
+    /// Ends the function: 0 when every checked value is finite, else 1.
+    fn finish(mut self, config: cranelift_codegen::isa::TargetFrontendConfig) {
         let check = self.checks[1..]
             .iter()
             .fold(self.checks[0], |sum, &v| self.b.ins().fadd(sum, v));
@@ -332,7 +474,7 @@ impl<'a> FunctionWriter<'a> {
             }
             Instr::State { from, to, len } => {
                 for k in 0..len {
-                    let v = self.load(self.frame.x, from + k);
+                    let v = self.state(from + k);
                     self.write(to + k, v);
                 }
             }
@@ -346,8 +488,7 @@ impl<'a> FunctionWriter<'a> {
                     self.write(i, values[v]);
                 }
                 for &(i, v) in derivatives {
-                    self.add_check(values[v]);
-                    self.store(self.frame.dx, i, values[v]);
+                    self.derivative(i, values[v]);
                 }
             }
             Instr::Call { task, ref writes } => {
@@ -386,7 +527,7 @@ impl<'a> FunctionWriter<'a> {
             let v = match *op {
                 FormulaOp::Const(i) => self.constant(i),
                 FormulaOp::Signal(i) => self.signal(i),
-                FormulaOp::State(i) => self.once(Pure::State(i), |w| w.load(w.frame.x, i)),
+                FormulaOp::State(i) => self.state(i),
                 FormulaOp::Time => self.frame.t,
                 FormulaOp::StepTime => self.frame.t_step,
                 FormulaOp::Binary(op, a, b) => {
@@ -611,6 +752,23 @@ impl<'a> FunctionWriter<'a> {
         match self.in_code[i] {
             Some(value) => self.b.ins().f64const(value),
             None => self.once(Pure::Const(i), |w| w.load(w.frame.consts, i)),
+        }
+    }
+
+    /// Continuous state `i`: the stage's, or read from the frame once.
+    fn state(&mut self, i: usize) -> Value {
+        match &self.states {
+            Some(states) => states[i],
+            None => self.once(Pure::State(i), |w| w.load(w.frame.x, i)),
+        }
+    }
+
+    /// The derivative of state `i` is `v`: checked, and kept or written to the frame's `dx`.
+    fn derivative(&mut self, i: usize, v: Value) {
+        self.add_check(v);
+        match &mut self.derivatives {
+            Some(kept) => kept[i] = Some(v),
+            None => self.store(self.frame.dx, i, v),
         }
     }
 

@@ -140,42 +140,100 @@ pub struct Report {
 pub(crate) struct Compiled {
     code: Arc<Code>,
     consts: Vec<f64>,
+    /// The function of the RK4 step, when one was compiled.
+    rk4_step: Option<usize>,
+}
+
+/// An RK4 step to compile with a model's programs ([`codegen::compile_rk4_step`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Rk4Step {
+    /// The program of a solver stage.
+    pub stage: usize,
+    /// The program of the outputs with the derivatives.
+    pub outputs: usize,
+    /// The model's continuous states.
+    pub n_states: usize,
 }
 
 impl Compiled {
-    /// Compiles `programs` (or finds their code in a cache); `consts` is the table they read.
-    /// `blocks` counts the blocks inlined and called, for the report.
+    /// Compiles `programs`, and `rk4_step` when given, after them (or finds their code in a
+    /// cache); `consts` is the table they read. `blocks` counts the blocks inlined and called,
+    /// for the report.
     pub fn new(
         programs: &[Program],
+        rk4_step: Option<Rk4Step>,
         consts: Vec<f64>,
         constants: &Constants,
         blocks: (usize, usize),
     ) -> Result<(Compiled, Report), String> {
         let started = Instant::now();
         let isa = codegen::host_isa()?;
-        let context = generator_context(isa);
+        let mut context = std::borrow::Cow::Borrowed(generator_context(isa));
+        if let Some(step) = rk4_step {
+            context.to_mut().push_str(&format!("{step:?}\n"));
+        }
         let in_code: Vec<Option<f64>> = match constants {
             Constants::InCode => consts.iter().copied().map(Some).collect(),
             Constants::Table(None) => vec![None; consts.len()],
             Constants::Table(Some(shared)) => shared.in_code(&consts),
         };
         let (code, source, cache_note) =
-            cache::find_or_compile(programs, context, &in_code, || {
-                programs
+            cache::find_or_compile(programs, &context, &in_code, || {
+                let mut bodies: Vec<Vec<u8>> = programs
                     .iter()
                     .map(|p| codegen::compile(p, &in_code, isa))
-                    .collect()
+                    .collect::<Result<_, _>>()?;
+                if let Some(step) = rk4_step {
+                    bodies.push(codegen::compile_rk4_step(
+                        &programs[step.stage],
+                        &programs[step.outputs],
+                        step.n_states,
+                        &in_code,
+                        isa,
+                    )?);
+                }
+                Ok(bodies)
             })?;
+        let functions = programs.len() + usize::from(rk4_step.is_some());
         let report = Report {
             source,
             compile_s: started.elapsed().as_secs_f64(),
-            functions: programs.len(),
+            functions,
             code_bytes: code.len(),
             inlined_blocks: blocks.0,
             called_blocks: blocks.1,
             cache_note,
         };
-        Ok((Compiled { code, consts }, report))
+        let rk4_step = rk4_step.map(|_| programs.len());
+        Ok((
+            Compiled {
+                code,
+                consts,
+                rk4_step,
+            },
+            report,
+        ))
+    }
+
+    /// Whether it has an RK4 step ([`Compiled::run_rk4_step`]).
+    pub fn has_rk4_step(&self) -> bool {
+        self.rk4_step.is_some()
+    }
+
+    /// Runs the compiled RK4 step on `frame` and `step` (the frame's `consts` it sets);
+    /// whether it went well (`false` also when there is none).
+    ///
+    /// # Safety
+    /// As [`Compiled::run`], and `step`'s buffers hold the model's states.
+    pub unsafe fn run_rk4_step(&self, frame: &mut Frame, step: &runtime::StepFrame) -> bool {
+        let Some(i) = self.rk4_step else {
+            return false;
+        };
+        frame.consts = self.consts.as_ptr();
+        // SAFETY: function `i` is the step compiled from this model's programs (caller).
+        let entry = unsafe { self.code.step_entry(i) };
+        // SAFETY: as above; the frames are valid for the call.
+        unsafe { entry(frame, step) == 0 }
     }
 
     /// Runs compiled evaluation `i` on `frame` (whose `consts` it sets); whether it went well.

@@ -200,11 +200,15 @@ impl Program {
     /// stage's, which only its derivatives leave): it computes and checks them as before but
     /// writes none to the buffer, unless it calls the engine, which reads its inputs there.
     pub fn without_signal_writes(mut self) -> Self {
-        self.writes_signals = self
-            .instrs
-            .iter()
-            .any(|i| matches!(i, Instr::Call { .. } | Instr::CallDerivatives { .. }));
+        self.writes_signals = self.calls_the_engine();
         self
+    }
+
+    /// Whether it calls a block through the engine.
+    pub fn calls_the_engine(&self) -> bool {
+        self.instrs
+            .iter()
+            .any(|i| matches!(i, Instr::Call { .. } | Instr::CallDerivatives { .. }))
     }
 
     /// How many scalar operations the program's code holds (a call counts as one).

@@ -29,6 +29,21 @@ pub struct Frame {
     pub helpers: *const Helpers,
 }
 
+/// What a compiled RK4 step reads besides its [`Frame`], whose `x` is the state at the step's
+/// start, `dx` the derivatives there and `t` its time ([`super::codegen::compile_rk4_step`]).
+#[repr(C)]
+#[derive(Debug)]
+pub struct StepFrame {
+    /// The step (s).
+    pub h: f64,
+    /// The time at its end, where the outputs are evaluated (s).
+    pub t_next: f64,
+    /// Where the state at the step's end goes.
+    pub x_next: *mut f64,
+    /// Where the derivatives at the step's end go.
+    pub dx_next: *mut f64,
+}
+
 /// A helper that evaluates item `index` (a task, a block's derivatives) through the engine:
 /// 0 when it went well and what it wrote is finite, else 1.
 pub type EngineCall = unsafe extern "C" fn(env: *mut c_void, index: u64) -> u32;
@@ -159,6 +174,10 @@ pub const BINARY: [extern "C" fn(f64, f64) -> f64; Binary::ALL.len()] = [
 /// A compiled evaluation's entry point.
 pub type Entry = unsafe extern "C" fn(frame: *const Frame) -> u32;
 
+/// A compiled RK4 step: 0 when it went well (every stage, the state at the end and the
+/// outputs and derivatives there finite), else 1 (the engine then takes the step itself).
+pub type StepEntry = unsafe extern "C" fn(frame: *const Frame, step: *const StepFrame) -> u32;
+
 /// Machine code mapped executable: the functions of one model, back to back.
 #[derive(Debug)]
 pub struct Code {
@@ -198,6 +217,18 @@ impl Code {
     pub unsafe fn entry(&self, i: usize) -> Entry {
         // SAFETY: the start lies in the mapping, which holds the function's machine code.
         unsafe { std::mem::transmute::<*const u8, Entry>(self.map.as_ptr().add(self.starts[i])) }
+    }
+
+    /// The entry point of function `i`, a compiled RK4 step.
+    ///
+    /// # Safety
+    /// As [`Code::entry`], and function `i` is the one
+    /// [`super::codegen::compile_rk4_step`] compiled.
+    pub unsafe fn step_entry(&self, i: usize) -> StepEntry {
+        // SAFETY: as in `entry`.
+        unsafe {
+            std::mem::transmute::<*const u8, StepEntry>(self.map.as_ptr().add(self.starts[i]))
+        }
     }
 
     /// Bytes of machine code.

@@ -5,10 +5,11 @@
 use std::collections::HashMap;
 use std::ffi::c_void;
 
-use super::{Evaluation, Kernel, Model, Plan, Point, Task};
+use super::{Evaluation, Held, Kernel, Model, Plan, Point, Task, Workspace};
 use crate::accel::program::{FormulaOp, Instr, Program};
+use crate::accel::runtime::StepFrame;
 use crate::accel::runtime::{BINARY, Frame, Helpers, UNARY, sin_cos};
-use crate::accel::{Compiled, Constants, Report};
+use crate::accel::{Compiled, Constants, Report, Rk4Step};
 use crate::blocks::Inline;
 use crate::blocks::emit::{Binary, Emitter, Num, Unary};
 
@@ -228,26 +229,44 @@ impl Model {
     /// Compiles the model's evaluations ([`crate::accel`]); afterwards every evaluation runs
     /// the compiled code. `holds_modes`: whether the run holds zero-crossing modes (it locates
     /// crossings); if not, a block with kinks is compiled as it computes with no mode held.
+    /// `rk4`: whether the run takes fixed RK4 steps; then a model without discrete states whose
+    /// blocks are all compiled has its whole step compiled too ([`Model::rk4_step`]).
     /// `Err` says why it cannot be (the model then stays interpreted).
     pub fn accelerate(
         &mut self,
         constants: &Constants,
         holds_modes: bool,
+        rk4: bool,
     ) -> Result<Report, String> {
         let Lowered {
             programs,
             consts,
             called,
         } = self.lower(holds_modes)?;
+        let evaluations = self.compiled_evaluations();
+        let at = |e: Evaluation| evaluations.iter().position(|&f| f == e);
+        let rk4_step = match (at(Evaluation::Stage), at(Evaluation::OutputsAndDerivatives)) {
+            (Some(stage), Some(outputs))
+                if rk4 && self.n_states > 0 && !programs.iter().any(Program::calls_the_engine) =>
+            {
+                Some(Rk4Step {
+                    stage,
+                    outputs,
+                    n_states: self.n_states,
+                })
+            }
+            _ => None,
+        };
         let (compiled, report) = Compiled::new(
             &programs,
+            rk4_step,
             consts,
             constants,
             (self.blocks.len() - called, called),
         )?;
         self.accelerated = Some(Accelerated {
             compiled,
-            evaluations: self.compiled_evaluations(),
+            evaluations,
         });
         Ok(report)
     }
@@ -568,5 +587,71 @@ impl Model {
         // SAFETY: the buffers have the model's sizes (`check_lengths`), the programs were
         // lowered from this model, and the env is this evaluation's.
         unsafe { accelerated.compiled.run(entry, &mut frame) }
+    }
+
+    /// One fixed RK4 step from `(t, x)` of length `h`, ending at `t_next`, all compiled, when
+    /// the model has it and the workspace holds the outputs and derivatives at `(t, x)` (as
+    /// [`Model::outputs`] leaves them); whether it was taken. Taken, `x` is the state at
+    /// `t_next` and the workspace holds the outputs and derivatives there, as after
+    /// [`Model::outputs`] (`x_next` and `dx_next`, two buffers of the states' size, are
+    /// swapped in). Not taken (no step, or a value was not finite), nothing the engine's own
+    /// step reads has changed: it takes the step, and finds any fault.
+    #[allow(clippy::too_many_arguments)]
+    pub fn rk4_step(
+        &self,
+        t: f64,
+        h: f64,
+        t_next: f64,
+        x: &mut Vec<f64>,
+        x_next: &mut Vec<f64>,
+        dx_next: &mut Vec<f64>,
+        xd: &[f64],
+        ws: &mut Workspace,
+    ) -> bool {
+        let Some(accelerated) = &self.accelerated else {
+            return false;
+        };
+        self.check_lengths(x, xd, ws);
+        let held = ws.held == Held::Major { derivatives: true }
+            && ws.major_t == t
+            && x[..] == ws.major_x[..];
+        if !held || x_next.len() != x.len() || dx_next.len() != x.len() {
+            return false;
+        }
+        let mut frame = Frame {
+            signals: ws.signals.as_mut_ptr(),
+            x: x.as_ptr(),
+            xd: xd.as_ptr(),
+            dx: ws.dx.as_mut_ptr(),
+            consts: std::ptr::null(),
+            t,
+            t_step: t,
+            env: std::ptr::null_mut(),
+            helpers: &HELPERS,
+        };
+        let step = StepFrame {
+            h,
+            t_next,
+            x_next: x_next.as_mut_ptr(),
+            dx_next: dx_next.as_mut_ptr(),
+        };
+        // SAFETY: the buffers have the model's sizes (checked above), the step was compiled
+        // from this model's programs, which call no block through the engine (so `env` is
+        // not read).
+        if !unsafe { accelerated.compiled.run_rk4_step(&mut frame, &step) } {
+            return false;
+        }
+        std::mem::swap(x, x_next);
+        std::mem::swap(&mut ws.dx, dx_next);
+        ws.major_t = t_next;
+        ws.major_x.copy_from_slice(x);
+        true
+    }
+
+    /// Whether the model has its RK4 step compiled ([`Model::rk4_step`]).
+    pub fn has_rk4_step(&self) -> bool {
+        self.accelerated
+            .as_ref()
+            .is_some_and(|a| a.compiled.has_rk4_step())
     }
 }

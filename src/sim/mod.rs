@@ -21,7 +21,7 @@ use crate::blocks::History;
 use crate::diagram::SolverSettings;
 use crate::events::{EventRecord, StepInterpolant};
 use crate::model::{Column, Model, ModelFault, Workspace};
-use crate::solver::{Solver, Stats, StepError, System, new_solver};
+use crate::solver::{Method, Solver, Stats, StepError, System, new_solver};
 
 /// Rows first allocated for a variable-step run (the buffer grows beyond).
 const UNBOUNDED_ROWS: usize = 1024;
@@ -221,6 +221,14 @@ impl System for ModelSystem<'_> {
     }
 }
 
+/// What a run taking the model's compiled RK4 steps ([`Model::rk4_step`]) keeps: the
+/// buffers swapped in, and the steps' work (the solver's own counts the others).
+struct CompiledStep {
+    x_next: Vec<f64>,
+    dx_next: Vec<f64>,
+    stats: Stats,
+}
+
 /// A run in progress: states, workspace, solver and recorders, all allocated by [`Run::new`]
 /// so that [`Run::advance`] allocates nothing.
 pub struct Run<'m> {
@@ -257,6 +265,8 @@ pub struct Run<'m> {
     log: Recorder,
     probes: Recorder,
     histories: Vec<(usize, History)>,
+    /// The compiled RK4 step's buffers, when the model has one and the run can take it.
+    compiled_step: Option<Box<CompiledStep>>,
     status: Option<Status>,
     failure: Option<Failure>,
     wall_s: f64,
@@ -343,10 +353,24 @@ impl<'m> Run<'m> {
             log: Recorder::new(recording.log, recording.log_every, known),
             probes: Recorder::new(recording.probes, 1, known),
             histories,
+            compiled_step: None,
             status: None,
             failure: None,
             wall_s: 0.0,
         };
+        // a step that locates no event and fills no output grid
+        if settings.method == Method::Rk4
+            && run.crossings.is_none()
+            && run.dense.is_none()
+            && model.has_rk4_step()
+        {
+            let n = run.x.len();
+            run.compiled_step = Some(Box::new(CompiledStep {
+                x_next: vec![0.0; n],
+                dx_next: vec![0.0; n],
+                stats: Stats::default(),
+            }));
+        }
         let t0 = settings.t0;
         match model.outputs(t0, &run.x, &run.xd, &mut run.ws) {
             Ok(()) => run.record(false),
@@ -465,6 +489,16 @@ impl<'m> Run<'m> {
             } else {
                 dt
             };
+            if !self.off_grid && self.compiled_rk4_step(t, h_max, self.fixed_time(k + 1)) {
+                self.done = k + 1;
+                self.outputs_evaluated += 1;
+                let t_next = self.fixed_time(k + 1);
+                match self.record_step(t_next) {
+                    Ok(()) => self.t = t_next,
+                    Err(fault) => self.fail(fault),
+                }
+                continue;
+            }
             if let Some(d) = &mut self.dense {
                 d.t = t;
                 d.x0.copy_from_slice(&self.x);
@@ -526,6 +560,29 @@ impl<'m> Run<'m> {
             }
         }
         self.wall_s += started.elapsed().as_secs_f64();
+    }
+
+    /// Takes the step from `t` of length `h` to `t_next` compiled, when the run can
+    /// ([`Model::rk4_step`]); whether it did (if not, the solver takes it).
+    fn compiled_rk4_step(&mut self, t: f64, h: f64, t_next: f64) -> bool {
+        let Some(step) = self.compiled_step.as_deref_mut() else {
+            return false;
+        };
+        let taken = self.model.rk4_step(
+            t,
+            h,
+            t_next,
+            &mut self.x,
+            &mut step.x_next,
+            &mut step.dx_next,
+            &self.xd,
+            &mut self.ws,
+        );
+        if taken {
+            step.stats.rhs_evaluations += 4;
+            step.stats.accept(h);
+        }
+        taken
     }
 
     /// The time after `step` fixed steps: `t0 + step·dt` (computed, never accumulated), except
@@ -689,6 +746,9 @@ impl<'m> Run<'m> {
     /// The solver's work, with the model's output evaluations at each major step counted in.
     pub fn stats(&self) -> Stats {
         let mut stats = self.solver.stats();
+        if let Some(step) = &self.compiled_step {
+            stats.merge(&step.stats);
+        }
         stats.rhs_evaluations += self.outputs_evaluated;
         stats
     }

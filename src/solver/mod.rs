@@ -139,6 +139,24 @@ impl Stats {
         }
         self.steps_accepted += 1;
     }
+
+    /// Adds the work counted in `other` (steps taken another way).
+    pub fn merge(&mut self, other: &Stats) {
+        if other.steps_accepted > 0 {
+            if self.steps_accepted == 0 {
+                (self.h_min, self.h_max) = (other.h_min, other.h_max);
+            } else {
+                self.h_min = self.h_min.min(other.h_min);
+                self.h_max = self.h_max.max(other.h_max);
+            }
+        }
+        self.steps_accepted += other.steps_accepted;
+        self.steps_rejected += other.steps_rejected;
+        self.rhs_evaluations += other.rhs_evaluations;
+        self.jacobian_evaluations += other.jacobian_evaluations;
+        self.factorizations += other.factorizations;
+        self.events += other.events;
+    }
 }
 
 /// Why a step could not be taken.

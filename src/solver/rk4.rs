@@ -37,23 +37,20 @@ impl Solver for Rk4 {
         h: f64,
         x: &mut [f64],
     ) -> Result<f64, StepError> {
+        let n = x.len();
         let [k1, k2, k3, k4] = &mut self.k;
-        let stage = &mut self.stage;
+        let (k1, k2, k3, k4) = (&mut k1[..n], &mut k2[..n], &mut k3[..n], &mut k4[..n]);
+        let stage = &mut self.stage[..n];
         system.rhs(t, x, k1)?;
-        for ((s, xi), ki) in stage.iter_mut().zip(x.iter()).zip(k1.iter()) {
-            *s = xi + 0.5 * h * ki;
-        }
+        along(stage, x, 0.5 * h, k1);
         system.rhs(t + 0.5 * h, stage, k2)?;
-        for ((s, xi), ki) in stage.iter_mut().zip(x.iter()).zip(k2.iter()) {
-            *s = xi + 0.5 * h * ki;
-        }
+        along(stage, x, 0.5 * h, k2);
         system.rhs(t + 0.5 * h, stage, k3)?;
-        for ((s, xi), ki) in stage.iter_mut().zip(x.iter()).zip(k3.iter()) {
-            *s = xi + h * ki;
-        }
+        along(stage, x, h, k3);
         system.rhs(t + h, stage, k4)?;
-        for (i, xi) in x.iter_mut().enumerate() {
-            *xi += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        let sixth = h / 6.0;
+        for ((((xi, a), b), c), d) in x.iter_mut().zip(&*k1).zip(&*k2).zip(&*k3).zip(&*k4) {
+            *xi += sixth * (a + 2.0 * b + 2.0 * c + d);
         }
         self.stats.rhs_evaluations += 4;
         self.stats.accept(h);
@@ -62,5 +59,12 @@ impl Solver for Rk4 {
 
     fn stats(&self) -> Stats {
         self.stats
+    }
+}
+
+/// `stage = x + a·k`, element by element (slices of one length, so that it vectorizes).
+fn along(stage: &mut [f64], x: &[f64], a: f64, k: &[f64]) {
+    for ((s, xi), ki) in stage.iter_mut().zip(x).zip(k) {
+        *s = xi + a * ki;
     }
 }
