@@ -199,6 +199,13 @@ fn faults_name_the_same_block_signal_and_time_accelerated() {
              \x20 d: {type: expr, params: {inputs: [u], expr: \"2 * u\"}}\n\
              connections:\n  - x.out -> f.u\n  - f.out -> r.u\n  - r.out -> d.u\n  - d.out -> x.in\n",
         ),
+        // a blow-up through a memory (a discrete state: the compiled step starts with the
+        // evaluation after the memory's update)
+        (
+            "blow_up_through_memory",
+            "  m: {type: memory}\n  sq: {type: product}\n  k: {type: gain, params: {k: 1e3}}\n\
+             connections:\n  - x.out -> m.in\n  - m.out -> sq.in1\n  - x.out -> sq.in2\n  - sq.out -> k.in\n  - k.out -> x.in\n",
+        ),
         // an expression outside its domain (compiled formula)
         (
             "expr_domain",
@@ -247,6 +254,7 @@ fn a_second_run_reads_the_compiled_code_from_the_disk_cache() {
         .map(|i| {
             let report = run_accelerated(&diagram, &tmp.path().join(format!("run{i}")), &cache);
             assert!(report["compiled"]["compile_s"].as_f64().unwrap() >= 0.0);
+            assert_eq!(report["compiled"]["rk4_step"], true, "{report}");
             report["compiled"]["source"].as_str().unwrap().to_string()
         })
         .collect();

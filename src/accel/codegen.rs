@@ -97,41 +97,46 @@ pub fn compile(
     in_code: &[Option<f64>],
     isa: &OwnedTargetIsa,
 ) -> Result<Vec<u8>, String> {
-    function(program, in_code, isa, 1, |w| {
+    function(program, in_code, isa, 1, 1, |w| {
         w.instrs(program);
         Ok(())
     })
 }
 
 /// One fixed RK4 step as one function, `fn(frame: *const Frame, step: *const StepFrame) ->
-/// u32`: from the state `frame.x` and its derivatives `frame.dx` at `frame.t`, the three
-/// stages of `stage` (a solver stage's program, inline: the stage states stay in registers),
-/// the state at the end (`step.x_next`) and `outputs` there (the outputs with the derivatives,
-/// into the signals and `step.dx_next`), with the arithmetic of
-/// [`crate::solver::Rk4`] in its order. A program that calls the engine cannot be part of
-/// it (the engine's blocks read the state from the engine).
+/// u32`, with the arithmetic of [`crate::solver::Rk4`] in its order: from the state
+/// `frame.x` at `frame.t`, the derivatives there (`first`'s, a solver stage's program, when
+/// given, else read from `frame.dx`), the three stages of `stage` (inline: the stage states
+/// stay in registers), the state at the end (`step.x_next`), and `outputs` there, into the
+/// signals (and its derivatives into `step.dx_next`). It returns 0 when all went well, 1 when
+/// a stage or the new state failed (having written nothing but `x_next`), 2 when only the
+/// outputs at the end failed. A program that calls the engine cannot be part of it (the
+/// engine's blocks read the state from the engine).
 pub fn compile_rk4_step(
+    first: Option<&Program>,
     stage: &Program,
     outputs: &Program,
     n_states: usize,
     in_code: &[Option<f64>],
     isa: &OwnedTargetIsa,
 ) -> Result<Vec<u8>, String> {
-    if [stage, outputs].iter().any(|p| p.calls_the_engine()) {
+    let programs = [first, Some(stage), Some(outputs)];
+    if programs.iter().flatten().any(|p| p.calls_the_engine()) {
         return Err("a block is called through the engine".into());
     }
-    function(stage, in_code, isa, 2, |w| {
-        w.rk4_step(stage, outputs, n_states)
+    function(stage, in_code, isa, 2, 2, |w| {
+        w.rk4_step(first, stage, outputs, n_states)
     })
 }
 
 /// A function of `params` pointers returning `u32`, its body written by `body` (the writer
-/// starts on `program`).
+/// starts on `program`); a failure after the body's last checkpoint returns `fail_code`.
 fn function<'a>(
     program: &'a Program,
     in_code: &'a [Option<f64>],
     isa: &OwnedTargetIsa,
     params: usize,
+    fail_code: u32,
     body: impl FnOnce(&mut FunctionWriter<'_, 'a>) -> Result<(), String>,
 ) -> Result<Vec<u8>, String> {
     let pointer = isa.pointer_type();
@@ -145,7 +150,7 @@ fn function<'a>(
     let builder = FunctionBuilder::new(&mut func, &mut fctx);
     let mut writer = FunctionWriter::new(builder, program, in_code, pointer, call_conv);
     body(&mut writer)?;
-    writer.finish(isa.frontend_config());
+    writer.finish(fail_code, isa.frontend_config());
     let mut ctx = cranelift_codegen::Context::for_function(func);
     let code = ctx
         .compile(&**isa, &mut ControlPlane::default())
@@ -218,6 +223,8 @@ struct FunctionWriter<'b, 'a> {
     /// The sum the next checked value goes to.
     next_check: usize,
     fail: IrBlock,
+    /// The failure exits already closed by a checkpoint, with the code each returns.
+    exits: Vec<(IrBlock, u32)>,
     sig_task: SigRef,
     sig_unary: SigRef,
     sig_binary: SigRef,
@@ -292,6 +299,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             checks: [zero; CHECK_SUMS],
             next_check: 0,
             fail,
+            exits: Vec::new(),
             sig_task,
             sig_unary,
             sig_binary,
@@ -316,6 +324,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
     /// The body of an RK4 step ([`compile_rk4_step`]).
     fn rk4_step(
         &mut self,
+        first: Option<&'a Program>,
         stage: &'a Program,
         outputs: &'a Program,
         n: usize,
@@ -329,14 +338,20 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         let dx_next = field(self, pointer, offset!(StepFrame, dx_next));
         let (t, x0, dx0) = (self.frame.t, self.frame.x, self.frame.dx);
         let x: Vec<Value> = (0..n).map(|i| self.load(x0, i)).collect();
-        let k1: Vec<Value> = (0..n).map(|i| self.load(dx0, i)).collect();
+        let k1: Vec<Value> = match first {
+            Some(first) => self.stage(first, x.clone(), t)?,
+            None => (0..n).map(|i| self.load(dx0, i)).collect(),
+        };
         let half = self.b.ins().f64const(0.5);
         let half = self.b.ins().fmul(half, h);
         let t_half = self.b.ins().fadd(t, half);
         let t_end = self.b.ins().fadd(t, h);
-        let k2 = self.stage(stage, &x, half, &k1, t_half)?;
-        let k3 = self.stage(stage, &x, half, &k2, t_half)?;
-        let k4 = self.stage(stage, &x, h, &k3, t_end)?;
+        let states = self.along(&x, half, &k1);
+        let k2 = self.stage(stage, states, t_half)?;
+        let states = self.along(&x, half, &k2);
+        let k3 = self.stage(stage, states, t_half)?;
+        let states = self.along(&x, h, &k3);
+        let k4 = self.stage(stage, states, t_end)?;
         // x + h/6 (k1 + 2 k2 + 2 k3 + k4)
         let six = self.b.ins().f64const(6.0);
         let sixth = self.b.ins().fdiv(h, six);
@@ -354,6 +369,8 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             self.store(x_next, i, v);
             x_end.push(v);
         }
+        // nothing the engine reads is written before here
+        self.checkpoint(1);
         self.states = Some(x_end);
         self.derivatives = None;
         self.frame.t = t_next;
@@ -363,26 +380,28 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         Ok(())
     }
 
-    /// The derivatives of `stage` at the state `x + a·k` and time `t` (the frame's `t_step`,
-    /// the step's start, stays the sources' step time).
-    fn stage(
-        &mut self,
-        stage: &'a Program,
-        x: &[Value],
-        a: Value,
-        k: &[Value],
-        t: Value,
-    ) -> Result<Vec<Value>, String> {
-        let states = x
-            .iter()
+    /// `x + a·k`, element by element.
+    fn along(&mut self, x: &[Value], a: Value, k: &[Value]) -> Vec<Value> {
+        x.iter()
             .zip(k)
             .map(|(&xi, &ki)| {
                 let change = self.b.ins().fmul(a, ki);
                 self.b.ins().fadd(xi, change)
             })
-            .collect();
+            .collect()
+    }
+
+    /// The derivatives of `stage` at time `t` and `states`; the frame's `t_step`, the step's
+    /// start, stays the sources' step time.
+    fn stage(
+        &mut self,
+        stage: &'a Program,
+        states: Vec<Value>,
+        t: Value,
+    ) -> Result<Vec<Value>, String> {
+        let n = states.len();
         self.states = Some(states);
-        self.derivatives = Some(vec![None; x.len()]);
+        self.derivatives = Some(vec![None; n]);
         let start = self.frame.t;
         self.frame.t = t;
         self.instrs(stage);
@@ -395,8 +414,9 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             .ok_or_else(|| "a stage leaves a derivative unset".into())
     }
 
-    /// Ends the function: 0 when every checked value is finite, else 1.
-    fn finish(mut self, config: cranelift_codegen::isa::TargetFrontendConfig) {
+    /// Goes on when every value checked so far is finite, else leaves by the current failure
+    /// exit, returning `code` there; later failures leave by a new exit.
+    fn checkpoint(&mut self, code: u32) {
         let check = self.checks[1..]
             .iter()
             .fold(self.checks[0], |sum, &v| self.b.ins().fadd(sum, v));
@@ -404,14 +424,27 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         let zero_if_finite = self.b.ins().fsub(check, check);
         let zero = self.b.ins().f64const(0.0);
         let fine = self.b.ins().fcmp(FloatCC::Equal, zero_if_finite, zero);
-        let done = self.b.create_block();
-        self.b.ins().brif(fine, done, &[], self.fail, &[]);
-        self.b.switch_to_block(done);
+        let next = self.b.create_block();
+        self.b.ins().brif(fine, next, &[], self.fail, &[]);
+        self.exits.push((self.fail, code));
+        self.fail = self.b.create_block();
+        self.checks = [zero; CHECK_SUMS];
+        self.b.switch_to_block(next);
+    }
+
+    /// Ends the function: 0 when every checked value is finite, else the code of the exit it
+    /// failed by (1, or [`FunctionWriter::checkpoint`]'s).
+    fn finish(mut self, code: u32, config: cranelift_codegen::isa::TargetFrontendConfig) {
+        self.checkpoint(code);
         let ok = self.b.ins().iconst(types::I32, 0);
         self.b.ins().return_(&[ok]);
-        self.b.switch_to_block(self.fail);
-        let failed = self.b.ins().iconst(types::I32, 1);
-        self.b.ins().return_(&[failed]);
+        // the exit made by the last checkpoint is never taken
+        self.exits.push((self.fail, code));
+        for (exit, code) in std::mem::take(&mut self.exits) {
+            self.b.switch_to_block(exit);
+            let failed = self.b.ins().iconst(types::I32, i64::from(code));
+            self.b.ins().return_(&[failed]);
+        }
         self.b.seal_all_blocks();
         self.b.finalize(config);
     }

@@ -122,8 +122,11 @@ pub struct Report {
     pub source: Source,
     /// Seconds spent lowering, compiling (or finding) and mapping the code.
     pub compile_s: f64,
-    /// Compiled evaluations (one per plan, with and without derivatives).
+    /// Compiled functions: the evaluations the model's runs ask for, and its RK4 step.
     pub functions: usize,
+    /// Whether a fixed-step RK4 run takes its whole step compiled (every block compiled,
+    /// [`crate::model::Model::rk4_step`]).
+    pub rk4_step: bool,
     /// Bytes of machine code.
     pub code_bytes: usize,
     /// Blocks evaluated as compiled arithmetic.
@@ -147,6 +150,9 @@ pub(crate) struct Compiled {
 /// An RK4 step to compile with a model's programs ([`codegen::compile_rk4_step`]).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Rk4Step {
+    /// The program of the step's first stage, when the derivatives at its start are not
+    /// given (after a discrete update).
+    pub first: Option<usize>,
     /// The program of a solver stage.
     pub stage: usize,
     /// The program of the outputs with the derivatives.
@@ -185,6 +191,7 @@ impl Compiled {
                     .collect::<Result<_, _>>()?;
                 if let Some(step) = rk4_step {
                     bodies.push(codegen::compile_rk4_step(
+                        step.first.map(|i| &programs[i]),
                         &programs[step.stage],
                         &programs[step.outputs],
                         step.n_states,
@@ -199,6 +206,7 @@ impl Compiled {
             source,
             compile_s: started.elapsed().as_secs_f64(),
             functions,
+            rk4_step: rk4_step.is_some(),
             code_bytes: code.len(),
             inlined_blocks: blocks.0,
             called_blocks: blocks.1,
@@ -220,20 +228,18 @@ impl Compiled {
         self.rk4_step.is_some()
     }
 
-    /// Runs the compiled RK4 step on `frame` and `step` (the frame's `consts` it sets);
-    /// whether it went well (`false` also when there is none).
+    /// Runs the compiled RK4 step on `frame` and `step` (the frame's `consts` it sets): what
+    /// it returned ([`codegen::compile_rk4_step`]), `None` when there is none.
     ///
     /// # Safety
     /// As [`Compiled::run`], and `step`'s buffers hold the model's states.
-    pub unsafe fn run_rk4_step(&self, frame: &mut Frame, step: &runtime::StepFrame) -> bool {
-        let Some(i) = self.rk4_step else {
-            return false;
-        };
+    pub unsafe fn run_rk4_step(&self, frame: &mut Frame, step: &runtime::StepFrame) -> Option<u32> {
+        let i = self.rk4_step?;
         frame.consts = self.consts.as_ptr();
         // SAFETY: function `i` is the step compiled from this model's programs (caller).
         let entry = unsafe { self.code.step_entry(i) };
         // SAFETY: as above; the frames are valid for the call.
-        unsafe { entry(frame, step) == 0 }
+        Some(unsafe { entry(frame, step) })
     }
 
     /// Runs compiled evaluation `i` on `frame` (whose `consts` it sets); whether it went well.

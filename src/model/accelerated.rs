@@ -5,7 +5,7 @@
 use std::collections::HashMap;
 use std::ffi::c_void;
 
-use super::{Evaluation, Held, Kernel, Model, Plan, Point, Task, Workspace};
+use super::{Evaluation, Held, Kernel, Model, ModelFault, Plan, Point, Task, Workspace};
 use crate::accel::program::{FormulaOp, Instr, Program};
 use crate::accel::runtime::StepFrame;
 use crate::accel::runtime::{BINARY, Frame, Helpers, UNARY, sin_cos};
@@ -245,11 +245,19 @@ impl Model {
         } = self.lower(holds_modes)?;
         let evaluations = self.compiled_evaluations();
         let at = |e: Evaluation| evaluations.iter().position(|&f| f == e);
-        let rk4_step = match (at(Evaluation::Stage), at(Evaluation::OutputsAndDerivatives)) {
+        // after a discrete update the step starts with the after-update stage, else with the
+        // derivatives the outputs left
+        let (first, outputs) = if self.n_discrete > 0 {
+            (at(Evaluation::StageAfterUpdate), at(Evaluation::Outputs))
+        } else {
+            (None, at(Evaluation::OutputsAndDerivatives))
+        };
+        let rk4_step = match (at(Evaluation::Stage), outputs) {
             (Some(stage), Some(outputs))
                 if rk4 && self.n_states > 0 && !programs.iter().any(Program::calls_the_engine) =>
             {
                 Some(Rk4Step {
+                    first,
                     stage,
                     outputs,
                     n_states: self.n_states,
@@ -590,12 +598,14 @@ impl Model {
     }
 
     /// One fixed RK4 step from `(t, x)` of length `h`, ending at `t_next`, all compiled, when
-    /// the model has it and the workspace holds the outputs and derivatives at `(t, x)` (as
-    /// [`Model::outputs`] leaves them); whether it was taken. Taken, `x` is the state at
-    /// `t_next` and the workspace holds the outputs and derivatives there, as after
-    /// [`Model::outputs`] (`x_next` and `dx_next`, two buffers of the states' size, are
-    /// swapped in). Not taken (no step, or a value was not finite), nothing the engine's own
-    /// step reads has changed: it takes the step, and finds any fault.
+    /// the model has it and the workspace holds what [`Model::outputs`] (and
+    /// [`Model::update`], for a model with discrete states) left at `(t, x)`: `None` when it
+    /// was not taken (no compiled step, or a non-finite value in a stage or the new state:
+    /// nothing the engine's own step reads has changed, and it takes the step and finds the
+    /// fault). Taken, `x` is the state at `t_next` (`x_next` and `dx_next`, two buffers of the
+    /// states' size, are swapped in) and the workspace holds the outputs there as after
+    /// [`Model::outputs`], which is the result (when the compiled outputs were not all
+    /// finite it evaluates them itself, to name the fault).
     #[allow(clippy::too_many_arguments)]
     pub fn rk4_step(
         &self,
@@ -607,16 +617,18 @@ impl Model {
         dx_next: &mut Vec<f64>,
         xd: &[f64],
         ws: &mut Workspace,
-    ) -> bool {
-        let Some(accelerated) = &self.accelerated else {
-            return false;
-        };
+    ) -> Option<Result<(), ModelFault>> {
+        let accelerated = self.accelerated.as_ref()?;
         self.check_lengths(x, xd, ws);
-        let held = ws.held == Held::Major { derivatives: true }
-            && ws.major_t == t
-            && x[..] == ws.major_x[..];
+        let discrete = self.n_discrete > 0;
+        let start = if discrete {
+            Held::Updated
+        } else {
+            Held::Major { derivatives: true }
+        };
+        let held = ws.held == start && ws.major_t == t && x[..] == ws.major_x[..];
         if !held || x_next.len() != x.len() || dx_next.len() != x.len() {
-            return false;
+            return None;
         }
         let mut frame = Frame {
             signals: ws.signals.as_mut_ptr(),
@@ -638,14 +650,23 @@ impl Model {
         // SAFETY: the buffers have the model's sizes (checked above), the step was compiled
         // from this model's programs, which call no block through the engine (so `env` is
         // not read).
-        if !unsafe { accelerated.compiled.run_rk4_step(&mut frame, &step) } {
-            return false;
+        let status = unsafe { accelerated.compiled.run_rk4_step(&mut frame, &step) }?;
+        if status == 1 {
+            return None;
         }
         std::mem::swap(x, x_next);
-        std::mem::swap(&mut ws.dx, dx_next);
+        if status != 0 {
+            return Some(self.outputs(t_next, x, xd, ws));
+        }
+        if !discrete {
+            std::mem::swap(&mut ws.dx, dx_next);
+        }
+        ws.held = Held::Major {
+            derivatives: !discrete,
+        };
         ws.major_t = t_next;
         ws.major_x.copy_from_slice(x);
-        true
+        Some(Ok(()))
     }
 
     /// Whether the model has its RK4 step compiled ([`Model::rk4_step`]).

@@ -489,12 +489,20 @@ impl<'m> Run<'m> {
             } else {
                 dt
             };
-            if !self.off_grid && self.compiled_rk4_step(t, h_max, self.fixed_time(k + 1)) {
-                self.done = k + 1;
-                self.outputs_evaluated += 1;
-                let t_next = self.fixed_time(k + 1);
-                match self.record_step(t_next) {
-                    Ok(()) => self.t = t_next,
+            let t_fixed = self.fixed_time(k + 1);
+            let compiled = if self.off_grid {
+                None
+            } else {
+                self.compiled_rk4_step(t, h_max, t_fixed)
+            };
+            if let Some(stepped) = compiled {
+                let recorded = stepped.and_then(|()| {
+                    self.done = k + 1;
+                    self.outputs_evaluated += 1;
+                    self.record_step(t_fixed)
+                });
+                match recorded {
+                    Ok(()) => self.t = t_fixed,
                     Err(fault) => self.fail(fault),
                 }
                 continue;
@@ -563,11 +571,10 @@ impl<'m> Run<'m> {
     }
 
     /// Takes the step from `t` of length `h` to `t_next` compiled, when the run can
-    /// ([`Model::rk4_step`]); whether it did (if not, the solver takes it).
-    fn compiled_rk4_step(&mut self, t: f64, h: f64, t_next: f64) -> bool {
-        let Some(step) = self.compiled_step.as_deref_mut() else {
-            return false;
-        };
+    /// ([`Model::rk4_step`]): `None` when it did not (the solver then takes it), else
+    /// whether the outputs at its end were fine.
+    fn compiled_rk4_step(&mut self, t: f64, h: f64, t_next: f64) -> Option<Result<(), ModelFault>> {
+        let step = self.compiled_step.as_deref_mut()?;
         let taken = self.model.rk4_step(
             t,
             h,
@@ -578,7 +585,7 @@ impl<'m> Run<'m> {
             &self.xd,
             &mut self.ws,
         );
-        if taken {
+        if taken.is_some() {
             step.stats.rhs_evaluations += 4;
             step.stats.accept(h);
         }
