@@ -97,6 +97,10 @@ impl Block for Memory {
     fn update(&self, ctx: &Context, xd: &mut [f64]) {
         xd.copy_from_slice(ctx.u.port(0));
     }
+
+    fn latches_its_input(&self) -> bool {
+        true
+    }
 }
 
 /// `zoh`: samples every Ts and holds.

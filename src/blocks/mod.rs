@@ -632,6 +632,12 @@ pub trait Block: Send + Sync + fmt::Debug {
     /// once per major step, after the outputs at that step were logged.
     fn update(&self, _ctx: &Context, _xd: &mut [f64]) {}
 
+    /// Whether [`Block::update`] only latches the block's one input port (`xd = in`, a
+    /// `memory`): then the engine copies it without calling the block.
+    fn latches_its_input(&self) -> bool {
+        false
+    }
+
     /// The sample period and offset (s) of a discrete block with sample hits (`zoh`,
     /// `unit_delay`): a fixed step must divide both.
     fn sample_time(&self) -> Option<(f64, f64)> {

@@ -626,7 +626,13 @@ impl Model {
         } else {
             Held::Major { derivatives: true }
         };
-        let held = ws.held == start && ws.major_t == t && x[..] == ws.major_x[..];
+        // the same point to the bit (stricter than the engine's test, which then decides)
+        let same_x = x
+            .iter()
+            .zip(&ws.major_x)
+            .fold(0, |differ, (a, b)| differ | (a.to_bits() ^ b.to_bits()))
+            == 0;
+        let held = ws.held == start && ws.major_t == t && same_x;
         if !held || x_next.len() != x.len() || dx_next.len() != x.len() {
             return None;
         }

@@ -268,6 +268,9 @@ pub struct Model {
     defaults: Vec<(usize, f64)>,
     stateful: Vec<usize>,
     discrete: Vec<usize>,
+    /// When every discrete block only latches its input ([`Block::latches_its_input`]):
+    /// the signals each copies into its discrete states, `(from, to, len)`.
+    latches: Option<Vec<(usize, usize, usize)>>,
     /// Blocks with zero-crossing functions: (block, first function's index, count).
     crossing_blocks: Vec<(usize, usize, usize)>,
     /// Every zero-crossing function: its block, its index within the block, what it is.
@@ -436,7 +439,20 @@ impl Model {
             .iter()
             .map(|&(b, _, crossing)| crossing.always || drives[b])
             .collect();
+        let latches = discrete
+            .iter()
+            .map(|&b| {
+                let cb = &blocks[b];
+                match &input_slots[cb.inputs.clone()] {
+                    [slot] if cb.block.latches_its_input() && slot.len == cb.xd.len() => {
+                        Some((slot.start, cb.xd.start, slot.len))
+                    }
+                    _ => None,
+                }
+            })
+            .collect();
         let model = Model {
+            latches,
             crossing_blocks,
             crossing_table,
             crossing_matters,
@@ -1393,6 +1409,12 @@ impl Model {
             *held = Held::Updated;
         } else {
             *held = Held::Stage;
+        }
+        if let Some(latches) = &self.latches {
+            for &(from, to, len) in latches {
+                xd[to..to + len].copy_from_slice(&signals[from..from + len]);
+            }
+            return;
         }
         for &b in &self.discrete {
             let cb = &self.blocks[b];
