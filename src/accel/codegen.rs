@@ -19,7 +19,7 @@ use cranelift_codegen::isa::OwnedTargetIsa;
 use cranelift_codegen::settings::{self, Configurable};
 use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
 
-use super::program::{FormulaOp, Instr, Program};
+use super::program::{FormulaOp, Instr, Latch, Program};
 use super::runtime::{Frame, Helpers, StepFrame};
 use crate::blocks::FoldOp;
 use crate::blocks::emit::{Binary, Unary};
@@ -103,30 +103,51 @@ pub fn compile(
     })
 }
 
+/// What an RK4 step is made of ([`compile_rk4_step`]).
+#[derive(Debug, Clone, Copy)]
+pub struct StepPrograms<'a> {
+    /// The first stage's program, when the derivatives at the step's start are not given
+    /// (after a discrete update).
+    pub first: Option<&'a Program>,
+    /// A solver stage's program.
+    pub stage: &'a Program,
+    /// The program of the outputs at the step's end (with the derivatives, for a model
+    /// without discrete states).
+    pub outputs: &'a Program,
+    /// The next step's first stage, after a discrete update that only latches signals into
+    /// discrete states: computed at the step's end, as its derivatives.
+    pub next: Option<(&'a Program, &'a [Latch])>,
+    /// The model's continuous states.
+    pub n_states: usize,
+    /// The model's discrete states.
+    pub n_discrete: usize,
+}
+
 /// One fixed RK4 step as one function, `fn(frame: *const Frame, step: *const StepFrame) ->
 /// u32`, with the arithmetic of [`crate::solver::Rk4`] in its order: from the state
-/// `frame.x` at `frame.t`, the derivatives there (`first`'s, a solver stage's program, when
-/// given, else read from `frame.dx`), the three stages of `stage` (inline: the stage states
-/// stay in registers), the state at the end (`step.x_next`), and `outputs` there, into the
-/// signals (and its derivatives into `step.dx_next`). It returns 0 when all went well, 1 when
-/// a stage or the new state failed (having written nothing but `x_next`), 2 when only the
-/// outputs at the end failed. A program that calls the engine cannot be part of it (the
-/// engine's blocks read the state from the engine).
+/// `frame.x` at `frame.t`, the derivatives there (the `first` stage's, when given, else read
+/// from `frame.dx`), the three stages (inline: the stage states stay in registers), the state
+/// at the end (`step.x_next`), the outputs there, into the signals (with the derivatives
+/// into `step.dx_next`, or the `next` stage's). It returns 0 when all went well, 1 when a
+/// stage or the new state failed (having written nothing but `x_next`), 2 when the outputs
+/// at the end failed, 3 when only the `next` stage did. A program that calls the engine
+/// cannot be part of it (the engine's blocks read the state from the engine).
 pub fn compile_rk4_step(
-    first: Option<&Program>,
-    stage: &Program,
-    outputs: &Program,
-    n_states: usize,
+    step: StepPrograms,
     in_code: &[Option<f64>],
     isa: &OwnedTargetIsa,
 ) -> Result<Vec<u8>, String> {
-    let programs = [first, Some(stage), Some(outputs)];
+    let programs = [
+        step.first,
+        Some(step.stage),
+        Some(step.outputs),
+        step.next.map(|n| n.0),
+    ];
     if programs.iter().flatten().any(|p| p.calls_the_engine()) {
         return Err("a block is called through the engine".into());
     }
-    function(stage, in_code, isa, 2, 2, |w| {
-        w.rk4_step(first, stage, outputs, n_states)
-    })
+    let last_code = if step.next.is_some() { 3 } else { 2 };
+    function(step.stage, in_code, isa, 2, last_code, |w| w.rk4_step(step))
 }
 
 /// A function of `params` pointers returning `u32`, its body written by `body` (the writer
@@ -239,6 +260,9 @@ struct FunctionWriter<'b, 'a> {
     /// The derivatives the program computes, kept as values rather than written to the
     /// frame's `dx` (an RK4 step's stages).
     derivatives: Option<Vec<Option<Value>>>,
+    /// The discrete states the program reads, when they are values of this function (the
+    /// next step's first stage, after the update) rather than the frame's `xd`.
+    discrete: Option<Vec<Value>>,
 }
 
 /// Memory that only this evaluation touches, in bounds and aligned.
@@ -308,6 +332,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             params,
             states: None,
             derivatives: None,
+            discrete: None,
         }
     }
 
@@ -322,13 +347,15 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
     }
 
     /// The body of an RK4 step ([`compile_rk4_step`]).
-    fn rk4_step(
-        &mut self,
-        first: Option<&'a Program>,
-        stage: &'a Program,
-        outputs: &'a Program,
-        n: usize,
-    ) -> Result<(), String> {
+    fn rk4_step(&mut self, programs: StepPrograms<'a>) -> Result<(), String> {
+        let StepPrograms {
+            first,
+            stage,
+            outputs,
+            next,
+            n_states: n,
+            n_discrete,
+        } = programs;
         let step = self.params[1];
         let pointer = self.b.func.dfg.value_type(step);
         let field = |w: &mut Self, ty, offset| w.b.ins().load(ty, flags(), step, offset);
@@ -377,6 +404,23 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         self.frame.t_step = t_next;
         self.frame.dx = dx_next;
         self.instrs(outputs);
+        if let Some((program, latches)) = next {
+            self.checkpoint(2);
+            // the update latches signals this function knows into the discrete states
+            let mut discrete = vec![None; n_discrete];
+            for &Latch { from, to, len } in latches {
+                for k in 0..len {
+                    discrete[to + k] = Some(self.signal(from + k));
+                }
+            }
+            let discrete = discrete.into_iter().collect::<Option<Vec<Value>>>();
+            self.discrete = Some(discrete.ok_or("a discrete state is not latched")?);
+            // the signals the update does not change are those just computed
+            self.program = program;
+            for instr in &program.instrs {
+                self.instr(instr);
+            }
+        }
         Ok(())
     }
 
@@ -501,7 +545,10 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             }
             Instr::Discrete { from, to, len } => {
                 for k in 0..len {
-                    let v = self.load(self.frame.xd, from + k);
+                    let v = match &self.discrete {
+                        Some(latched) => latched[from + k],
+                        None => self.load(self.frame.xd, from + k),
+                    };
                     self.write(to + k, v);
                 }
             }

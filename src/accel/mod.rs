@@ -148,17 +148,22 @@ pub(crate) struct Compiled {
 }
 
 /// An RK4 step to compile with a model's programs ([`codegen::compile_rk4_step`]).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub(crate) struct Rk4Step {
     /// The program of the step's first stage, when the derivatives at its start are not
     /// given (after a discrete update).
     pub first: Option<usize>,
     /// The program of a solver stage.
     pub stage: usize,
-    /// The program of the outputs with the derivatives.
+    /// The program of the outputs at the step's end.
     pub outputs: usize,
+    /// The program of the next step's first stage, with the latches of the discrete update
+    /// before it ([`codegen::StepPrograms::next`]).
+    pub next: Option<(usize, Vec<program::Latch>)>,
     /// The model's continuous states.
     pub n_states: usize,
+    /// The model's discrete states.
+    pub n_discrete: usize,
 }
 
 impl Compiled {
@@ -167,7 +172,7 @@ impl Compiled {
     /// for the report.
     pub fn new(
         programs: &[Program],
-        rk4_step: Option<Rk4Step>,
+        rk4_step: Option<&Rk4Step>,
         consts: Vec<f64>,
         constants: &Constants,
         blocks: (usize, usize),
@@ -190,14 +195,18 @@ impl Compiled {
                     .map(|p| codegen::compile(p, &in_code, isa))
                     .collect::<Result<_, _>>()?;
                 if let Some(step) = rk4_step {
-                    bodies.push(codegen::compile_rk4_step(
-                        step.first.map(|i| &programs[i]),
-                        &programs[step.stage],
-                        &programs[step.outputs],
-                        step.n_states,
-                        &in_code,
-                        isa,
-                    )?);
+                    let parts = codegen::StepPrograms {
+                        first: step.first.map(|i| &programs[i]),
+                        stage: &programs[step.stage],
+                        outputs: &programs[step.outputs],
+                        next: step
+                            .next
+                            .as_ref()
+                            .map(|(i, latches)| (&programs[*i], &latches[..])),
+                        n_states: step.n_states,
+                        n_discrete: step.n_discrete,
+                    };
+                    bodies.push(codegen::compile_rk4_step(parts, &in_code, isa)?);
                 }
                 Ok(bodies)
             })?;

@@ -49,6 +49,18 @@ pub enum FormulaOp {
     Select(usize, usize, usize),
 }
 
+/// A discrete update that copies signals into discrete states (a `memory`'s):
+/// `xd[to + k] = signals[from + k]` for `k < len`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Latch {
+    /// The first signal.
+    pub from: usize,
+    /// The first discrete state.
+    pub to: usize,
+    /// How many.
+    pub len: usize,
+}
+
 /// One instruction of a program. Indices are into the signal buffer unless named otherwise.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub enum Instr {

@@ -245,12 +245,18 @@ impl Model {
         } = self.lower(holds_modes)?;
         let evaluations = self.compiled_evaluations();
         let at = |e: Evaluation| evaluations.iter().position(|&f| f == e);
-        // after a discrete update the step starts with the after-update stage, else with the
-        // derivatives the outputs left
-        let (first, outputs) = if self.n_discrete > 0 {
-            (at(Evaluation::StageAfterUpdate), at(Evaluation::Outputs))
-        } else {
-            (None, at(Evaluation::OutputsAndDerivatives))
+        // a step starts with the derivatives the outputs left; after a discrete update, with
+        // those the step before computed after its outputs when the update only latches
+        // signals, else with the after-update stage
+        let after_update = at(Evaluation::StageAfterUpdate);
+        let (first, next, outputs) = match &self.latches {
+            _ if self.n_discrete == 0 => (None, None, at(Evaluation::OutputsAndDerivatives)),
+            Some(latches) => (
+                None,
+                after_update.map(|i| (i, latches.clone())),
+                at(Evaluation::Outputs),
+            ),
+            None => (after_update, None, at(Evaluation::Outputs)),
         };
         let rk4_step = match (at(Evaluation::Stage), outputs) {
             (Some(stage), Some(outputs))
@@ -260,14 +266,16 @@ impl Model {
                     first,
                     stage,
                     outputs,
+                    next,
                     n_states: self.n_states,
+                    n_discrete: self.n_discrete,
                 })
             }
             _ => None,
         };
         let (compiled, report) = Compiled::new(
             &programs,
-            rk4_step,
+            rk4_step.as_ref(),
             consts,
             constants,
             (self.blocks.len() - called, called),
@@ -620,21 +628,37 @@ impl Model {
     ) -> Option<Result<(), ModelFault>> {
         let accelerated = self.accelerated.as_ref()?;
         self.check_lengths(x, xd, ws);
-        let discrete = self.n_discrete > 0;
-        let start = if discrete {
-            Held::Updated
-        } else {
-            Held::Major { derivatives: true }
-        };
         // the same point to the bit (stricter than the engine's test, which then decides)
         let same_x = x
             .iter()
             .zip(&ws.major_x)
             .fold(0, |differ, (a, b)| differ | (a.to_bits() ^ b.to_bits()))
             == 0;
-        let held = ws.held == start && ws.major_t == t && same_x;
-        if !held || x_next.len() != x.len() || dx_next.len() != x.len() {
+        if !same_x || ws.major_t != t || x_next.len() != x.len() || dx_next.len() != x.len() {
             return None;
+        }
+        let discrete = self.n_discrete > 0;
+        let latches = discrete && self.latches.is_some();
+        match ws.held {
+            Held::Major { derivatives: true } if !discrete => {}
+            Held::Updated { derivatives: true } if latches => {}
+            // the first step after the update needs the derivatives there
+            Held::Updated { derivatives: false } if latches => {
+                let Workspace {
+                    signals,
+                    scratch,
+                    dx,
+                    modes,
+                    ..
+                } = &mut *ws;
+                let p = Point::new(t, t, x, xd, modes);
+                let after = Evaluation::StageAfterUpdate;
+                if !self.fast_path(after, &p, signals, scratch, Some(&mut dx[..])) {
+                    return None;
+                }
+            }
+            Held::Updated { derivatives: false } if discrete && !latches => {}
+            _ => return None,
         }
         let mut frame = Frame {
             signals: ws.signals.as_mut_ptr(),
@@ -661,14 +685,18 @@ impl Model {
             return None;
         }
         std::mem::swap(x, x_next);
-        if status != 0 {
+        if status == 2 {
             return Some(self.outputs(t_next, x, xd, ws));
         }
-        if !discrete {
+        // the derivatives at the end (or after its update) came with the outputs
+        let derivatives = status == 0 && (!discrete || latches);
+        if derivatives {
             std::mem::swap(&mut ws.dx, dx_next);
         }
-        ws.held = Held::Major {
-            derivatives: !discrete,
+        ws.held = match (derivatives, discrete) {
+            (true, false) => Held::Major { derivatives: true },
+            (true, true) => Held::MajorBeforeUpdate,
+            (false, _) => Held::Major { derivatives: false },
         };
         ws.major_t = t_next;
         ws.major_x.copy_from_slice(x);

@@ -34,6 +34,7 @@ pub use accelerated::MAX_PROGRAM_OPS;
 
 use std::ops::Range;
 
+use crate::accel::program::Latch;
 use crate::blocks::{Block, Context, Fault, FoldOp, Inline, Inputs, Outputs, Slot, Wanted};
 use crate::diagram::endpoint::parse_signal;
 use crate::diagram::{DiagramInfo, FlatDiagram};
@@ -125,8 +126,13 @@ enum Held {
     /// The outputs at a major time; with the derivatives there (in [`Workspace::dx`]) when they
     /// could be computed with them.
     Major { derivatives: bool },
-    /// The outputs at a major time, then a discrete update.
-    Updated,
+    /// The outputs at a major time, and in [`Workspace::dx`] the derivatives after the
+    /// discrete update that follows (computed with them: a compiled step of a model whose
+    /// discrete blocks only latch their inputs, [`Model::rk4_step`]).
+    MajorBeforeUpdate,
+    /// The outputs at a major time, then a discrete update; with the derivatives after it
+    /// (in [`Workspace::dx`]) when they were computed in advance.
+    Updated { derivatives: bool },
 }
 
 /// Mutable per-run data: the signal buffer and scratch space.
@@ -269,8 +275,8 @@ pub struct Model {
     stateful: Vec<usize>,
     discrete: Vec<usize>,
     /// When every discrete block only latches its input ([`Block::latches_its_input`]):
-    /// the signals each copies into its discrete states, `(from, to, len)`.
-    latches: Option<Vec<(usize, usize, usize)>>,
+    /// the signals each copies into its discrete states.
+    latches: Option<Vec<Latch>>,
     /// Blocks with zero-crossing functions: (block, first function's index, count).
     crossing_blocks: Vec<(usize, usize, usize)>,
     /// Every zero-crossing function: its block, its index within the block, what it is.
@@ -445,7 +451,11 @@ impl Model {
                 let cb = &blocks[b];
                 match &input_slots[cb.inputs.clone()] {
                     [slot] if cb.block.latches_its_input() && slot.len == cb.xd.len() => {
-                        Some((slot.start, cb.xd.start, slot.len))
+                        Some(Latch {
+                            from: slot.start,
+                            to: cb.xd.start,
+                            len: slot.len,
+                        })
                     }
                     _ => None,
                 }
@@ -910,14 +920,14 @@ impl Model {
         } = ws;
         let p = Point::new(t, t_step, x, xd, modes);
         let done = match held {
-            Held::Major { derivatives: true } => {
+            Held::Major { derivatives: true } | Held::Updated { derivatives: true } => {
                 dx.copy_from_slice(major);
                 true
             }
-            Held::Major { derivatives: false } => {
+            Held::Major { derivatives: false } | Held::MajorBeforeUpdate => {
                 self.fast_derivatives(&self.stateful, &p, signals, dx)
             }
-            Held::Updated => {
+            Held::Updated { derivatives: false } => {
                 self.fast_path(Evaluation::StageAfterUpdate, &p, signals, scratch, Some(dx))
             }
             Held::Stage => self.fast_path(Evaluation::Stage, &p, signals, scratch, Some(dx)),
@@ -925,7 +935,7 @@ impl Model {
         if done {
             return Ok(());
         }
-        if !matches!(held, Held::Major { .. }) {
+        if !matches!(held, Held::Major { .. } | Held::MajorBeforeUpdate) {
             self.checked_outputs(&p, signals, scratch)?;
         }
         self.checked_derivatives(&p, signals, dx)
@@ -1405,13 +1415,16 @@ impl Model {
             modes,
             ..
         } = ws;
-        if let Held::Major { .. } = held {
-            *held = Held::Updated;
-        } else {
-            *held = Held::Stage;
-        }
+        *held = match *held {
+            Held::Major { .. } => Held::Updated { derivatives: false },
+            // computed for exactly this update: the latches below
+            Held::MajorBeforeUpdate if self.latches.is_some() => {
+                Held::Updated { derivatives: true }
+            }
+            _ => Held::Stage,
+        };
         if let Some(latches) = &self.latches {
-            for &(from, to, len) in latches {
+            for &Latch { from, to, len } in latches {
                 xd[to..to + len].copy_from_slice(&signals[from..from + len]);
             }
             return;
