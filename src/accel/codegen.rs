@@ -121,6 +121,9 @@ pub struct StepPrograms<'a> {
     pub n_states: usize,
     /// The model's discrete states.
     pub n_discrete: usize,
+    /// Whether the step calls the compiled `stage` ([`StepFrame::stage`]) rather than hold
+    /// its three stages inline (a large model: code that fits the instruction cache).
+    pub call_stages: bool,
 }
 
 /// One fixed RK4 step as one function, `fn(frame: *const Frame, step: *const StepFrame) ->
@@ -247,6 +250,8 @@ struct FunctionWriter<'b, 'a> {
     /// The failure exits already closed by a checkpoint, with the code each returns.
     exits: Vec<(IrBlock, u32)>,
     sig_task: SigRef,
+    /// A compiled evaluation's ([`super::runtime::Entry`]).
+    sig_stage: SigRef,
     sig_unary: SigRef,
     sig_binary: SigRef,
     sig_sin_cos: SigRef,
@@ -302,6 +307,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             sig
         };
         let sig_task = b.import_signature(signature(&[pointer, types::I64], types::I32));
+        let sig_stage = b.import_signature(signature(&[pointer], types::I32));
         let sig_unary = b.import_signature(signature(&[types::F64], types::F64));
         let sig_binary = b.import_signature(signature(&[types::F64, types::F64], types::F64));
         let mut sig = Signature::new(call_conv);
@@ -325,6 +331,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             fail,
             exits: Vec::new(),
             sig_task,
+            sig_stage,
             sig_unary,
             sig_binary,
             sig_sin_cos,
@@ -355,6 +362,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             next,
             n_states: n,
             n_discrete,
+            call_stages,
         } = programs;
         let step = self.params[1];
         let pointer = self.b.func.dfg.value_type(step);
@@ -373,12 +381,19 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         let half = self.b.ins().fmul(half, h);
         let t_half = self.b.ins().fadd(t, half);
         let t_end = self.b.ins().fadd(t, h);
+        let stage_at = |w: &mut Self, states: Vec<Value>, t: Value| {
+            if call_stages {
+                Ok(w.call_stage(states, t))
+            } else {
+                w.stage(stage, states, t)
+            }
+        };
         let states = self.along(&x, half, &k1);
-        let k2 = self.stage(stage, states, t_half)?;
+        let k2 = stage_at(self, states, t_half)?;
         let states = self.along(&x, half, &k2);
-        let k3 = self.stage(stage, states, t_half)?;
+        let k3 = stage_at(self, states, t_half)?;
         let states = self.along(&x, h, &k3);
-        let k4 = self.stage(stage, states, t_end)?;
+        let k4 = stage_at(self, states, t_end)?;
         // x + h/6 (k1 + 2 k2 + 2 k3 + k4)
         let six = self.b.ins().f64const(6.0);
         let sixth = self.b.ins().fdiv(h, six);
@@ -422,6 +437,54 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             }
         }
         Ok(())
+    }
+
+    /// The derivatives of the compiled stage ([`StepFrame::stage`]) at time `t` and
+    /// `states`, which go to the step's work buffer, through a frame on the stack.
+    fn call_stage(&mut self, states: Vec<Value>, t: Value) -> Vec<Value> {
+        let n = states.len();
+        let step = self.params[1];
+        let pointer = self.b.func.dfg.value_type(step);
+        let work = self
+            .b
+            .ins()
+            .load(pointer, flags(), step, offset!(StepFrame, work));
+        let callee = self
+            .b
+            .ins()
+            .load(pointer, flags(), step, offset!(StepFrame, stage));
+        for (i, &v) in states.iter().enumerate() {
+            self.store(work, i, v);
+        }
+        let dx = self.b.ins().iadd_imm_s(work, i64::from(element_offset(n)));
+        let size = u32::try_from(std::mem::size_of::<Frame>()).expect("a small struct");
+        let slot = self.b.create_sized_stack_slot(StackSlotData::new(
+            StackSlotKind::ExplicitSlot,
+            size,
+            3,
+        ));
+        let f = &self.frame;
+        let fields = [
+            (f.signals, offset!(Frame, signals)),
+            (work, offset!(Frame, x)),
+            (f.xd, offset!(Frame, xd)),
+            (dx, offset!(Frame, dx)),
+            (f.consts, offset!(Frame, consts)),
+            (t, offset!(Frame, t)),
+            (f.t_step, offset!(Frame, t_step)),
+            (f.env, offset!(Frame, env)),
+            (f.helpers, offset!(Frame, helpers)),
+        ];
+        for (v, offset) in fields {
+            self.b.ins().stack_store(pointer, v, slot, offset);
+        }
+        let frame = self.b.ins().stack_addr(pointer, slot, 0);
+        let inst = self.b.ins().call_indirect(self.sig_stage, callee, &[frame]);
+        let status = self.b.inst_results(inst)[0];
+        let next = self.b.create_block();
+        self.b.ins().brif(status, self.fail, &[], next, &[]);
+        self.b.switch_to_block(next);
+        (0..n).map(|i| self.load(dx, i)).collect()
     }
 
     /// `x + a·k`, element by element.

@@ -164,6 +164,8 @@ pub(crate) struct Rk4Step {
     pub n_states: usize,
     /// The model's discrete states.
     pub n_discrete: usize,
+    /// Whether the step calls the stage ([`codegen::StepPrograms::call_stages`]).
+    pub call_stages: bool,
 }
 
 impl Compiled {
@@ -205,6 +207,7 @@ impl Compiled {
                             .map(|(i, latches)| (&programs[*i], &latches[..])),
                         n_states: step.n_states,
                         n_discrete: step.n_discrete,
+                        call_stages: step.call_stages,
                     };
                     bodies.push(codegen::compile_rk4_step(parts, &in_code, isa)?);
                 }
@@ -230,6 +233,15 @@ impl Compiled {
             },
             report,
         ))
+    }
+
+    /// The entry point of function `i`.
+    ///
+    /// # Safety
+    /// Calling it needs what [`Compiled::run`] needs.
+    pub unsafe fn entry(&self, i: usize) -> Entry {
+        // SAFETY: as the caller promises.
+        unsafe { self.code.entry(i) }
     }
 
     /// Whether it has an RK4 step ([`Compiled::run_rk4_step`]).

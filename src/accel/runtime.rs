@@ -42,6 +42,10 @@ pub struct StepFrame {
     pub x_next: *mut f64,
     /// Where the derivatives at the step's end go.
     pub dx_next: *mut f64,
+    /// The compiled solver stage the step calls, when it does not hold the stages inline.
+    pub stage: Option<Entry>,
+    /// A solver stage's states and derivatives, when the step calls it (twice the states).
+    pub work: *mut f64,
 }
 
 /// A helper that evaluates item `index` (a task, a block's derivatives) through the engine:

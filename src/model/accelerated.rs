@@ -26,7 +26,25 @@ pub const MAX_PROGRAM_OPS: usize = 1_000_000;
 pub(super) struct Accelerated {
     compiled: Compiled,
     evaluations: &'static [Evaluation],
+    /// The compiled solver stage, which the compiled RK4 step calls when it does not hold
+    /// its stages inline (the code lives as long as `compiled`).
+    stage: Option<crate::accel::runtime::Entry>,
 }
+
+/// The buffers a run taking compiled RK4 steps ([`Model::rk4_step`]) keeps for them.
+#[derive(Debug)]
+pub struct StepBuffers {
+    /// The state at the step's end (swapped with the run's).
+    x_next: Vec<f64>,
+    /// The derivatives at the step's end (swapped with the workspace's).
+    dx_next: Vec<f64>,
+    /// A called stage's states and derivatives.
+    work: Vec<f64>,
+}
+
+/// The most scalar operations of a solver stage that a compiled RK4 step holds inline three
+/// times; a larger stage is called (its code then stays in the instruction cache).
+const STAGE_INLINE_OPS: usize = 1000;
 
 /// What the helpers need during one compiled evaluation.
 struct Env<'a> {
@@ -269,6 +287,7 @@ impl Model {
                     next,
                     n_states: self.n_states,
                     n_discrete: self.n_discrete,
+                    call_stages: programs[stage].scalar_ops() > STAGE_INLINE_OPS,
                 })
             }
             _ => None,
@@ -280,9 +299,14 @@ impl Model {
             constants,
             (self.blocks.len() - called, called),
         )?;
+        let stage = at(Evaluation::Stage).map(|i| {
+            // SAFETY: function `i` is the stage compiled from this model's program.
+            unsafe { compiled.entry(i) }
+        });
         self.accelerated = Some(Accelerated {
             compiled,
             evaluations,
+            stage,
         });
         Ok(report)
     }
@@ -610,8 +634,8 @@ impl Model {
     /// [`Model::update`], for a model with discrete states) left at `(t, x)`: `None` when it
     /// was not taken (no compiled step, or a non-finite value in a stage or the new state:
     /// nothing the engine's own step reads has changed, and it takes the step and finds the
-    /// fault). Taken, `x` is the state at `t_next` (`x_next` and `dx_next`, two buffers of the
-    /// states' size, are swapped in) and the workspace holds the outputs there as after
+    /// fault). Taken, `x` is the state at `t_next` (swapped with one of `buffers`, from
+    /// [`Model::step_buffers`]) and the workspace holds the outputs there as after
     /// [`Model::outputs`], which is the result (when the compiled outputs were not all
     /// finite it evaluates them itself, to name the fault).
     #[allow(clippy::too_many_arguments)]
@@ -621,11 +645,15 @@ impl Model {
         h: f64,
         t_next: f64,
         x: &mut Vec<f64>,
-        x_next: &mut Vec<f64>,
-        dx_next: &mut Vec<f64>,
+        buffers: &mut StepBuffers,
         xd: &[f64],
         ws: &mut Workspace,
     ) -> Option<Result<(), ModelFault>> {
+        let StepBuffers {
+            x_next,
+            dx_next,
+            work,
+        } = buffers;
         let accelerated = self.accelerated.as_ref()?;
         self.check_lengths(x, xd, ws);
         // the same point to the bit (stricter than the engine's test, which then decides)
@@ -634,7 +662,9 @@ impl Model {
             .zip(&ws.major_x)
             .fold(0, |differ, (a, b)| differ | (a.to_bits() ^ b.to_bits()))
             == 0;
-        if !same_x || ws.major_t != t || x_next.len() != x.len() || dx_next.len() != x.len() {
+        let sized =
+            x_next.len() == x.len() && dx_next.len() == x.len() && work.len() == 2 * x.len();
+        if !same_x || ws.major_t != t || !sized {
             return None;
         }
         let discrete = self.n_discrete > 0;
@@ -676,6 +706,8 @@ impl Model {
             t_next,
             x_next: x_next.as_mut_ptr(),
             dx_next: dx_next.as_mut_ptr(),
+            stage: accelerated.stage,
+            work: work.as_mut_ptr(),
         };
         // SAFETY: the buffers have the model's sizes (checked above), the step was compiled
         // from this model's programs, which call no block through the engine (so `env` is
@@ -701,6 +733,16 @@ impl Model {
         ws.major_t = t_next;
         ws.major_x.copy_from_slice(x);
         Some(Ok(()))
+    }
+
+    /// The buffers of a run's compiled RK4 steps.
+    pub fn step_buffers(&self) -> StepBuffers {
+        let n = self.n_states;
+        StepBuffers {
+            x_next: vec![0.0; n],
+            dx_next: vec![0.0; n],
+            work: vec![0.0; 2 * n],
+        }
     }
 
     /// Whether the model has its RK4 step compiled ([`Model::rk4_step`]).

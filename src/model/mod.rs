@@ -30,7 +30,7 @@
 
 mod accelerated;
 
-pub use accelerated::MAX_PROGRAM_OPS;
+pub use accelerated::{MAX_PROGRAM_OPS, StepBuffers};
 
 use std::ops::Range;
 

@@ -20,7 +20,7 @@ use crossings::Crossings;
 use crate::blocks::History;
 use crate::diagram::SolverSettings;
 use crate::events::{EventRecord, StepInterpolant};
-use crate::model::{Column, Model, ModelFault, Workspace};
+use crate::model::{Column, Model, ModelFault, StepBuffers, Workspace};
 use crate::solver::{Method, Solver, Stats, StepError, System, new_solver};
 
 /// Rows first allocated for a variable-step run (the buffer grows beyond).
@@ -224,8 +224,7 @@ impl System for ModelSystem<'_> {
 /// What a run taking the model's compiled RK4 steps ([`Model::rk4_step`]) keeps: the
 /// buffers swapped in, and the steps' work (the solver's own counts the others).
 struct CompiledStep {
-    x_next: Vec<f64>,
-    dx_next: Vec<f64>,
+    buffers: StepBuffers,
     stats: Stats,
 }
 
@@ -364,10 +363,8 @@ impl<'m> Run<'m> {
             && run.dense.is_none()
             && model.has_rk4_step()
         {
-            let n = run.x.len();
             run.compiled_step = Some(Box::new(CompiledStep {
-                x_next: vec![0.0; n],
-                dx_next: vec![0.0; n],
+                buffers: model.step_buffers(),
                 stats: Stats::default(),
             }));
         }
@@ -580,8 +577,7 @@ impl<'m> Run<'m> {
             h,
             t_next,
             &mut self.x,
-            &mut step.x_next,
-            &mut step.dx_next,
+            &mut step.buffers,
             &self.xd,
             &mut self.ws,
         );
