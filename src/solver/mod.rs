@@ -335,6 +335,28 @@ pub fn new_solver(
 pub(crate) mod tests {
     use super::*;
 
+    #[test]
+    fn merged_stats_count_both_and_span_both_step_ranges() {
+        let mut a = Stats::default();
+        let mut b = Stats::default();
+        b.accept(0.01);
+        b.accept(0.004);
+        b.rhs_evaluations = 8;
+        // into nothing: b's own range
+        a.merge(&b);
+        assert_eq!((a.steps_accepted, a.h_min, a.h_max), (2, 0.004, 0.01));
+        let mut c = Stats::default();
+        c.accept(0.02);
+        c.steps_rejected = 1;
+        c.rhs_evaluations = 6;
+        a.merge(&c);
+        assert_eq!((a.steps_accepted, a.steps_rejected), (3, 1));
+        assert_eq!((a.h_min, a.h_max, a.rhs_evaluations), (0.004, 0.02, 14));
+        // nothing merged in leaves the range alone
+        a.merge(&Stats::default());
+        assert_eq!((a.steps_accepted, a.h_min, a.h_max), (3, 0.004, 0.02));
+    }
+
     /// ẋ = cos(t) − x: a smooth, non-autonomous test problem with the exact solution
     /// x(t) = (sin t + cos t)/2 + (x0 − 1/2) e^{−t}.
     pub struct Forced;
