@@ -129,12 +129,13 @@ pub struct StepPrograms<'a> {
 /// One fixed RK4 step as one function, `fn(frame: *const Frame, step: *const StepFrame) ->
 /// u32`, with the arithmetic of [`crate::solver::Rk4`] in its order: from the state
 /// `frame.x` at `frame.t`, the derivatives there (the `first` stage's, when given, else read
-/// from `frame.dx`), the three stages (inline: the stage states stay in registers), the state
-/// at the end (`step.x_next`), the outputs there, into the signals (with the derivatives
-/// into `step.dx_next`, or the `next` stage's). It returns 0 when all went well, 1 when a
-/// stage or the new state failed (having written nothing but `x_next`), 2 when the outputs
-/// at the end failed, 3 when only the `next` stage did. A program that calls the engine
-/// cannot be part of it (the engine's blocks read the state from the engine).
+/// from `frame.dx`), the three stages (inline, their states in registers, or calls of the
+/// compiled stage), the state at the end (`step.x_next`), the outputs there, into the signals
+/// (with the derivatives into `step.dx_next`, or the `next` stage's). It returns 0 when all
+/// went well, 1 when a stage or the new state failed (having written nothing but `x_next` and
+/// `step.work`), 2 when the outputs at the end failed, 3 when only the `next` stage did. A
+/// program that calls the engine cannot be part of it (the engine's blocks read the state
+/// from the engine), and every stage must set every derivative.
 pub fn compile_rk4_step(
     step: StepPrograms,
     in_code: &[Option<f64>],
@@ -148,6 +149,14 @@ pub fn compile_rk4_step(
     ];
     if programs.iter().flatten().any(|p| p.calls_the_engine()) {
         return Err("a block is called through the engine".into());
+    }
+    let stages = [step.first, Some(step.stage), step.next.map(|n| n.0)];
+    if !stages
+        .iter()
+        .flatten()
+        .all(|p| p.sets_every_derivative(step.n_states))
+    {
+        return Err("a stage leaves a derivative unset".into());
     }
     let last_code = if step.next.is_some() { 3 } else { 2 };
     function(step.stage, in_code, isa, 2, last_code, |w| w.rk4_step(step))

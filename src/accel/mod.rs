@@ -169,9 +169,9 @@ pub(crate) struct Rk4Step {
 }
 
 impl Compiled {
-    /// Compiles `programs`, and `rk4_step` when given, after them (or finds their code in a
-    /// cache); `consts` is the table they read. `blocks` counts the blocks inlined and called,
-    /// for the report.
+    /// Compiles `programs`, and after them `rk4_step` when given and it compiles (or finds
+    /// their code in a cache); `consts` is the table they read. `blocks` counts the blocks
+    /// inlined and called, for the report.
     pub fn new(
         programs: &[Program],
         rk4_step: Option<&Rk4Step>,
@@ -209,11 +209,16 @@ impl Compiled {
                         n_discrete: step.n_discrete,
                         call_stages: step.call_stages,
                     };
-                    bodies.push(codegen::compile_rk4_step(parts, &in_code, isa)?);
+                    // a step that cannot be compiled leaves the evaluations, which every
+                    // solver runs on
+                    if let Ok(body) = codegen::compile_rk4_step(parts, &in_code, isa) {
+                        bodies.push(body);
+                    }
                 }
                 Ok(bodies)
             })?;
-        let functions = programs.len() + usize::from(rk4_step.is_some());
+        let functions = code.functions();
+        let rk4_step = (functions > programs.len()).then_some(programs.len());
         let report = Report {
             source,
             compile_s: started.elapsed().as_secs_f64(),
@@ -224,7 +229,6 @@ impl Compiled {
             called_blocks: blocks.1,
             cache_note,
         };
-        let rk4_step = rk4_step.map(|_| programs.len());
         Ok((
             Compiled {
                 code,

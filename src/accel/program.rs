@@ -216,6 +216,21 @@ impl Program {
         self
     }
 
+    /// Whether its formulas set the derivative of each of `n` states.
+    pub fn sets_every_derivative(&self, n: usize) -> bool {
+        let mut set = vec![false; n];
+        for instr in &self.instrs {
+            if let Instr::Formula { derivatives, .. } = instr {
+                for &(i, _) in derivatives {
+                    if let Some(s) = set.get_mut(i) {
+                        *s = true;
+                    }
+                }
+            }
+        }
+        set.into_iter().all(|s| s)
+    }
+
     /// Whether it calls a block through the engine.
     pub fn calls_the_engine(&self) -> bool {
         self.instrs

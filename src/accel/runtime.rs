@@ -235,6 +235,11 @@ impl Code {
         }
     }
 
+    /// How many functions it holds.
+    pub fn functions(&self) -> usize {
+        self.starts.len()
+    }
+
     /// Bytes of machine code.
     pub fn len(&self) -> usize {
         self.map.len()

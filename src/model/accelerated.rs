@@ -247,8 +247,8 @@ impl Model {
     /// Compiles the model's evaluations ([`crate::accel`]); afterwards every evaluation runs
     /// the compiled code. `holds_modes`: whether the run holds zero-crossing modes (it locates
     /// crossings); if not, a block with kinks is compiled as it computes with no mode held.
-    /// `rk4`: whether the run takes fixed RK4 steps; then a model without discrete states whose
-    /// blocks are all compiled has its whole step compiled too ([`Model::rk4_step`]).
+    /// `rk4`: whether the run takes fixed RK4 steps; then a model whose blocks are all
+    /// compiled has its whole step compiled too ([`Model::rk4_step`]).
     /// `Err` says why it cannot be (the model then stays interpreted).
     pub fn accelerate(
         &mut self,
