@@ -130,10 +130,11 @@ pub struct StepPrograms<'a> {
 /// u32`, with the arithmetic of [`crate::solver::Rk4`] in its order: from the state
 /// `frame.x` at `frame.t`, the derivatives there (the `first` stage's, when given, else read
 /// from `frame.dx`), the three stages (inline, their states in registers, or calls of the
-/// compiled stage), the state at the end (`step.x_next`), the outputs there, into the signals
-/// (with the derivatives into `step.dx_next`, or the `next` stage's). It returns 0 when all
-/// went well, 1 when a stage or the new state failed (having written nothing but `x_next` and
-/// `step.work`), 2 when the outputs at the end failed, 3 when only the `next` stage did. A
+/// compiled stage), the state at the end (into `frame.x` and `step.held_x`, once it is
+/// finite), the outputs there, into the signals (with the derivatives into `frame.dx`, or the
+/// `next` stage's). It returns 0 when all went well, 1 when a stage or the new state failed
+/// (having written nothing but `step.work`), 2 when the outputs at the end failed, 3 when only
+/// the `next` stage did. A
 /// program that calls the engine cannot be part of it (the engine's blocks read the state
 /// from the engine), and every stage must set every derivative.
 pub fn compile_rk4_step(
@@ -378,8 +379,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         let field = |w: &mut Self, ty, offset| w.b.ins().load(ty, flags(), step, offset);
         let h = field(self, types::F64, offset!(StepFrame, h));
         let t_next = field(self, types::F64, offset!(StepFrame, t_next));
-        let x_next = field(self, pointer, offset!(StepFrame, x_next));
-        let dx_next = field(self, pointer, offset!(StepFrame, dx_next));
+        let held_x = field(self, pointer, offset!(StepFrame, held_x));
         let (t, x0, dx0) = (self.frame.t, self.frame.x, self.frame.dx);
         let x: Vec<Value> = (0..n).map(|i| self.load(x0, i)).collect();
         let k1: Vec<Value> = match first {
@@ -417,16 +417,18 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             let change = self.b.ins().fmul(sixth, sum);
             let v = self.b.ins().fadd(x[i], change);
             self.add_check(v);
-            self.store(x_next, i, v);
             x_end.push(v);
         }
         // nothing the engine reads is written before here
         self.checkpoint(1);
+        for (i, &v) in x_end.iter().enumerate() {
+            self.store(x0, i, v);
+            self.store(held_x, i, v);
+        }
         self.states = Some(x_end);
         self.derivatives = None;
         self.frame.t = t_next;
         self.frame.t_step = t_next;
-        self.frame.dx = dx_next;
         self.instrs(outputs);
         if let Some((program, latches)) = next {
             self.checkpoint(2);

@@ -30,7 +30,8 @@ pub struct Frame {
 }
 
 /// What a compiled RK4 step reads besides its [`Frame`], whose `x` is the state at the step's
-/// start, `dx` the derivatives there and `t` its time ([`super::codegen::compile_rk4_step`]).
+/// start (and then at its end), `dx` the derivatives there (and then at the end, or after the
+/// next update) and `t` its time ([`super::codegen::compile_rk4_step`]).
 #[repr(C)]
 #[derive(Debug)]
 pub struct StepFrame {
@@ -38,10 +39,9 @@ pub struct StepFrame {
     pub h: f64,
     /// The time at its end, where the outputs are evaluated (s).
     pub t_next: f64,
-    /// Where the state at the step's end goes.
-    pub x_next: *mut f64,
-    /// Where the derivatives at the step's end go.
-    pub dx_next: *mut f64,
+    /// Where the state at the step's end goes too (the workspace's copy of the state its
+    /// outputs were evaluated at).
+    pub held_x: *mut f64,
     /// The compiled solver stage the step calls, when it does not hold the stages inline.
     pub stage: Option<Entry>,
     /// A solver stage's states and derivatives, when the step calls it (twice the states).

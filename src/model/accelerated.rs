@@ -31,14 +31,10 @@ pub(super) struct Accelerated {
     stage: Option<crate::accel::runtime::Entry>,
 }
 
-/// The buffers a run taking compiled RK4 steps ([`Model::rk4_step`]) keeps for them.
+/// The buffer a run taking compiled RK4 steps ([`Model::rk4_step`]) keeps for them: a called
+/// stage's states and derivatives.
 #[derive(Debug)]
 pub struct StepBuffers {
-    /// The state at the step's end (swapped with the run's).
-    x_next: Vec<f64>,
-    /// The derivatives at the step's end (swapped with the workspace's).
-    dx_next: Vec<f64>,
-    /// A called stage's states and derivatives.
     work: Vec<f64>,
 }
 
@@ -634,8 +630,8 @@ impl Model {
     /// [`Model::update`], for a model with discrete states) left at `(t, x)`: `None` when it
     /// was not taken (no compiled step, or a non-finite value in a stage or the new state:
     /// nothing the engine's own step reads has changed, and it takes the step and finds the
-    /// fault). Taken, `x` is the state at `t_next` (swapped with one of `buffers`, from
-    /// [`Model::step_buffers`]) and the workspace holds the outputs there as after
+    /// fault). Taken, `x` is the state at `t_next` (`buffers`, from [`Model::step_buffers`],
+    /// hold a called stage's values) and the workspace holds the outputs there as after
     /// [`Model::outputs`], which is the result (when the compiled outputs were not all
     /// finite it evaluates them itself, to name the fault).
     #[allow(clippy::too_many_arguments)]
@@ -644,16 +640,12 @@ impl Model {
         t: f64,
         h: f64,
         t_next: f64,
-        x: &mut Vec<f64>,
+        x: &mut [f64],
         buffers: &mut StepBuffers,
         xd: &[f64],
         ws: &mut Workspace,
     ) -> Option<Result<(), ModelFault>> {
-        let StepBuffers {
-            x_next,
-            dx_next,
-            work,
-        } = buffers;
+        let work = &mut buffers.work;
         let accelerated = self.accelerated.as_ref()?;
         self.check_lengths(x, xd, ws);
         // the same point to the bit (stricter than the engine's test, which then decides)
@@ -662,9 +654,7 @@ impl Model {
             .zip(&ws.major_x)
             .fold(0, |differ, (a, b)| differ | (a.to_bits() ^ b.to_bits()))
             == 0;
-        let sized =
-            x_next.len() == x.len() && dx_next.len() == x.len() && work.len() == 2 * x.len();
-        if !same_x || ws.major_t != t || !sized {
+        if !same_x || ws.major_t != t || work.len() != 2 * x.len() {
             return None;
         }
         let discrete = self.n_discrete > 0;
@@ -692,7 +682,8 @@ impl Model {
         }
         let mut frame = Frame {
             signals: ws.signals.as_mut_ptr(),
-            x: x.as_ptr(),
+            // written by the step, once the state at its end is finite
+            x: x.as_mut_ptr(),
             xd: xd.as_ptr(),
             dx: ws.dx.as_mut_ptr(),
             consts: std::ptr::null(),
@@ -704,8 +695,7 @@ impl Model {
         let step = StepFrame {
             h,
             t_next,
-            x_next: x_next.as_mut_ptr(),
-            dx_next: dx_next.as_mut_ptr(),
+            held_x: ws.major_x.as_mut_ptr(),
             stage: accelerated.stage,
             work: work.as_mut_ptr(),
         };
@@ -716,22 +706,18 @@ impl Model {
         if status == 1 {
             return None;
         }
-        std::mem::swap(x, x_next);
+        // `x` is the state at the step's end, and the workspace's copy of it
         if status == 2 {
             return Some(self.outputs(t_next, x, xd, ws));
         }
         // the derivatives at the end (or after its update) came with the outputs
         let derivatives = status == 0 && (!discrete || latches);
-        if derivatives {
-            std::mem::swap(&mut ws.dx, dx_next);
-        }
         ws.held = match (derivatives, discrete) {
             (true, false) => Held::Major { derivatives: true },
             (true, true) => Held::MajorBeforeUpdate,
             (false, _) => Held::Major { derivatives: false },
         };
         ws.major_t = t_next;
-        ws.major_x.copy_from_slice(x);
         Some(Ok(()))
     }
 
@@ -739,8 +725,6 @@ impl Model {
     pub fn step_buffers(&self) -> StepBuffers {
         let n = self.n_states;
         StepBuffers {
-            x_next: vec![0.0; n],
-            dx_next: vec![0.0; n],
             work: vec![0.0; 2 * n],
         }
     }
