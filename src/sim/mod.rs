@@ -60,9 +60,11 @@ impl Recorder {
         (steps / every.max(1)) as usize + 2
     }
 
+    #[inline]
     fn record(&mut self, step: u64, last: bool, t: f64, signals: &[f64]) {
         let full = self.bounded && self.t.len() == self.t.capacity();
-        if !(step.is_multiple_of(self.every) || last) || full {
+        let kept = self.every == 1 || step.is_multiple_of(self.every);
+        if !(kept || last) || full {
             return;
         }
         self.t.push(t);
@@ -337,7 +339,10 @@ impl<'m> Run<'m> {
             dense: (n_crossings > 0 || settings.output_dt.is_some())
                 .then(|| Box::new(StepInterpolant::new(x.len()))),
             next_output: 1,
-            max_rows: recording.max_rows,
+            // a limit above every row a fixed-step run records is none
+            max_rows: recording
+                .max_rows
+                .filter(|&max| known.is_none_or(|n| Recorder::rows(1, n) > max)),
             horizon: f64::INFINITY,
             stop_message: None,
             solver: new_solver(
@@ -724,13 +729,17 @@ impl<'m> Run<'m> {
     }
 
     /// Whether a recorder reached its row limit; then the run fails there, keeping its rows.
+    #[inline]
     fn recorders_full(&mut self) -> bool {
-        let Some(max) = self.max_rows else {
-            return false;
-        };
-        if self.log.len().max(self.probes.len()) < max {
-            return false;
+        match self.max_rows {
+            Some(max) if self.log.len().max(self.probes.len()) >= max => self.stop_full(max),
+            _ => false,
         }
+    }
+
+    /// Fails the run at the recorders' row limit `max` (once); true.
+    #[cold]
+    fn stop_full(&mut self, max: usize) -> bool {
         if self.status.is_none() {
             self.failure = Some(Failure {
                 block: "-".into(),
