@@ -179,7 +179,8 @@ pub const BINARY: [extern "C" fn(f64, f64) -> f64; Binary::ALL.len()] = [
 pub type Entry = unsafe extern "C" fn(frame: *const Frame) -> u32;
 
 /// A compiled RK4 step: 0 when it went well (every stage, the state at the end and the
-/// outputs and derivatives there finite), else 1 (the engine then takes the step itself).
+/// outputs and derivatives there finite), else the code of what failed
+/// ([`super::codegen::compile_rk4_step`]).
 pub type StepEntry = unsafe extern "C" fn(frame: *const Frame, step: *const StepFrame) -> u32;
 
 /// Machine code mapped executable: the functions of one model, back to back.
