@@ -729,6 +729,14 @@ impl Model {
         }
     }
 
+    /// Whether the model's fast path has `evaluation`: the interpreter has every one, the
+    /// compiled code those of [`Model::compiled_evaluations`].
+    pub(super) fn evaluates(&self, evaluation: Evaluation) -> bool {
+        self.accelerated
+            .as_ref()
+            .is_none_or(|a| a.evaluations.contains(&evaluation))
+    }
+
     /// Whether the model has its RK4 step compiled ([`Model::rk4_step`]).
     pub fn has_rk4_step(&self) -> bool {
         self.accelerated

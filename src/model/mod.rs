@@ -1361,9 +1361,11 @@ impl Model {
             ..
         } = ws;
         let p = Point::new(t, t_step, x, xd, modes);
-        // a compiled model without discrete states has its outputs only with its
-        // derivatives: those go to the workspace's, no longer held
-        let fast = if self.accelerated.is_some() && self.n_discrete == 0 {
+        // a compiled model may have its outputs only with its derivatives: those go to the
+        // workspace's, no longer held
+        let fast = if self.evaluates(Evaluation::Outputs) {
+            self.fast_path(Evaluation::Outputs, &p, signals, scratch, None)
+        } else {
             self.fast_path(
                 Evaluation::OutputsAndDerivatives,
                 &p,
@@ -1371,8 +1373,6 @@ impl Model {
                 scratch,
                 Some(&mut dx[..]),
             )
-        } else {
-            self.fast_path(Evaluation::Outputs, &p, signals, scratch, None)
         };
         if fast {
             return Ok(());
