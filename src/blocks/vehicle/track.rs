@@ -229,9 +229,15 @@ impl Iso3888Track {
         for (t, [x, y], yaw) in samples {
             let corners = self.footprint(x, y, yaw);
             let rear_x = corners.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min);
+            let front_x = corners.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max);
             last_x = x;
             for (gate, record) in self.gates.iter().zip(records.iter_mut()) {
                 record.completed |= rear_x >= gate.x_end;
+                // wholly before or past the strip: the clip would keep nothing (exactly so:
+                // no corner changes sides of the first line it meets)
+                if front_x < gate.x_start || rear_x > gate.x_end {
+                    continue;
+                }
                 if let Some((y_min, y_max)) = Self::lateral_extent(&corners, gate) {
                     record.reached = true;
                     let (left, right) = (gate.y_left - y_max, y_min - gate.y_right);
