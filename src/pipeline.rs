@@ -7,7 +7,7 @@ use std::sync::{Arc, Mutex};
 
 use crate::accel::{Constants, SharedNumbers};
 use crate::diagram::load::ParsedFiles;
-use crate::diagram::resolve::{Recipe, replay, resolve_cached, resolve_recording};
+use crate::diagram::resolve::{Built, Recipe, replay, resolve_cached, resolve_recording};
 use crate::diagram::{DiagramInfo, FlatDiagram, Overrides, resolve};
 use crate::error::Result;
 use crate::graph::{Step, Wiring, dot::to_dot, schedule, wire};
@@ -127,11 +127,12 @@ pub struct BuildCache {
     replays: std::sync::atomic::AtomicUsize,
 }
 
-/// A structure's recorded resolution, wiring and schedule, and the numbers its accelerated
+/// A structure's recorded resolution, its blocks, wiring and schedule, and the numbers its accelerated
 /// cases share.
 #[derive(Debug)]
 struct Template {
     recipe: Recipe,
+    built: Vec<Built>,
     wiring: Wiring,
     schedule: Vec<Step>,
     numbers: Option<Arc<SharedNumbers>>,
@@ -168,8 +169,9 @@ pub fn build(path: &Path, overrides: &Overrides) -> Result<(Model, DiagramInfo)>
 
 /// [`build`] for one of a sweep's runs: its files parsed once, and a run whose structure an
 /// earlier run had re-binds its parameter values into that run's resolution, wiring and
-/// schedule (every block built again with its own values; a block whose ports, widths or
-/// states come out different makes it a full build).
+/// schedule (every block whose parameters come out different built again, the others shared
+/// with that run; a block whose ports, widths or states come out different makes it a full
+/// build).
 pub fn build_cached(
     path: &Path,
     overrides: &Overrides,
@@ -179,7 +181,7 @@ pub fn build_cached(
     if let Some(template) = cache.template(&key)
         && let Some(flat) = replay(
             &template.recipe,
-            &template.wiring.specs,
+            &template.built,
             overrides,
             &cache.files,
         )?
@@ -205,6 +207,7 @@ pub fn build_cached(
         templates.entry(key).or_insert_with(|| {
             Arc::new(Template {
                 recipe,
+                built: Built::of(&checked.flat.blocks, &checked.wiring.specs),
                 wiring: checked.wiring.clone(),
                 schedule: checked.schedule.clone(),
                 numbers: numbers.clone(),

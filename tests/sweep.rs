@@ -430,3 +430,37 @@ fn a_case_whose_values_change_the_structure_is_built_afresh() {
     assert_eq!(widths("[5.0]"), 1);
     assert_eq!(cache.replays(), 1);
 }
+
+#[test]
+fn a_replay_shares_the_blocks_its_values_leave_alike_and_builds_the_others_again() {
+    use blocksim::pipeline::{BuildCache, build, build_cached};
+    let (_dir, path) = common::temp_diagram(
+        "shared.yaml",
+        "blocksim: 1\nparameters: {k: 2}\nblocks:\n  src: {type: constant, params: {value: 1.5}}\n  f: {type: expr, params: {inputs: [u], expr: \"u * k\"}}\n  fixed: {type: gain, params: {k: 4}}\n  scaled: {type: gain, params: {k: k}}\nconnections:\n  - src.out -> f.u\n  - src.out -> fixed.in\n  - src.out -> scaled.in\n",
+    );
+    let cache = BuildCache::default();
+    let (first, _) = build_cached(&path, &common::sets(&[("k", "2")]), &cache).unwrap();
+    let (second, info) = build_cached(&path, &common::sets(&[("k", "3")]), &cache).unwrap();
+    assert_eq!(cache.replays(), 1);
+    let block = |m: &blocksim::model::Model, path: &str| {
+        let b = m.blocks.iter().find(|b| b.path == path).unwrap();
+        b.block() as *const dyn blocksim::blocks::Block as *const ()
+    };
+    assert_eq!(block(&first, "src"), block(&second, "src"), "same values: shared");
+    assert_eq!(block(&first, "fixed"), block(&second, "fixed"));
+    // a number that changed, and a formula reading the changed parameter: built again
+    assert_ne!(block(&first, "scaled"), block(&second, "scaled"));
+    assert_ne!(block(&first, "f"), block(&second, "f"));
+    let (fresh, fresh_info) = build(&path, &common::sets(&[("k", "3")])).unwrap();
+    assert_eq!(logged_bits(&second, &info), logged_bits(&fresh, &fresh_info));
+    let out = |m: &blocksim::model::Model, name: &str| {
+        let c = m.columns(name).unwrap()[0].index;
+        let mut ws = m.workspace();
+        let (x, xd) = m.initial_state();
+        m.outputs(0.0, &x, &xd, &mut ws).unwrap();
+        ws.signals[c]
+    };
+    assert_eq!(out(&second, "f.out"), 4.5, "u * k with k = 3");
+    assert_eq!(out(&second, "scaled.out"), 4.5);
+    assert_eq!(out(&second, "fixed.out"), 6.0);
+}

@@ -217,6 +217,11 @@ impl FmuBlock {
 }
 
 impl Block for FmuBlock {
+    /// Its FMU instance is one run's.
+    fn holds_run_state(&self) -> bool {
+        true
+    }
+
     fn spec(&self) -> BlockSpec {
         let port =
             |p: &Port| PortSpec::new(p.name.clone(), 1, p.unit, "the FMU variable of this name");

@@ -638,6 +638,12 @@ pub trait Block: Send + Sync + fmt::Debug {
         false
     }
 
+    /// Whether the block keeps something of a run inside itself (an FMU's instance), so that
+    /// two runs cannot share one built block (a sweep's cases share the others).
+    fn holds_run_state(&self) -> bool {
+        false
+    }
+
     /// The sample period and offset (s) of a discrete block with sample hits (`zoh`,
     /// `unit_delay`): a fixed step must divide both.
     fn sample_time(&self) -> Option<(f64, f64)> {

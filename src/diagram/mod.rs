@@ -81,8 +81,8 @@ pub struct FlatBlock {
     pub block_type: &'static BlockType,
     /// Its evaluated parameters.
     pub params: Params,
-    /// The built block.
-    pub block: Box<dyn Block>,
+    /// The built block (shared with the sweep's runs that build it alike).
+    pub block: std::sync::Arc<dyn Block>,
     /// Where its entry is written.
     pub loc: Option<Loc>,
     /// The data files its parameters name (canonical paths).

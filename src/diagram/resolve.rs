@@ -27,7 +27,10 @@ use super::{
     OutRef, ParameterNote, RawEntry, SolverSettings, SubsystemInfo,
 };
 use crate::blocks::params::{BuildError, coerce, parse_literal};
-use crate::blocks::{BlockType, ParamDefault, ParamKind, ParamValue, find_block_type, registry};
+use crate::blocks::{
+    Block, BlockSpec, BlockType, ParamDefault, ParamKind, ParamValue, Params, find_block_type,
+    registry,
+};
 use crate::error::{DiagramError, Loc, Result};
 use crate::expr::{self, Expr, variables};
 use crate::suggest::did_you_mean;
@@ -410,20 +413,21 @@ pub struct Recipe {
 
 /// The diagram `recipe` describes, resolved again with `overrides` (the variants of the
 /// recipe's resolution, other parameter values): every file instance's parameters evaluated
-/// and every block built again in the recorded order, the connections, aliases and variant
-/// choices taken from the recipe. `None` when a block comes out with another spec than in
-/// `specs` (the recorded resolution's): its ports, widths or states changed, and the caller
+/// and every block built again in the recorded order (or taken over from `built`, the
+/// recorded resolution's blocks, where its parameters come out alike), the connections,
+/// aliases and variant choices taken from the recipe. `None` when a block comes out with
+/// another spec than in `built`: its ports, widths or states changed, and the caller
 /// resolves afresh. The unchosen choices of a variant are not checked again.
 pub fn replay(
     recipe: &Recipe,
-    specs: &[crate::blocks::BlockSpec],
+    built: &[Built],
     overrides: &Overrides,
     files: &Arc<ParsedFiles>,
 ) -> Result<Option<FlatDiagram>> {
     let (Some(top), Some(info)) = (&recipe.top, &recipe.info) else {
         return Ok(None);
     };
-    if specs.len() != recipe.primitives.len() {
+    if built.len() != recipe.primitives.len() {
         return Ok(None);
     }
     let mut r = Resolver::new(top, overrides, files.clone())?;
@@ -444,7 +448,7 @@ pub fn replay(
         let scope = r.eval_parameters(&instance.file, &instance.prefix, inherited)?;
         scopes.push(Arc::new(scope));
     }
-    for (primitive, spec) in recipe.primitives.iter().zip(specs) {
+    for (primitive, earlier) in recipe.primitives.iter().zip(built) {
         let block = r.build_primitive(PrimitiveSite {
             file: &recipe.instances[primitive.instance].file,
             params: &scopes[primitive.instance],
@@ -452,8 +456,9 @@ pub fn replay(
             kind: &primitive.kind,
             given: &primitive.given,
             loc: primitive.loc.clone(),
+            reuse: Some(earlier),
         })?;
-        if block.block.spec() != *spec {
+        if !Arc::ptr_eq(&block.block, &earlier.block) && block.block.spec() != earlier.spec {
             return Ok(None);
         }
         r.blocks.push(block);
@@ -476,6 +481,41 @@ pub fn replay(
         connections: recipe.connections.clone(),
         aliases: recipe.aliases.clone(),
     }))
+}
+
+/// A block as the recorded resolution built it: a replay takes it over when the block's
+/// parameters come out alike ([`Params::builds_alike`]) and it keeps nothing of a run
+/// ([`Block::holds_run_state`]), and builds it again otherwise.
+#[derive(Debug, Clone)]
+pub struct Built {
+    block_type: &'static BlockType,
+    params: Params,
+    block: Arc<dyn Block>,
+    spec: BlockSpec,
+}
+
+impl Built {
+    /// The blocks of a resolved diagram, with their specs (`specs[i]` is `blocks[i]`'s).
+    pub fn of(blocks: &[FlatBlock], specs: &[BlockSpec]) -> Vec<Built> {
+        blocks
+            .iter()
+            .zip(specs)
+            .map(|(b, spec)| Built {
+                block_type: b.block_type,
+                params: b.params.clone(),
+                block: b.block.clone(),
+                spec: spec.clone(),
+            })
+            .collect()
+    }
+
+    /// Its block, when a block of `block_type` with `params` would be built the same.
+    fn alike(&self, block_type: &BlockType, params: &Params) -> Option<Arc<dyn Block>> {
+        (std::ptr::eq(self.block_type, block_type)
+            && !self.block.holds_run_state()
+            && self.params.builds_alike(params, block_type.params))
+        .then(|| self.block.clone())
+    }
 }
 
 /// One file instance of a [`Recipe`].
@@ -865,6 +905,7 @@ impl Resolver {
                 kind,
                 given: &merged,
                 loc,
+                reuse: None,
             })?;
             self.blocks.push(block);
             return Ok(Member::Primitive(self.blocks.len() - 1));
@@ -1039,6 +1080,7 @@ impl Resolver {
                 kind,
                 given: &c.params,
                 loc,
+                reuse: None,
             })?;
             let spec = block.block.spec();
             (
@@ -1196,7 +1238,7 @@ impl Resolver {
             let value = ParamValue::List(default.iter().map(|v| ParamValue::Number(*v)).collect());
             let built = block_type
                 .params_with(vec![("value", value)], false)
-                .and_then(|params| Ok(((block_type.build)(&params)?, params)));
+                .and_then(|params| Ok((Arc::from((block_type.build)(&params)?), params)));
             let (block, params) = built.map_err(|e| {
                 DiagramError::at(loc.as_ref(), format!("input `{name}`: {}", e.message))
             })?;
@@ -1735,6 +1777,9 @@ struct PrimitiveSite<'a> {
     given: &'a IndexMap<String, Spanned<ParamValue>>,
     /// Where it is declared.
     loc: Option<Loc>,
+    /// The same block as an earlier resolution built it (a replay's), taken over when its
+    /// parameters come out alike.
+    reuse: Option<&'a Built>,
 }
 
 /// Builds a primitive block: checks every given parameter against the type, evaluates it in
@@ -1751,6 +1796,7 @@ fn build_block(
         kind,
         given,
         loc,
+        reuse,
     } = site;
     let mut data_files = Vec::new();
     let type_loc = file.loc(kind);
@@ -1856,7 +1902,10 @@ fn build_block(
         .params_with(values, false)
         .map_err(blame)?
         .with_scope(params.clone());
-    let block = (block_type.build)(&full).map_err(blame)?;
+    let block = match reuse.and_then(|b| b.alike(block_type, &full)) {
+        Some(block) => block,
+        None => Arc::from((block_type.build)(&full).map_err(blame)?),
+    };
     Ok(FlatBlock {
         path: path.to_string(),
         block_type,

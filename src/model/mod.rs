@@ -47,7 +47,7 @@ pub struct CompiledBlock {
     pub path: String,
     /// Block type name.
     pub type_name: &'static str,
-    block: Box<dyn Block>,
+    block: std::sync::Arc<dyn Block>,
     inputs: Range<usize>,
     outputs: Range<usize>,
     out_start: usize,

@@ -178,7 +178,28 @@ pub enum ParamValue {
     Map(IndexMap<String, ParamValue>),
 }
 
+/// Whether two maps of values are the same to the bit (the sign of a zero counts) and in the
+/// same order.
+fn same_entries(a: &IndexMap<String, ParamValue>, b: &IndexMap<String, ParamValue>) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|((k, x), (j, y))| k == j && x.identical(y))
+}
+
 impl ParamValue {
+    /// Whether `self` and `other` are the same to the bit (the sign of a zero, a NaN's
+    /// payload) and, in maps, in the same order.
+    pub fn identical(&self, other: &ParamValue) -> bool {
+        match (self, other) {
+            (ParamValue::Number(x), ParamValue::Number(y)) => x.to_bits() == y.to_bits(),
+            (ParamValue::Bool(x), ParamValue::Bool(y)) => x == y,
+            (ParamValue::Text(x), ParamValue::Text(y)) => x == y,
+            (ParamValue::List(x), ParamValue::List(y)) => {
+                x.len() == y.len() && x.iter().zip(y).all(|(a, b)| a.identical(b))
+            }
+            (ParamValue::Map(x), ParamValue::Map(y)) => same_entries(x, y),
+            _ => false,
+        }
+    }
+
     /// A short name of the value's shape, for messages.
     pub fn shape(&self) -> &'static str {
         match self {
@@ -276,6 +297,38 @@ impl Params {
     /// The raw value, if present.
     pub fn get(&self, name: &str) -> Option<&ParamValue> {
         self.values.get(name)
+    }
+
+    /// Whether a block of the type whose parameters are `specs` builds the same from `self`
+    /// as from `other`: the same values, and the same scope unless no formula or table of
+    /// theirs holds text that could read it (the scope is read only there, see `scope`).
+    pub fn builds_alike(&self, other: &Params, specs: &[ParamSpec]) -> bool {
+        let same_scope = || {
+            self.scope.len() == other.scope.len()
+                && self
+                    .scope
+                    .iter()
+                    .zip(other.scope.iter())
+                    .all(|((a, x), (b, y))| a == b && x.to_bits() == y.to_bits())
+        };
+        same_entries(&self.values, &other.values) && (!self.reads_scope(specs) || same_scope())
+    }
+
+    /// Whether a formula or a table among the values holds text, which may name a diagram
+    /// parameter of the scope.
+    fn reads_scope(&self, specs: &[ParamSpec]) -> bool {
+        fn has_text(v: &ParamValue) -> bool {
+            match v {
+                ParamValue::Text(_) => true,
+                ParamValue::List(items) => items.iter().any(has_text),
+                ParamValue::Map(entries) => entries.values().any(has_text),
+                ParamValue::Number(_) | ParamValue::Bool(_) => false,
+            }
+        }
+        specs
+            .iter()
+            .filter(|s| matches!(s.kind, ParamKind::Tree | ParamKind::Formulas))
+            .any(|s| self.values.get(s.name).is_some_and(has_text))
     }
 
     /// All values, in declaration order.
@@ -674,6 +727,29 @@ impl schemars::JsonSchema for ParamValue {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn blocks_build_alike_from_the_same_bits_and_a_scope_only_their_text_may_read() {
+        const SPECS: &[ParamSpec] = &[
+            ParamSpec::required("k", ParamKind::Number, "1", "1", "a number"),
+            ParamSpec::required("expr", ParamKind::Formulas, "", "u", "a formula"),
+        ];
+        let scope = |k: f64| std::sync::Arc::new(IndexMap::from([("k".to_string(), k)]));
+        let with = |k: f64, expr: ParamValue, at: f64| {
+            Params::from_pairs([("k", num(k)), ("expr", expr)]).with_scope(scope(at))
+        };
+        let text = || ParamValue::Text("u * k".into());
+        assert!(with(1.0, num(2.0), 1.0).builds_alike(&with(1.0, num(2.0), 5.0), SPECS));
+        assert!(!with(1.0, text(), 1.0).builds_alike(&with(1.0, text(), 5.0), SPECS));
+        assert!(with(1.0, text(), 5.0).builds_alike(&with(1.0, text(), 5.0), SPECS));
+        assert!(!with(0.0, num(2.0), 1.0).builds_alike(&with(-0.0, num(2.0), 1.0), SPECS));
+        assert!(!with(f64::NAN, num(2.0), 1.0).builds_alike(&with(1.0, num(2.0), 1.0), SPECS));
+        let map = |pairs: &[(&str, f64)]| {
+            ParamValue::Map(pairs.iter().map(|(k, v)| (k.to_string(), num(*v))).collect())
+        };
+        assert!(!map(&[("a", 1.0), ("b", 2.0)]).identical(&map(&[("b", 2.0), ("a", 1.0)])));
+        assert!(map(&[("a", 1.0), ("b", 2.0)]).identical(&map(&[("a", 1.0), ("b", 2.0)])));
+    }
 
     #[test]
     fn matrix_accepts_scalars_rows_and_lists_of_rows() {
