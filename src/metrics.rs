@@ -317,7 +317,8 @@ impl MetricSet {
     }
 }
 
-/// Reduces the samples `(t[k], v[k])` inside `[from, to]`; `None` when the window is empty or
+/// Reduces the samples `(t[k], v[k])` inside `[from, to]`, `t` nondecreasing (a run's
+/// recorded times: the window is one stretch of samples); `None` when the window is empty or
 /// (for `settle_time`) the signal never settles.
 pub fn reduce_series(
     t: &[f64],
@@ -327,51 +328,45 @@ pub fn reduce_series(
     from: f64,
     to: f64,
 ) -> Option<f64> {
-    let idx: Vec<usize> = (0..t.len().min(v.len()))
-        .filter(|&k| t[k] >= from && t[k] <= to)
-        .collect();
-    let (&first, &last) = (idx.first()?, idx.last()?);
+    let n = t.len().min(v.len());
+    let inside = |k: &f64| *k >= from && *k <= to;
+    let first = t[..n].iter().position(inside)?;
+    let last = t[..n].iter().rposition(inside)?;
+    let (tw, vw) = (&t[first..=last], &v[first..=last]);
     // the time each sample holds: until the next sample (the last one holds for nothing)
     let hold = |k: usize| if k < last { t[k + 1] - t[k] } else { 0.0 };
     let span = t[last] - t[first];
     // `+ 0.0` turns an empty sum's −0.0 into 0.0
     Some(
         0.0 + match reduce {
-            Reduce::Max => idx.iter().map(|&k| v[k]).fold(f64::NEG_INFINITY, f64::max),
-            Reduce::Min => idx.iter().map(|&k| v[k]).fold(f64::INFINITY, f64::min),
-            Reduce::MaxAbs => idx.iter().map(|&k| v[k].abs()).fold(0.0, f64::max),
+            Reduce::Max => vw.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            Reduce::Min => vw.iter().copied().fold(f64::INFINITY, f64::min),
+            Reduce::MaxAbs => vw.iter().map(|x| x.abs()).fold(0.0, f64::max),
             Reduce::ArgMaxAbs => {
-                let k = *idx
-                    .iter()
-                    .max_by(|a, b| v[**a].abs().total_cmp(&v[**b].abs()))?;
+                let k = (first..=last).max_by(|a, b| v[*a].abs().total_cmp(&v[*b].abs()))?;
                 t[k]
             }
             Reduce::Final => v[last],
-            Reduce::Integral => trapezoid(t, v, &idx),
-            Reduce::Mean if span > 0.0 => trapezoid(t, v, &idx) / span,
+            Reduce::Integral => trapezoid(tw, vw, |x| x),
+            Reduce::Mean if span > 0.0 => trapezoid(tw, vw, |x| x) / span,
             Reduce::Mean => v[first],
-            Reduce::Rms if span > 0.0 => {
-                let sq: Vec<f64> = v.iter().map(|x| x * x).collect();
-                (trapezoid(t, &sq, &idx) / span).sqrt()
-            }
+            Reduce::Rms if span > 0.0 => (trapezoid(tw, vw, |x| x * x) / span).sqrt(),
             Reduce::Rms => v[first].abs(),
-            Reduce::TimeBelow => idx
-                .iter()
-                .filter(|&&k| v[k] < threshold)
-                .map(|&k| hold(k))
+            Reduce::TimeBelow => (first..=last)
+                .filter(|&k| v[k] < threshold)
+                .map(hold)
                 .sum(),
-            Reduce::TimeAbove => idx
-                .iter()
-                .filter(|&&k| v[k] > threshold)
-                .map(|&k| hold(k))
+            Reduce::TimeAbove => (first..=last)
+                .filter(|&k| v[k] > threshold)
+                .map(hold)
                 .sum(),
             Reduce::SettleTime => {
                 if v[last].abs() >= threshold {
                     return None;
                 }
                 let start = if from.is_finite() { from } else { t[first] };
-                match idx.iter().rev().find(|&&k| v[k].abs() >= threshold) {
-                    Some(&k) => t[k + 1] - start,
+                match (first..=last).rev().find(|&k| v[k].abs() >= threshold) {
+                    Some(k) => t[k + 1] - start,
                     None => 0.0,
                 }
             }
@@ -379,9 +374,11 @@ pub fn reduce_series(
     )
 }
 
-fn trapezoid(t: &[f64], v: &[f64], idx: &[usize]) -> f64 {
-    idx.windows(2)
-        .map(|w| 0.5 * (v[w[0]] + v[w[1]]) * (t[w[1]] - t[w[0]]))
+/// The trapezoidal integral of `f` of the samples `v` at the times `t`.
+fn trapezoid(t: &[f64], v: &[f64], f: impl Fn(f64) -> f64) -> f64 {
+    t.windows(2)
+        .zip(v.windows(2))
+        .map(|(t, v)| 0.5 * (f(v[0]) + f(v[1])) * (t[1] - t[0]))
         .sum()
 }
 

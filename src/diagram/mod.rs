@@ -73,7 +73,7 @@ pub fn is_multiple(span: f64, step: f64) -> bool {
 }
 
 /// A primitive block instance of the flattened diagram.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub struct FlatBlock {
     /// Flattened path (`corner_rr.tire`).
     pub path: String,

@@ -458,7 +458,7 @@ pub fn replay(
             loc: primitive.loc.clone(),
             reuse: Some(earlier),
         })?;
-        if !Arc::ptr_eq(&block.block, &earlier.block) && block.block.spec() != earlier.spec {
+        if !Arc::ptr_eq(&block.block, &earlier.flat.block) && block.block.spec() != earlier.spec {
             return Ok(None);
         }
         r.blocks.push(block);
@@ -488,9 +488,7 @@ pub fn replay(
 /// ([`Block::holds_run_state`]), and builds it again otherwise.
 #[derive(Debug, Clone)]
 pub struct Built {
-    block_type: &'static BlockType,
-    params: Params,
-    block: Arc<dyn Block>,
+    flat: FlatBlock,
     spec: BlockSpec,
 }
 
@@ -500,21 +498,30 @@ impl Built {
         blocks
             .iter()
             .zip(specs)
-            .map(|(b, spec)| Built {
-                block_type: b.block_type,
-                params: b.params.clone(),
-                block: b.block.clone(),
+            .map(|(flat, spec)| Built {
+                flat: flat.clone(),
                 spec: spec.clone(),
             })
             .collect()
     }
 
+    /// Whether its block may serve another run.
+    fn shareable(&self) -> bool {
+        !self.flat.block.holds_run_state()
+    }
+
+    /// The block whole, when its entry is read in the same scope (to the bit) and no `--set`
+    /// names it: its parameters come out the same.
+    fn in_scope(&self, scope: &IndexMap<String, f64>) -> Option<FlatBlock> {
+        (self.shareable() && self.flat.params.scope_is(scope)).then(|| self.flat.clone())
+    }
+
     /// Its block, when a block of `block_type` with `params` would be built the same.
     fn alike(&self, block_type: &BlockType, params: &Params) -> Option<Arc<dyn Block>> {
-        (std::ptr::eq(self.block_type, block_type)
-            && !self.block.holds_run_state()
-            && self.params.builds_alike(params, block_type.params))
-        .then(|| self.block.clone())
+        (std::ptr::eq(self.flat.block_type, block_type)
+            && self.shareable()
+            && self.flat.params.builds_alike(params, block_type.params))
+        .then(|| self.flat.block.clone())
     }
 }
 
@@ -1384,7 +1391,11 @@ impl Resolver {
                 cli.push((name.to_string(), pair.value.clone()));
             }
         }
-        let block = build_block(site, &cli, &self.roots)?;
+        let unchanged = site.reuse.filter(|_| cli.is_empty());
+        let block = match unchanged.and_then(|b| b.in_scope(site.params)) {
+            Some(block) => block,
+            None => build_block(site, &cli, &self.roots)?,
+        };
         self.data_files.extend(block.data_files.iter().cloned());
         Ok(block)
     }

@@ -303,15 +303,18 @@ impl Params {
     /// as from `other`: the same values, and the same scope unless no formula or table of
     /// theirs holds text that could read it (the scope is read only there, see `scope`).
     pub fn builds_alike(&self, other: &Params, specs: &[ParamSpec]) -> bool {
-        let same_scope = || {
-            self.scope.len() == other.scope.len()
-                && self
-                    .scope
-                    .iter()
-                    .zip(other.scope.iter())
-                    .all(|((a, x), (b, y))| a == b && x.to_bits() == y.to_bits())
-        };
-        same_entries(&self.values, &other.values) && (!self.reads_scope(specs) || same_scope())
+        same_entries(&self.values, &other.values)
+            && (!self.reads_scope(specs) || self.scope_is(&other.scope))
+    }
+
+    /// Whether the scope is `scope`, name for name and to the bit.
+    pub fn scope_is(&self, scope: &IndexMap<String, f64>) -> bool {
+        self.scope.len() == scope.len()
+            && self
+                .scope
+                .iter()
+                .zip(scope)
+                .all(|((a, x), (b, y))| a == b && x.to_bits() == y.to_bits())
     }
 
     /// Whether a formula or a table among the values holds text, which may name a diagram

@@ -226,11 +226,23 @@ impl Iso3888Track {
             right: (f64::INFINITY, f64::NAN),
         }; 3];
         let mut last_x = f64::NAN;
+        let reach = self.front.max(self.rear).hypot(self.half_width);
         for (t, [x, y], yaw) in samples {
+            last_x = x;
+            // every gate wholly ahead of or behind the footprint, with room for the corners'
+            // rounding: what the footprint would find is known without it
+            let room = reach + 1e-6 * (1.0 + x.abs());
+            let ahead = |g: &Gate| x + room < g.x_start;
+            let behind = |g: &Gate| x - room > g.x_end;
+            if self.gates.iter().all(|g| ahead(g) || behind(g)) {
+                for (gate, record) in self.gates.iter().zip(records.iter_mut()) {
+                    record.completed |= behind(gate);
+                }
+                continue;
+            }
             let corners = self.footprint(x, y, yaw);
             let rear_x = corners.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min);
             let front_x = corners.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max);
-            last_x = x;
             for (gate, record) in self.gates.iter().zip(records.iter_mut()) {
                 record.completed |= rear_x >= gate.x_end;
                 // wholly before or past the strip: the clip would keep nothing (exactly so:
