@@ -539,6 +539,27 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// The points of a line drawn through whole pixels (`pixel` of a point) that the drawing
+/// needs: each `apart` pixels or more (along either axis) from the one kept before, and the
+/// last.
+fn thinned(
+    points: &[(f64, f64)],
+    pixel: impl Fn(&(f64, f64)) -> (i32, i32),
+    apart: i32,
+) -> Vec<(f64, f64)> {
+    let mut kept = Vec::with_capacity(points.len());
+    let mut last: Option<(i32, i32)> = None;
+    for (k, p) in points.iter().enumerate() {
+        let (px, py) = pixel(p);
+        let far = last.is_none_or(|(lx, ly)| (px - lx).abs().max((py - ly).abs()) >= apart);
+        if far || k + 1 == points.len() {
+            kept.push(*p);
+            last = Some((px, py));
+        }
+    }
+    kept
+}
+
 /// The figure as SVG text.
 pub fn render_svg(fig: &Figure) -> std::result::Result<String, String> {
     ensure_font()?;
@@ -698,25 +719,18 @@ fn draw<DB: DrawingBackend>(
         };
         for (i, line) in fig.lines.iter().enumerate() {
             let style = style_of(i, line);
+            let pixel = |p: &(f64, f64)| chart.backend_coord(p);
             let series = match dash_pattern(line.look.dash) {
-                None => chart.draw_series(LineSeries::new(line.points.iter().copied(), style)),
-                Some((on, off)) => {
-                    // a dash is drawn through whole pixels: points closer than that would
-                    // round into a jagged line, so the line keeps those two pixels apart
-                    let mut kept: Vec<(f64, f64)> = Vec::with_capacity(line.points.len());
-                    let mut last = None;
-                    for (k, p) in line.points.iter().enumerate() {
-                        let (px, py) = chart.backend_coord(p);
-                        let far = last.is_none_or(|(lx, ly): (i32, i32)| {
-                            (px - lx).abs().max((py - ly).abs()) >= 2
-                        });
-                        if far || k + 1 == line.points.len() {
-                            kept.push(*p);
-                            last = Some((px, py));
-                        }
-                    }
-                    chart.draw_series(DashedLineSeries::new(kept, on, off, style))
-                }
+                // a point on the pixel of the one before draws nothing more
+                None => chart.draw_series(LineSeries::new(thinned(&line.points, pixel, 1), style)),
+                // a dash is drawn through whole pixels: points closer than that would round
+                // into a jagged line, so the line keeps those two pixels apart
+                Some((on, off)) => chart.draw_series(DashedLineSeries::new(
+                    thinned(&line.points, pixel, 2),
+                    on,
+                    off,
+                    style,
+                )),
             }
             .map_err(|e| e.to_string())?;
             if legend.is_none() {
