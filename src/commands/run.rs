@@ -11,7 +11,7 @@ use crate::interrupt::Interrupt;
 use crate::metrics::MetricSet;
 use crate::model::{Column, Model};
 use crate::output::folder::Policy;
-use crate::output::plot::{Figure, PlotSet, write_figures};
+use crate::output::plot::{Figure, PlotSet, RunFigures, write_figures};
 use crate::output::report::{DiagramPicture, ReportInput, RunData, render_html};
 use crate::output::summary::Summary;
 use crate::output::{Format, OutDir, csv::write_signals, parquet, write_atomic};
@@ -123,8 +123,8 @@ pub struct RunReport {
     pub summary: Summary,
     /// Where the files are.
     pub dir: PathBuf,
-    /// Its figures (also written as SVG into `dir`).
-    pub figures: Vec<Figure>,
+    /// Its figures (also written into `dir` when its files include them).
+    pub figures: RunFigures,
     /// The diagram picture and the run's data, under [`ReportMode::Data`].
     pub report: Option<(DiagramPicture, RunData)>,
     /// The recorded signals, under [`Signals::HandBack`].
@@ -213,7 +213,13 @@ pub fn execute(spec: &RunSpec, interrupt: &Interrupt) -> Result<RunReport, RunEr
             dir.display()
         )));
     }
-    let figures = plots.figures(&outcome, &model);
+    // drawn now for the run's own files and page, else when the caller asks
+    let drawn_now = spec.files.figures || spec.report != ReportMode::Off;
+    let figures = if drawn_now {
+        plots.figures(&outcome, &model)
+    } else {
+        Vec::new()
+    };
     let page = |summary: &Summary| {
         let json = serde_json::to_value(summary).unwrap_or_default();
         (
@@ -268,14 +274,19 @@ pub fn execute(spec: &RunSpec, interrupt: &Interrupt) -> Result<RunReport, RunEr
         }
     };
     let report = (spec.report == ReportMode::Data).then(|| page(&summary));
-    let status = outcome.status;
+    let mut outcome = outcome;
+    let log = (spec.files.signals == Signals::HandBack).then(|| std::mem::take(&mut outcome.log));
     Ok(RunReport {
-        status,
+        status: outcome.status,
         summary,
         dir,
-        figures,
+        figures: if drawn_now {
+            RunFigures::Drawn(figures)
+        } else {
+            RunFigures::Undrawn(Box::new((plots, outcome, model)))
+        },
         report,
-        log: (spec.files.signals == Signals::HandBack).then_some(outcome.log),
+        log,
     })
 }
 

@@ -22,7 +22,7 @@ use crate::output::Format;
 use crate::output::OutDir;
 use crate::output::folder::Policy;
 use crate::output::parquet::{self, SignalsWriter};
-use crate::output::plot::{Figure, course_clearance, overlaid_spread, overlay, write_figures};
+use crate::output::plot::{Figure, RunFigures, overlaid_spread, overlay, write_figures};
 use crate::output::report::{DiagramPicture, ReportInput, RunData, render_html};
 use crate::pipeline::BuildCache;
 use crate::pipeline::build_cached;
@@ -222,7 +222,8 @@ pub fn shard(cases: Vec<Case>, shard: Option<(usize, usize)>) -> Vec<Case> {
     }
 }
 
-/// One finished case: its row of `sweep.csv`, and its figures when the overlays draw them.
+/// One finished case: its row of `sweep.csv`, and its figures when the overlays draw them
+/// (filled in once the case is known to be one of those).
 struct CaseResult {
     case: Case,
     row: IndexMap<String, String>,
@@ -235,17 +236,25 @@ struct CaseResult {
 /// spread's and this one, so its memory does not grow with the number of cases.
 type WorstCase = Option<(f64, usize, Case, Vec<Figure>)>;
 
-/// Offers a finished case left out of the spread as the worst one.
-fn offer_worst(worst: &Mutex<WorstCase>, at: usize, case: &Case, figures: Vec<Figure>) {
-    let Some(clearance) = course_clearance(&figures) else {
+/// Offers a finished case left out of the spread as the worst one; its figures are drawn
+/// only when it is.
+fn offer_worst(worst: &Mutex<WorstCase>, at: usize, case: &Case, figures: RunFigures) {
+    let Some(clearance) = figures.course_clearance() else {
         return;
     };
-    let mut worst = worst.lock().unwrap_or_else(|e| e.into_inner());
-    let worse = worst
-        .as_ref()
-        .is_none_or(|(c, p, _, _)| clearance.total_cmp(c).then(at.cmp(p)).is_lt());
-    if worse {
-        *worst = Some((clearance, at, case.clone(), figures));
+    let lock = || worst.lock().unwrap_or_else(|e| e.into_inner());
+    let worse = |w: &WorstCase| {
+        w.as_ref()
+            .is_none_or(|(c, p, _, _)| clearance.total_cmp(c).then(at.cmp(p)).is_lt())
+    };
+    if !worse(&lock()) {
+        return;
+    }
+    // drawn outside the lock; another case may have become worse meanwhile
+    let drawn = figures.draw();
+    let mut worst = lock();
+    if worse(&worst) {
+        *worst = Some((clearance, at, case.clone(), drawn));
     }
 }
 
@@ -340,10 +349,10 @@ pub fn command(spec: &SweepSpec, interrupt: &Interrupt) -> Exit {
                     (staging.staging(), &parsed, signals.as_ref()),
                     interrupt,
                 )
-                .map(|mut r| {
-                    if spread.binary_search(&at).is_err()
-                        && let Some(figures) = r.figures.take()
-                    {
+                .map(|(mut r, figures)| {
+                    if spread.binary_search(&at).is_ok() {
+                        r.figures = Some(figures.draw());
+                    } else {
                         offer_worst(&worst, at, case, figures);
                     }
                     r
@@ -544,7 +553,7 @@ fn run_case(
     set_names: &[&String],
     (root, parsed, signals): (&Path, &Arc<BuildCache>, Option<&Mutex<SignalsWriter>>),
     interrupt: &Interrupt,
-) -> Result<CaseResult, Box<(Case, RunError)>> {
+) -> Result<(CaseResult, RunFigures), Box<(Case, RunError)>> {
     let mut run = case_spec(spec, case, set_names);
     run.parsed = Some(parsed.clone());
     run.out = Some(root.join(&case.dir));
@@ -600,12 +609,15 @@ fn run_case(
     row.insert("steps".into(), s.steps.to_string());
     row.insert("wall_s".into(), s.wall_s.to_string());
     flatten("", &s.metrics, &mut row);
-    Ok(CaseResult {
-        case: case.clone(),
-        row,
-        figures: Some(report.figures),
-        report: report.report,
-    })
+    Ok((
+        CaseResult {
+            case: case.clone(),
+            row,
+            figures: None,
+            report: report.report,
+        },
+        report.figures,
+    ))
 }
 
 /// Flattens nested metrics into dotted column names; lists (geometry) are left out.

@@ -364,6 +364,45 @@ fn in_course_coordinates(mut figure: Figure) -> Figure {
     figure
 }
 
+/// A run's figures: drawn, or what they are drawn from until a caller asks for them (a sweep
+/// draws only the cases its overlays show).
+#[derive(Debug)]
+pub enum RunFigures {
+    /// Drawn.
+    Drawn(Vec<Figure>),
+    /// Not drawn yet: the run's plots, its outcome and its model.
+    Undrawn(Box<(PlotSet, Outcome, Model)>),
+}
+
+impl RunFigures {
+    /// The figures, drawn now if they were not.
+    pub fn draw(self) -> Vec<Figure> {
+        match self {
+            RunFigures::Drawn(figures) => figures,
+            RunFigures::Undrawn(run) => {
+                let (plots, outcome, model) = *run;
+                plots.figures(&outcome, &model)
+            }
+        }
+    }
+
+    /// What [`course_clearance`] finds in the figures, without drawing them.
+    pub fn course_clearance(&self) -> Option<f64> {
+        match self {
+            RunFigures::Drawn(figures) => course_clearance(figures),
+            RunFigures::Undrawn(run) => {
+                let (plots, outcome, model) = &**run;
+                plots
+                    .specs
+                    .iter()
+                    .filter_map(|spec| spec.cones)
+                    .find_map(|b| course_of(outcome, model, b))
+                    .map(|c| c.clearance_m.unwrap_or(f64::NEG_INFINITY))
+            }
+        }
+    }
+}
+
 fn course_of(outcome: &Outcome, model: &Model, block: usize) -> Option<CourseDrawing> {
     let (_, history) = outcome.histories.iter().find(|(b, _)| *b == block)?;
     model.blocks[block].block().course_drawing(history)
