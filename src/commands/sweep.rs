@@ -232,29 +232,22 @@ struct CaseResult {
 }
 
 /// The worst course case met so far among those the overlays' spread leaves out: (its least
-/// clearance, its position, the case, its figures). The sweep keeps no other figures than the
-/// spread's and this one, so its memory does not grow with the number of cases.
-type WorstCase = Option<(f64, usize, Case, Vec<Figure>)>;
+/// clearance, its position, the case, its figures, drawn once the sweep is over). The sweep
+/// keeps no other figures than the spread's and this one, so its memory does not grow with
+/// the number of cases.
+type WorstCase = Option<(f64, usize, Case, RunFigures)>;
 
-/// Offers a finished case left out of the spread as the worst one; its figures are drawn
-/// only when it is.
+/// Offers a finished case left out of the spread as the worst one.
 fn offer_worst(worst: &Mutex<WorstCase>, at: usize, case: &Case, figures: RunFigures) {
     let Some(clearance) = figures.course_clearance() else {
         return;
     };
-    let lock = || worst.lock().unwrap_or_else(|e| e.into_inner());
-    let worse = |w: &WorstCase| {
-        w.as_ref()
-            .is_none_or(|(c, p, _, _)| clearance.total_cmp(c).then(at.cmp(p)).is_lt())
-    };
-    if !worse(&lock()) {
-        return;
-    }
-    // drawn outside the lock; another case may have become worse meanwhile
-    let drawn = figures.draw();
-    let mut worst = lock();
-    if worse(&worst) {
-        *worst = Some((clearance, at, case.clone(), drawn));
+    let mut worst = worst.lock().unwrap_or_else(|e| e.into_inner());
+    let worse = worst
+        .as_ref()
+        .is_none_or(|(c, p, _, _)| clearance.total_cmp(c).then(at.cmp(p)).is_lt());
+    if worse {
+        *worst = Some((clearance, at, case.clone(), figures));
     }
 }
 
@@ -468,7 +461,7 @@ pub fn command(spec: &SweepSpec, interrupt: &Interrupt) -> Exit {
             // on the sweep's workers: `--jobs 1` uses one core to the end
             if let Some((_, at, case, kept)) = worst.into_inner().unwrap_or_else(|e| e.into_inner())
             {
-                figures.push((at, (legend(&case), dash(&case), kept)));
+                figures.push((at, (legend(&case), dash(&case), kept.draw())));
             }
             pool.install(|| write_figures(&dir, &overlay(&figures, mine.len())))
         })

@@ -260,7 +260,8 @@ impl BuildError {
 /// against the block type's [`ParamSpec`]s when the diagram was resolved.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Params {
-    values: IndexMap<String, ParamValue>,
+    /// Shared by the runs of a sweep that build the block alike.
+    values: std::sync::Arc<IndexMap<String, ParamValue>>,
     /// The diagram parameters in the block's scope: the variables its formulas
     /// ([`ParamKind::Formulas`]) and the numbers inside its tables ([`ParamKind::Tree`]) may read.
     scope: std::sync::Arc<IndexMap<String, f64>>,
@@ -270,7 +271,7 @@ impl Params {
     /// Parameters from name–value pairs.
     pub fn new(values: IndexMap<String, ParamValue>) -> Self {
         Self {
-            values,
+            values: values.into(),
             scope: Default::default(),
         }
     }
@@ -303,13 +304,15 @@ impl Params {
     /// as from `other`: the same values, and the same scope unless no formula or table of
     /// theirs holds text that could read it (the scope is read only there, see `scope`).
     pub fn builds_alike(&self, other: &Params, specs: &[ParamSpec]) -> bool {
-        same_entries(&self.values, &other.values)
+        (std::sync::Arc::ptr_eq(&self.values, &other.values)
+            || same_entries(&self.values, &other.values))
             && (!self.reads_scope(specs) || self.scope_is(&other.scope))
     }
 
     /// Whether the scope is `scope`, name for name and to the bit.
     pub fn scope_is(&self, scope: &IndexMap<String, f64>) -> bool {
-        self.scope.len() == scope.len()
+        std::ptr::eq(&*self.scope, scope)
+            || self.scope.len() == scope.len()
             && self
                 .scope
                 .iter()
