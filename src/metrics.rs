@@ -352,14 +352,8 @@ pub fn reduce_series(
             Reduce::Mean => v[first],
             Reduce::Rms if span > 0.0 => (trapezoid(tw, vw, |x| x * x) / span).sqrt(),
             Reduce::Rms => v[first].abs(),
-            Reduce::TimeBelow => (first..=last)
-                .filter(|&k| v[k] < threshold)
-                .map(hold)
-                .sum(),
-            Reduce::TimeAbove => (first..=last)
-                .filter(|&k| v[k] > threshold)
-                .map(hold)
-                .sum(),
+            Reduce::TimeBelow => (first..=last).filter(|&k| v[k] < threshold).map(hold).sum(),
+            Reduce::TimeAbove => (first..=last).filter(|&k| v[k] > threshold).map(hold).sum(),
             Reduce::SettleTime => {
                 if v[last].abs() >= threshold {
                     return None;

@@ -179,12 +179,7 @@ pub fn build_cached(
 ) -> Result<(Model, DiagramInfo)> {
     let key = BuildCache::key(path, overrides);
     if let Some(template) = cache.template(&key)
-        && let Some(flat) = replay(
-            &template.recipe,
-            &template.built,
-            overrides,
-            &cache.files,
-        )?
+        && let Some(flat) = replay(&template.recipe, &template.built, overrides, &cache.files)?
     {
         cache
             .replays

@@ -446,13 +446,20 @@ fn a_replay_shares_the_blocks_its_values_leave_alike_and_builds_the_others_again
         let b = m.blocks.iter().find(|b| b.path == path).unwrap();
         b.block() as *const dyn blocksim::blocks::Block as *const ()
     };
-    assert_eq!(block(&first, "src"), block(&second, "src"), "same values: shared");
+    assert_eq!(
+        block(&first, "src"),
+        block(&second, "src"),
+        "same values: shared"
+    );
     assert_eq!(block(&first, "fixed"), block(&second, "fixed"));
     // a number that changed, and a formula reading the changed parameter: built again
     assert_ne!(block(&first, "scaled"), block(&second, "scaled"));
     assert_ne!(block(&first, "f"), block(&second, "f"));
     let (fresh, fresh_info) = build(&path, &common::sets(&[("k", "3")])).unwrap();
-    assert_eq!(logged_bits(&second, &info), logged_bits(&fresh, &fresh_info));
+    assert_eq!(
+        logged_bits(&second, &info),
+        logged_bits(&fresh, &fresh_info)
+    );
     let out = |m: &blocksim::model::Model, name: &str| {
         let c = m.columns(name).unwrap()[0].index;
         let mut ws = m.workspace();

@@ -19,12 +19,36 @@ pub struct LoadedFile {
     /// The folder holding the file, canonical (subsystem paths are relative to it, however the
     /// file's own path was typed).
     pub dir: PathBuf,
+    /// Its parameters' expressions as compiled by a first resolution, by name (a sweep's runs
+    /// evaluate them again with other values).
+    formulas: Mutex<HashMap<String, Arc<ParameterFormula>>>,
+}
+
+/// A parameter's expression, compiled: the names it reads, in the order of its slots.
+#[derive(Debug)]
+pub struct ParameterFormula {
+    /// The names its slots read.
+    pub reads: Vec<String>,
+    /// The expression.
+    pub expr: crate::expr::Expr,
 }
 
 impl LoadedFile {
     /// The location of a spanned value of this file.
     pub fn loc<T>(&self, value: &Spanned<T>) -> Option<Loc> {
         Loc::from_saphyr(&self.source, value.referenced)
+    }
+
+    /// The compiled expression of the file's parameter `name`, if a resolution kept one.
+    pub fn parameter_formula(&self, name: &str) -> Option<Arc<ParameterFormula>> {
+        self.formulas.lock().ok()?.get(name).cloned()
+    }
+
+    /// Keeps the compiled expression of the file's parameter `name` (as the file declares it).
+    pub fn keep_parameter_formula(&self, name: &str, formula: ParameterFormula) {
+        if let Ok(mut formulas) = self.formulas.lock() {
+            formulas.insert(name.to_string(), Arc::new(formula));
+        }
     }
 }
 
@@ -89,6 +113,7 @@ pub fn parse_str(path: &Path, text: String) -> Result<LoadedFile> {
         source,
         diagram,
         dir,
+        formulas: Mutex::default(),
     };
     check_version(&file)?;
     Ok(file)

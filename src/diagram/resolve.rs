@@ -20,7 +20,7 @@ use std::sync::Arc;
 use indexmap::IndexMap;
 
 use super::endpoint::{Endpoint, is_identifier, parse_connection, parse_local};
-use super::load::{LoadedFile, ParsedFiles};
+use super::load::{LoadedFile, ParameterFormula, ParsedFiles};
 use super::schema::{BlockEntry, DiagramFile, Spanned};
 use super::{
     DiagramInfo, Direction, FlatBlock, FlatConnection, FlatDiagram, InRef, InterfacePort, Method,
@@ -1542,26 +1542,24 @@ impl ParameterEvaluation<'_> {
                         cycle.join(" → ")
                     )));
                 }
-                let deps = variables(&src).map_err(|e| located(format!("{}: {e}", where_())))?;
-                self.visiting.push(name.to_string());
-                let mut values = Vec::with_capacity(deps.len());
-                for dep in &deps {
-                    if names.contains(&dep.as_str()) {
-                        values.push(self.value(dep)?);
-                    } else {
-                        values.push(f64::NAN);
-                    }
-                }
-                self.visiting.pop();
-                let dep_names: Vec<&str> = deps.iter().map(String::as_str).collect();
-                let lookup = |n: &str| {
-                    dep_names
-                        .iter()
-                        .position(|d| *d == n)
-                        .filter(|_| names.contains(&n))
-                        .map(expr::Binding::Slot)
-                };
-                let expr = Expr::compile(&src, &lookup, names).map_err(|e| {
+                // the file's own expression, compiled by an earlier resolution
+                let kept = (!from_cli).then(|| file.parameter_formula(name)).flatten();
+                if let Some(formula) = kept {
+                    let values = self.values_read(name, &formula.reads)?;
+                    formula.expr.eval(&values)
+                } else {
+                    let deps =
+                        variables(&src).map_err(|e| located(format!("{}: {e}", where_())))?;
+                    let values = self.values_read(name, &deps)?;
+                    let dep_names: Vec<&str> = deps.iter().map(String::as_str).collect();
+                    let lookup = |n: &str| {
+                        dep_names
+                            .iter()
+                            .position(|d| *d == n)
+                            .filter(|_| names.contains(&n))
+                            .map(expr::Binding::Slot)
+                    };
+                    let expr = Expr::compile(&src, &lookup, names).map_err(|e| {
                     located(if from_cli {
                         format!(
                             "{}: `{src}` is not a number or an expression over the diagram's parameters: {e}",
@@ -1571,7 +1569,12 @@ impl ParameterEvaluation<'_> {
                         format!("{}: {e}", where_())
                     })
                 })?;
-                expr.eval(&values)
+                    let value = expr.eval(&values);
+                    if !from_cli {
+                        file.keep_parameter_formula(name, ParameterFormula { reads: deps, expr });
+                    }
+                    value
+                }
             }
             other => {
                 return Err(located(format!(
@@ -1589,6 +1592,24 @@ impl ParameterEvaluation<'_> {
         }
         self.done.insert(name.to_string(), value);
         Ok(value)
+    }
+}
+
+impl ParameterEvaluation<'_> {
+    /// The values of the names `name`'s expression reads (NaN for a name that is not one of
+    /// the file's parameters: the expression's compilation reports it).
+    fn values_read(&mut self, name: &str, reads: &[String]) -> Result<Vec<f64>> {
+        self.visiting.push(name.to_string());
+        let mut values = Vec::with_capacity(reads.len());
+        for dep in reads {
+            if self.names.contains(&dep.as_str()) {
+                values.push(self.value(dep)?);
+            } else {
+                values.push(f64::NAN);
+            }
+        }
+        self.visiting.pop();
+        Ok(values)
     }
 }
 

@@ -181,7 +181,10 @@ pub enum ParamValue {
 /// Whether two maps of values are the same to the bit (the sign of a zero counts) and in the
 /// same order.
 fn same_entries(a: &IndexMap<String, ParamValue>, b: &IndexMap<String, ParamValue>) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|((k, x), (j, y))| k == j && x.identical(y))
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .all(|((k, x), (j, y))| k == j && x.identical(y))
 }
 
 impl ParamValue {
@@ -313,11 +316,11 @@ impl Params {
     pub fn scope_is(&self, scope: &IndexMap<String, f64>) -> bool {
         std::ptr::eq(&*self.scope, scope)
             || self.scope.len() == scope.len()
-            && self
-                .scope
-                .iter()
-                .zip(scope)
-                .all(|((a, x), (b, y))| a == b && x.to_bits() == y.to_bits())
+                && self
+                    .scope
+                    .iter()
+                    .zip(scope)
+                    .all(|((a, x), (b, y))| a == b && x.to_bits() == y.to_bits())
     }
 
     /// Whether a formula or a table among the values holds text, which may name a diagram
@@ -751,7 +754,12 @@ mod tests {
         assert!(!with(0.0, num(2.0), 1.0).builds_alike(&with(-0.0, num(2.0), 1.0), SPECS));
         assert!(!with(f64::NAN, num(2.0), 1.0).builds_alike(&with(1.0, num(2.0), 1.0), SPECS));
         let map = |pairs: &[(&str, f64)]| {
-            ParamValue::Map(pairs.iter().map(|(k, v)| (k.to_string(), num(*v))).collect())
+            ParamValue::Map(
+                pairs
+                    .iter()
+                    .map(|(k, v)| (k.to_string(), num(*v)))
+                    .collect(),
+            )
         };
         assert!(!map(&[("a", 1.0), ("b", 2.0)]).identical(&map(&[("b", 2.0), ("a", 1.0)])));
         assert!(map(&[("a", 1.0), ("b", 2.0)]).identical(&map(&[("a", 1.0), ("b", 2.0)])));

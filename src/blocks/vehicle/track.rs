@@ -242,7 +242,10 @@ impl Iso3888Track {
             }
             let corners = self.footprint(x, y, yaw);
             let rear_x = corners.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min);
-            let front_x = corners.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max);
+            let front_x = corners
+                .iter()
+                .map(|p| p[0])
+                .fold(f64::NEG_INFINITY, f64::max);
             for (gate, record) in self.gates.iter().zip(records.iter_mut()) {
                 record.completed |= rear_x >= gate.x_end;
                 // wholly before or past the strip: the clip would keep nothing (exactly so:
