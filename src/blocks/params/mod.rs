@@ -686,7 +686,43 @@ impl<'de> serde::de::Visitor<'de> for ParamValueVisitor {
 
 /// Parses a literal YAML value (a default in a [`ParamSpec`], say) into a [`ParamValue`].
 pub fn parse_literal(yaml: &str) -> Result<ParamValue, String> {
+    if let Some(x) = plain_number(yaml) {
+        return Ok(ParamValue::Number(x));
+    }
     serde_saphyr::from_str::<ParamValue>(yaml).map_err(|e| e.without_snippet().to_string())
+}
+
+/// The number a plain decimal reads as (`30`, `-1.5`, `.5`, `2.5e-3`: digits with an
+/// optional sign, point and exponent), found without the YAML parser and to the same bits:
+/// a whole number as the parser's integer, anything else as its float. `None` for any
+/// other text, which the parser reads.
+fn plain_number(text: &str) -> Option<f64> {
+    let digits = |s: &str| s.bytes().take_while(u8::is_ascii_digit).count();
+    let unsigned = text.strip_prefix(['-', '+']).unwrap_or(text);
+    let whole = digits(unsigned);
+    let rest = &unsigned[whole..];
+    let (fraction, rest) = match rest.strip_prefix('.') {
+        Some(after) => (Some(digits(after)), &after[digits(after)..]),
+        None => (None, rest),
+    };
+    let exponent = match rest.strip_prefix(['e', 'E']) {
+        Some(after) => {
+            let unsigned = after.strip_prefix(['-', '+']).unwrap_or(after);
+            if unsigned.is_empty() || digits(unsigned) != unsigned.len() {
+                return None;
+            }
+            true
+        }
+        None if rest.is_empty() => false,
+        None => return None,
+    };
+    if whole + fraction.unwrap_or(0) == 0 || whole > 15 {
+        return None;
+    }
+    match (fraction, exponent) {
+        (None, false) => text.parse::<i64>().ok().map(|v| v as f64),
+        _ => text.parse::<f64>().ok(),
+    }
 }
 
 /// The number of one element (`label`, e.g. `A[1][0]`) of parameter `name`.
@@ -736,6 +772,56 @@ impl schemars::JsonSchema for ParamValue {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_plain_number_reads_as_the_yaml_parser_reads_it() {
+        let texts = [
+            "30",
+            "-0",
+            "0",
+            "+5",
+            "007",
+            "30.0000",
+            "-.5",
+            ".5",
+            "5.",
+            "-2.5",
+            "1e5",
+            "1E-3",
+            "-2.5e+3",
+            "0.1",
+            "123456789012345",
+            "2.5e-310",
+            "1.7976931348623157e308",
+        ];
+        for text in texts {
+            let parsed = serde_saphyr::from_str::<ParamValue>(text).unwrap();
+            match plain_number(text) {
+                Some(x) => assert!(
+                    matches!(parsed, ParamValue::Number(y) if y.to_bits() == x.to_bits()),
+                    "{text}: {x} but the parser reads {parsed:?}"
+                ),
+                None => panic!("{text} is a plain number"),
+            }
+        }
+        for text in [
+            "",
+            "-",
+            ".",
+            "e5",
+            "1e",
+            "1.5.2",
+            "0x1F",
+            "1_000",
+            "inf",
+            ".nan",
+            "5 m",
+            "1e5x",
+            "1234567890123456",
+        ] {
+            assert_eq!(plain_number(text), None, "{text}");
+        }
+    }
 
     #[test]
     fn blocks_build_alike_from_the_same_bits_and_a_scope_only_their_text_may_read() {
