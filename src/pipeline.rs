@@ -11,7 +11,7 @@ use crate::diagram::resolve::{Built, Recipe, replay, resolve_cached, resolve_rec
 use crate::diagram::{DiagramInfo, FlatDiagram, Overrides, resolve};
 use crate::error::Result;
 use crate::graph::{Step, Wiring, dot::to_dot, schedule, wire};
-use crate::model::Model;
+use crate::model::{EmittedForms, Model};
 
 /// A diagram that has been resolved, wired and scheduled, not yet compiled.
 #[derive(Debug)]
@@ -84,22 +84,25 @@ impl Checked {
     /// Compiles into a model and the diagram's remaining information (with the widths of its
     /// interface's outputs, known now).
     pub fn compile(self) -> (Model, DiagramInfo) {
-        compile(self.flat, &self.wiring, self.schedule, Constants::InCode)
+        compile(self.flat, &self.wiring, self.schedule, Constants::InCode, None)
     }
 }
 
 /// Compiles a wired, scheduled diagram, with the widths of its interface's outputs filled in;
-/// accelerated, when its solver asks, with its parameters' numbers where `constants` says.
+/// accelerated, when its solver asks, with its parameters' numbers where `constants` says
+/// (and the forms an earlier case of its structure emitted, `earlier`).
 fn compile(
     flat: FlatDiagram,
     wiring: &Wiring,
     schedule: Vec<Step>,
     constants: Constants,
+    earlier: Option<&EmittedForms>,
 ) -> (Model, DiagramInfo) {
     let (mut model, mut info) = Model::compile(flat, wiring, schedule);
     if info.solver.accelerate {
         let rk4 = info.solver.method == crate::solver::Method::Rk4;
-        info.acceleration = Some(model.accelerate(&constants, holds_modes(&info.solver), rk4));
+        let modes = holds_modes(&info.solver);
+        info.acceleration = Some(model.accelerate(&constants, modes, rk4, earlier));
     }
     for port in &mut info.interface {
         if port.direction == crate::diagram::Direction::Output {
@@ -136,6 +139,8 @@ struct Template {
     wiring: Wiring,
     schedule: Vec<Step>,
     numbers: Option<Arc<SharedNumbers>>,
+    /// The forms its blocks emitted when accelerated.
+    forms: EmittedForms,
 }
 
 impl BuildCache {
@@ -189,6 +194,7 @@ pub fn build_cached(
             &template.wiring,
             template.schedule.clone(),
             Constants::Table(template.numbers.clone()),
+            Some(&template.forms),
         ));
     }
     let (flat, recipe) = resolve_recording(path, overrides, &cache.files)?;
@@ -198,22 +204,30 @@ pub fn build_cached(
         .then(|| probe_numbers(path, overrides, &cache.files))
         .flatten()
         .map(Arc::new);
-    if let (Some(recipe), Ok(mut templates)) = (recipe, cache.templates.lock()) {
-        templates.entry(key).or_insert_with(|| {
-            Arc::new(Template {
-                recipe,
-                built: Built::of(&checked.flat.blocks, &checked.wiring.specs),
-                wiring: checked.wiring.clone(),
-                schedule: checked.schedule.clone(),
-                numbers: numbers.clone(),
-            })
-        });
-    }
+    let template = match (recipe, cache.templates.lock()) {
+        (Some(recipe), Ok(mut templates)) => Some(
+            templates
+                .entry(key)
+                .or_insert_with(|| {
+                    Arc::new(Template {
+                        recipe,
+                        built: Built::of(&checked.flat.blocks, &checked.wiring.specs),
+                        wiring: checked.wiring.clone(),
+                        schedule: checked.schedule.clone(),
+                        numbers: numbers.clone(),
+                        forms: EmittedForms::default(),
+                    })
+                })
+                .clone(),
+        ),
+        _ => None,
+    };
     Ok(compile(
         checked.flat,
         &checked.wiring,
         checked.schedule,
         Constants::Table(numbers),
+        template.as_deref().map(|t| &t.forms),
     ))
 }
 

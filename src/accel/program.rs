@@ -140,6 +140,51 @@ impl FormulaOp {
 }
 
 impl Instr {
+    /// The same instruction reading the numbers it read from place `from` of the table on
+    /// from place `to` on (a block's forms kept from one case of a sweep for another).
+    pub fn with_numbers_at(&self, from: usize, to: usize) -> Instr {
+        let at = |i: usize| i - from + to;
+        match self {
+            Instr::Fold { init, terms, out } => Instr::Fold {
+                init: at(*init),
+                terms: terms.clone(),
+                out: *out,
+            },
+            Instr::Scale {
+                gain,
+                from: f,
+                to: t,
+                len,
+            } => Instr::Scale {
+                gain: at(*gain),
+                from: *f,
+                to: *t,
+                len: *len,
+            },
+            Instr::Values { from: f, to: t, len } => Instr::Values {
+                from: at(*f),
+                to: *t,
+                len: *len,
+            },
+            Instr::Formula {
+                ops,
+                outputs,
+                derivatives,
+            } => Instr::Formula {
+                ops: ops
+                    .iter()
+                    .map(|op| match *op {
+                        FormulaOp::Const(i) => FormulaOp::Const(at(i)),
+                        other => other,
+                    })
+                    .collect(),
+                outputs: outputs.clone(),
+                derivatives: derivatives.clone(),
+            },
+            other => other.clone(),
+        }
+    }
+
     /// The formula of `ops` that sets the signals and derivatives `(index, value)` of
     /// `outputs` and `derivatives`, without the operations none of them needs (a block emits
     /// all its outputs; a task keeps those it writes).

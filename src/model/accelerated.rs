@@ -5,6 +5,7 @@
 use std::collections::HashMap;
 use std::ffi::c_void;
 
+use super::emitted::{EmittedForms, Form};
 use super::{Evaluation, Held, Kernel, Model, ModelFault, Plan, Point, Task, Workspace};
 use crate::accel::program::{FormulaOp, Instr, Program};
 use crate::accel::runtime::StepFrame;
@@ -74,19 +75,8 @@ struct Lowering<'a> {
     /// Each block's compiled forms, made once for every program that has them (with their
     /// numbers once in the table).
     forms: &'a mut HashMap<Form, Option<Vec<Instr>>>,
-}
-
-/// Which of a block's forms: a task's, or the block's derivatives alone.
-#[derive(Debug, Clone, PartialEq, Eq, Hash)]
-enum Form {
-    /// The task of `block` that writes `ports` (and computes the derivatives).
-    Task {
-        block: usize,
-        ports: std::ops::Range<usize>,
-        derivatives: bool,
-    },
-    /// The derivatives of block `b`, in the plan's separate pass.
-    Derivatives(usize),
+    /// The forms an earlier case of the model's structure emitted (a sweep's).
+    earlier: Option<&'a EmittedForms>,
 }
 
 /// A model's programs, the table of numbers they read, and how many blocks they call.
@@ -244,19 +234,22 @@ impl Model {
     /// the compiled code. `holds_modes`: whether the run holds zero-crossing modes (it locates
     /// crossings); if not, a block with kinks is compiled as it computes with no mode held.
     /// `rk4`: whether the run takes fixed RK4 steps; then a model whose blocks are all
-    /// compiled has its whole step compiled too ([`Model::rk4_step`]).
+    /// compiled has its whole step compiled too ([`Model::rk4_step`]). `earlier`: the forms
+    /// an earlier case of the same structure emitted (a sweep's), which the blocks it shares
+    /// with this model take over.
     /// `Err` says why it cannot be (the model then stays interpreted).
     pub fn accelerate(
         &mut self,
         constants: &Constants,
         holds_modes: bool,
         rk4: bool,
+        earlier: Option<&EmittedForms>,
     ) -> Result<Report, String> {
         let Lowered {
             programs,
             consts,
             called,
-        } = self.lower(holds_modes)?;
+        } = self.lower(holds_modes, earlier)?;
         let evaluations = self.compiled_evaluations();
         let at = |e: Evaluation| evaluations.iter().position(|&f| f == e);
         // a step starts with the derivatives the outputs left; after a discrete update, with
@@ -325,12 +318,12 @@ impl Model {
     /// The table of numbers the model's compiled evaluations would read (what a sweep
     /// compares between the cases of a structure, [`crate::accel::SharedNumbers`]).
     pub fn accelerated_numbers(&self, holds_modes: bool) -> Result<Vec<f64>, String> {
-        Ok(self.lower(holds_modes)?.consts)
+        Ok(self.lower(holds_modes, None)?.consts)
     }
 
-    /// The model's [`Model::compiled_evaluations`] as programs, or why they cannot be
-    /// compiled.
-    fn lower(&self, holds_modes: bool) -> Result<Lowered, String> {
+    /// The model's [`Model::compiled_evaluations`] as programs (the blocks' forms taken
+    /// over from `earlier` where it has them), or why they cannot be compiled.
+    fn lower(&self, holds_modes: bool, earlier: Option<&EmittedForms>) -> Result<Lowered, String> {
         if [self.n_signals, self.n_states, self.n_discrete]
             .iter()
             .any(|&n| n > MAX_INDEX)
@@ -354,6 +347,7 @@ impl Model {
                 consts: &mut consts,
                 called: &mut called,
                 forms: &mut forms,
+                earlier,
             };
             let with_dx = evaluation != Evaluation::Outputs;
             let program = self.program(self.plan_of(evaluation), with_dx, &mut lowering);
@@ -386,6 +380,7 @@ impl Model {
             ref mut consts,
             ref mut called,
             ref mut forms,
+            earlier,
         } = *lowering;
         let mut instrs = Vec::with_capacity(plan.tasks.len());
         let slot = |consts: &mut Vec<f64>, v: f64| {
@@ -442,13 +437,10 @@ impl Model {
                     ports: task.ports.clone(),
                     derivatives: task.derivatives && with_dx,
                 };
-                let found = forms.entry(key).or_insert_with(|| {
-                    let mark = consts.len();
-                    let found = self.task_forms(task, with_dx, holds_modes, consts);
-                    if found.is_none() {
-                        consts.truncate(mark);
-                    }
-                    found
+                let found = forms.entry(key.clone()).or_insert_with(|| {
+                    self.form_of(earlier, &key, task.block, holds_modes, consts, |consts| {
+                        self.task_forms(task, with_dx, holds_modes, consts)
+                    })
                 });
                 instrs.extend(found.iter().flatten().cloned());
             }
@@ -466,11 +458,14 @@ impl Model {
         }
         if with_dx {
             for &b in &plan.derivatives {
-                let emitted = forms.entry(Form::Derivatives(b)).or_insert_with(|| {
-                    (!self.may_hold_modes(b, holds_modes))
-                        .then(|| self.formula(b, Emitted::Derivatives, consts))
-                        .flatten()
-                        .map(|f| vec![f])
+                let key = Form::Derivatives(b);
+                let emitted = forms.entry(key.clone()).or_insert_with(|| {
+                    self.form_of(earlier, &key, b, holds_modes, consts, |consts| {
+                        (!self.may_hold_modes(b, holds_modes))
+                            .then(|| self.formula(b, Emitted::Derivatives, consts))
+                            .flatten()
+                            .map(|f| vec![f])
+                    })
                 });
                 match emitted {
                     Some(formula) => instrs.extend(formula.iter().cloned()),
@@ -482,6 +477,30 @@ impl Model {
             }
         }
         Program::new(instrs, self.n_signals)
+    }
+
+    /// Block `b`'s form `form` as `emit` makes it, or as `earlier` kept it from this same
+    /// block; a form that is none leaves no numbers in `consts`.
+    fn form_of(
+        &self,
+        earlier: Option<&EmittedForms>,
+        form: &Form,
+        b: usize,
+        holds_modes: bool,
+        consts: &mut Vec<f64>,
+        emit: impl FnOnce(&mut Vec<f64>) -> Option<Vec<Instr>>,
+    ) -> Option<Vec<Instr>> {
+        match earlier {
+            Some(kept) => kept.form(form, holds_modes, &self.blocks[b].block, consts, emit),
+            None => {
+                let mark = consts.len();
+                let found = emit(consts);
+                if found.is_none() {
+                    consts.truncate(mark);
+                }
+                found
+            }
+        }
     }
 
     /// A called task as compiled arithmetic, when each part of it has a form and its block

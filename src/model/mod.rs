@@ -29,8 +29,10 @@
 //! and reports it exactly as an unoptimised engine would: the first block, signal and time.
 
 mod accelerated;
+mod emitted;
 
 pub use accelerated::{MAX_PROGRAM_OPS, StepBuffers};
+pub use emitted::EmittedForms;
 
 use std::ops::Range;
 
