@@ -53,8 +53,8 @@ fn memory() -> &'static Mutex<HashMap<u64, Vec<Entry>>> {
 /// The code of `programs` in `context` (blocksim's version, the target) with the numbers
 /// `in_code` written into it, compiled by `compile` when neither cache has it; with where it
 /// came from, and why it could not be written to disk (when it could not). In this process, a
-/// hit costs a fast hash and a comparison of the programs; the written-out key is made for
-/// the disk only.
+/// hit costs a hash of the programs' summary and a comparison of the programs; the
+/// written-out key is made for the disk only.
 pub fn find_or_compile(
     programs: &[Program],
     context: &str,
@@ -62,9 +62,13 @@ pub fn find_or_compile(
     compile: impl FnOnce() -> Result<Vec<Vec<u8>>, String>,
 ) -> Result<(Arc<Code>, Source, Option<String>), String> {
     let in_code: Vec<Option<u64>> = in_code.iter().map(|v| v.map(f64::to_bits)).collect();
+    // a summary of the programs (their shapes and ends) picks the entries compared whole
     let hashed = {
         let mut h = rustc_hash::FxHasher::default();
-        (programs, context, &in_code).hash(&mut h);
+        (context, &in_code).hash(&mut h);
+        for p in programs {
+            (p.instrs.len(), p.writes_signals, p.instrs.first(), p.instrs.last()).hash(&mut h);
+        }
         h.finish()
     };
     // held while compiling, so that the parallel cases of a sweep compile a structure once
