@@ -491,7 +491,7 @@ impl Model {
         emit: impl FnOnce(&mut Vec<f64>) -> Option<Vec<Instr>>,
     ) -> Option<Vec<Instr>> {
         match earlier {
-            Some(kept) => kept.form(form, holds_modes, &self.blocks[b].block, consts, emit),
+            Some(kept) => kept.form(form, holds_modes, self.blocks[b].block.arc(), consts, emit),
             None => {
                 let mark = consts.len();
                 let found = emit(consts);

@@ -30,6 +30,7 @@
 
 mod accelerated;
 mod emitted;
+mod shared_block;
 
 pub use accelerated::{MAX_PROGRAM_OPS, StepBuffers};
 pub use emitted::EmittedForms;
@@ -49,7 +50,7 @@ pub struct CompiledBlock {
     pub path: String,
     /// Block type name.
     pub type_name: &'static str,
-    block: std::sync::Arc<dyn Block>,
+    block: shared_block::SharedBlock,
     inputs: Range<usize>,
     outputs: Range<usize>,
     out_start: usize,
@@ -67,7 +68,7 @@ pub struct CompiledBlock {
 impl CompiledBlock {
     /// The block itself.
     pub fn block(&self) -> &dyn Block {
-        self.block.as_ref()
+        &*self.block
     }
 }
 
@@ -414,7 +415,7 @@ impl Model {
             blocks.push(CompiledBlock {
                 path: fb.path,
                 type_name: fb.block_type.name,
-                block: fb.block,
+                block: shared_block::SharedBlock::new(fb.block),
                 inputs: in_start..input_slots.len(),
                 outputs: out_rel_start..output_slots.len(),
                 out_start: out_starts[b],
@@ -1105,7 +1106,7 @@ impl Model {
         // its outputs (`task`), so what the block reads and what it writes are disjoint.
         let (block, ctx, slots) = unsafe {
             (
-                self.blocks.get_unchecked(task.block).block.as_ref(),
+                &*self.blocks.get_unchecked(task.block).block,
                 Context {
                     t: p.t,
                     t_step: p.t_step,
@@ -1214,7 +1215,7 @@ impl Model {
         scratch: &mut [f64],
         dx: Option<&mut [f64]>,
     ) -> Result<(), Fault> {
-        let block = self.blocks[task.block].block.as_ref();
+        let block = &*self.blocks[task.block].block;
         let slots = &self.output_slots[task.outputs.clone()];
         let buffer = &mut scratch[..task.out_len];
         let mut y = Outputs::new(buffer, slots, task.wanted);
