@@ -471,3 +471,28 @@ fn a_replay_shares_the_blocks_its_values_leave_alike_and_builds_the_others_again
     assert_eq!(out(&second, "scaled.out"), 4.5);
     assert_eq!(out(&second, "fixed.out"), 6.0);
 }
+
+#[test]
+fn a_block_that_keeps_something_of_a_run_is_built_again_for_each_case() {
+    use blocksim::pipeline::{BuildCache, build, build_cached};
+    let path = common::path("diagrams/dlc.yaml");
+    let cache = BuildCache::default();
+    let case = |mass: &str| {
+        let mut overrides = common::sets(&[("speed_kmh", "50"), ("chassis.mass", mass)]);
+        overrides.variants = vec![("driver".into(), "preview".into())];
+        overrides
+    };
+    // the first case runs to the end, its driver's path search with it
+    let (first, first_info) = build_cached(&path, &case("1500"), &cache).unwrap();
+    logged_bits(&first, &first_info);
+    let (second, info) = build_cached(&path, &case("1550"), &cache).unwrap();
+    assert_eq!(cache.replays(), 1);
+    let driver = |m: &blocksim::model::Model| {
+        let b = m.blocks.iter().find(|b| b.type_name == "driver_preview").unwrap();
+        assert!(b.block().holds_run_state());
+        b.block() as *const dyn blocksim::blocks::Block as *const ()
+    };
+    assert_ne!(driver(&first), driver(&second), "the driver is not shared");
+    let (fresh, fresh_info) = build(&path, &case("1550")).unwrap();
+    assert_eq!(logged_bits(&second, &info), logged_bits(&fresh, &fresh_info));
+}

@@ -141,6 +141,12 @@ impl PreviewDriver {
 }
 
 impl Block for PreviewDriver {
+    /// Its path keeps where the last lookup found the vehicle, where the next one starts
+    /// searching (a run's; `Path::station`).
+    fn holds_run_state(&self) -> bool {
+        true
+    }
+
     fn spec(&self) -> BlockSpec {
         BlockSpec {
             inputs: vec![
