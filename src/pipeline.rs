@@ -84,7 +84,13 @@ impl Checked {
     /// Compiles into a model and the diagram's remaining information (with the widths of its
     /// interface's outputs, known now).
     pub fn compile(self) -> (Model, DiagramInfo) {
-        compile(self.flat, &self.wiring, self.schedule, Constants::InCode, None)
+        compile(
+            self.flat,
+            &self.wiring,
+            self.schedule,
+            Constants::InCode,
+            None,
+        )
     }
 }
 

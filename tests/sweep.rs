@@ -488,11 +488,18 @@ fn a_block_that_keeps_something_of_a_run_is_built_again_for_each_case() {
     let (second, info) = build_cached(&path, &case("1550"), &cache).unwrap();
     assert_eq!(cache.replays(), 1);
     let driver = |m: &blocksim::model::Model| {
-        let b = m.blocks.iter().find(|b| b.type_name == "driver_preview").unwrap();
+        let b = m
+            .blocks
+            .iter()
+            .find(|b| b.type_name == "driver_preview")
+            .unwrap();
         assert!(b.block().holds_run_state());
         b.block() as *const dyn blocksim::blocks::Block as *const ()
     };
     assert_ne!(driver(&first), driver(&second), "the driver is not shared");
     let (fresh, fresh_info) = build(&path, &case("1550")).unwrap();
-    assert_eq!(logged_bits(&second, &info), logged_bits(&fresh, &fresh_info));
+    assert_eq!(
+        logged_bits(&second, &info),
+        logged_bits(&fresh, &fresh_info)
+    );
 }

@@ -67,7 +67,13 @@ pub fn find_or_compile(
         let mut h = rustc_hash::FxHasher::default();
         (context, &in_code).hash(&mut h);
         for p in programs {
-            (p.instrs.len(), p.writes_signals, p.instrs.first(), p.instrs.last()).hash(&mut h);
+            (
+                p.instrs.len(),
+                p.writes_signals,
+                p.instrs.first(),
+                p.instrs.last(),
+            )
+                .hash(&mut h);
         }
         h.finish()
     };

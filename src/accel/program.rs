@@ -161,7 +161,11 @@ impl Instr {
                 to: *t,
                 len: *len,
             },
-            Instr::Values { from: f, to: t, len } => Instr::Values {
+            Instr::Values {
+                from: f,
+                to: t,
+                len,
+            } => Instr::Values {
                 from: at(*f),
                 to: *t,
                 len: *len,

@@ -59,7 +59,10 @@ impl EmittedForms {
                 if mark == k.at {
                     instrs.clone()
                 } else {
-                    instrs.iter().map(|i| i.with_numbers_at(k.at, mark)).collect()
+                    instrs
+                        .iter()
+                        .map(|i| i.with_numbers_at(k.at, mark))
+                        .collect()
                 }
             });
         }
@@ -111,12 +114,18 @@ mod tests {
             Some(formula(at))
         };
         let mut first = vec![9.0];
-        assert_eq!(forms.form(&form, false, &block, &mut first, emit), Some(formula(1)));
+        assert_eq!(
+            forms.form(&form, false, &block, &mut first, emit),
+            Some(formula(1))
+        );
         assert_eq!(first, [9.0, 2.0, 5.0]);
         // taken over at another place of another table: the numbers move with it
         let mut later = vec![7.0, 8.0, 6.0];
         let never = |_: &mut Vec<f64>| -> Option<Vec<Instr>> { panic!("emitted again") };
-        assert_eq!(forms.form(&form, false, &block, &mut later, never), Some(formula(3)));
+        assert_eq!(
+            forms.form(&form, false, &block, &mut later, never),
+            Some(formula(3))
+        );
         assert_eq!(later, [7.0, 8.0, 6.0, 2.0, 5.0]);
         // another block, or a run that holds modes, emits its own
         let mut other = Vec::new();
@@ -126,6 +135,9 @@ mod tests {
         };
         assert_eq!(forms.form(&form, false, &gain(), &mut other, none), None);
         assert!(other.is_empty(), "a form that is none leaves no numbers");
-        assert_eq!(forms.form(&form, true, &block, &mut other, emit), Some(formula(0)));
+        assert_eq!(
+            forms.form(&form, true, &block, &mut other, emit),
+            Some(formula(0))
+        );
     }
 }
