@@ -136,8 +136,8 @@ pub struct BuildCache {
     replays: std::sync::atomic::AtomicUsize,
 }
 
-/// A structure's recorded resolution, its blocks, wiring and schedule, and the numbers its accelerated
-/// cases share.
+/// A structure's recorded resolution, its blocks, wiring and schedule, and the numbers its
+/// accelerated cases share.
 #[derive(Debug)]
 struct Template {
     recipe: Recipe,
