@@ -206,7 +206,7 @@ pub fn execute(spec: &RunSpec, interrupt: &Interrupt) -> Result<RunReport, RunEr
         probes,
         max_rows: Some((spec.max_log_mb * 1024.0 * 1024.0 / bytes_per_row as f64) as usize),
     };
-    let outcome = simulate(&model, &info.solver, recording, Some(interrupt.stop_flag()));
+    let mut outcome = simulate(&model, &info.solver, recording, Some(interrupt.stop_flag()));
     if outcome.status == Status::Interrupted && outcome.steps == 0 {
         return Err(RunError::Interrupted(format!(
             "interrupted before the first step; nothing was written and `{}` is as it was",
@@ -274,7 +274,6 @@ pub fn execute(spec: &RunSpec, interrupt: &Interrupt) -> Result<RunReport, RunEr
         }
     };
     let report = (spec.report == ReportMode::Data).then(|| page(&summary));
-    let mut outcome = outcome;
     let log = (spec.files.signals == Signals::HandBack).then(|| std::mem::take(&mut outcome.log));
     Ok(RunReport {
         status: outcome.status,
