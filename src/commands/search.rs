@@ -200,6 +200,7 @@ impl Evaluator<'_> {
             .collect();
         let scanned: Vec<bool> = grid
             .par_iter()
+            .with_max_len(1) // one run per task: runs differ in length
             .map(|&v| self.passes(combination, v))
             .collect::<Result<_, _>>()?;
         let mut points: Vec<Point> = grid
@@ -322,6 +323,7 @@ pub fn command(spec: &SearchSpec, interrupt: &Interrupt) -> Exit {
     let outcomes: Result<Vec<Outcome>, String> = pool.install(|| {
         combinations
             .par_iter()
+            .with_max_len(1)
             .map(|c| evaluator.search(c))
             .collect()
     });

@@ -332,7 +332,10 @@ pub fn command(spec: &SweepSpec, interrupt: &Interrupt) -> Exit {
     let spread = overlaid_spread(mine.len());
     let worst: Mutex<WorstCase> = Mutex::new(None);
     let results: Vec<Result<CaseResult, Box<(Case, RunError)>>> = pool.install(|| {
+        // one case per task: cases differ in length (a slower car runs longer), and halves
+        // split up front would leave one core idle at the end
         mine.par_iter()
+            .with_max_len(1)
             .enumerate()
             .map(|(at, case)| {
                 let result = run_case(
