@@ -19,6 +19,7 @@ use cranelift_codegen::isa::OwnedTargetIsa;
 use cranelift_codegen::settings::{self, Configurable};
 use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
 
+use super::outline::{self, Outlines};
 use super::program::{FormulaOp, Instr, Latch, Program};
 use super::runtime::{Frame, Helpers, StepFrame};
 use crate::blocks::FoldOp;
@@ -95,10 +96,37 @@ impl Tie {
 pub fn compile(
     program: &Program,
     in_code: &[Option<f64>],
+    outlines: &Outlines,
     isa: &OwnedTargetIsa,
 ) -> Result<Vec<u8>, String> {
-    function(program, in_code, isa, 1, 1, |w| {
+    function(program, in_code, outlines, isa, 1, 1, |w| {
         w.instrs(program);
+        Ok(())
+    })
+}
+
+/// Function `k` of `outlines`, `fn(frame: *const Frame, io: *mut f64) -> u32`: it reads the
+/// formula's inputs from `io` (in the order the formula reads them, [`outline::is_input`])
+/// and writes its results after them; 0 when it went well, 1 when it divided by zero.
+pub fn compile_outlined(
+    outlines: &Outlines,
+    k: usize,
+    in_code: &[Option<f64>],
+    isa: &OwnedTargetIsa,
+) -> Result<Vec<u8>, String> {
+    let none = Program::new(Vec::new(), 0);
+    let formula = &outlines.functions()[k];
+    function(&none, in_code, outlines, isa, 2, 1, |w| {
+        let io = w.params[1];
+        let values = w.formula(formula.ops, Some(io));
+        let inputs = formula
+            .ops
+            .iter()
+            .filter(|op| outline::is_input(op, in_code))
+            .count();
+        for (j, &v) in formula.results.iter().enumerate() {
+            w.store(io, inputs + j, values[v]);
+        }
         Ok(())
     })
 }
@@ -140,6 +168,7 @@ pub struct StepPrograms<'a> {
 pub fn compile_rk4_step(
     step: StepPrograms,
     in_code: &[Option<f64>],
+    outlines: &Outlines,
     isa: &OwnedTargetIsa,
 ) -> Result<Vec<u8>, String> {
     let programs = [
@@ -160,14 +189,18 @@ pub fn compile_rk4_step(
         return Err("a stage leaves a derivative unset".into());
     }
     let last_code = if step.next.is_some() { 3 } else { 2 };
-    function(step.stage, in_code, isa, 2, last_code, |w| w.rk4_step(step))
+    function(step.stage, in_code, outlines, isa, 2, last_code, |w| {
+        w.rk4_step(step)
+    })
 }
 
 /// A function of `params` pointers returning `u32`, its body written by `body` (the writer
 /// starts on `program`); a failure after the body's last checkpoint returns `fail_code`.
+#[allow(clippy::too_many_arguments)]
 fn function<'a>(
     program: &'a Program,
     in_code: &'a [Option<f64>],
+    outlines: &'a Outlines<'a>,
     isa: &OwnedTargetIsa,
     params: usize,
     fail_code: u32,
@@ -182,7 +215,7 @@ fn function<'a>(
     let mut func = Function::with_name_signature(UserFuncName::default(), sig);
     let mut fctx = FunctionBuilderContext::new();
     let builder = FunctionBuilder::new(&mut func, &mut fctx);
-    let mut writer = FunctionWriter::new(builder, program, in_code, pointer, call_conv);
+    let mut writer = FunctionWriter::new(builder, program, in_code, outlines, pointer, call_conv);
     body(&mut writer)?;
     writer.finish(fail_code, isa.frontend_config());
     let mut ctx = cranelift_codegen::Context::for_function(func);
@@ -218,6 +251,7 @@ struct FrameValues {
     t_step: Value,
     env: Value,
     helpers: Value,
+    outlined: Value,
 }
 
 /// A value that depends on nothing but its operands during an evaluation (the table, the
@@ -242,6 +276,8 @@ struct FunctionWriter<'b, 'a> {
     program: &'a Program,
     /// The table's numbers that are written into the code.
     in_code: &'a [Option<f64>],
+    /// The formulas the code holds once, which this function calls.
+    outlines: &'a Outlines<'a>,
     frame: FrameValues,
     /// Each signal's value where this function computed it.
     known: Vec<Option<Value>>,
@@ -265,6 +301,8 @@ struct FunctionWriter<'b, 'a> {
     sig_unary: SigRef,
     sig_binary: SigRef,
     sig_sin_cos: SigRef,
+    /// A function of `outlines` ([`compile_outlined`]).
+    sig_outlined: SigRef,
     /// Where a [`Helpers::sin_cos`] call writes its two values.
     sin_cos_slot: StackSlot,
     /// The function's parameters (the frame, and a step's [`StepFrame`]).
@@ -285,11 +323,19 @@ fn flags() -> MemFlagsData {
     MemFlagsData::trusted()
 }
 
+/// Memory that nothing writes while the function runs (the frame, the table of numbers, the
+/// helpers): a load of it is a pure value, which the code generator drops where it is unused
+/// and may move.
+fn fixed() -> MemFlagsData {
+    MemFlagsData::trusted().with_readonly().with_can_move()
+}
+
 impl<'b, 'a> FunctionWriter<'b, 'a> {
     fn new(
         mut b: FunctionBuilder<'b>,
         program: &'a Program,
         in_code: &'a [Option<f64>],
+        outlines: &'a Outlines<'a>,
         pointer: types::Type,
         call_conv: cranelift_codegen::isa::CallConv,
     ) -> Self {
@@ -298,7 +344,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         b.switch_to_block(entry);
         let params = b.block_params(entry).to_vec();
         let frame_ptr = params[0];
-        let mut load = |ty, offset| b.ins().load(ty, flags(), frame_ptr, offset);
+        let mut load = |ty, offset| b.ins().load(ty, fixed(), frame_ptr, offset);
         let frame = FrameValues {
             signals: load(pointer, offset!(Frame, signals)),
             x: load(pointer, offset!(Frame, x)),
@@ -309,6 +355,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             t_step: load(types::F64, offset!(Frame, t_step)),
             env: load(pointer, offset!(Frame, env)),
             helpers: load(pointer, offset!(Frame, helpers)),
+            outlined: load(pointer, offset!(Frame, outlined)),
         };
         let signature = |params: &[types::Type], ret: types::Type| {
             let mut sig = Signature::new(call_conv);
@@ -318,6 +365,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         };
         let sig_task = b.import_signature(signature(&[pointer, types::I64], types::I32));
         let sig_stage = b.import_signature(signature(&[pointer], types::I32));
+        let sig_outlined = b.import_signature(signature(&[pointer, pointer], types::I32));
         let sig_unary = b.import_signature(signature(&[types::F64], types::F64));
         let sig_binary = b.import_signature(signature(&[types::F64, types::F64], types::F64));
         let mut sig = Signature::new(call_conv);
@@ -332,6 +380,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             b,
             program,
             in_code,
+            outlines,
             frame,
             known: vec![None; program.checked.len()],
             computed: HashMap::new(),
@@ -345,6 +394,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             sig_unary,
             sig_binary,
             sig_sin_cos,
+            sig_outlined,
             sin_cos_slot,
             params,
             states: None,
@@ -376,7 +426,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         } = programs;
         let step = self.params[1];
         let pointer = self.b.func.dfg.value_type(step);
-        let field = |w: &mut Self, ty, offset| w.b.ins().load(ty, flags(), step, offset);
+        let field = |w: &mut Self, ty, offset| w.b.ins().load(ty, fixed(), step, offset);
         let h = field(self, types::F64, offset!(StepFrame, h));
         let t_next = field(self, types::F64, offset!(StepFrame, t_next));
         let held_x = field(self, pointer, offset!(StepFrame, held_x));
@@ -459,11 +509,11 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         let work = self
             .b
             .ins()
-            .load(pointer, flags(), step, offset!(StepFrame, work));
+            .load(pointer, fixed(), step, offset!(StepFrame, work));
         let callee = self
             .b
             .ins()
-            .load(pointer, flags(), step, offset!(StepFrame, stage));
+            .load(pointer, fixed(), step, offset!(StepFrame, stage));
         for (i, &v) in states.iter().enumerate() {
             self.store(work, i, v);
         }
@@ -485,6 +535,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             (f.t_step, offset!(Frame, t_step)),
             (f.env, offset!(Frame, env)),
             (f.helpers, offset!(Frame, helpers)),
+            (f.outlined, offset!(Frame, outlined)),
         ];
         for (v, offset) in fields {
             self.b.ins().stack_store(pointer, v, slot, offset);
@@ -637,12 +688,23 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
                 ref outputs,
                 ref derivatives,
             } => {
-                let values = self.formula(ops);
-                for &(i, v) in outputs {
-                    self.write(i, values[v]);
+                let results = outline::results(outputs, derivatives);
+                let function = self
+                    .outlines
+                    .function_of(ops, results.clone(), self.in_code);
+                let values = match function {
+                    Some(k) => self.call_outlined(k, ops, results.len()),
+                    None => {
+                        let values = self.formula(ops, None);
+                        results.iter().map(|&v| values[v]).collect()
+                    }
+                };
+                let (outs, derivs) = values.split_at(outputs.len());
+                for (&(i, _), &v) in outputs.iter().zip(outs) {
+                    self.write(i, v);
                 }
-                for &(i, v) in derivatives {
-                    self.derivative(i, values[v]);
+                for (&(i, _), &v) in derivatives.iter().zip(derivs) {
+                    self.derivative(i, v);
                 }
             }
             Instr::Call { task, ref writes } => {
@@ -664,8 +726,52 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         }
     }
 
-    /// The values of an emitted formula, in order.
-    fn formula(&mut self, ops: &[FormulaOp]) -> Vec<Value> {
+    /// The results of the formula `ops`, computed by function `k` of the outlines, which it
+    /// calls with the formula's inputs ([`compile_outlined`]).
+    fn call_outlined(&mut self, k: usize, ops: &[FormulaOp], results: usize) -> Vec<Value> {
+        let inputs: Vec<Value> = ops
+            .iter()
+            .filter(|op| outline::is_input(op, self.in_code))
+            .map(|op| match *op {
+                FormulaOp::Const(i) => self.constant(i),
+                FormulaOp::Signal(i) => self.signal(i),
+                FormulaOp::State(i) => self.state(i),
+                FormulaOp::Time => self.frame.t,
+                FormulaOp::StepTime => self.frame.t_step,
+                _ => unreachable!("an operation is no input"),
+            })
+            .collect();
+        let n = inputs.len();
+        let size = u32::try_from(8 * (n + results)).expect("a formula of few values");
+        let slot = self.b.create_sized_stack_slot(StackSlotData::new(
+            StackSlotKind::ExplicitSlot,
+            size,
+            3,
+        ));
+        let pointer = self.b.func.dfg.value_type(self.frame.outlined);
+        let io = self.b.ins().stack_addr(pointer, slot, 0);
+        for (j, v) in inputs.into_iter().enumerate() {
+            self.store(io, j, v);
+        }
+        let callee = self
+            .b
+            .ins()
+            .load(pointer, fixed(), self.frame.outlined, element_offset(k));
+        let frame = self.params[0];
+        let inst = self
+            .b
+            .ins()
+            .call_indirect(self.sig_outlined, callee, &[frame, io]);
+        let status = self.b.inst_results(inst)[0];
+        let next = self.b.create_block();
+        self.b.ins().brif(status, self.fail, &[], next, &[]);
+        self.b.switch_to_block(next);
+        (n..n + results).map(|j| self.load(io, j)).collect()
+    }
+
+    /// The values of an emitted formula, in order; with `io`, an outlined formula's (its
+    /// inputs read from `io` in turn, [`compile_outlined`]).
+    fn formula(&mut self, ops: &[FormulaOp], io: Option<Value>) -> Vec<Value> {
         // the operands whose sine and cosine both are needed: one call computes the two
         let operands_of = |f: Unary| -> HashSet<usize> {
             ops.iter()
@@ -677,8 +783,13 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         };
         let both: HashSet<usize> = &operands_of(Unary::Sin) & &operands_of(Unary::Cos);
         let mut values: Vec<Value> = Vec::with_capacity(ops.len());
+        let mut inputs = 0;
         for op in ops {
             let v = match *op {
+                _ if io.is_some() && outline::is_input(op, self.in_code) => {
+                    inputs += 1;
+                    self.load(io.expect("an outlined formula"), inputs - 1)
+                }
                 FormulaOp::Const(i) => self.constant(i),
                 FormulaOp::Signal(i) => self.signal(i),
                 FormulaOp::State(i) => self.state(i),
@@ -898,14 +1009,18 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
     fn helper(&mut self, offset: i32) -> Value {
         self.once(Pure::Helper(offset), |w| {
             let pointer = w.b.func.dfg.value_type(w.frame.helpers);
-            w.b.ins().load(pointer, flags(), w.frame.helpers, offset)
+            w.b.ins().load(pointer, fixed(), w.frame.helpers, offset)
         })
     }
 
     fn constant(&mut self, i: usize) -> Value {
         match self.in_code[i] {
             Some(value) => self.b.ins().f64const(value),
-            None => self.once(Pure::Const(i), |w| w.load(w.frame.consts, i)),
+            None => self.once(Pure::Const(i), |w| {
+                let consts = w.frame.consts;
+                w.b.ins()
+                    .load(types::F64, fixed(), consts, element_offset(i))
+            }),
         }
     }
 
@@ -983,6 +1098,70 @@ mod tests {
         binary: BINARY,
         sin_cos,
     };
+
+    /// Two formulas alike but for the signals they read, computed by one outlined function,
+    /// give the bits they give inline, and a non-finite result fails the evaluation alike.
+    #[test]
+    fn an_outlined_formula_gives_the_inline_bits() {
+        use FormulaOp::{Binary as B, Const, Signal, Unary as U};
+        // sin(a)·cos(a) / (b + 0.5), then its max with b, of (s0, s1) into s4, s5 and of
+        // (s2, s3) into s6, s7
+        let formula = |a, b, out| Instr::Formula {
+            ops: vec![
+                Signal(a),
+                Signal(b),
+                Const(0),
+                B(Binary::Add, 1, 2),
+                U(Unary::Sin, 0),
+                U(Unary::Cos, 0),
+                B(Binary::Mul, 4, 5),
+                B(Binary::Div, 6, 3),
+                B(Binary::Max, 7, 1),
+            ],
+            outputs: vec![(out, 7), (out + 1, 8)],
+            derivatives: Vec::new(),
+        };
+        let programs = [Program::new(vec![formula(0, 1, 4), formula(2, 3, 6)], 8)];
+        let in_code = [Some(0.5)];
+        let outlined = Outlines::find(&programs, &in_code, 1);
+        assert_eq!(outlined.functions().len(), 1);
+        let isa = host_isa().unwrap();
+        let run = |outlines: &Outlines, signals: &mut [f64]| {
+            let mut bodies = vec![compile(&programs[0], &in_code, outlines, isa).unwrap()];
+            for k in 0..outlines.functions().len() {
+                bodies.push(compile_outlined(outlines, k, &in_code, isa).unwrap());
+            }
+            let code = Code::map(&bodies).unwrap();
+            // SAFETY: the functions after the first are the outlined ones.
+            let entries: Vec<crate::accel::runtime::OutlinedEntry> = (1..bodies.len())
+                .map(|i| unsafe { code.outlined_entry(i) })
+                .collect();
+            let frame = Frame {
+                signals: signals.as_mut_ptr(),
+                x: std::ptr::null(),
+                xd: std::ptr::null(),
+                dx: std::ptr::null_mut(),
+                consts: std::ptr::null(),
+                t: 0.0,
+                t_step: 0.0,
+                env: std::ptr::null_mut(),
+                helpers: &HELPERS,
+                outlined: entries.as_ptr(),
+            };
+            // SAFETY: the program reads and writes only `signals`, of its size.
+            unsafe { code.entry(0)(&frame) }
+        };
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        // the last divides by zero: an infinite output
+        for (inputs, status) in [([0.3, 1.2, -2.0, 4.5], 0), ([1.0, -0.5, 2.0, 0.1], 1)] {
+            let mut inline = inputs.to_vec();
+            inline.resize(8, 0.0);
+            let mut called = inline.clone();
+            assert_eq!(run(&Outlines::default(), &mut inline), status);
+            assert_eq!(run(&outlined, &mut called), status);
+            assert_eq!(bits(&inline), bits(&called), "{inputs:?}");
+        }
+    }
 
     /// Every operation of the expressions, compiled (inline or through a helper), gives the
     /// bits the interpreter's gives, for a spread of operands and the special values.
@@ -1097,7 +1276,8 @@ mod tests {
             }],
             size,
         );
-        let code = compile(&program, &[], host_isa().unwrap()).unwrap();
+        let none = Outlines::default();
+        let code = compile(&program, &[], &none, host_isa().unwrap()).unwrap();
         let code = Code::map(&[code]).unwrap();
         let mut signals = operands.clone();
         signals.resize(size, 0.0);
@@ -1111,6 +1291,7 @@ mod tests {
             t_step: 0.0,
             env: std::ptr::null_mut(),
             helpers: &HELPERS,
+            outlined: std::ptr::null(),
         };
         // SAFETY: the program reads and writes only `signals`, of its size.
         let failed = unsafe { code.entry(0)(&frame) };

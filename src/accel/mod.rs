@@ -19,6 +19,7 @@
 
 pub(crate) mod cache;
 pub(crate) mod codegen;
+pub(crate) mod outline;
 pub(crate) mod program;
 pub(crate) mod runtime;
 
@@ -33,8 +34,9 @@ use runtime::{Code, Entry, Frame};
 /// compiled by another version of the generator, of the frame it reads, of the helper tables
 /// (their order is the expressions' operations', in `expr.rs`) or of the lowering is never
 /// reused.
-const GENERATOR_SOURCES: [&str; 5] = [
+const GENERATOR_SOURCES: [&str; 6] = [
     include_str!("codegen.rs"),
+    include_str!("outline.rs"),
     include_str!("runtime.rs"),
     include_str!("program.rs"),
     include_str!("../expr.rs"),
@@ -145,6 +147,8 @@ pub(crate) struct Compiled {
     consts: Vec<f64>,
     /// The function of the RK4 step, when one was compiled.
     rk4_step: Option<usize>,
+    /// The formulas the code holds once ([`outline`]), which it calls.
+    outlined: Vec<runtime::OutlinedEntry>,
 }
 
 /// An RK4 step to compile with a model's programs ([`codegen::compile_rk4_step`]).
@@ -192,9 +196,10 @@ impl Compiled {
         };
         let (code, source, cache_note) =
             cache::find_or_compile(programs, &context, &in_code, || {
+                let outlines = outline::Outlines::find(programs, &in_code, outline::MIN_OPS);
                 let mut bodies: Vec<Vec<u8>> = programs
                     .iter()
-                    .map(|p| codegen::compile(p, &in_code, isa))
+                    .map(|p| codegen::compile(p, &in_code, &outlines, isa))
                     .collect::<Result<_, _>>()?;
                 if let Some(step) = rk4_step {
                     let parts = codegen::StepPrograms {
@@ -210,15 +215,28 @@ impl Compiled {
                         call_stages: step.call_stages,
                     };
                     // a step that cannot be compiled leaves the evaluations, which every
-                    // solver runs on
-                    if let Ok(body) = codegen::compile_rk4_step(parts, &in_code, isa) {
-                        bodies.push(body);
-                    }
+                    // solver runs on: its place stays empty
+                    bodies.push(
+                        codegen::compile_rk4_step(parts, &in_code, &outlines, isa)
+                            .unwrap_or_default(),
+                    );
+                }
+                for k in 0..outlines.functions().len() {
+                    bodies.push(codegen::compile_outlined(&outlines, k, &in_code, isa)?);
                 }
                 Ok(bodies)
             })?;
-        let functions = code.functions();
-        let rk4_step = (functions > programs.len()).then_some(programs.len());
+        // the programs', the RK4 step's place (when asked for), the outlined formulas'
+        let step_place = rk4_step.map(|_| programs.len());
+        let rk4_step = step_place.filter(|&i| !code.is_empty_function(i));
+        let first_outlined = programs.len() + usize::from(step_place.is_some());
+        // SAFETY: the functions after the step's place are the outlined formulas.
+        let outlined = (first_outlined..code.functions())
+            .map(|i| unsafe { code.outlined_entry(i) })
+            .collect();
+        let functions = (0..code.functions())
+            .filter(|&i| !code.is_empty_function(i))
+            .count();
         let report = Report {
             source,
             compile_s: started.elapsed().as_secs_f64(),
@@ -234,6 +252,7 @@ impl Compiled {
                 code,
                 consts,
                 rk4_step,
+                outlined,
             },
             report,
         ))
@@ -261,6 +280,7 @@ impl Compiled {
     pub unsafe fn run_rk4_step(&self, frame: &mut Frame, step: &runtime::StepFrame) -> Option<u32> {
         let i = self.rk4_step?;
         frame.consts = self.consts.as_ptr();
+        frame.outlined = self.outlined.as_ptr();
         // SAFETY: function `i` is the step compiled from this model's programs (caller).
         let entry = unsafe { self.code.step_entry(i) };
         // SAFETY: as above; the frames are valid for the call.
@@ -274,6 +294,7 @@ impl Compiled {
     /// its `env` and `helpers` are what that model's helpers expect.
     pub unsafe fn run(&self, i: usize, frame: &mut Frame) -> bool {
         frame.consts = self.consts.as_ptr();
+        frame.outlined = self.outlined.as_ptr();
         // SAFETY: the code was compiled from this model's programs (caller), for this machine.
         let entry: Entry = unsafe { self.code.entry(i) };
         // SAFETY: as above; the frame is valid for the call.

@@ -27,6 +27,8 @@ pub struct Frame {
     pub env: *mut c_void,
     /// The functions the code calls.
     pub helpers: *const Helpers,
+    /// The model's formulas that its code holds once ([`super::outline`]), which it calls.
+    pub outlined: *const OutlinedEntry,
 }
 
 /// What a compiled RK4 step reads besides its [`Frame`], whose `x` is the state at the step's
@@ -183,11 +185,15 @@ pub type Entry = unsafe extern "C" fn(frame: *const Frame) -> u32;
 /// ([`super::codegen::compile_rk4_step`]).
 pub type StepEntry = unsafe extern "C" fn(frame: *const Frame, step: *const StepFrame) -> u32;
 
+/// A formula the code holds once ([`super::codegen::compile_outlined`]): 0 when it went well.
+pub type OutlinedEntry = unsafe extern "C" fn(frame: *const Frame, io: *mut f64) -> u32;
+
 /// Machine code mapped executable: the functions of one model, back to back.
 #[derive(Debug)]
 pub struct Code {
     map: memmap2::Mmap,
     starts: Vec<usize>,
+    lens: Vec<usize>,
 }
 
 // SAFETY: the mapping is read-only and executable once made; nothing writes it.
@@ -211,6 +217,7 @@ impl Code {
         Ok(Code {
             map: map.make_exec()?,
             starts,
+            lens: bodies.iter().map(Vec::len).collect(),
         })
     }
 
@@ -236,9 +243,26 @@ impl Code {
         }
     }
 
-    /// How many functions it holds.
+    /// The entry point of function `i`, a formula held once.
+    ///
+    /// # Safety
+    /// As [`Code::entry`], and function `i` is the one
+    /// [`super::codegen::compile_outlined`] compiled.
+    pub unsafe fn outlined_entry(&self, i: usize) -> OutlinedEntry {
+        // SAFETY: as in `entry`.
+        unsafe {
+            std::mem::transmute::<*const u8, OutlinedEntry>(self.map.as_ptr().add(self.starts[i]))
+        }
+    }
+
+    /// How many functions it holds (with those of no bytes, [`Code::is_empty_function`]).
     pub fn functions(&self) -> usize {
         self.starts.len()
+    }
+
+    /// Whether function `i` has no bytes (a place kept for a function that did not compile).
+    pub fn is_empty_function(&self, i: usize) -> bool {
+        self.lens[i] == 0
     }
 
     /// Bytes of machine code.

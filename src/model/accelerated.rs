@@ -638,6 +638,7 @@ impl Model {
             t_step: p.t_step,
             env: (&raw mut env).cast(),
             helpers: &HELPERS,
+            outlined: std::ptr::null(),
         };
         // SAFETY: the buffers have the model's sizes (`check_lengths`), the programs were
         // lowered from this model, and the env is this evaluation's.
@@ -710,6 +711,7 @@ impl Model {
             t_step: t,
             env: std::ptr::null_mut(),
             helpers: &HELPERS,
+            outlined: std::ptr::null(),
         };
         let step = StepFrame {
             h,
