@@ -99,15 +99,15 @@ pub fn compile(
     outlines: &Outlines,
     isa: &OwnedTargetIsa,
 ) -> Result<Vec<u8>, String> {
-    function(program, in_code, outlines, isa, 1, 1, |w| {
+    function(program, in_code, outlines, isa, (1, 0), 1, |w| {
         w.instrs(program);
         Ok(())
     })
 }
 
-/// Function `k` of `outlines`, `fn(frame: *const Frame, io: *mut f64) -> u32`: it reads the
-/// formula's inputs from `io` (in the order the formula reads them, [`outline::is_input`])
-/// and writes its results after them; 0 when it went well, 1 when it divided by zero.
+/// Function `k` of `outlines`, `fn(frame: *const Frame, results: *mut f64, inputs: f64…) ->
+/// u32`: the formula's inputs in the order the formula reads them ([`outline::is_input`]),
+/// its results written to `results`; 0 when it went well.
 pub fn compile_outlined(
     outlines: &Outlines,
     k: usize,
@@ -116,16 +116,16 @@ pub fn compile_outlined(
 ) -> Result<Vec<u8>, String> {
     let none = Program::new(Vec::new(), 0);
     let formula = &outlines.functions()[k];
-    function(&none, in_code, outlines, isa, 2, 1, |w| {
-        let io = w.params[1];
-        let values = w.formula(formula.ops, Some(io));
-        let inputs = formula
-            .ops
-            .iter()
-            .filter(|op| outline::is_input(op, in_code))
-            .count();
+    let inputs = formula
+        .ops
+        .iter()
+        .filter(|op| outline::is_input(op, in_code))
+        .count();
+    function(&none, in_code, outlines, isa, (2, inputs), 1, |w| {
+        let values = w.formula(formula.ops, Some(2));
+        let results = w.params[1];
         for (j, &v) in formula.results.iter().enumerate() {
-            w.store(io, inputs + j, values[v]);
+            w.store(results, j, values[v]);
         }
         Ok(())
     })
@@ -189,12 +189,12 @@ pub fn compile_rk4_step(
         return Err("a stage leaves a derivative unset".into());
     }
     let last_code = if step.next.is_some() { 3 } else { 2 };
-    function(step.stage, in_code, outlines, isa, 2, last_code, |w| {
+    function(step.stage, in_code, outlines, isa, (2, 0), last_code, |w| {
         w.rk4_step(step)
     })
 }
 
-/// A function of `params` pointers returning `u32`, its body written by `body` (the writer
+/// A function of `pointers` pointers and `floats` numbers returning `u32`, its body written by `body` (the writer
 /// starts on `program`); a failure after the body's last checkpoint returns `fail_code`.
 #[allow(clippy::too_many_arguments)]
 fn function<'a>(
@@ -202,7 +202,7 @@ fn function<'a>(
     in_code: &'a [Option<f64>],
     outlines: &'a Outlines<'a>,
     isa: &OwnedTargetIsa,
-    params: usize,
+    (pointers, floats): (usize, usize),
     fail_code: u32,
     body: impl FnOnce(&mut FunctionWriter<'_, 'a>) -> Result<(), String>,
 ) -> Result<Vec<u8>, String> {
@@ -210,7 +210,9 @@ fn function<'a>(
     let call_conv = isa.default_call_conv();
     let mut sig = Signature::new(call_conv);
     sig.params
-        .extend(std::iter::repeat_n(AbiParam::new(pointer), params));
+        .extend(std::iter::repeat_n(AbiParam::new(pointer), pointers));
+    sig.params
+        .extend(std::iter::repeat_n(AbiParam::new(types::F64), floats));
     sig.returns.push(AbiParam::new(types::I32));
     let mut func = Function::with_name_signature(UserFuncName::default(), sig);
     let mut fctx = FunctionBuilderContext::new();
@@ -292,6 +294,8 @@ struct FunctionWriter<'b, 'a> {
     checks: [Value; CHECK_SUMS],
     /// The sum the next checked value goes to.
     next_check: usize,
+    /// Whether a value went to the sums since the last checkpoint.
+    checked_since: bool,
     fail: IrBlock,
     /// The failure exits already closed by a checkpoint, with the code each returns.
     exits: Vec<(IrBlock, u32)>,
@@ -301,8 +305,8 @@ struct FunctionWriter<'b, 'a> {
     sig_unary: SigRef,
     sig_binary: SigRef,
     sig_sin_cos: SigRef,
-    /// A function of `outlines` ([`compile_outlined`]).
-    sig_outlined: SigRef,
+    /// The calling convention (of the outlines' functions, whose signatures differ).
+    call_conv: cranelift_codegen::isa::CallConv,
     /// Where a [`Helpers::sin_cos`] call writes its two values.
     sin_cos_slot: StackSlot,
     /// The function's parameters (the frame, and a step's [`StepFrame`]).
@@ -365,12 +369,14 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         };
         let sig_task = b.import_signature(signature(&[pointer, types::I64], types::I32));
         let sig_stage = b.import_signature(signature(&[pointer], types::I32));
-        let sig_outlined = b.import_signature(signature(&[pointer, pointer], types::I32));
         let sig_unary = b.import_signature(signature(&[types::F64], types::F64));
         let sig_binary = b.import_signature(signature(&[types::F64, types::F64], types::F64));
         let mut sig = Signature::new(call_conv);
-        sig.params
-            .extend([AbiParam::new(types::F64), AbiParam::new(pointer)]);
+        sig.params.extend([
+            AbiParam::new(types::F64),
+            AbiParam::new(pointer),
+            AbiParam::new(pointer),
+        ]);
         let sig_sin_cos = b.import_signature(sig);
         let sin_cos_slot =
             b.create_sized_stack_slot(StackSlotData::new(StackSlotKind::ExplicitSlot, 16, 3));
@@ -387,6 +393,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             conditions: HashMap::new(),
             checks: [zero; CHECK_SUMS],
             next_check: 0,
+            checked_since: false,
             fail,
             exits: Vec::new(),
             sig_task,
@@ -394,7 +401,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             sig_unary,
             sig_binary,
             sig_sin_cos,
-            sig_outlined,
+            call_conv,
             sin_cos_slot,
             params,
             states: None,
@@ -586,15 +593,21 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
     /// Goes on when every value checked so far is finite, else leaves by the current failure
     /// exit, returning `code` there; later failures leave by a new exit.
     fn checkpoint(&mut self, code: u32) {
-        let check = self.checks[1..]
-            .iter()
-            .fold(self.checks[0], |sum, &v| self.b.ins().fadd(sum, v));
-        // s − s is 0 for a finite s, NaN for an infinite or NaN one
-        let zero_if_finite = self.b.ins().fsub(check, check);
         let zero = self.b.ins().f64const(0.0);
-        let fine = self.b.ins().fcmp(FloatCC::Equal, zero_if_finite, zero);
         let next = self.b.create_block();
-        self.b.ins().brif(fine, next, &[], self.fail, &[]);
+        if self.checked_since {
+            let check = self.checks[1..]
+                .iter()
+                .fold(self.checks[0], |sum, &v| self.b.ins().fadd(sum, v));
+            // s − s is 0 for a finite s, NaN for an infinite or NaN one
+            let zero_if_finite = self.b.ins().fsub(check, check);
+            let fine = self.b.ins().fcmp(FloatCC::Equal, zero_if_finite, zero);
+            self.b.ins().brif(fine, next, &[], self.fail, &[]);
+        } else {
+            // nothing checked (an outlined formula's function): only the failures before
+            self.b.ins().jump(next, &[]);
+        }
+        self.checked_since = false;
         self.exits.push((self.fail, code));
         self.fail = self.b.create_block();
         self.checks = [zero; CHECK_SUMS];
@@ -741,8 +754,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
                 _ => unreachable!("an operation is no input"),
             })
             .collect();
-        let n = inputs.len();
-        let size = u32::try_from(8 * (n + results)).expect("a formula of few values");
+        let size = u32::try_from(8 * results).expect("a formula of few values");
         let slot = self.b.create_sized_stack_slot(StackSlotData::new(
             StackSlotKind::ExplicitSlot,
             size,
@@ -750,28 +762,30 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         ));
         let pointer = self.b.func.dfg.value_type(self.frame.outlined);
         let io = self.b.ins().stack_addr(pointer, slot, 0);
-        for (j, v) in inputs.into_iter().enumerate() {
-            self.store(io, j, v);
-        }
         let callee = self
             .b
             .ins()
             .load(pointer, fixed(), self.frame.outlined, element_offset(k));
-        let frame = self.params[0];
-        let inst = self
-            .b
-            .ins()
-            .call_indirect(self.sig_outlined, callee, &[frame, io]);
+        let mut signature = Signature::new(self.call_conv);
+        signature.params.extend(
+            [AbiParam::new(pointer); 2]
+                .into_iter()
+                .chain(inputs.iter().map(|_| AbiParam::new(types::F64))),
+        );
+        signature.returns.push(AbiParam::new(types::I32));
+        let sig = self.b.import_signature(signature);
+        let arguments: Vec<Value> = [self.params[0], io].into_iter().chain(inputs).collect();
+        let inst = self.b.ins().call_indirect(sig, callee, &arguments);
         let status = self.b.inst_results(inst)[0];
         let next = self.b.create_block();
         self.b.ins().brif(status, self.fail, &[], next, &[]);
         self.b.switch_to_block(next);
-        (n..n + results).map(|j| self.load(io, j)).collect()
+        (0..results).map(|j| self.load(io, j)).collect()
     }
 
-    /// The values of an emitted formula, in order; with `io`, an outlined formula's (its
-    /// inputs read from `io` in turn, [`compile_outlined`]).
-    fn formula(&mut self, ops: &[FormulaOp], io: Option<Value>) -> Vec<Value> {
+    /// The values of an emitted formula, in order; with `first_input`, an outlined formula's
+    /// (its inputs are the function's parameters from that one on, [`compile_outlined`]).
+    fn formula(&mut self, ops: &[FormulaOp], first_input: Option<usize>) -> Vec<Value> {
         // the operands whose sine and cosine both are needed: one call computes the two
         let operands_of = |f: Unary| -> HashSet<usize> {
             ops.iter()
@@ -783,12 +797,13 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         };
         let both: HashSet<usize> = &operands_of(Unary::Sin) & &operands_of(Unary::Cos);
         let mut values: Vec<Value> = Vec::with_capacity(ops.len());
-        let mut inputs = 0;
+        let mut next_input = first_input;
         for op in ops {
             let v = match *op {
-                _ if io.is_some() && outline::is_input(op, self.in_code) => {
-                    inputs += 1;
-                    self.load(io.expect("an outlined formula"), inputs - 1)
+                _ if next_input.is_some() && outline::is_input(op, self.in_code) => {
+                    let k = next_input.expect("an outlined formula");
+                    next_input = Some(k + 1);
+                    self.params[k]
                 }
                 FormulaOp::Const(i) => self.constant(i),
                 FormulaOp::Signal(i) => self.signal(i),
@@ -949,10 +964,11 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         }
         let pointer = self.b.func.dfg.value_type(self.frame.helpers);
         let callee = self.helper(offset!(Helpers, sin_cos));
-        let out = self.b.ins().stack_addr(pointer, self.sin_cos_slot, 0);
+        let sin = self.b.ins().stack_addr(pointer, self.sin_cos_slot, 0);
+        let cos = self.b.ins().stack_addr(pointer, self.sin_cos_slot, 8);
         self.b
             .ins()
-            .call_indirect(self.sig_sin_cos, callee, &[x, out]);
+            .call_indirect(self.sig_sin_cos, callee, &[x, sin, cos]);
         for (k, key) in keys.into_iter().enumerate() {
             let offset = 8 * k as i32;
             let v = self
@@ -1062,6 +1078,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
 
     fn add_check(&mut self, v: Value) {
         let k = self.next_check;
+        self.checked_since = true;
         self.checks[k] = self.b.ins().fadd(self.checks[k], v);
         self.next_check = (k + 1) % CHECK_SUMS;
     }
@@ -1085,7 +1102,7 @@ fn element_offset(i: usize) -> i32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::accel::runtime::{BINARY, Code, UNARY, sin_cos};
+    use crate::accel::runtime::{BINARY, Code, SIN_COS, UNARY};
 
     unsafe extern "C" fn no_engine(_: *mut std::ffi::c_void, _: u64) -> u32 {
         1
@@ -1096,7 +1113,7 @@ mod tests {
         derivatives: no_engine,
         unary: UNARY,
         binary: BINARY,
-        sin_cos,
+        sin_cos: SIN_COS,
     };
 
     /// Two formulas alike but for the signals they read, computed by one outlined function,

@@ -66,26 +66,34 @@ pub struct Helpers {
     pub unary: [extern "C" fn(f64) -> f64; Unary::ALL.len()],
     /// [`Binary::apply`] of each operation, in the order of `Binary::ALL`.
     pub binary: [extern "C" fn(f64, f64) -> f64; Binary::ALL.len()],
-    /// [`sin_cos`]: both from one call, where a formula needs both of one value.
+    /// [`SIN_COS`]: both from one call, where a formula needs both of one value.
     pub sin_cos: SinCos,
 }
 
-/// Writes `x.sin()` and `x.cos()` to `out[0]` and `out[1]`.
-pub type SinCos = unsafe extern "C" fn(x: f64, out: *mut f64);
+/// Writes `x.sin()` to `sin` and `x.cos()` to `cos`.
+pub type SinCos = unsafe extern "C" fn(x: f64, sin: *mut f64, cos: *mut f64);
 
-/// Rust's `f64::sin_cos` (which the C library's `sincos` computes where it has one, the same
-/// bits as `sin` and `cos`: the registry's contract test and this module's test compare them).
-///
-/// # Safety
-/// `out` points to two writable values.
-pub unsafe extern "C" fn sin_cos(x: f64, out: *mut f64) {
-    let (s, c) = x.sin_cos();
-    // SAFETY: as the caller promises.
-    unsafe {
-        *out = s;
-        *out.add(1) = c;
+/// Rust's `f64::sin_cos`, which is the C library's `sincos` where it has one (GNU's: called
+/// directly), the same bits as `sin` and `cos` (the registry's contract test and this
+/// module's test compare them).
+#[cfg(target_env = "gnu")]
+pub const SIN_COS: SinCos = c_math::sincos;
+
+/// Rust's `f64::sin_cos`, as a C function.
+#[cfg(not(target_env = "gnu"))]
+pub const SIN_COS: SinCos = {
+    /// # Safety
+    /// `sin` and `cos` point to writable values.
+    unsafe extern "C" fn sin_cos(x: f64, sin: *mut f64, cos: *mut f64) {
+        let (s, c) = x.sin_cos();
+        // SAFETY: as the caller promises.
+        unsafe {
+            *sin = s;
+            *cos = c;
+        }
     }
-}
+    sin_cos
+};
 
 /// The C library's functions that Rust's `f64` methods call (on every target blocksim
 /// builds for, `f64::sin` is a call of the C `sin`, and so on): the code calls them directly.
@@ -106,6 +114,8 @@ mod c_math {
         pub safe fn fmod(a: f64, b: f64) -> f64;
         pub safe fn atan2(a: f64, b: f64) -> f64;
         pub safe fn hypot(a: f64, b: f64) -> f64;
+        #[cfg(target_env = "gnu")]
+        pub fn sincos(x: f64, sin: *mut f64, cos: *mut f64);
     }
 }
 
@@ -300,7 +310,7 @@ mod tests {
             }
             let mut both = [0.0; 2];
             // SAFETY: two values to write.
-            unsafe { sin_cos(x, both.as_mut_ptr()) };
+            unsafe { SIN_COS(x, both.as_mut_ptr(), both.as_mut_ptr().add(1)) };
             let apart = [Unary::Sin.apply(x), Unary::Cos.apply(x)];
             assert_eq!(
                 both.map(f64::to_bits),

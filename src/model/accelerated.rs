@@ -9,7 +9,7 @@ use super::emitted::{EmittedForms, Form};
 use super::{Evaluation, Held, Kernel, Model, ModelFault, Plan, Point, Task, Workspace};
 use crate::accel::program::{FormulaOp, Instr, Program};
 use crate::accel::runtime::StepFrame;
-use crate::accel::runtime::{BINARY, Frame, Helpers, UNARY, sin_cos};
+use crate::accel::runtime::{BINARY, Frame, Helpers, SIN_COS, UNARY};
 use crate::accel::{Compiled, Constants, Report, Rk4Step};
 use crate::blocks::Inline;
 use crate::blocks::emit::{Binary, Emitter, Num, Unary};
@@ -157,7 +157,7 @@ static HELPERS: Helpers = Helpers {
     derivatives: derivatives_helper,
     unary: UNARY,
     binary: BINARY,
-    sin_cos,
+    sin_cos: SIN_COS,
 };
 
 /// Runs task `index` of the plan through the block (the compiled code checks what it wrote;
