@@ -1428,7 +1428,12 @@ impl Model {
         };
         if let Some(latches) = &self.latches {
             for &Latch { from, to, len } in latches {
-                xd[to..to + len].copy_from_slice(&signals[from..from + len]);
+                // a memory of one value (the MR car's) copies it, without calling memcpy
+                if len == 1 {
+                    xd[to] = signals[from];
+                } else {
+                    xd[to..to + len].copy_from_slice(&signals[from..from + len]);
+                }
             }
             return;
         }

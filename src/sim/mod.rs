@@ -35,6 +35,8 @@ pub struct Recorder {
     pub t: Vec<f64>,
     /// Samples, row after row (`t.len() × columns.len()`).
     pub data: Vec<f64>,
+    /// The columns' indices into the signal buffer, side by side (what a row copies).
+    indices: Vec<usize>,
     every: u64,
     /// Whether the buffer is sized for the whole run (a fixed-step run): it never grows.
     bounded: bool,
@@ -49,6 +51,7 @@ impl Recorder {
         Self {
             data: Vec::with_capacity(rows * columns.len()),
             t: Vec::with_capacity(rows),
+            indices: columns.iter().map(|c| c.index).collect(),
             columns,
             every: every.max(1),
             bounded: steps.is_some(),
@@ -68,8 +71,7 @@ impl Recorder {
             return;
         }
         self.t.push(t);
-        self.data
-            .extend(self.columns.iter().map(|c| signals[c.index]));
+        self.data.extend(self.indices.iter().map(|&i| signals[i]));
     }
 
     /// Number of recorded rows.
