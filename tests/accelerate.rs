@@ -399,3 +399,48 @@ fn a_model_too_wide_to_compile_says_so_and_runs_interpreted() {
     let reason = accelerate_report(&out)["interpreted"].clone();
     assert!(reason.as_str().unwrap().contains("no loops"), "{reason}");
 }
+
+/// A diagram of two integrators, each driven by the same long formula of its own state (a
+/// formula of more than 200 operations, reading the parameter `k`), and, with `twins` false,
+/// only the first of them.
+fn long_formulas(twins: bool) -> (tempfile::TempDir, PathBuf) {
+    let terms: Vec<String> = (1..=60)
+        .map(|i| format!("sin(x + {}) * k", f64::from(i) / 10.0))
+        .collect();
+    let expr = format!("-x + 0.001 * ({})", terms.join(" + "));
+    let mut yaml = format!(
+        "blocksim: 1\nname: twins\nparameters: {{k: 0.5}}\n\
+         solver: {{method: rk4, dt: 0.01, t_end: 0.2}}\nblocks:\n\
+         \x20 x1: {{type: integrator, params: {{x0: 1.0}}}}\n\
+         \x20 f1: {{type: expr, params: {{inputs: [x], expr: \"{expr}\"}}}}\n"
+    );
+    if twins {
+        yaml.push_str(&format!(
+            "  x2: {{type: integrator, params: {{x0: 2.0}}}}\n\
+             \x20 f2: {{type: expr, params: {{inputs: [x], expr: \"{expr}\"}}}}\n"
+        ));
+    }
+    yaml.push_str("connections:\n  - x1.out -> f1.x\n  - f1.out -> x1.in\n");
+    if twins {
+        yaml.push_str("  - x2.out -> f2.x\n  - f2.out -> x2.in\n");
+    }
+    common::temp_diagram("twins.yaml", &yaml)
+}
+
+#[test]
+fn a_long_formula_computed_twice_is_compiled_once_and_gives_the_same_bits() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cache = tmp.path().join("cache");
+    let functions = |twins: bool| {
+        let (_dir, diagram) = long_formulas(twins);
+        let out = tmp.path().join(format!("twins_{twins}"));
+        run_accelerated(&diagram, &out, &cache)["compiled"]["functions"].clone()
+    };
+    // the outputs with the derivatives, a stage, the RK4 step; and the formula's function
+    assert_eq!(functions(false), 3);
+    assert_eq!(functions(true), 4);
+    // its number `k` read from a sweep's table: an input of the function, and the same bits
+    let (_dir, diagram) = long_formulas(true);
+    let sources = sweep_both_ways(&diagram, &["k=0.5,0.7,0.9"], "1");
+    assert_eq!(sources, ["compiled", "memory", "memory"]);
+}
