@@ -309,6 +309,8 @@ struct FunctionWriter<'b, 'a> {
     call_conv: cranelift_codegen::isa::CallConv,
     /// Where a [`Helpers::sin_cos`] call writes its two values.
     sin_cos_slot: StackSlot,
+    /// The frame of the compiled stage an RK4 step calls, once made.
+    stage_frame: Option<StackSlot>,
     /// The function's parameters (the frame, and a step's [`StepFrame`]).
     params: Vec<Value>,
     /// The states the program reads, when they are values of this function (an RK4 step's
@@ -403,6 +405,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             sig_sin_cos,
             call_conv,
             sin_cos_slot,
+            stage_frame: None,
             params,
             states: None,
             derivatives: None,
@@ -525,28 +528,39 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             self.store(work, i, v);
         }
         let dx = self.b.ins().iadd_imm_s(work, i64::from(element_offset(n)));
-        let size = u32::try_from(std::mem::size_of::<Frame>()).expect("a small struct");
-        let slot = self.b.create_sized_stack_slot(StackSlotData::new(
-            StackSlotKind::ExplicitSlot,
-            size,
-            3,
-        ));
-        let f = &self.frame;
-        let fields = [
-            (f.signals, offset!(Frame, signals)),
-            (work, offset!(Frame, x)),
-            (f.xd, offset!(Frame, xd)),
-            (dx, offset!(Frame, dx)),
-            (f.consts, offset!(Frame, consts)),
-            (t, offset!(Frame, t)),
-            (f.t_step, offset!(Frame, t_step)),
-            (f.env, offset!(Frame, env)),
-            (f.helpers, offset!(Frame, helpers)),
-            (f.outlined, offset!(Frame, outlined)),
-        ];
-        for (v, offset) in fields {
-            self.b.ins().stack_store(pointer, v, slot, offset);
-        }
+        // the stage's frame is the same for the three calls but for the time: written whole
+        // by the first
+        let slot = match self.stage_frame {
+            Some(slot) => slot,
+            None => {
+                let size = u32::try_from(std::mem::size_of::<Frame>()).expect("a small struct");
+                let slot = self.b.create_sized_stack_slot(StackSlotData::new(
+                    StackSlotKind::ExplicitSlot,
+                    size,
+                    3,
+                ));
+                let f = &self.frame;
+                let fields = [
+                    (f.signals, offset!(Frame, signals)),
+                    (work, offset!(Frame, x)),
+                    (f.xd, offset!(Frame, xd)),
+                    (dx, offset!(Frame, dx)),
+                    (f.consts, offset!(Frame, consts)),
+                    (f.t_step, offset!(Frame, t_step)),
+                    (f.env, offset!(Frame, env)),
+                    (f.helpers, offset!(Frame, helpers)),
+                    (f.outlined, offset!(Frame, outlined)),
+                ];
+                for (v, offset) in fields {
+                    self.b.ins().stack_store(pointer, v, slot, offset);
+                }
+                self.stage_frame = Some(slot);
+                slot
+            }
+        };
+        self.b
+            .ins()
+            .stack_store(pointer, t, slot, offset!(Frame, t));
         let frame = self.b.ins().stack_addr(pointer, slot, 0);
         let inst = self.b.ins().call_indirect(self.sig_stage, callee, &[frame]);
         let status = self.b.inst_results(inst)[0];
