@@ -99,15 +99,26 @@ pub fn compile(
     outlines: &Outlines,
     isa: &OwnedTargetIsa,
 ) -> Result<Vec<u8>, String> {
-    function(program, in_code, outlines, isa, (1, 0), 1, |w| {
-        w.instrs(program);
-        Ok(())
-    })
+    let sig = status_signature(isa, 1);
+    function(
+        program,
+        in_code,
+        outlines,
+        isa,
+        sig,
+        Returns::Status(1),
+        |w| {
+            w.instrs(program);
+            Ok(None)
+        },
+    )
 }
 
-/// Function `k` of `outlines`, `fn(frame: *const Frame, results: *mut f64, inputs: f64…) ->
-/// u32`: the formula's inputs in the order the formula reads them ([`outline::is_input`]),
-/// its results written to `results`; 0 when it went well.
+/// Function `k` of `outlines`, `fn(frame: *const Frame, rest: *mut f64, inputs: f64…) ->
+/// f64` ([`outlined_signature`]): the formula's inputs in the order the formula reads them
+/// ([`outline::is_input`]); it returns its first result and writes the others to `rest` (a
+/// formula of one result has no `rest`). A formula cannot fail: a non-finite result is
+/// checked where its caller writes it.
 pub fn compile_outlined(
     outlines: &Outlines,
     k: usize,
@@ -121,14 +132,60 @@ pub fn compile_outlined(
         .iter()
         .filter(|op| outline::is_input(op, in_code))
         .count();
-    function(&none, in_code, outlines, isa, (2, inputs), 1, |w| {
-        let values = w.formula(formula.ops, Some(2));
-        let results = w.params[1];
-        for (j, &v) in formula.results.iter().enumerate() {
-            w.store(results, j, values[v]);
+    let n = formula.results.len();
+    let sig = outlined_signature(isa.default_call_conv(), isa.pointer_type(), n, inputs);
+    let pointers = 1 + usize::from(n > 1);
+    function(&none, in_code, outlines, isa, sig, Returns::Number, |w| {
+        let values = w.formula(formula.ops, Some(pointers));
+        let (&first, others) = formula
+            .results
+            .split_first()
+            .ok_or("a formula of no result")?;
+        for (j, &v) in others.iter().enumerate() {
+            let rest = w.params[1];
+            w.store(rest, j, values[v]);
         }
-        Ok(())
+        Ok(Some(values[first]))
     })
+}
+
+/// The signature of an outlined formula's function of `results` results and `inputs` inputs
+/// ([`compile_outlined`]).
+fn outlined_signature(
+    call_conv: cranelift_codegen::isa::CallConv,
+    pointer: types::Type,
+    results: usize,
+    inputs: usize,
+) -> Signature {
+    let mut sig = Signature::new(call_conv);
+    let pointers = 1 + usize::from(results > 1);
+    sig.params
+        .extend(std::iter::repeat_n(AbiParam::new(pointer), pointers));
+    sig.params
+        .extend(std::iter::repeat_n(AbiParam::new(types::F64), inputs));
+    sig.returns.push(AbiParam::new(types::F64));
+    sig
+}
+
+/// What a compiled function returns.
+#[derive(Debug, Clone, Copy)]
+enum Returns {
+    /// 0 when it went well, else the code of the exit it failed by; `u32` is the code of a
+    /// failure after the body's last checkpoint.
+    Status(u32),
+    /// The number its body gives (an outlined formula's first result; it cannot fail).
+    Number,
+}
+
+/// The signature of a function of `pointers` pointers returning a status.
+fn status_signature(isa: &OwnedTargetIsa, pointers: usize) -> Signature {
+    let mut sig = Signature::new(isa.default_call_conv());
+    sig.params.extend(std::iter::repeat_n(
+        AbiParam::new(isa.pointer_type()),
+        pointers,
+    ));
+    sig.returns.push(AbiParam::new(types::I32));
+    sig
 }
 
 /// What an RK4 step is made of ([`compile_rk4_step`]).
@@ -189,37 +246,38 @@ pub fn compile_rk4_step(
         return Err("a stage leaves a derivative unset".into());
     }
     let last_code = if step.next.is_some() { 3 } else { 2 };
-    function(step.stage, in_code, outlines, isa, (2, 0), last_code, |w| {
-        w.rk4_step(step)
+    let sig = status_signature(isa, 2);
+    let returns = Returns::Status(last_code);
+    function(step.stage, in_code, outlines, isa, sig, returns, |w| {
+        w.rk4_step(step).map(|()| None)
     })
 }
 
-/// A function of `pointers` pointers and `floats` numbers returning `u32`, its body written by `body` (the writer
-/// starts on `program`); a failure after the body's last checkpoint returns `fail_code`.
+/// A function of signature `sig` returning what `returns` says, its body written by `body`
+/// (the writer starts on `program`), which gives the number a [`Returns::Number`] function
+/// returns.
 #[allow(clippy::too_many_arguments)]
 fn function<'a>(
     program: &'a Program,
     in_code: &'a [Option<f64>],
     outlines: &'a Outlines<'a>,
     isa: &OwnedTargetIsa,
-    (pointers, floats): (usize, usize),
-    fail_code: u32,
-    body: impl FnOnce(&mut FunctionWriter<'_, 'a>) -> Result<(), String>,
+    sig: Signature,
+    returns: Returns,
+    body: impl FnOnce(&mut FunctionWriter<'_, 'a>) -> Result<Option<Value>, String>,
 ) -> Result<Vec<u8>, String> {
     let pointer = isa.pointer_type();
     let call_conv = isa.default_call_conv();
-    let mut sig = Signature::new(call_conv);
-    sig.params
-        .extend(std::iter::repeat_n(AbiParam::new(pointer), pointers));
-    sig.params
-        .extend(std::iter::repeat_n(AbiParam::new(types::F64), floats));
-    sig.returns.push(AbiParam::new(types::I32));
     let mut func = Function::with_name_signature(UserFuncName::default(), sig);
     let mut fctx = FunctionBuilderContext::new();
     let builder = FunctionBuilder::new(&mut func, &mut fctx);
     let mut writer = FunctionWriter::new(builder, program, in_code, outlines, pointer, call_conv);
-    body(&mut writer)?;
-    writer.finish(fail_code, isa.frontend_config());
+    let number = body(&mut writer)?;
+    match (returns, number) {
+        (Returns::Status(fail_code), None) => writer.finish(fail_code, isa.frontend_config()),
+        (Returns::Number, Some(v)) => writer.finish_number(v, isa.frontend_config())?,
+        _ => return Err("a function's body gave the wrong kind of result".into()),
+    }
     let mut ctx = cranelift_codegen::Context::for_function(func);
     let code = ctx
         .compile(&**isa, &mut ControlPlane::default())
@@ -296,6 +354,8 @@ struct FunctionWriter<'b, 'a> {
     next_check: usize,
     /// Whether a value went to the sums since the last checkpoint.
     checked_since: bool,
+    /// Whether the function can leave by a failure exit (a test of a check or a status).
+    may_fail: bool,
     fail: IrBlock,
     /// The failure exits already closed by a checkpoint, with the code each returns.
     exits: Vec<(IrBlock, u32)>,
@@ -396,6 +456,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             checks: [zero; CHECK_SUMS],
             next_check: 0,
             checked_since: false,
+            may_fail: false,
             fail,
             exits: Vec::new(),
             sig_task,
@@ -564,9 +625,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         let frame = self.b.ins().stack_addr(pointer, slot, 0);
         let inst = self.b.ins().call_indirect(self.sig_stage, callee, &[frame]);
         let status = self.b.inst_results(inst)[0];
-        let next = self.b.create_block();
-        self.b.ins().brif(status, self.fail, &[], next, &[]);
-        self.b.switch_to_block(next);
+        self.or_fail(status);
         (0..n).map(|i| self.load(dx, i)).collect()
     }
 
@@ -617,6 +676,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             let zero_if_finite = self.b.ins().fsub(check, check);
             let fine = self.b.ins().fcmp(FloatCC::Equal, zero_if_finite, zero);
             self.b.ins().brif(fine, next, &[], self.fail, &[]);
+            self.may_fail = true;
         } else {
             // nothing checked (an outlined formula's function): only the failures before
             self.b.ins().jump(next, &[]);
@@ -630,6 +690,21 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
 
     /// Ends the function: 0 when every checked value is finite, else the code of the exit it
     /// failed by (1, or [`FunctionWriter::checkpoint`]'s).
+    /// Ends a function that returns `v` and cannot fail (an outlined formula's).
+    fn finish_number(
+        mut self,
+        v: Value,
+        config: cranelift_codegen::isa::TargetFrontendConfig,
+    ) -> Result<(), String> {
+        if self.may_fail || self.checked_since {
+            return Err("an outlined formula can fail".into());
+        }
+        self.b.ins().return_(&[v]);
+        self.b.seal_all_blocks();
+        self.b.finalize(config);
+        Ok(())
+    }
+
     fn finish(mut self, code: u32, config: cranelift_codegen::isa::TargetFrontendConfig) {
         self.checkpoint(code);
         let ok = self.b.ins().iconst(types::I32, 0);
@@ -768,33 +843,36 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
                 _ => unreachable!("an operation is no input"),
             })
             .collect();
-        let size = u32::try_from(8 * results).expect("a formula of few values");
-        let slot = self.b.create_sized_stack_slot(StackSlotData::new(
-            StackSlotKind::ExplicitSlot,
-            size,
-            3,
-        ));
         let pointer = self.b.func.dfg.value_type(self.frame.outlined);
-        let io = self.b.ins().stack_addr(pointer, slot, 0);
+        // the results after the first, when there are more, through a slot of the stack
+        let rest = (results > 1).then(|| {
+            let size = u32::try_from(8 * (results - 1)).expect("a formula of few values");
+            let slot = self.b.create_sized_stack_slot(StackSlotData::new(
+                StackSlotKind::ExplicitSlot,
+                size,
+                3,
+            ));
+            self.b.ins().stack_addr(pointer, slot, 0)
+        });
         let callee = self
             .b
             .ins()
             .load(pointer, fixed(), self.frame.outlined, element_offset(k));
-        let mut signature = Signature::new(self.call_conv);
-        signature.params.extend(
-            [AbiParam::new(pointer); 2]
-                .into_iter()
-                .chain(inputs.iter().map(|_| AbiParam::new(types::F64))),
-        );
-        signature.returns.push(AbiParam::new(types::I32));
-        let sig = self.b.import_signature(signature);
-        let arguments: Vec<Value> = [self.params[0], io].into_iter().chain(inputs).collect();
+        let sig = self.b.import_signature(outlined_signature(
+            self.call_conv,
+            pointer,
+            results,
+            inputs.len(),
+        ));
+        let arguments: Vec<Value> = std::iter::once(self.params[0])
+            .chain(rest)
+            .chain(inputs)
+            .collect();
         let inst = self.b.ins().call_indirect(sig, callee, &arguments);
-        let status = self.b.inst_results(inst)[0];
-        let next = self.b.create_block();
-        self.b.ins().brif(status, self.fail, &[], next, &[]);
-        self.b.switch_to_block(next);
-        (0..results).map(|j| self.load(io, j)).collect()
+        let first = self.b.inst_results(inst)[0];
+        std::iter::once(first)
+            .chain((0..results - 1).map(|j| self.load(rest.expect("more results"), j)))
+            .collect()
     }
 
     /// The values of an emitted formula, in order; with `first_input`, an outlined formula's
@@ -1012,17 +1090,21 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             .ins()
             .call_indirect(self.sig_task, callee, &[self.frame.env, index]);
         let status = self.b.inst_results(inst)[0];
-        let next = self.b.create_block();
-        self.b.ins().brif(status, self.fail, &[], next, &[]);
-        self.b.switch_to_block(next);
+        self.or_fail(status);
     }
 
     /// Goes to the failure exit when `u` is zero (a fold's division).
     fn fail_if_zero(&mut self, u: Value) {
         let zero = self.b.ins().f64const(0.0);
         let is_zero = self.b.ins().fcmp(FloatCC::Equal, u, zero);
+        self.or_fail(is_zero);
+    }
+
+    /// Leaves by the current failure exit where `failed` is not zero, else goes on.
+    fn or_fail(&mut self, failed: Value) {
         let next = self.b.create_block();
-        self.b.ins().brif(is_zero, self.fail, &[], next, &[]);
+        self.b.ins().brif(failed, self.fail, &[], next, &[]);
+        self.may_fail = true;
         self.b.switch_to_block(next);
     }
 
