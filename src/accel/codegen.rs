@@ -1212,6 +1212,25 @@ mod tests {
         sin_cos: SIN_COS,
     };
 
+    /// The frame of a program that reads and writes `signals` alone.
+    fn signals_frame(
+        signals: &mut [f64],
+        outlined: *const crate::accel::runtime::OutlinedEntry,
+    ) -> Frame {
+        Frame {
+            signals: signals.as_mut_ptr(),
+            x: std::ptr::null(),
+            xd: std::ptr::null(),
+            dx: std::ptr::null_mut(),
+            consts: std::ptr::null(),
+            t: 0.0,
+            t_step: 0.0,
+            env: std::ptr::null_mut(),
+            helpers: &HELPERS,
+            outlined,
+        }
+    }
+
     /// Two formulas alike but for the signals they read, computed by one outlined function,
     /// give the bits they give inline, and a non-finite result fails the evaluation alike.
     #[test]
@@ -1249,18 +1268,7 @@ mod tests {
             let entries: Vec<crate::accel::runtime::OutlinedEntry> = (1..bodies.len())
                 .map(|i| unsafe { code.outlined_entry(i) })
                 .collect();
-            let frame = Frame {
-                signals: signals.as_mut_ptr(),
-                x: std::ptr::null(),
-                xd: std::ptr::null(),
-                dx: std::ptr::null_mut(),
-                consts: std::ptr::null(),
-                t: 0.0,
-                t_step: 0.0,
-                env: std::ptr::null_mut(),
-                helpers: &HELPERS,
-                outlined: entries.as_ptr(),
-            };
+            let frame = signals_frame(signals, entries.as_ptr());
             // SAFETY: the program reads and writes only `signals`, of its size.
             unsafe { code.entry(0)(&frame) }
         };
@@ -1394,18 +1402,7 @@ mod tests {
         let code = Code::map(&[code]).unwrap();
         let mut signals = operands.clone();
         signals.resize(size, 0.0);
-        let frame = Frame {
-            signals: signals.as_mut_ptr(),
-            x: std::ptr::null(),
-            xd: std::ptr::null(),
-            dx: std::ptr::null_mut(),
-            consts: std::ptr::null(),
-            t: 0.0,
-            t_step: 0.0,
-            env: std::ptr::null_mut(),
-            helpers: &HELPERS,
-            outlined: std::ptr::null(),
-        };
+        let frame = signals_frame(&mut signals, std::ptr::null());
         // SAFETY: the program reads and writes only `signals`, of its size.
         let failed = unsafe { code.entry(0)(&frame) };
         assert_eq!(failed, 1, "a NaN result fails the evaluation");

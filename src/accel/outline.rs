@@ -170,61 +170,27 @@ mod tests {
     #[test]
     fn formulas_alike_but_for_what_they_read_share_one_function() {
         use FormulaOp::{Binary as B, Const, Signal, State};
+        // first · signal + state, into signal `out`
+        let scaled = |first, signal, state, out| {
+            let ops = vec![
+                first,
+                Signal(signal),
+                B(Binary::Mul, 0, 1),
+                State(state),
+                B(Binary::Add, 2, 3),
+            ];
+            formula(ops, out)
+        };
         let program = Program::new(
             vec![
                 // a·s0 + x0 and a·s1 + x1: alike (number 0 is in the code)
-                formula(
-                    vec![
-                        Const(0),
-                        Signal(0),
-                        B(Binary::Mul, 0, 1),
-                        State(0),
-                        B(Binary::Add, 2, 3),
-                    ],
-                    4,
-                ),
-                formula(
-                    vec![
-                        Const(0),
-                        Signal(1),
-                        B(Binary::Mul, 0, 1),
-                        State(1),
-                        B(Binary::Add, 2, 3),
-                    ],
-                    5,
-                ),
+                scaled(Const(0), 0, 0, 4),
+                scaled(Const(0), 1, 1, 5),
                 // another number in the code: not alike
-                formula(
-                    vec![
-                        Const(1),
-                        Signal(1),
-                        B(Binary::Mul, 0, 1),
-                        State(1),
-                        B(Binary::Add, 2, 3),
-                    ],
-                    6,
-                ),
+                scaled(Const(1), 1, 1, 6),
                 // the same with a table's number (an input) and a signal: alike each other
-                formula(
-                    vec![
-                        Const(2),
-                        Signal(1),
-                        B(Binary::Mul, 0, 1),
-                        State(1),
-                        B(Binary::Add, 2, 3),
-                    ],
-                    7,
-                ),
-                formula(
-                    vec![
-                        Signal(3),
-                        Signal(1),
-                        B(Binary::Mul, 0, 1),
-                        State(1),
-                        B(Binary::Add, 2, 3),
-                    ],
-                    8,
-                ),
+                scaled(Const(2), 1, 1, 7),
+                scaled(Signal(3), 1, 1, 8),
             ],
             9,
         );
