@@ -91,9 +91,10 @@ pub struct Outlines<'a> {
 
 impl<'a> Outlines<'a> {
     /// Those of `programs`, with the numbers `in_code` written into their code: the formulas
-    /// of at least `min_ops` operations that one program computes alike in two places or more
-    /// (the same formula in different programs, evaluations that are never run together, stays
-    /// inline: a call costs the values live across it). In the order of their first places.
+    /// of at least `min_ops` operations that one program computes alike in two places or more,
+    /// called wherever they are computed. A formula each evaluation computes once stays inline
+    /// (a call costs the values live across it), even when several evaluations compute it.
+    /// In the order of their first places.
     pub fn find(programs: &'a [Program], in_code: &[Option<f64>], min_ops: usize) -> Self {
         let mut outlines = Self {
             min_ops,

@@ -195,8 +195,16 @@ pub type Entry = unsafe extern "C" fn(frame: *const Frame) -> u32;
 /// ([`super::codegen::compile_rk4_step`]).
 pub type StepEntry = unsafe extern "C" fn(frame: *const Frame, step: *const StepFrame) -> u32;
 
-/// A formula the code holds once ([`super::codegen::compile_outlined`]): 0 when it went well.
-pub type OutlinedEntry = unsafe extern "C" fn(frame: *const Frame, io: *mut f64) -> u32;
+/// The entry point of a formula the code holds once, whose signature is the formula's own
+/// ([`super::codegen::compile_outlined`]): only compiled code calls it.
+#[repr(transparent)]
+#[derive(Debug, Clone, Copy)]
+pub struct OutlinedEntry(*const u8);
+
+// SAFETY: it points into a read-only executable mapping (`Code`), which whoever holds it keeps.
+unsafe impl Send for OutlinedEntry {}
+// SAFETY: as for Send.
+unsafe impl Sync for OutlinedEntry {}
 
 /// Machine code mapped executable: the functions of one model, back to back.
 #[derive(Debug)]
@@ -259,10 +267,8 @@ impl Code {
     /// As [`Code::entry`], and function `i` is the one
     /// [`super::codegen::compile_outlined`] compiled.
     pub unsafe fn outlined_entry(&self, i: usize) -> OutlinedEntry {
-        // SAFETY: as in `entry`.
-        unsafe {
-            std::mem::transmute::<*const u8, OutlinedEntry>(self.map.as_ptr().add(self.starts[i]))
-        }
+        // SAFETY: the start lies in the mapping, which holds the function's machine code.
+        OutlinedEntry(unsafe { self.map.as_ptr().add(self.starts[i]) })
     }
 
     /// How many functions it holds (with those of no bytes, [`Code::is_empty_function`]).

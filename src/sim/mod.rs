@@ -29,7 +29,7 @@ const UNBOUNDED_ROWS: usize = 1024;
 /// Time series of chosen signal columns, in a buffer allocated once for the whole run.
 #[derive(Debug, Clone, Default)]
 pub struct Recorder {
-    /// The recorded columns.
+    /// The recorded columns (as made: a row copies the signals they named then).
     pub columns: Vec<Column>,
     /// Sample times (s).
     pub t: Vec<f64>,
