@@ -678,7 +678,8 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             self.b.ins().brif(fine, next, &[], self.fail, &[]);
             self.may_fail = true;
         } else {
-            // nothing checked (an outlined formula's function): only the failures before
+            // nothing checked since the last checkpoint: only the failures before (a call's
+            // status, a fold's division) leave by its exit
             self.b.ins().jump(next, &[]);
         }
         self.checked_since = false;
@@ -688,8 +689,6 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         self.b.switch_to_block(next);
     }
 
-    /// Ends the function: 0 when every checked value is finite, else the code of the exit it
-    /// failed by (1, or [`FunctionWriter::checkpoint`]'s).
     /// Ends a function that returns `v` and cannot fail (an outlined formula's).
     fn finish_number(
         mut self,
@@ -705,6 +704,8 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         Ok(())
     }
 
+    /// Ends the function: 0 when every checked value is finite, else the code of the exit it
+    /// failed by (1, or [`FunctionWriter::checkpoint`]'s).
     fn finish(mut self, code: u32, config: cranelift_codegen::isa::TargetFrontendConfig) {
         self.checkpoint(code);
         let ok = self.b.ins().iconst(types::I32, 0);

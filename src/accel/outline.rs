@@ -1,5 +1,5 @@
 //! Formulas the compiled code holds once. A large emitted formula that several blocks of a
-//! model compute alike (the four corners' fuzzy dampers of the MR car, in every evaluation) is
+//! model compute alike (the MR car's four fuzzy damper controllers, in every evaluation) is
 //! compiled as one function that each place calls with its own inputs, so that the code an
 //! evaluation runs fits the instruction cache: straight-line code run once per evaluation is
 //! fetched from memory every time when it does not.
@@ -54,6 +54,7 @@ pub fn results(outputs: &[(usize, usize)], derivatives: &[(usize, usize)]) -> Ve
     outputs.iter().chain(derivatives).map(|&(_, v)| v).collect()
 }
 
+/// The shape of the formula `ops` giving `results`.
 fn shape(ops: &[FormulaOp], results: Vec<usize>, in_code: &[Option<f64>]) -> Shape {
     let ops = ops
         .iter()
