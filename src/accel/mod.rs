@@ -4,8 +4,9 @@
 //! evaluation plans into a straight-line `program::Program` (the sums, gains, routing,
 //! constants, memories, plain integrators and the blocks that emit their arithmetic
 //! ([`crate::blocks::emit`]) as operations; every other block called through the engine), and
-//! Cranelift compiles the programs (`codegen`) into one
-//! piece of executable memory (`runtime::Code`). The compiled evaluation replaces the
+//! Cranelift compiles the programs (`codegen`; a large formula that one evaluation computes
+//! alike in several places as one function they call, `outline`) into one piece of
+//! executable memory (`runtime::Code`). The compiled evaluation replaces the
 //! interpreter's fast path inside [`crate::model::Model`], so every solver, the Jacobian's
 //! finite differences and the event location run on it unchanged. When it fails (a block's
 //! fault, a non-finite value), the model's reference evaluation runs as it does interpreted,
