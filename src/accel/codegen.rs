@@ -835,14 +835,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         let inputs: Vec<Value> = ops
             .iter()
             .filter(|op| outline::is_input(op, self.in_code))
-            .map(|op| match *op {
-                FormulaOp::Const(i) => self.constant(i),
-                FormulaOp::Signal(i) => self.signal(i),
-                FormulaOp::State(i) => self.state(i),
-                FormulaOp::Time => self.frame.t,
-                FormulaOp::StepTime => self.frame.t_step,
-                _ => unreachable!("an operation is no input"),
-            })
+            .map(|op| self.leaf(op).expect("an input is a leaf"))
             .collect();
         let pointer = self.b.func.dfg.value_type(self.frame.outlined);
         // the results after the first, when there are more, through a slot of the stack
@@ -876,6 +869,19 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             .collect()
     }
 
+    /// The value of a formula's leaf (a number, a signal, a state, a time); `None` for an
+    /// operation.
+    fn leaf(&mut self, op: &FormulaOp) -> Option<Value> {
+        Some(match *op {
+            FormulaOp::Const(i) => self.constant(i),
+            FormulaOp::Signal(i) => self.signal(i),
+            FormulaOp::State(i) => self.state(i),
+            FormulaOp::Time => self.frame.t,
+            FormulaOp::StepTime => self.frame.t_step,
+            FormulaOp::Binary(..) | FormulaOp::Unary(..) | FormulaOp::Select(..) => return None,
+        })
+    }
+
     /// The values of an emitted formula, in order; with `first_input`, an outlined formula's
     /// (its inputs are the function's parameters from that one on, [`compile_outlined`]).
     fn formula(&mut self, ops: &[FormulaOp], first_input: Option<usize>) -> Vec<Value> {
@@ -898,11 +904,11 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
                     next_input = Some(k + 1);
                     self.params[k]
                 }
-                FormulaOp::Const(i) => self.constant(i),
-                FormulaOp::Signal(i) => self.signal(i),
-                FormulaOp::State(i) => self.state(i),
-                FormulaOp::Time => self.frame.t,
-                FormulaOp::StepTime => self.frame.t_step,
+                FormulaOp::Const(_)
+                | FormulaOp::Signal(_)
+                | FormulaOp::State(_)
+                | FormulaOp::Time
+                | FormulaOp::StepTime => self.leaf(op).expect("a leaf"),
                 FormulaOp::Binary(op, a, b) => {
                     let (a, b) = (values[a], values[b]);
                     self.once(Pure::Binary(op, a, b), |w| w.binary(op, a, b))

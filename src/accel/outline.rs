@@ -60,12 +60,13 @@ fn shape(ops: &[FormulaOp], results: Vec<usize>, in_code: &[Option<f64>]) -> Sha
         .iter()
         .map(|op| match *op {
             _ if is_input(op, in_code) => ShapeOp::Input,
-            FormulaOp::Const(i) => ShapeOp::Number(in_code[i].map_or(0, f64::to_bits)),
             FormulaOp::Binary(f, a, b) => ShapeOp::Binary(f, a, b),
             FormulaOp::Unary(f, a) => ShapeOp::Unary(f, a),
             FormulaOp::Select(c, a, b) => ShapeOp::Select(c, a, b),
+            // what is not an input is a number in the code
+            FormulaOp::Const(i) => ShapeOp::Number(in_code[i].map_or(0, f64::to_bits)),
             FormulaOp::Signal(_) | FormulaOp::State(_) | FormulaOp::Time | FormulaOp::StepTime => {
-                ShapeOp::Input
+                unreachable!("what a formula reads is an input")
             }
         })
         .collect();
