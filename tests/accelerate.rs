@@ -8,7 +8,7 @@ use std::process::Command;
 
 use blocksim::diagram::Overrides;
 use blocksim::pipeline::build;
-use blocksim::sim::{Outcome, Recording, simulate};
+use blocksim::sim::{Outcome, Recording, Run, simulate};
 
 /// A run of `path` with every output logged, accelerated or not; `None` when the diagram does
 /// not build (then neither mode runs it).
@@ -206,6 +206,18 @@ fn faults_name_the_same_block_signal_and_time_accelerated() {
             "  m: {type: memory}\n  sq: {type: product}\n  k: {type: gain, params: {k: 1e3}}\n\
              connections:\n  - x.out -> m.in\n  - m.out -> sq.in1\n  - x.out -> sq.in2\n  - sq.out -> k.in\n  - k.out -> x.in\n",
         ),
+        // blow-ups a hundred steps in, inside the run of compiled steps: x' = x² from 1 ends
+        // at t = 1 s; the second through a memory (the update between the compiled steps)
+        (
+            "blow_up_later",
+            "  sq: {type: product}\n\
+             connections:\n  - x.out -> sq.in1\n  - x.out -> sq.in2\n  - sq.out -> x.in\n",
+        ),
+        (
+            "blow_up_later_through_memory",
+            "  m: {type: memory}\n  sq: {type: product}\n\
+             connections:\n  - x.out -> m.in\n  - m.out -> sq.in1\n  - x.out -> sq.in2\n  - sq.out -> x.in\n",
+        ),
         // an expression outside its domain (compiled formula)
         (
             "expr_domain",
@@ -220,7 +232,105 @@ fn faults_name_the_same_block_signal_and_time_accelerated() {
         assert!(interpreted.failure.is_some(), "{name} should fail");
         let accelerated = run(&path, &Overrides::default(), true).unwrap();
         assert_same(name, &interpreted, &accelerated);
+        if name.contains("later") {
+            let steps = interpreted.steps;
+            assert!(
+                (90..110).contains(&steps),
+                "{name}: failed after {steps} steps"
+            );
+        }
     }
+}
+
+/// The lane change (MR: its memories latch between the steps) and the quarter car, built as
+/// `overrides` say and accelerated or not, for the tests of a run's pieces.
+fn step_models(
+    accelerate: bool,
+) -> Vec<(
+    String,
+    blocksim::model::Model,
+    blocksim::diagram::SolverSettings,
+)> {
+    let mr = Overrides {
+        variants: vec![("suspension".into(), "mr".into())],
+        accelerate,
+        ..Overrides::default()
+    };
+    let plain = Overrides {
+        accelerate,
+        ..Overrides::default()
+    };
+    [("dlc", mr), ("quarter_car", plain)]
+        .into_iter()
+        .map(|(name, overrides)| {
+            let path = common::path(&format!("diagrams/{name}.yaml"));
+            let (model, info) = build(&path, &overrides).unwrap();
+            assert_eq!(model.has_rk4_step(), accelerate, "{name}");
+            (name.to_string(), model, info.solver)
+        })
+        .collect()
+}
+
+#[test]
+fn compiled_steps_taken_in_pieces_or_logged_every_nth_give_the_interpreters_bits() {
+    let interpreted = step_models(false);
+    let accelerated = step_models(true);
+    for ((name, model, settings), (_, fast, _)) in interpreted.iter().zip(&accelerated) {
+        for every in [1, 7] {
+            let recording = || Recording {
+                log: model.all_columns(),
+                log_every: every,
+                probes: model.all_columns()[..3].to_vec(),
+                max_rows: None,
+            };
+            let whole = simulate(model, settings, recording(), None);
+            // a co-simulation's communication steps: pieces of 1, 2, 3, … steps
+            let mut run = Run::new(fast, settings, recording());
+            let mut piece = 1;
+            while !run.finished() {
+                run.advance(piece, None);
+                piece += 1;
+            }
+            let pieces = run.finish();
+            let what = format!("{name}, every {every}th step logged, in pieces");
+            assert_same(&what, &whole, &pieces);
+            assert_eq!(whole.probes.data, pieces.probes.data, "{what}: probes");
+            assert_eq!(whole.probes.t, pieces.probes.t, "{what}: probe times");
+            assert_eq!(whole.x, pieces.x, "{what}: final state");
+        }
+    }
+}
+
+#[test]
+fn an_interrupt_stops_the_compiled_steps_at_the_step_they_are_in() {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let (_, model, settings) = step_models(true).pop().unwrap();
+    // the quarter car for 10⁶ s: 10⁸ steps, far more than the run takes before the interrupt
+    // (the times of their rows are reserved, not written)
+    let settings = blocksim::diagram::SolverSettings {
+        t_end: 1e6,
+        ..settings
+    };
+    let recording = Recording {
+        log: Vec::new(),
+        log_every: 1,
+        probes: Vec::new(),
+        max_rows: None,
+    };
+    let interrupt = AtomicBool::new(false);
+    let outcome = std::thread::scope(|scope| {
+        scope.spawn(|| {
+            std::thread::sleep(std::time::Duration::from_millis(200));
+            interrupt.store(true, Ordering::Relaxed);
+        });
+        simulate(&model, &settings, recording, Some(&interrupt))
+    });
+    assert_eq!(outcome.status, blocksim::sim::Status::Interrupted);
+    assert!(outcome.steps > 0 && outcome.steps < settings.steps());
+    // a row for the start and one for each step taken, the last at the time reached
+    assert_eq!(outcome.log.len() as u64, outcome.steps + 1);
+    assert_eq!(*outcome.log.t.last().unwrap(), outcome.t_reached);
+    assert_eq!(outcome.t_reached, outcome.steps as f64 * settings.dt);
 }
 
 fn blocksim(args: &[&str], cache: &Path) -> std::process::Output {

@@ -44,10 +44,12 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-/// Allocations made by the step loop of `diagram` with every signal logged, every `log_every`
-/// step, and its metrics' probes recorded.
+/// Allocations made by the step loop of `diagram` (accelerated as `overrides` say) with every
+/// signal logged, every `log_every` step, and its metrics' probes recorded.
 fn loop_allocations(diagram: &str, overrides: &Overrides, log_every: u64) -> (usize, u64) {
     let (model, info) = build(&common::path(diagram), overrides).unwrap();
+    // accelerated, the run takes the compiled steps
+    assert_eq!(model.has_rk4_step(), overrides.accelerate, "{diagram}");
     let metrics = MetricSet::new(&info, &model).unwrap();
     let recording = Recording {
         log: model.all_columns(),
@@ -71,11 +73,15 @@ fn the_step_loop_allocates_nothing() {
         "diagrams/quarter_car.yaml",
         "diagrams/quarter_car_variants.yaml",
     ] {
-        for every in [1, 7] {
-            let (n, steps) = loop_allocations(diagram, &Overrides::default(), every);
+        for (every, accelerate) in [(1, false), (7, false), (1, true), (7, true)] {
+            let overrides = Overrides {
+                accelerate,
+                ..Overrides::default()
+            };
+            let (n, steps) = loop_allocations(diagram, &overrides, every);
             assert_eq!(
                 n, 0,
-                "{diagram} (log every {every}): {n} allocations in {steps} steps"
+                "{diagram} (log every {every}, accelerated: {accelerate}): {n} allocations in {steps} steps"
             );
         }
     }

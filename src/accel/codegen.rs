@@ -10,10 +10,10 @@
 use std::collections::{HashMap, HashSet};
 
 use cranelift_codegen::control::ControlPlane;
-use cranelift_codegen::ir::condcodes::FloatCC;
+use cranelift_codegen::ir::condcodes::{FloatCC, IntCC};
 use cranelift_codegen::ir::{
-    AbiParam, Block as IrBlock, Function, InstBuilder, MemFlagsData, SigRef, Signature, StackSlot,
-    StackSlotData, StackSlotKind, UserFuncName, Value, types,
+    AbiParam, Block as IrBlock, BlockArg, Function, InstBuilder, MemFlagsData, SigRef, Signature,
+    StackSlot, StackSlotData, StackSlotKind, UserFuncName, Value, types,
 };
 use cranelift_codegen::isa::OwnedTargetIsa;
 use cranelift_codegen::settings::{self, Configurable};
@@ -21,7 +21,7 @@ use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
 
 use super::outline::{self, Outlines};
 use super::program::{FormulaOp, Instr, Latch, Program};
-use super::runtime::{Frame, Helpers, StepFrame};
+use super::runtime::{Frame, Helpers, MAX_SINKS, Sink, StepFrame};
 use crate::blocks::FoldOp;
 use crate::blocks::emit::{Binary, Unary};
 
@@ -484,7 +484,8 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         }
     }
 
-    /// The body of an RK4 step ([`compile_rk4_step`]).
+    /// The body of the RK4 steps ([`compile_rk4_step`]): a loop whose head holds the state,
+    /// the step's start, length and end, the grid index of its end and the steps done.
     fn rk4_step(&mut self, programs: StepPrograms<'a>) -> Result<(), String> {
         let StepPrograms {
             first,
@@ -500,9 +501,28 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         let field = |w: &mut Self, ty, offset| w.b.ins().load(ty, fixed(), step, offset);
         let h = field(self, types::F64, offset!(StepFrame, h));
         let t_next = field(self, types::F64, offset!(StepFrame, t_next));
+        let end = field(self, types::I64, offset!(StepFrame, end_index));
         let held_x = field(self, pointer, offset!(StepFrame, held_x));
-        let (t, x0, dx0) = (self.frame.t, self.frame.x, self.frame.dx);
+        let (x0, dx0) = (self.frame.x, self.frame.dx);
         let x: Vec<Value> = (0..n).map(|i| self.load(x0, i)).collect();
+        let head = self.b.create_block();
+        let zero = self.b.ins().iconst(types::I64, 0);
+        let start: Vec<BlockArg> = x
+            .iter()
+            .chain(&[self.frame.t, h, t_next, end, zero])
+            .map(|&v| BlockArg::Value(v))
+            .collect();
+        self.b.ins().jump(head, &start);
+        self.b.switch_to_block(head);
+        let param = |w: &mut Self, ty| w.b.append_block_param(head, ty);
+        let x: Vec<Value> = (0..n).map(|_| param(self, types::F64)).collect();
+        let [t, h, t_next] = [(); 3].map(|()| param(self, types::F64));
+        let [end, done] = [(); 2].map(|()| param(self, types::I64));
+        let done_at = field(self, pointer, offset!(StepFrame, done));
+        self.b.ins().store(flags(), done, done_at, 0);
+        // the stages' sources hold the pieces they had at the step's start
+        self.frame.t = t;
+        self.frame.t_step = t;
         let k1: Vec<Value> = match first {
             Some(first) => self.stage(first, x.clone(), t)?,
             None => (0..n).map(|i| self.load(dx0, i)).collect(),
@@ -546,12 +566,12 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             self.store(x0, i, v);
             self.store(held_x, i, v);
         }
-        self.states = Some(x_end);
+        self.states = Some(x_end.clone());
         self.derivatives = None;
         self.frame.t = t_next;
         self.frame.t_step = t_next;
         self.instrs(outputs);
-        if let Some((program, latches)) = next {
+        let last_code = if let Some((program, latches)) = next {
             self.checkpoint(2);
             // the update latches signals this function knows into the discrete states
             let mut discrete = vec![None; n_discrete];
@@ -567,8 +587,110 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             for instr in &program.instrs {
                 self.instr(instr);
             }
+            3
+        } else {
+            2
+        };
+        // the step went well: its row, then the next step (a step that starts with an update
+        // the run makes is always the last)
+        self.checkpoint(last_code);
+        self.record_rows(done, t_next);
+        let done = self.b.ins().iadd_imm_s(done, 1);
+        let steps = field(self, types::I64, offset!(StepFrame, steps));
+        let more = self.b.ins().icmp(IntCC::UnsignedLessThan, done, steps);
+        let interrupt = field(self, pointer, offset!(StepFrame, interrupt));
+        let interrupt = self.b.ins().load(types::I8, flags(), interrupt, 0);
+        let go_on = self.b.ins().icmp_imm_s(IntCC::Equal, interrupt, 0);
+        let go_on = self.b.ins().band(more, go_on);
+        let (again, stop) = (self.b.create_block(), self.b.create_block());
+        if first.is_some() {
+            self.b.ins().jump(stop, &[]);
+        } else {
+            self.b.ins().brif(go_on, again, &[], stop, &[]);
         }
+        self.b.switch_to_block(again);
+        // the update at the next step's start, which its first stage was computed after
+        if let Some(discrete) = self.discrete.take() {
+            for (i, v) in discrete.into_iter().enumerate() {
+                self.store(self.frame.xd, i, v);
+            }
+        }
+        let (t0, dt) = (
+            field(self, types::F64, offset!(StepFrame, t0)),
+            field(self, types::F64, offset!(StepFrame, dt)),
+        );
+        // the end of the next step: t0 + k·dt, as the run computes it (k below 2^63)
+        let end = self.b.ins().iadd_imm_s(end, 1);
+        let k = self.b.ins().fcvt_from_sint(types::F64, end);
+        let offset = self.b.ins().fmul(k, dt);
+        let t_after = self.b.ins().fadd(t0, offset);
+        let args: Vec<BlockArg> = x_end
+            .iter()
+            .chain(&[t_next, dt, t_after, end, done])
+            .map(|&v| BlockArg::Value(v))
+            .collect();
+        self.b.ins().jump(head, &args);
+        self.b.switch_to_block(stop);
+        self.b.ins().store(flags(), done, done_at, 0);
         Ok(())
+    }
+
+    /// Row `i` of each of the step frame's sinks ([`Sink`]): the time `t` and the signals the
+    /// sink names, read from the buffer.
+    fn record_rows(&mut self, i: Value, t: Value) {
+        let step = self.params[1];
+        let pointer = self.b.func.dfg.value_type(step);
+        let field = |w: &mut Self, ty, base, offset| w.b.ins().load(ty, fixed(), base, offset);
+        let sinks = field(self, pointer, step, offset!(StepFrame, sinks));
+        let n_sinks = field(self, types::I64, step, offset!(StepFrame, n_sinks));
+        let after = self.b.create_block();
+        for s in 0..MAX_SINKS {
+            let (sink, column_head, column, next) = (
+                self.b.create_block(),
+                self.b.create_block(),
+                self.b.create_block(),
+                self.b.create_block(),
+            );
+            let s = i64::try_from(s).expect("a few sinks");
+            let given = self
+                .b
+                .ins()
+                .icmp_imm_s(IntCC::SignedGreaterThan, n_sinks, s);
+            self.b.ins().brif(given, sink, &[], after, &[]);
+            self.b.switch_to_block(sink);
+            let at = i32::try_from(s * std::mem::size_of::<Sink>() as i64).expect("small");
+            let times = field(self, pointer, sinks, at + offset!(Sink, t));
+            let offset = self.b.ins().ishl_imm_s(i, 3);
+            let time_at = self.b.ins().iadd(times, offset);
+            self.b.ins().store(flags(), t, time_at, 0);
+            let columns = field(self, types::I64, sinks, at + offset!(Sink, columns));
+            let zero = self.b.ins().iconst(types::I64, 0);
+            self.b.ins().jump(column_head, &[BlockArg::Value(zero)]);
+            // each of its columns
+            self.b.switch_to_block(column_head);
+            let c = self.b.append_block_param(column_head, types::I64);
+            let full = self.b.ins().icmp(IntCC::Equal, c, columns);
+            self.b.ins().brif(full, next, &[], column, &[]);
+            self.b.switch_to_block(column);
+            let data = field(self, pointer, sinks, at + offset!(Sink, data));
+            let indices = field(self, pointer, sinks, at + offset!(Sink, indices));
+            let first = self.b.ins().imul(i, columns);
+            let first = self.b.ins().ishl_imm_s(first, 3);
+            let row = self.b.ins().iadd(data, first);
+            let offset = self.b.ins().ishl_imm_s(c, 3);
+            let index_at = self.b.ins().iadd(indices, offset);
+            let index = self.b.ins().load(types::I64, fixed(), index_at, 0);
+            let index = self.b.ins().ishl_imm_s(index, 3);
+            let signal_at = self.b.ins().iadd(self.frame.signals, index);
+            let v = self.b.ins().load(types::F64, flags(), signal_at, 0);
+            let value_at = self.b.ins().iadd(row, offset);
+            self.b.ins().store(flags(), v, value_at, 0);
+            let c = self.b.ins().iadd_imm_s(c, 1);
+            self.b.ins().jump(column_head, &[BlockArg::Value(c)]);
+            self.b.switch_to_block(next);
+        }
+        self.b.ins().jump(after, &[]);
+        self.b.switch_to_block(after);
     }
 
     /// The derivatives of the compiled stage ([`StepFrame::stage`]) at time `t` and
@@ -1151,12 +1273,16 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         }
     }
 
-    /// The derivative of state `i` is `v`: checked, and kept or written to the frame's `dx`.
+    /// The derivative of state `i` is `v`: kept, or checked and written to the frame's `dx`.
     fn derivative(&mut self, i: usize, v: Value) {
-        self.add_check(v);
         match &mut self.derivatives {
+            // a stage's: the state at the step's end, which it enters (times a coefficient
+            // that is not zero), is checked
             Some(kept) => kept[i] = Some(v),
-            None => self.store(self.frame.dx, i, v),
+            None => {
+                self.add_check(v);
+                self.store(self.frame.dx, i, v);
+            }
         }
     }
 

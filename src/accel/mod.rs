@@ -128,7 +128,7 @@ pub struct Report {
     /// Compiled functions: the evaluations the model's runs ask for, and its RK4 step.
     pub functions: usize,
     /// Whether a fixed-step RK4 run takes its whole step compiled (every block compiled,
-    /// [`crate::model::Model::rk4_step`]).
+    /// [`crate::model::Model::rk4_steps`]).
     pub rk4_step: bool,
     /// Bytes of machine code.
     pub code_bytes: usize,

@@ -31,23 +31,60 @@ pub struct Frame {
     pub outlined: *const OutlinedEntry,
 }
 
-/// What a compiled RK4 step reads besides its [`Frame`], whose `x` is the state at the step's
-/// start (and then at its end), `dx` the derivatives there (and then at the end, or after the
-/// next update) and `t` its time ([`super::codegen::compile_rk4_step`]).
+/// What compiled RK4 steps read besides their [`Frame`], whose `x` is the state at the first
+/// step's start (and then at the end of each step), `dx` the derivatives there (and then at
+/// each end, or after the next update) and `t` its time ([`super::codegen::compile_rk4_step`]).
+/// The first step is of `h`, to `t_next`; each after it of `dt`, to the grid point `t0 +
+/// k·dt` after the one before.
 #[repr(C)]
 #[derive(Debug)]
 pub struct StepFrame {
-    /// The step (s).
+    /// The first step (s).
     pub h: f64,
     /// The time at its end, where the outputs are evaluated (s).
     pub t_next: f64,
-    /// Where the state at the step's end goes too (the workspace's copy of the state its
+    /// Where the state at each step's end goes too (the workspace's copy of the state its
     /// outputs were evaluated at).
     pub held_x: *mut f64,
     /// The compiled solver stage the step calls, when it does not hold the stages inline.
     pub stage: Option<Entry>,
     /// A solver stage's states and derivatives, when the step calls it (twice the states).
     pub work: *mut f64,
+    /// The most steps to take (at least one).
+    pub steps: u64,
+    /// The grid's start (s).
+    pub t0: f64,
+    /// The step after the first (s).
+    pub dt: f64,
+    /// The index `k` of the grid point the first step ends on (the second ends on `k + 1`).
+    pub end_index: u64,
+    /// Where the code counts the steps it completed (each fine, its row recorded).
+    pub done: *mut u64,
+    /// Set (non-zero) when the run is to stop: the code takes no step after the one it is in.
+    pub interrupt: *const u8,
+    /// The recorders that take a row after each step that went well.
+    pub sinks: *const Sink,
+    /// How many (at most [`MAX_SINKS`]).
+    pub n_sinks: u64,
+}
+
+/// The most recorders compiled steps record into (a run's log and its metrics' probes).
+pub const MAX_SINKS: usize = 2;
+
+/// A recorder's free rows, which compiled steps fill: after the `i`-th step (from 0) of a
+/// call, `t[i]` is the time at its end and `data[i·columns + c]` signal `indices[c]` there.
+/// Its buffers have room for a row per step the call may take.
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct Sink {
+    /// The first free time.
+    pub t: *mut f64,
+    /// The first free row.
+    pub data: *mut f64,
+    /// The signals a row holds (indices into the signal buffer).
+    pub indices: *const usize,
+    /// How many.
+    pub columns: u64,
 }
 
 /// A helper that evaluates item `index` (a task, a block's derivatives) through the engine:

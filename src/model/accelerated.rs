@@ -4,12 +4,12 @@
 
 use std::collections::HashMap;
 use std::ffi::c_void;
+use std::sync::atomic::AtomicBool;
 
 use super::emitted::{EmittedForms, Form};
 use super::{Evaluation, Held, Kernel, Model, ModelFault, Plan, Point, Task, Workspace};
 use crate::accel::program::{FormulaOp, Instr, Program};
-use crate::accel::runtime::StepFrame;
-use crate::accel::runtime::{BINARY, Frame, Helpers, SIN_COS, UNARY};
+use crate::accel::runtime::{BINARY, Frame, Helpers, MAX_SINKS, SIN_COS, Sink, StepFrame, UNARY};
 use crate::accel::{Compiled, Constants, Report, Rk4Step};
 use crate::blocks::Inline;
 use crate::blocks::emit::{Binary, Emitter, Num, Unary};
@@ -32,11 +32,46 @@ pub(super) struct Accelerated {
     stage: Option<crate::accel::runtime::Entry>,
 }
 
-/// The buffer a run taking compiled RK4 steps ([`Model::rk4_step`]) keeps for them: a called
+/// The buffer a run taking compiled RK4 steps ([`Model::rk4_steps`]) keeps for them: a called
 /// stage's states and derivatives.
 #[derive(Debug)]
 pub struct StepBuffers {
     work: Vec<f64>,
+}
+
+/// Fixed RK4 steps for [`Model::rk4_steps`] to take: the first from `t` of `h` to `t_next`,
+/// each after it of `dt` to the next point `t0 + k·dt` of the grid, at most `steps` (at least
+/// one), each step's row recorded into `sinks`; the steps stop early when `interrupt` is set.
+#[derive(Debug, Clone, Copy)]
+pub struct Rk4Steps<'s> {
+    /// The first step's start (s).
+    pub t: f64,
+    /// Its length (s).
+    pub h: f64,
+    /// Its end (s).
+    pub t_next: f64,
+    /// The grid's start (s).
+    pub t0: f64,
+    /// The grid's step (s).
+    pub dt: f64,
+    /// The index `k` of the grid point the first step ends on.
+    pub end_index: u64,
+    /// The most steps.
+    pub steps: u64,
+    /// The recorders' rows, with room for a row per step.
+    pub sinks: &'s [Sink],
+    /// The run's interrupt.
+    pub interrupt: Option<&'s AtomicBool>,
+}
+
+/// What [`Model::rk4_steps`] took.
+#[derive(Debug)]
+pub struct Rk4Taken {
+    /// The steps that went well, each one's row recorded into the sinks.
+    pub done: u64,
+    /// The step after them, when it was taken but did not go all well (its row not
+    /// recorded): fine but without the derivatives at its end (`Ok`), or its outputs' fault.
+    pub last: Option<Result<(), ModelFault>>,
 }
 
 /// The most scalar operations of a solver stage that a compiled RK4 step holds inline three
@@ -234,7 +269,7 @@ impl Model {
     /// the compiled code. `holds_modes`: whether the run holds zero-crossing modes (it locates
     /// crossings); if not, a block with kinks is compiled as it computes with no mode held.
     /// `rk4`: whether the run takes fixed RK4 steps; then a model whose blocks are all
-    /// compiled has its whole step compiled too ([`Model::rk4_step`]). `earlier`: the forms
+    /// compiled has its whole step compiled too ([`Model::rk4_steps`]). `earlier`: the forms
     /// an earlier case of the same structure emitted (a sweep's), which the blocks it shares
     /// with this model take over.
     /// `Err` says why it cannot be (the model then stays interpreted).
@@ -645,29 +680,28 @@ impl Model {
         unsafe { accelerated.compiled.run(entry, &mut frame) }
     }
 
-    /// One fixed RK4 step from `(t, x)` of length `h`, ending at `t_next`, all compiled, when
-    /// the model has it and the workspace holds what [`Model::outputs`] (and
-    /// [`Model::update`], for a model with discrete states) left at `(t, x)`: `None` when it
-    /// was not taken (no compiled step, or a non-finite value in a stage or the new state:
-    /// nothing the engine's own step reads has changed, and it takes the step and finds the
-    /// fault). Taken, `x` is the state at `t_next` (`buffers`, from [`Model::step_buffers`],
-    /// hold a called stage's values) and the workspace holds the outputs there as after
-    /// [`Model::outputs`], which is the result (when the compiled outputs were not all
-    /// finite it evaluates them itself, to name the fault).
-    #[allow(clippy::too_many_arguments)]
-    pub fn rk4_step(
+    /// Fixed RK4 steps, all compiled, as `steps` asks ([`Rk4Steps`]), when the model has them
+    /// and the workspace holds what [`Model::outputs`] (and [`Model::update`], for a model
+    /// with discrete states) left at `(steps.t, x)`: `None` when none was taken (no compiled
+    /// step, or a non-finite value in the first step's stages or new state: nothing the
+    /// engine's own step reads has changed, and it takes the step and finds the fault). Taken,
+    /// `x` is the state at the end of the last step taken (`buffers`, from
+    /// [`Model::step_buffers`], hold a called stage's values), the discrete states those the
+    /// updates between the steps latched, and the workspace holds the outputs there as after
+    /// [`Model::outputs`] ([`Rk4Taken`] says how many went well and how the last ended; when
+    /// the compiled outputs were not all finite it evaluates them itself, to name the fault).
+    pub fn rk4_steps(
         &self,
-        t: f64,
-        h: f64,
-        t_next: f64,
+        steps: &Rk4Steps,
         x: &mut [f64],
         buffers: &mut StepBuffers,
-        xd: &[f64],
+        xd: &mut [f64],
         ws: &mut Workspace,
-    ) -> Option<Result<(), ModelFault>> {
+    ) -> Option<Rk4Taken> {
         let work = &mut buffers.work;
         let accelerated = self.accelerated.as_ref()?;
         self.check_lengths(x, xd, ws);
+        let t = steps.t;
         // the same point to the bit (stricter than the engine's test, which then decides)
         let same_x = x
             .iter()
@@ -702,9 +736,10 @@ impl Model {
         }
         let mut frame = Frame {
             signals: ws.signals.as_mut_ptr(),
-            // written by the step, once the state at its end is finite
+            // written by each step, once the state at its end is finite
             x: x.as_mut_ptr(),
-            xd: xd.as_ptr(),
+            // written by the updates between the steps
+            xd: xd.as_mut_ptr(),
             dx: ws.dx.as_mut_ptr(),
             consts: std::ptr::null(),
             t,
@@ -713,33 +748,64 @@ impl Model {
             helpers: &HELPERS,
             outlined: std::ptr::null(),
         };
+        assert!(
+            steps.sinks.len() <= MAX_SINKS,
+            "more sinks than the code records"
+        );
+        /// What the code reads when no one can interrupt the run.
+        static NEVER: AtomicBool = AtomicBool::new(false);
+        let mut done = 0;
         let step = StepFrame {
-            h,
-            t_next,
+            h: steps.h,
+            t_next: steps.t_next,
             held_x: ws.major_x.as_mut_ptr(),
             stage: accelerated.stage,
             work: work.as_mut_ptr(),
+            steps: steps.steps.max(1),
+            t0: steps.t0,
+            dt: steps.dt,
+            end_index: steps.end_index,
+            done: &raw mut done,
+            interrupt: steps.interrupt.unwrap_or(&NEVER).as_ptr().cast(),
+            sinks: steps.sinks.as_ptr(),
+            n_sinks: steps.sinks.len() as u64,
         };
-        // SAFETY: the buffers have the model's sizes (checked above), the step was compiled
-        // from this model's programs, which call no block through the engine (so `env` is
-        // not read).
+        // SAFETY: the buffers have the model's sizes (checked above), the sinks room for a
+        // row per step (the caller's promise), the step was compiled from this model's
+        // programs, which call no block through the engine (so `env` is not read).
         let status = unsafe { accelerated.compiled.run_rk4_step(&mut frame, &step) }?;
-        if status == 1 {
+        if status == 1 && done == 0 {
             return None;
         }
-        // `x` is the state at the step's end, and the workspace's copy of it
-        if status == 2 {
-            return Some(self.outputs(t_next, x, xd, ws));
-        }
+        // the time step `j` of the call ended at
+        let end_of = |j: u64| match j {
+            0 => steps.t_next,
+            _ => steps.t0 + (steps.end_index + j) as f64 * steps.dt,
+        };
+        let last = match status {
+            // `x` is the state at the step's end, and the workspace's copy of it
+            2 => {
+                let outputs = self.outputs(end_of(done), x, xd, ws);
+                return Some(Rk4Taken {
+                    done,
+                    last: Some(outputs),
+                });
+            }
+            3 => Some(Ok(())),
+            _ => None,
+        };
         // the derivatives at the end (or after its update) came with the outputs
-        let derivatives = status == 0 && (!discrete || latches);
+        let derivatives = last.is_none() && (!discrete || latches);
         ws.held = match (derivatives, discrete) {
             (true, false) => Held::Major { derivatives: true },
             (true, true) => Held::MajorBeforeUpdate,
             (false, _) => Held::Major { derivatives: false },
         };
-        ws.major_t = t_next;
-        Some(Ok(()))
+        ws.major_t = match last {
+            Some(_) => end_of(done),
+            None => end_of(done - 1),
+        };
+        Some(Rk4Taken { done, last })
     }
 
     /// The buffers of a run's compiled RK4 steps.
@@ -758,7 +824,7 @@ impl Model {
             .is_none_or(|a| a.evaluations.contains(&evaluation))
     }
 
-    /// Whether the model has its RK4 step compiled ([`Model::rk4_step`]).
+    /// Whether the model has its RK4 step compiled ([`Model::rk4_steps`]).
     pub fn has_rk4_step(&self) -> bool {
         self.accelerated
             .as_ref()

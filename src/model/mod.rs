@@ -32,7 +32,7 @@ mod accelerated;
 mod emitted;
 mod shared_block;
 
-pub use accelerated::{MAX_PROGRAM_OPS, StepBuffers};
+pub use accelerated::{MAX_PROGRAM_OPS, Rk4Steps, Rk4Taken, StepBuffers};
 pub use emitted::EmittedForms;
 
 use std::ops::Range;
@@ -131,7 +131,7 @@ enum Held {
     Major { derivatives: bool },
     /// The outputs at a major time, and in [`Workspace::dx`] the derivatives after the
     /// discrete update that follows (computed with them: a compiled step of a model whose
-    /// discrete blocks only latch their inputs, [`Model::rk4_step`]).
+    /// discrete blocks only latch their inputs, [`Model::rk4_steps`]).
     MajorBeforeUpdate,
     /// The outputs at a major time, then a discrete update; with the derivatives after it
     /// (in [`Workspace::dx`]) when they were computed in advance.

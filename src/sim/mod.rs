@@ -17,10 +17,11 @@ mod crossings;
 
 use crossings::Crossings;
 
+use crate::accel::runtime::Sink;
 use crate::blocks::History;
 use crate::diagram::SolverSettings;
 use crate::events::{EventRecord, StepInterpolant};
-use crate::model::{Column, Model, ModelFault, StepBuffers, Workspace};
+use crate::model::{Column, Model, ModelFault, Rk4Steps, StepBuffers, Workspace};
 use crate::solver::{Method, Solver, Stats, StepError, System, new_solver};
 
 /// Rows first allocated for a variable-step run (the buffer grows beyond).
@@ -72,6 +73,38 @@ impl Recorder {
         }
         self.t.push(t);
         self.data.extend(self.indices.iter().map(|&i| signals[i]));
+    }
+
+    /// Room for `rows` more rows, which compiled steps fill ([`Sink`]); `None` when the
+    /// buffers have not that much room.
+    fn sink(&mut self, rows: usize) -> Option<Sink> {
+        let columns = self.indices.len();
+        if !(self.t.capacity() - self.t.len() >= rows
+            && (columns == 0
+                || self.data.capacity() - self.data.len() >= rows.checked_mul(columns)?))
+        {
+            return None;
+        }
+        Some(Sink {
+            t: self.t.spare_capacity_mut().as_mut_ptr().cast(),
+            data: self.data.spare_capacity_mut().as_mut_ptr().cast(),
+            indices: self.indices.as_ptr(),
+            columns: columns as u64,
+        })
+    }
+
+    /// Takes the first `rows` rows of the recorder's last [`Recorder::sink`] in.
+    ///
+    /// # Safety
+    /// They were all written.
+    unsafe fn commit(&mut self, rows: usize) {
+        let columns = self.indices.len();
+        // SAFETY: the rows lie in the room the sink had (the caller asked for at least as
+        // many), and they were written (the caller's promise).
+        unsafe {
+            self.t.set_len(self.t.len() + rows);
+            self.data.set_len(self.data.len() + rows * columns);
+        }
     }
 
     /// Number of recorded rows.
@@ -225,7 +258,7 @@ impl System for ModelSystem<'_> {
     }
 }
 
-/// What a run taking the model's compiled RK4 steps ([`Model::rk4_step`]) keeps: the
+/// What a run taking the model's compiled RK4 steps ([`Model::rk4_steps`]) keeps: the
 /// buffers swapped in, and the steps' work (the solver's own counts the others).
 struct CompiledStep {
     buffers: StepBuffers,
@@ -497,17 +530,11 @@ impl<'m> Run<'m> {
             let compiled = if self.off_grid {
                 None
             } else {
-                self.compiled_rk4_step(t, h_max, t_fixed)
+                self.compiled_rk4_steps(t, h_max, t_fixed, last_step, interrupt)
             };
             if let Some(stepped) = compiled {
-                let recorded = stepped.and_then(|()| {
-                    self.done = k + 1;
-                    self.outputs_evaluated += 1;
-                    self.record_step(t_fixed)
-                });
-                match recorded {
-                    Ok(()) => self.t = t_fixed,
-                    Err(fault) => self.fail(fault),
+                if let Err(fault) = stepped {
+                    self.fail(fault);
                 }
                 continue;
             }
@@ -574,25 +601,87 @@ impl<'m> Run<'m> {
         self.wall_s += started.elapsed().as_secs_f64();
     }
 
-    /// Takes the step from `t` of length `h` to `t_next` compiled, when the run can
-    /// ([`Model::rk4_step`]): `None` when it did not (the solver then takes it), else
-    /// whether the outputs at its end were fine.
-    fn compiled_rk4_step(&mut self, t: f64, h: f64, t_next: f64) -> Option<Result<(), ModelFault>> {
-        let step = self.compiled_step.as_deref_mut()?;
-        let taken = self.model.rk4_step(
+    /// Takes steps compiled from `t`, the first of length `h` to `t_next`, up to step `last_step`, when the
+    /// run can ([`Model::rk4_steps`]): `None` when it took none (the solver then takes the
+    /// step), else whether the outputs at the end of the last were fine. The steps record their rows themselves when the recorders
+    /// keep every step and have room; else the run takes one step at a time and records it.
+    fn compiled_rk4_steps(
+        &mut self,
+        t: f64,
+        h: f64,
+        t_next: f64,
+        last_step: u64,
+        interrupt: Option<&AtomicBool>,
+    ) -> Option<Result<(), ModelFault>> {
+        self.compiled_step.as_ref()?;
+        let k = self.done;
+        // the steps after the first are whole steps of the grid (not a short last one)
+        let whole = self.steps - u64::from(self.short_last);
+        let mut steps = last_step.min(whole).saturating_sub(k).max(1);
+        let recorded = self.histories.is_empty() && self.max_rows.is_none() && self.log.every == 1;
+        let rows = usize::try_from(steps).unwrap_or(usize::MAX);
+        let both = match (self.log.sink(rows), self.probes.sink(rows)) {
+            (Some(log), Some(probes)) if recorded => Some([log, probes]),
+            _ => None,
+        };
+        let sinks: &[Sink] = match &both {
+            Some(both) => both,
+            None => {
+                steps = 1;
+                &[]
+            }
+        };
+        let request = Rk4Steps {
             t,
             h,
             t_next,
+            t0: self.settings.t0,
+            dt: self.settings.dt,
+            end_index: k + 1,
+            steps,
+            sinks,
+            interrupt,
+        };
+        let step = self.compiled_step.as_deref_mut()?;
+        let taken = self.model.rk4_steps(
+            &request,
             &mut self.x,
             &mut step.buffers,
-            &self.xd,
+            &mut self.xd,
             &mut self.ws,
         );
-        if taken.is_some() {
-            step.stats.rhs_evaluations += 4;
-            step.stats.accept(h);
+        let rows = taken.as_ref().map_or(0, |taken| taken.done);
+        if !sinks.is_empty() {
+            let rows = usize::try_from(rows).expect("rows that fit the buffers");
+            // SAFETY: the steps that went well recorded their rows into the sinks.
+            unsafe {
+                self.log.commit(rows);
+                self.probes.commit(rows);
+            }
         }
-        taken
+        let taken = taken?;
+        let n = taken.done + u64::from(taken.last.is_some());
+        step.stats.rhs_evaluations += 4 * n;
+        step.stats.accept_steps(h, self.settings.dt, n);
+        // a step whose outputs failed counts its stages, not its outputs
+        self.outputs_evaluated += taken.done + u64::from(matches!(taken.last, Some(Ok(()))));
+        self.done = k + taken.done;
+        if sinks.is_empty() && taken.done == 1 {
+            // one step, which the run records
+            if let Err(fault) = self.record_step(request.t_next) {
+                return Some(Err(fault));
+            }
+        } else if taken.done > 0 {
+            self.t = self.fixed_time(self.done);
+        }
+        Some(match taken.last {
+            Some(Ok(())) => {
+                self.done += 1;
+                self.record_step(self.fixed_time(self.done))
+            }
+            Some(Err(fault)) => Err(fault),
+            None => Ok(()),
+        })
     }
 
     /// The time after `step` fixed steps: `t0 + step·dt` (computed, never accumulated), except

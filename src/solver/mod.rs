@@ -140,6 +140,18 @@ impl Stats {
         self.steps_accepted += 1;
     }
 
+    /// Counts `n` accepted steps, the first of `first` and the others of `h` (s).
+    pub fn accept_steps(&mut self, first: f64, h: f64, n: u64) {
+        if n == 0 {
+            return;
+        }
+        self.accept(first);
+        if n > 1 {
+            self.accept(h);
+            self.steps_accepted += n - 2;
+        }
+    }
+
     /// Adds the work counted in `other` (steps taken another way).
     pub fn merge(&mut self, other: &Stats) {
         if other.steps_accepted > 0 {
