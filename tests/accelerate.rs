@@ -302,7 +302,7 @@ fn compiled_steps_taken_in_pieces_or_logged_every_nth_give_the_interpreters_bits
 }
 
 #[test]
-fn an_interrupt_stops_the_compiled_steps_at_the_step_they_are_in() {
+fn an_interrupt_stops_a_run_of_compiled_steps() {
     use std::sync::atomic::{AtomicBool, Ordering};
     let (_, model, settings) = step_models(true).pop().unwrap();
     // the quarter car for 10⁶ s: 10⁸ steps, far more than the run takes before the interrupt

@@ -21,7 +21,7 @@ use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
 
 use super::outline::{self, Outlines};
 use super::program::{FormulaOp, Instr, Latch, Program};
-use super::runtime::{Frame, Helpers, MAX_SINKS, Sink, StepFrame};
+use super::runtime::{Frame, Helpers, Sink, StepFrame};
 use crate::blocks::FoldOp;
 use crate::blocks::emit::{Binary, Unary};
 
@@ -211,15 +211,20 @@ pub struct StepPrograms<'a> {
     pub call_stages: bool,
 }
 
-/// One fixed RK4 step as one function, `fn(frame: *const Frame, step: *const StepFrame) ->
-/// u32`, with the arithmetic of [`crate::solver::Rk4`] in its order: from the state
-/// `frame.x` at `frame.t`, the derivatives there (the `first` stage's, when given, else read
-/// from `frame.dx`), the three stages (inline, their states in registers, or calls of the
-/// compiled stage), the state at the end (into `frame.x` and `step.held_x`, once it is
-/// finite), the outputs there, into the signals (with the derivatives into `frame.dx`, or the
-/// `next` stage's). It returns 0 when all went well, 1 when a stage or the new state failed
-/// (having written nothing but `step.work`), 2 when the outputs at the end failed, 3 when only
-/// the `next` stage did. A
+/// Fixed RK4 steps as one function, `fn(frame: *const Frame, step: *const StepFrame) -> u32`:
+/// a loop of at most `step.steps` steps, the first of `step.h` to `step.t_next`, each after it
+/// of `step.dt` to the next point of the grid. Each has the arithmetic of
+/// [`crate::solver::Rk4`] in its order: from the state `frame.x` at its start, the derivatives
+/// there (the `first` stage's, when given, else read from `frame.dx`), the three stages
+/// (inline, their states in registers, or calls of the compiled stage), the state at the end
+/// (into `frame.x`, once it is finite), the outputs there, into the signals (with the
+/// derivatives into `frame.dx`, or the `next` stage's after the latches), and its row into
+/// the step frame's times and sinks; between two steps it writes the latched discrete states.
+/// It returns 0 when every step went well (or the run was interrupted), else the code of the
+/// step that failed: 1 when a stage or the new state did (having written nothing but
+/// `step.work`), 2 when the outputs at the end did, 3 when only the `next` stage did; the
+/// steps that went well before it are counted in `step.done`. A step that starts with the
+/// `first` stage is the only one (the run makes the update before it). A
 /// program that calls the engine cannot be part of it (the engine's blocks read the state
 /// from the engine), and every stage must set every derivative.
 pub fn compile_rk4_step(
@@ -327,6 +332,14 @@ enum Pure {
     Binary(Binary, Value, Value),
 }
 
+/// How many elements of a list of the step frame (its sinks: a run's log and probes, then its
+/// histories' ports) the code handles inline, before a loop takes the rest.
+const INLINE_ELEMENTS: i64 = 2;
+
+/// How often compiled RK4 steps read the run's interrupt: every this many steps (a power of
+/// two).
+const INTERRUPT_EVERY: i64 = 256;
+
 /// How many sums the checked values go to.
 const CHECK_SUMS: usize = 4;
 
@@ -382,6 +395,9 @@ struct FunctionWriter<'b, 'a> {
     /// The discrete states the program reads, when they are values of this function (the
     /// next step's first stage, after the update) rather than the frame's `xd`.
     discrete: Option<Vec<Value>>,
+    /// The steps an RK4 step's loop has done, which a failure exit writes
+    /// ([`StepFrame::done`]).
+    steps_done: Option<Value>,
 }
 
 /// Memory that only this evaluation touches, in bounds and aligned.
@@ -471,6 +487,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             states: None,
             derivatives: None,
             discrete: None,
+            steps_done: None,
         }
     }
 
@@ -502,24 +519,21 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         let h = field(self, types::F64, offset!(StepFrame, h));
         let t_next = field(self, types::F64, offset!(StepFrame, t_next));
         let end = field(self, types::I64, offset!(StepFrame, end_index));
-        let held_x = field(self, pointer, offset!(StepFrame, held_x));
         let (x0, dx0) = (self.frame.x, self.frame.dx);
-        let x: Vec<Value> = (0..n).map(|i| self.load(x0, i)).collect();
         let head = self.b.create_block();
         let zero = self.b.ins().iconst(types::I64, 0);
-        let start: Vec<BlockArg> = x
+        let start: Vec<BlockArg> = [self.frame.t, h, t_next, end, zero]
             .iter()
-            .chain(&[self.frame.t, h, t_next, end, zero])
             .map(|&v| BlockArg::Value(v))
             .collect();
         self.b.ins().jump(head, &start);
         self.b.switch_to_block(head);
         let param = |w: &mut Self, ty| w.b.append_block_param(head, ty);
-        let x: Vec<Value> = (0..n).map(|_| param(self, types::F64)).collect();
         let [t, h, t_next] = [(); 3].map(|()| param(self, types::F64));
+        let x: Vec<Value> = (0..n).map(|i| self.load(x0, i)).collect();
         let [end, done] = [(); 2].map(|()| param(self, types::I64));
-        let done_at = field(self, pointer, offset!(StepFrame, done));
-        self.b.ins().store(flags(), done, done_at, 0);
+        // a failure exit says how many steps were done
+        self.steps_done = Some(done);
         // the stages' sources hold the pieces they had at the step's start
         self.frame.t = t;
         self.frame.t_step = t;
@@ -564,7 +578,6 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         self.checkpoint(1);
         for (i, &v) in x_end.iter().enumerate() {
             self.store(x0, i, v);
-            self.store(held_x, i, v);
         }
         self.states = Some(x_end.clone());
         self.derivatives = None;
@@ -596,18 +609,37 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         self.checkpoint(last_code);
         self.record_rows(done, t_next);
         let done = self.b.ins().iadd_imm_s(done, 1);
-        let steps = field(self, types::I64, offset!(StepFrame, steps));
-        let more = self.b.ins().icmp(IntCC::UnsignedLessThan, done, steps);
-        let interrupt = field(self, pointer, offset!(StepFrame, interrupt));
-        let interrupt = self.b.ins().load(types::I8, flags(), interrupt, 0);
-        let go_on = self.b.ins().icmp_imm_s(IntCC::Equal, interrupt, 0);
-        let go_on = self.b.ins().band(more, go_on);
-        let (again, stop) = (self.b.create_block(), self.b.create_block());
+        let stop = self.b.create_block();
         if first.is_some() {
+            // the run's update comes first
             self.b.ins().jump(stop, &[]);
         } else {
-            self.b.ins().brif(go_on, again, &[], stop, &[]);
+            self.next_step(head, done, end, t_next, stop);
         }
+        self.b.switch_to_block(stop);
+        let done_at = field(self, pointer, offset!(StepFrame, done));
+        self.b.ins().store(flags(), done, done_at, 0);
+        Ok(())
+    }
+
+    /// Goes on to the step after the `done`-th of the call, which ended at `t` on grid point
+    /// `end`: at the loop's `head`, or to `stop` after the last one or when the run is
+    /// interrupted (read every [`INTERRUPT_EVERY`] steps).
+    fn next_step(&mut self, head: IrBlock, done: Value, end: Value, t: Value, stop: IrBlock) {
+        let step = self.params[1];
+        let pointer = self.b.func.dfg.value_type(step);
+        let field = |w: &mut Self, ty, offset| w.b.ins().load(ty, fixed(), step, offset);
+        let [due, read, again] = [(); 3].map(|()| self.b.create_block());
+        let steps = field(self, types::I64, offset!(StepFrame, steps));
+        let more = self.b.ins().icmp(IntCC::UnsignedLessThan, done, steps);
+        self.b.ins().brif(more, due, &[], stop, &[]);
+        self.b.switch_to_block(due);
+        let phase = self.b.ins().band_imm_s(done, INTERRUPT_EVERY - 1);
+        self.b.ins().brif(phase, again, &[], read, &[]);
+        self.b.switch_to_block(read);
+        let interrupt = field(self, pointer, offset!(StepFrame, interrupt));
+        let interrupted = self.b.ins().load(types::I8, flags(), interrupt, 0);
+        self.b.ins().brif(interrupted, stop, &[], again, &[]);
         self.b.switch_to_block(again);
         // the update at the next step's start, which its first stage was computed after
         if let Some(discrete) = self.discrete.take() {
@@ -624,72 +656,84 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         let k = self.b.ins().fcvt_from_sint(types::F64, end);
         let offset = self.b.ins().fmul(k, dt);
         let t_after = self.b.ins().fadd(t0, offset);
-        let args: Vec<BlockArg> = x_end
-            .iter()
-            .chain(&[t_next, dt, t_after, end, done])
-            .map(|&v| BlockArg::Value(v))
-            .collect();
+        let args = [t, dt, t_after, end, done].map(BlockArg::Value);
         self.b.ins().jump(head, &args);
-        self.b.switch_to_block(stop);
-        self.b.ins().store(flags(), done, done_at, 0);
-        Ok(())
     }
 
-    /// Row `i` of each of the step frame's sinks ([`Sink`]): the time `t` and the signals the
-    /// sink names, read from the buffer.
+    /// Row `i` of the step frame's times and sinks ([`StepFrame::times`], [`Sink`]): the
+    /// time `t`, and the signals each sink names, read from the buffer.
     fn record_rows(&mut self, i: Value, t: Value) {
         let step = self.params[1];
         let pointer = self.b.func.dfg.value_type(step);
-        let field = |w: &mut Self, ty, base, offset| w.b.ins().load(ty, fixed(), base, offset);
-        let sinks = field(self, pointer, step, offset!(StepFrame, sinks));
-        let n_sinks = field(self, types::I64, step, offset!(StepFrame, n_sinks));
+        let times = self
+            .b
+            .ins()
+            .load(pointer, fixed(), step, offset!(StepFrame, times));
+        let offset = self.b.ins().ishl_imm_s(i, 3);
+        let time_at = self.b.ins().iadd(times, offset);
+        self.b.ins().store(flags(), t, time_at, 0);
+        let (sinks, n_sinks) = (offset!(StepFrame, sinks), offset!(StepFrame, n_sinks));
+        self.each(sinks, n_sinks, std::mem::size_of::<Sink>(), |w, at| {
+            let field = |w: &mut Self, ty, offset| w.b.ins().load(ty, fixed(), at, offset);
+            let columns = field(w, types::I64, offset!(Sink, columns));
+            let [head, column, after] = [(); 3].map(|()| w.b.create_block());
+            let zero = w.b.ins().iconst(types::I64, 0);
+            w.b.ins().jump(head, &[BlockArg::Value(zero)]);
+            w.b.switch_to_block(head);
+            let c = w.b.append_block_param(head, types::I64);
+            let full = w.b.ins().icmp(IntCC::Equal, c, columns);
+            w.b.ins().brif(full, after, &[], column, &[]);
+            w.b.switch_to_block(column);
+            let data = field(w, pointer, offset!(Sink, data));
+            let indices = field(w, pointer, offset!(Sink, indices));
+            let first = w.b.ins().imul(i, columns);
+            let first = w.b.ins().ishl_imm_s(first, 3);
+            let row = w.b.ins().iadd(data, first);
+            let at_c = w.b.ins().ishl_imm_s(c, 3);
+            let index_at = w.b.ins().iadd(indices, at_c);
+            let index = w.b.ins().load(types::I64, fixed(), index_at, 0);
+            let index = w.b.ins().ishl_imm_s(index, 3);
+            let signal_at = w.b.ins().iadd(w.frame.signals, index);
+            let v = w.b.ins().load(types::F64, flags(), signal_at, 0);
+            let value_at = w.b.ins().iadd(row, at_c);
+            w.b.ins().store(flags(), v, value_at, 0);
+            let c = w.b.ins().iadd_imm_s(c, 1);
+            w.b.ins().jump(head, &[BlockArg::Value(c)]);
+            w.b.switch_to_block(after);
+        });
+    }
+
+    /// `body` for the address of each element of the step frame's list at offset `list`
+    /// (`count` at offset `count`, each `size` bytes): inline for the first
+    /// [`INLINE_ELEMENTS`], in a loop for the rest.
+    fn each(&mut self, list: i32, count: i32, size: usize, mut body: impl FnMut(&mut Self, Value)) {
+        let step = self.params[1];
+        let pointer = self.b.func.dfg.value_type(step);
+        let base = self.b.ins().load(pointer, fixed(), step, list);
+        let n = self.b.ins().load(types::I64, fixed(), step, count);
+        let size = i64::try_from(size).expect("a small element");
         let after = self.b.create_block();
-        for s in 0..MAX_SINKS {
-            let (sink, column_head, column, next) = (
-                self.b.create_block(),
-                self.b.create_block(),
-                self.b.create_block(),
-                self.b.create_block(),
-            );
-            let s = i64::try_from(s).expect("a few sinks");
-            let given = self
-                .b
-                .ins()
-                .icmp_imm_s(IntCC::SignedGreaterThan, n_sinks, s);
-            self.b.ins().brif(given, sink, &[], after, &[]);
-            self.b.switch_to_block(sink);
-            let at = i32::try_from(s * std::mem::size_of::<Sink>() as i64).expect("small");
-            let times = field(self, pointer, sinks, at + offset!(Sink, t));
-            let offset = self.b.ins().ishl_imm_s(i, 3);
-            let time_at = self.b.ins().iadd(times, offset);
-            self.b.ins().store(flags(), t, time_at, 0);
-            let columns = field(self, types::I64, sinks, at + offset!(Sink, columns));
-            let zero = self.b.ins().iconst(types::I64, 0);
-            self.b.ins().jump(column_head, &[BlockArg::Value(zero)]);
-            // each of its columns
-            self.b.switch_to_block(column_head);
-            let c = self.b.append_block_param(column_head, types::I64);
-            let full = self.b.ins().icmp(IntCC::Equal, c, columns);
-            self.b.ins().brif(full, next, &[], column, &[]);
-            self.b.switch_to_block(column);
-            let data = field(self, pointer, sinks, at + offset!(Sink, data));
-            let indices = field(self, pointer, sinks, at + offset!(Sink, indices));
-            let first = self.b.ins().imul(i, columns);
-            let first = self.b.ins().ishl_imm_s(first, 3);
-            let row = self.b.ins().iadd(data, first);
-            let offset = self.b.ins().ishl_imm_s(c, 3);
-            let index_at = self.b.ins().iadd(indices, offset);
-            let index = self.b.ins().load(types::I64, fixed(), index_at, 0);
-            let index = self.b.ins().ishl_imm_s(index, 3);
-            let signal_at = self.b.ins().iadd(self.frame.signals, index);
-            let v = self.b.ins().load(types::F64, flags(), signal_at, 0);
-            let value_at = self.b.ins().iadd(row, offset);
-            self.b.ins().store(flags(), v, value_at, 0);
-            let c = self.b.ins().iadd_imm_s(c, 1);
-            self.b.ins().jump(column_head, &[BlockArg::Value(c)]);
-            self.b.switch_to_block(next);
+        for k in 0..INLINE_ELEMENTS {
+            let here = self.b.create_block();
+            let given = self.b.ins().icmp_imm_s(IntCC::SignedGreaterThan, n, k);
+            self.b.ins().brif(given, here, &[], after, &[]);
+            self.b.switch_to_block(here);
+            let at = self.b.ins().iadd_imm_s(base, k * size);
+            body(self, at);
         }
-        self.b.ins().jump(after, &[]);
+        let (head, next) = (self.b.create_block(), self.b.create_block());
+        let first = self.b.ins().iconst(types::I64, INLINE_ELEMENTS);
+        self.b.ins().jump(head, &[BlockArg::Value(first)]);
+        self.b.switch_to_block(head);
+        let k = self.b.append_block_param(head, types::I64);
+        let ended = self.b.ins().icmp(IntCC::SignedGreaterThanOrEqual, k, n);
+        self.b.ins().brif(ended, after, &[], next, &[]);
+        self.b.switch_to_block(next);
+        let at = self.b.ins().imul_imm_s(k, size);
+        let at = self.b.ins().iadd(base, at);
+        body(self, at);
+        let k = self.b.ins().iadd_imm_s(k, 1);
+        self.b.ins().jump(head, &[BlockArg::Value(k)]);
         self.b.switch_to_block(after);
     }
 
@@ -836,6 +880,13 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         self.exits.push((self.fail, code));
         for (exit, code) in std::mem::take(&mut self.exits) {
             self.b.switch_to_block(exit);
+            if let Some(done) = self.steps_done {
+                let step = self.params[1];
+                let pointer = self.b.func.dfg.value_type(step);
+                let at = offset!(StepFrame, done);
+                let done_at = self.b.ins().load(pointer, fixed(), step, at);
+                self.b.ins().store(flags(), done, done_at, 0);
+            }
             let failed = self.b.ins().iconst(types::I32, i64::from(code));
             self.b.ins().return_(&[failed]);
         }

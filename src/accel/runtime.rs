@@ -43,9 +43,6 @@ pub struct StepFrame {
     pub h: f64,
     /// The time at its end, where the outputs are evaluated (s).
     pub t_next: f64,
-    /// Where the state at each step's end goes too (the workspace's copy of the state its
-    /// outputs were evaluated at).
-    pub held_x: *mut f64,
     /// The compiled solver stage the step calls, when it does not hold the stages inline.
     pub stage: Option<Entry>,
     /// A solver stage's states and derivatives, when the step calls it (twice the states).
@@ -60,25 +57,25 @@ pub struct StepFrame {
     pub end_index: u64,
     /// Where the code counts the steps it completed (each fine, its row recorded).
     pub done: *mut u64,
-    /// Set (non-zero) when the run is to stop: the code takes no step after the one it is in.
+    /// Set (non-zero) when the run is to stop: the code reads it every 256 steps and takes no
+    /// step after.
     pub interrupt: *const u8,
+    /// Where the time at the end of each step that went well goes: after the `i`-th step
+    /// (from 0) of a call, `times[i]` is that time. It has room for a time per step the call
+    /// may take.
+    pub times: *mut f64,
     /// The recorders that take a row after each step that went well.
     pub sinks: *const Sink,
-    /// How many (at most [`MAX_SINKS`]).
+    /// How many.
     pub n_sinks: u64,
 }
 
-/// The most recorders compiled steps record into (a run's log and its metrics' probes).
-pub const MAX_SINKS: usize = 2;
-
 /// A recorder's free rows, which compiled steps fill: after the `i`-th step (from 0) of a
-/// call, `t[i]` is the time at its end and `data[i·columns + c]` signal `indices[c]` there.
-/// Its buffers have room for a row per step the call may take.
+/// call, `data[i·columns + c]` is signal `indices[c]` at the step's end. Its buffer has room
+/// for a row per step the call may take.
 #[repr(C)]
 #[derive(Debug, Clone, Copy)]
 pub struct Sink {
-    /// The first free time.
-    pub t: *mut f64,
     /// The first free row.
     pub data: *mut f64,
     /// The signals a row holds (indices into the signal buffer).
@@ -227,8 +224,7 @@ pub const BINARY: [extern "C" fn(f64, f64) -> f64; Binary::ALL.len()] = [
 /// A compiled evaluation's entry point.
 pub type Entry = unsafe extern "C" fn(frame: *const Frame) -> u32;
 
-/// A compiled RK4 step: 0 when it went well (every stage, the state at the end and the
-/// outputs and derivatives there finite), else the code of what failed
+/// Compiled RK4 steps: 0 when they went well, else the code of the step that failed
 /// ([`super::codegen::compile_rk4_step`]).
 pub type StepEntry = unsafe extern "C" fn(frame: *const Frame, step: *const StepFrame) -> u32;
 

@@ -9,7 +9,7 @@ use std::sync::atomic::AtomicBool;
 use super::emitted::{EmittedForms, Form};
 use super::{Evaluation, Held, Kernel, Model, ModelFault, Plan, Point, Task, Workspace};
 use crate::accel::program::{FormulaOp, Instr, Program};
-use crate::accel::runtime::{BINARY, Frame, Helpers, MAX_SINKS, SIN_COS, Sink, StepFrame, UNARY};
+use crate::accel::runtime::{BINARY, Frame, Helpers, SIN_COS, Sink, StepFrame, UNARY};
 use crate::accel::{Compiled, Constants, Report, Rk4Step};
 use crate::blocks::Inline;
 use crate::blocks::emit::{Binary, Emitter, Num, Unary};
@@ -41,7 +41,7 @@ pub struct StepBuffers {
 
 /// Fixed RK4 steps for [`Model::rk4_steps`] to take: the first from `t` of `h` to `t_next`,
 /// each after it of `dt` to the next point `t0 + k·dt` of the grid, at most `steps` (at least
-/// one), each step's row recorded into `sinks`; the steps stop early when `interrupt` is set.
+/// one), each step's end recorded into `times` and its row into `sinks`; the steps stop early when `interrupt` is set.
 #[derive(Debug, Clone, Copy)]
 pub struct Rk4Steps<'s> {
     /// The first step's start (s).
@@ -58,7 +58,9 @@ pub struct Rk4Steps<'s> {
     pub end_index: u64,
     /// The most steps.
     pub steps: u64,
-    /// The recorders' rows, with room for a row per step.
+    /// Where each step's end goes, with room for a time per step.
+    pub times: *mut f64,
+    /// The recorders that take each step's row, with room for a row per step.
     pub sinks: &'s [Sink],
     /// The run's interrupt.
     pub interrupt: Option<&'s AtomicBool>,
@@ -748,17 +750,12 @@ impl Model {
             helpers: &HELPERS,
             outlined: std::ptr::null(),
         };
-        assert!(
-            steps.sinks.len() <= MAX_SINKS,
-            "more sinks than the code records"
-        );
         /// What the code reads when no one can interrupt the run.
         static NEVER: AtomicBool = AtomicBool::new(false);
         let mut done = 0;
         let step = StepFrame {
             h: steps.h,
             t_next: steps.t_next,
-            held_x: ws.major_x.as_mut_ptr(),
             stage: accelerated.stage,
             work: work.as_mut_ptr(),
             steps: steps.steps.max(1),
@@ -767,6 +764,7 @@ impl Model {
             end_index: steps.end_index,
             done: &raw mut done,
             interrupt: steps.interrupt.unwrap_or(&NEVER).as_ptr().cast(),
+            times: steps.times,
             sinks: steps.sinks.as_ptr(),
             n_sinks: steps.sinks.len() as u64,
         };
@@ -782,6 +780,8 @@ impl Model {
             0 => steps.t_next,
             _ => steps.t0 + (steps.end_index + j) as f64 * steps.dt,
         };
+        // the workspace's copy of the state its outputs are of
+        ws.major_x.copy_from_slice(x);
         let last = match status {
             // `x` is the state at the step's end, and the workspace's copy of it
             2 => {

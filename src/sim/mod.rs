@@ -4,7 +4,8 @@
 //! discrete states advance (memory blocks latch their input), then the solver integrates to
 //! `t_{n+1}`. A block fault or a non-finite signal or state stops the run at that step, naming
 //! the block, the signal and the time; everything recorded up to then is kept. An interrupt
-//! (Ctrl-C) stops the run at the current step in the same way. A variable-step method chooses
+//! (Ctrl-C) stops the run at the current step in the same way (compiled steps read it every
+//! 256 steps). A variable-step method chooses
 //! its steps, ending them on breakpoints and sample hits; zero crossings cut a step back to the
 //! event (`src/sim/crossings.rs`). The buffers of a fixed-step run without events are
 //! allocated before the loop starts, so the loop allocates nothing; recordings of unknown
@@ -14,10 +15,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 mod crossings;
+mod rows;
 
 use crossings::Crossings;
+use rows::OpenRows;
 
-use crate::accel::runtime::Sink;
 use crate::blocks::History;
 use crate::diagram::SolverSettings;
 use crate::events::{EventRecord, StepInterpolant};
@@ -73,38 +75,6 @@ impl Recorder {
         }
         self.t.push(t);
         self.data.extend(self.indices.iter().map(|&i| signals[i]));
-    }
-
-    /// Room for `rows` more rows, which compiled steps fill ([`Sink`]); `None` when the
-    /// buffers have not that much room.
-    fn sink(&mut self, rows: usize) -> Option<Sink> {
-        let columns = self.indices.len();
-        if !(self.t.capacity() - self.t.len() >= rows
-            && (columns == 0
-                || self.data.capacity() - self.data.len() >= rows.checked_mul(columns)?))
-        {
-            return None;
-        }
-        Some(Sink {
-            t: self.t.spare_capacity_mut().as_mut_ptr().cast(),
-            data: self.data.spare_capacity_mut().as_mut_ptr().cast(),
-            indices: self.indices.as_ptr(),
-            columns: columns as u64,
-        })
-    }
-
-    /// Takes the first `rows` rows of the recorder's last [`Recorder::sink`] in.
-    ///
-    /// # Safety
-    /// They were all written.
-    unsafe fn commit(&mut self, rows: usize) {
-        let columns = self.indices.len();
-        // SAFETY: the rows lie in the room the sink had (the caller asked for at least as
-        // many), and they were written (the caller's promise).
-        unsafe {
-            self.t.set_len(self.t.len() + rows);
-            self.data.set_len(self.data.len() + rows * columns);
-        }
     }
 
     /// Number of recorded rows.
@@ -258,11 +228,13 @@ impl System for ModelSystem<'_> {
     }
 }
 
-/// What a run taking the model's compiled RK4 steps ([`Model::rk4_steps`]) keeps: the
-/// buffers swapped in, and the steps' work (the solver's own counts the others).
+/// What a run taking the model's compiled RK4 steps ([`Model::rk4_steps`]) keeps: their
+/// buffers, their work (the solver's own counts the others) and the rows they record.
 struct CompiledStep {
     buffers: StepBuffers,
     stats: Stats,
+    /// The room in the recorders the steps write their rows into.
+    rows: OpenRows,
 }
 
 /// A run in progress: states, workspace, solver and recorders, all allocated by [`Run::new`]
@@ -406,6 +378,7 @@ impl<'m> Run<'m> {
             run.compiled_step = Some(Box::new(CompiledStep {
                 buffers: model.step_buffers(),
                 stats: Stats::default(),
+                rows: OpenRows::new(model, &run.histories),
             }));
         }
         let t0 = settings.t0;
@@ -601,10 +574,11 @@ impl<'m> Run<'m> {
         self.wall_s += started.elapsed().as_secs_f64();
     }
 
-    /// Takes steps compiled from `t`, the first of length `h` to `t_next`, up to step `last_step`, when the
-    /// run can ([`Model::rk4_steps`]): `None` when it took none (the solver then takes the
-    /// step), else whether the outputs at the end of the last were fine. The steps record their rows themselves when the recorders
-    /// keep every step and have room; else the run takes one step at a time and records it.
+    /// Takes steps compiled from `t`, the first of length `h` to `t_next`, up to step
+    /// `last_step`, when the run can ([`Model::rk4_steps`]): `None` when it took none (the
+    /// solver then takes the step), else whether the outputs at the end of the last were fine.
+    /// The steps record their rows themselves when the recorders keep every step and have
+    /// room; else the run takes one step and records it.
     fn compiled_rk4_steps(
         &mut self,
         t: f64,
@@ -613,24 +587,20 @@ impl<'m> Run<'m> {
         last_step: u64,
         interrupt: Option<&AtomicBool>,
     ) -> Option<Result<(), ModelFault>> {
-        self.compiled_step.as_ref()?;
+        let step = self.compiled_step.as_deref_mut()?;
         let k = self.done;
         // the steps after the first are whole steps of the grid (not a short last one)
         let whole = self.steps - u64::from(self.short_last);
         let mut steps = last_step.min(whole).saturating_sub(k).max(1);
-        let recorded = self.histories.is_empty() && self.max_rows.is_none() && self.log.every == 1;
+        let every_step = self.max_rows.is_none() && self.log.every == 1;
         let rows = usize::try_from(steps).unwrap_or(usize::MAX);
-        let both = match (self.log.sink(rows), self.probes.sink(rows)) {
-            (Some(log), Some(probes)) if recorded => Some([log, probes]),
-            _ => None,
-        };
-        let sinks: &[Sink] = match &both {
-            Some(both) => both,
-            None => {
-                steps = 1;
-                &[]
-            }
-        };
+        let open = every_step
+            && step
+                .rows
+                .open(rows, &mut self.log, &mut self.probes, &mut self.histories);
+        if !open {
+            steps = 1;
+        }
         let request = Rk4Steps {
             t,
             h,
@@ -639,10 +609,10 @@ impl<'m> Run<'m> {
             dt: self.settings.dt,
             end_index: k + 1,
             steps,
-            sinks,
+            times: step.rows.times,
+            sinks: &step.rows.sinks,
             interrupt,
         };
-        let step = self.compiled_step.as_deref_mut()?;
         let taken = self.model.rk4_steps(
             &request,
             &mut self.x,
@@ -650,13 +620,14 @@ impl<'m> Run<'m> {
             &mut self.xd,
             &mut self.ws,
         );
-        let rows = taken.as_ref().map_or(0, |taken| taken.done);
-        if !sinks.is_empty() {
+        if open {
+            let rows = taken.as_ref().map_or(0, |taken| taken.done);
             let rows = usize::try_from(rows).expect("rows that fit the buffers");
-            // SAFETY: the steps that went well recorded their rows into the sinks.
+            // SAFETY: the room was opened just now, and the steps that went well recorded
+            // their rows into it.
             unsafe {
-                self.log.commit(rows);
-                self.probes.commit(rows);
+                step.rows
+                    .commit(rows, &mut self.log, &mut self.probes, &mut self.histories);
             }
         }
         let taken = taken?;
@@ -666,9 +637,9 @@ impl<'m> Run<'m> {
         // a step whose outputs failed counts its stages, not its outputs
         self.outputs_evaluated += taken.done + u64::from(matches!(taken.last, Some(Ok(()))));
         self.done = k + taken.done;
-        if sinks.is_empty() && taken.done == 1 {
+        if !open && taken.done == 1 {
             // one step, which the run records
-            if let Err(fault) = self.record_step(request.t_next) {
+            if let Err(fault) = self.record_step(t_next) {
                 return Some(Err(fault));
             }
         } else if taken.done > 0 {
