@@ -501,8 +501,9 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         }
     }
 
-    /// The body of the RK4 steps ([`compile_rk4_step`]): a loop whose head holds the state,
-    /// the step's start, length and end, the grid index of its end and the steps done.
+    /// The body of the RK4 steps ([`compile_rk4_step`]): a loop whose head holds the step's
+    /// start, length and end, the grid index of its end and the steps done, and reads the
+    /// state from the frame (the step before wrote it: carried in registers, it was spilled).
     fn rk4_step(&mut self, programs: StepPrograms<'a>) -> Result<(), String> {
         let StepPrograms {
             first,
@@ -522,10 +523,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         let (x0, dx0) = (self.frame.x, self.frame.dx);
         let head = self.b.create_block();
         let zero = self.b.ins().iconst(types::I64, 0);
-        let start: Vec<BlockArg> = [self.frame.t, h, t_next, end, zero]
-            .iter()
-            .map(|&v| BlockArg::Value(v))
-            .collect();
+        let start = [self.frame.t, h, t_next, end, zero].map(BlockArg::Value);
         self.b.ins().jump(head, &start);
         self.b.switch_to_block(head);
         let param = |w: &mut Self, ty| w.b.append_block_param(head, ty);
@@ -579,7 +577,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         for (i, &v) in x_end.iter().enumerate() {
             self.store(x0, i, v);
         }
-        self.states = Some(x_end.clone());
+        self.states = Some(x_end);
         self.derivatives = None;
         self.frame.t = t_next;
         self.frame.t_step = t_next;

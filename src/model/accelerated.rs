@@ -41,7 +41,8 @@ pub struct StepBuffers {
 
 /// Fixed RK4 steps for [`Model::rk4_steps`] to take: the first from `t` of `h` to `t_next`,
 /// each after it of `dt` to the next point `t0 + k·dt` of the grid, at most `steps` (at least
-/// one), each step's end recorded into `times` and its row into `sinks`; the steps stop early when `interrupt` is set.
+/// one), each step's end recorded into `times` and its row into `sinks`; the steps stop early
+/// when `interrupt` is set.
 #[derive(Debug, Clone, Copy)]
 pub struct Rk4Steps<'s> {
     /// The first step's start (s).
@@ -692,7 +693,11 @@ impl Model {
     /// updates between the steps latched, and the workspace holds the outputs there as after
     /// [`Model::outputs`] ([`Rk4Taken`] says how many went well and how the last ended; when
     /// the compiled outputs were not all finite it evaluates them itself, to name the fault).
-    pub fn rk4_steps(
+    ///
+    /// # Safety
+    /// `steps.times` has room for `steps.steps` times, each sink's `data` for as many of its
+    /// rows, and each sink's `indices` are indices into this model's signal buffer.
+    pub unsafe fn rk4_steps(
         &self,
         steps: &Rk4Steps,
         x: &mut [f64],
@@ -768,9 +773,11 @@ impl Model {
             sinks: steps.sinks.as_ptr(),
             n_sinks: steps.sinks.len() as u64,
         };
-        // SAFETY: the buffers have the model's sizes (checked above), the sinks room for a
-        // row per step (the caller's promise), the step was compiled from this model's
-        // programs, which call no block through the engine (so `env` is not read).
+        // SAFETY: the buffers have the model's sizes (checked above), the times and sinks
+        // room for a row per step and indices into the signals (the caller's promise), the
+        // step was compiled from this model's programs, which call no block through the
+        // engine (so `env` is not read). The interrupt is a byte that the code reads with a
+        // plain load (atomic on the machines Cranelift compiles for).
         let status = unsafe { accelerated.compiled.run_rk4_step(&mut frame, &step) }?;
         if status == 1 && done == 0 {
             return None;

@@ -613,13 +613,17 @@ impl<'m> Run<'m> {
             sinks: &step.rows.sinks,
             interrupt,
         };
-        let taken = self.model.rk4_steps(
-            &request,
-            &mut self.x,
-            &mut step.buffers,
-            &mut self.xd,
-            &mut self.ws,
-        );
+        // SAFETY: the times and sinks are the room just opened (or the spare time, for one
+        // step), for `steps` rows, of the recorders of this model's columns and inputs.
+        let taken = unsafe {
+            self.model.rk4_steps(
+                &request,
+                &mut self.x,
+                &mut step.buffers,
+                &mut self.xd,
+                &mut self.ws,
+            )
+        };
         if open {
             let rows = taken.as_ref().map_or(0, |taken| taken.done);
             let rows = usize::try_from(rows).expect("rows that fit the buffers");
