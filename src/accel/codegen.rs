@@ -674,30 +674,22 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         self.each(sinks, n_sinks, std::mem::size_of::<Sink>(), |w, at| {
             let field = |w: &mut Self, ty, offset| w.b.ins().load(ty, fixed(), at, offset);
             let columns = field(w, types::I64, offset!(Sink, columns));
-            let [head, column, after] = [(); 3].map(|()| w.b.create_block());
             let zero = w.b.ins().iconst(types::I64, 0);
-            w.b.ins().jump(head, &[BlockArg::Value(zero)]);
-            w.b.switch_to_block(head);
-            let c = w.b.append_block_param(head, types::I64);
-            let full = w.b.ins().icmp(IntCC::Equal, c, columns);
-            w.b.ins().brif(full, after, &[], column, &[]);
-            w.b.switch_to_block(column);
-            let data = field(w, pointer, offset!(Sink, data));
-            let indices = field(w, pointer, offset!(Sink, indices));
-            let first = w.b.ins().imul(i, columns);
-            let first = w.b.ins().ishl_imm_s(first, 3);
-            let row = w.b.ins().iadd(data, first);
-            let at_c = w.b.ins().ishl_imm_s(c, 3);
-            let index_at = w.b.ins().iadd(indices, at_c);
-            let index = w.b.ins().load(types::I64, fixed(), index_at, 0);
-            let index = w.b.ins().ishl_imm_s(index, 3);
-            let signal_at = w.b.ins().iadd(w.frame.signals, index);
-            let v = w.b.ins().load(types::F64, flags(), signal_at, 0);
-            let value_at = w.b.ins().iadd(row, at_c);
-            w.b.ins().store(flags(), v, value_at, 0);
-            let c = w.b.ins().iadd_imm_s(c, 1);
-            w.b.ins().jump(head, &[BlockArg::Value(c)]);
-            w.b.switch_to_block(after);
+            w.counted_loop(zero, columns, |w, c| {
+                let data = field(w, pointer, offset!(Sink, data));
+                let indices = field(w, pointer, offset!(Sink, indices));
+                let first = w.b.ins().imul(i, columns);
+                let first = w.b.ins().ishl_imm_s(first, 3);
+                let row = w.b.ins().iadd(data, first);
+                let at_c = w.b.ins().ishl_imm_s(c, 3);
+                let index_at = w.b.ins().iadd(indices, at_c);
+                let index = w.b.ins().load(types::I64, fixed(), index_at, 0);
+                let index = w.b.ins().ishl_imm_s(index, 3);
+                let signal_at = w.b.ins().iadd(w.frame.signals, index);
+                let v = w.b.ins().load(types::F64, flags(), signal_at, 0);
+                let value_at = w.b.ins().iadd(row, at_c);
+                w.b.ins().store(flags(), v, value_at, 0);
+            });
         });
     }
 
@@ -710,26 +702,36 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         let base = self.b.ins().load(pointer, fixed(), step, list);
         let n = self.b.ins().load(types::I64, fixed(), step, count);
         let size = i64::try_from(size).expect("a small element");
-        let after = self.b.create_block();
+        let end = self.b.create_block();
         for k in 0..INLINE_ELEMENTS {
             let here = self.b.create_block();
             let given = self.b.ins().icmp_imm_s(IntCC::SignedGreaterThan, n, k);
-            self.b.ins().brif(given, here, &[], after, &[]);
+            self.b.ins().brif(given, here, &[], end, &[]);
             self.b.switch_to_block(here);
             let at = self.b.ins().iadd_imm_s(base, k * size);
             body(self, at);
         }
-        let (head, next) = (self.b.create_block(), self.b.create_block());
+        // the rest
         let first = self.b.ins().iconst(types::I64, INLINE_ELEMENTS);
-        self.b.ins().jump(head, &[BlockArg::Value(first)]);
+        self.counted_loop(first, n, |w, k| {
+            let at = w.b.ins().imul_imm_s(k, size);
+            let at = w.b.ins().iadd(base, at);
+            body(w, at);
+        });
+        self.b.ins().jump(end, &[]);
+        self.b.switch_to_block(end);
+    }
+
+    /// `body` for each `k` from `from` up to (not including) `until`, in a loop.
+    fn counted_loop(&mut self, from: Value, until: Value, mut body: impl FnMut(&mut Self, Value)) {
+        let [head, next, after] = [(); 3].map(|()| self.b.create_block());
+        self.b.ins().jump(head, &[BlockArg::Value(from)]);
         self.b.switch_to_block(head);
         let k = self.b.append_block_param(head, types::I64);
-        let ended = self.b.ins().icmp(IntCC::SignedGreaterThanOrEqual, k, n);
+        let ended = self.b.ins().icmp(IntCC::SignedGreaterThanOrEqual, k, until);
         self.b.ins().brif(ended, after, &[], next, &[]);
         self.b.switch_to_block(next);
-        let at = self.b.ins().imul_imm_s(k, size);
-        let at = self.b.ins().iadd(base, at);
-        body(self, at);
+        body(self, k);
         let k = self.b.ins().iadd_imm_s(k, 1);
         self.b.ins().jump(head, &[BlockArg::Value(k)]);
         self.b.switch_to_block(after);
