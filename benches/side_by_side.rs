@@ -1,5 +1,5 @@
-//! The accelerated lane change against the hand-fused model, timed side by side: one run of
-//! each in turn, many rounds, in one process. On a shared machine a burst of another job's
+//! The accelerated lane change against the hand-fused model and the interpreter, timed side
+//! by side: one run of each in turn, many rounds, in one process. On a shared machine a burst of another job's
 //! work slows whichever run it meets; the least time of each, and the median of the rounds'
 //! ratios, see through it where two benchmarks run one after the other do not.
 //!
@@ -42,15 +42,25 @@ fn main() {
     println!(
         "{rounds} rounds; times in ms: least and median; accelerated / fused: least over least, median of the rounds' ratios"
     );
-    println!("| lane change | accelerated | fused | accelerated / fused |");
-    println!("|---|---|---|---|");
+    println!("| lane change | interpreted | accelerated | fused | accelerated / fused |");
+    println!("|---|---|---|---|---|");
     for (name, suspension) in [("passive", Suspension::Passive), ("mr", Suspension::Mr)] {
         for speed in [40.0, 60.0] {
+            let (slow, slow_info) = lane_change(name, speed, false);
+            let slow_none = recording(&slow, &slow_info, false);
             let (model, info) = lane_change(name, speed, true);
             let none = recording(&model, &info, false);
             let fused = FusedDlc::new(speed, suspension);
-            let (mut fast, mut hand, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
+            let [mut interpreted, mut fast, mut hand, mut ratios] = [(); 4].map(|()| Vec::new());
             for _ in 0..rounds {
+                interpreted.push(seconds(|| {
+                    std::hint::black_box(simulate(
+                        &slow,
+                        &slow_info.solver,
+                        slow_none.clone(),
+                        None,
+                    ));
+                }));
                 let a = seconds(|| {
                     std::hint::black_box(simulate(&model, &info.solver, none.clone(), None));
                 });
@@ -61,12 +71,12 @@ fn main() {
             }
             let least = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
             let (least_a, least_f) = (least(&fast), least(&hand));
+            let ms = |v: &mut Vec<f64>| format!("{:.3} / {:.3}", least(v) * 1e3, median(v) * 1e3);
             println!(
-                "| {name}, {speed} km/h | {:.3} / {:.3} | {:.3} / {:.3} | **{:.3}** / {:.3} |",
-                least_a * 1e3,
-                median(&mut fast) * 1e3,
-                least_f * 1e3,
-                median(&mut hand) * 1e3,
+                "| {name}, {speed} km/h | {} | {} | {} | **{:.3}** / {:.3} |",
+                ms(&mut interpreted),
+                ms(&mut fast),
+                ms(&mut hand),
                 least_a / least_f,
                 median(&mut ratios)
             );
