@@ -242,8 +242,8 @@ fn faults_name_the_same_block_signal_and_time_accelerated() {
     }
 }
 
-/// The lane change (MR: its memories latch between the steps) and the quarter car, built as
-/// `overrides` say and accelerated or not, for the tests of a run's pieces.
+/// The lane change (MR: its memories latch between the steps, its track keeps a history), its
+/// first 6 s, and the quarter car, accelerated or not, for the tests of a run's pieces.
 fn step_models(
     accelerate: bool,
 ) -> Vec<(
@@ -253,6 +253,7 @@ fn step_models(
 )> {
     let mr = Overrides {
         variants: vec![("suspension".into(), "mr".into())],
+        t_end: Some(6.0),
         accelerate,
         ..Overrides::default()
     };
@@ -318,13 +319,16 @@ fn an_interrupt_stops_a_run_of_compiled_steps() {
         max_rows: None,
     };
     let interrupt = AtomicBool::new(false);
-    let outcome = std::thread::scope(|scope| {
+    // the run made before the clock starts, so that its steps start at once
+    let mut run = Run::new(&model, &settings, recording);
+    std::thread::scope(|scope| {
         scope.spawn(|| {
             std::thread::sleep(std::time::Duration::from_millis(200));
             interrupt.store(true, Ordering::Relaxed);
         });
-        simulate(&model, &settings, recording, Some(&interrupt))
+        run.advance(u64::MAX, Some(&interrupt));
     });
+    let outcome = run.finish();
     assert_eq!(outcome.status, blocksim::sim::Status::Interrupted);
     assert!(outcome.steps > 0 && outcome.steps < settings.steps());
     // a row for the start and one for each step taken, the last at the time reached
