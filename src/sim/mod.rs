@@ -609,7 +609,7 @@ impl<'m> Run<'m> {
             dt: self.settings.dt,
             end_index: k + 1,
             steps,
-            times: step.rows.times,
+            times: step.rows.times(),
             sinks: &step.rows.sinks,
             interrupt,
         };

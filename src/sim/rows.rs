@@ -13,11 +13,10 @@ use crate::model::Model;
 pub(super) struct OpenRows {
     /// Each history port's signals (indices into the signal buffer), in order.
     port_indices: Vec<Vec<usize>>,
-    /// The first free time of the log, or of a time of this when no room is open (a single
-    /// step recorded by the run).
-    pub times: *mut f64,
-    /// A time that a step whose row the run records itself writes.
-    spare_time: Box<f64>,
+    /// The first free time of the log, when room is open.
+    open_times: Option<*mut f64>,
+    /// Where a step whose row the run records itself writes its time.
+    spare_time: f64,
     /// The first free row of each recorder that has columns: the log, the probes, each
     /// history's ports.
     pub sinks: Vec<Sink>,
@@ -30,17 +29,21 @@ impl OpenRows {
             .iter()
             .flat_map(|(b, _)| model.input_slots(*b).iter().map(|s| s.range().collect()))
             .collect();
-        let mut spare_time = Box::new(0.0);
         Self {
-            times: &raw mut *spare_time,
-            spare_time,
+            open_times: None,
+            spare_time: 0.0,
             sinks: Vec::with_capacity(2 + port_indices.len()),
             port_indices,
         }
     }
 
+    /// Where the steps write their times: the log's room when it is open, else room for one.
+    pub fn times(&mut self) -> *mut f64 {
+        self.open_times.unwrap_or(&raw mut self.spare_time)
+    }
+
     /// Opens room for `rows` rows in every recorder: whether they all have it (else none is
-    /// open, and [`OpenRows::times`] has room for one).
+    /// open).
     pub fn open(
         &mut self,
         rows: usize,
@@ -63,7 +66,7 @@ impl OpenRows {
         histories: &mut [(usize, History)],
     ) -> Option<()> {
         self.sinks.clear();
-        self.times = room(&mut log.t, rows)?;
+        self.open_times = Some(room(&mut log.t, rows)?);
         room(&mut probes.t, rows)?;
         for recorder in [log, probes] {
             let columns = recorder.indices.len();
@@ -132,7 +135,7 @@ impl OpenRows {
     /// Closes the room: a step writes its time into the spare one.
     fn close(&mut self) {
         self.sinks.clear();
-        self.times = &raw mut *self.spare_time;
+        self.open_times = None;
     }
 }
 
