@@ -528,8 +528,8 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         self.b.switch_to_block(head);
         let param = |w: &mut Self, ty| w.b.append_block_param(head, ty);
         let [t, h, t_next] = [(); 3].map(|()| param(self, types::F64));
-        let x: Vec<Value> = (0..n).map(|i| self.load(x0, i)).collect();
         let [end, done] = [(); 2].map(|()| param(self, types::I64));
+        let x: Vec<Value> = (0..n).map(|i| self.load(x0, i)).collect();
         // a failure exit says how many steps were done
         self.steps_done = Some(done);
         // the stages' sources hold the pieces they had at the step's start
