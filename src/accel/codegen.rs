@@ -515,7 +515,6 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             call_stages,
         } = programs;
         let step = self.params[1];
-        let pointer = self.b.func.dfg.value_type(step);
         let field = |w: &mut Self, ty, offset| w.b.ins().load(ty, fixed(), step, offset);
         let h = field(self, types::F64, offset!(StepFrame, h));
         let t_next = field(self, types::F64, offset!(StepFrame, t_next));
@@ -615,9 +614,19 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
             self.next_step(head, done, end, t_next, stop);
         }
         self.b.switch_to_block(stop);
-        let done_at = field(self, pointer, offset!(StepFrame, done));
-        self.b.ins().store(flags(), done, done_at, 0);
+        self.write_steps_done(done);
         Ok(())
+    }
+
+    /// Writes `done`, the steps the loop completed, where the step frame says.
+    fn write_steps_done(&mut self, done: Value) {
+        let step = self.params[1];
+        let pointer = self.b.func.dfg.value_type(step);
+        let done_at = self
+            .b
+            .ins()
+            .load(pointer, fixed(), step, offset!(StepFrame, done));
+        self.b.ins().store(flags(), done, done_at, 0);
     }
 
     /// Goes on to the step after the `done`-th of the call, which ended at `t` on grid point
@@ -674,13 +683,13 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         self.each(sinks, n_sinks, std::mem::size_of::<Sink>(), |w, at| {
             let field = |w: &mut Self, ty, offset| w.b.ins().load(ty, fixed(), at, offset);
             let columns = field(w, types::I64, offset!(Sink, columns));
+            let data = field(w, pointer, offset!(Sink, data));
+            let indices = field(w, pointer, offset!(Sink, indices));
+            let first = w.b.ins().imul(i, columns);
+            let first = w.b.ins().ishl_imm_s(first, 3);
+            let row = w.b.ins().iadd(data, first);
             let zero = w.b.ins().iconst(types::I64, 0);
             w.counted_loop(zero, columns, |w, c| {
-                let data = field(w, pointer, offset!(Sink, data));
-                let indices = field(w, pointer, offset!(Sink, indices));
-                let first = w.b.ins().imul(i, columns);
-                let first = w.b.ins().ishl_imm_s(first, 3);
-                let row = w.b.ins().iadd(data, first);
                 let at_c = w.b.ins().ishl_imm_s(c, 3);
                 let index_at = w.b.ins().iadd(indices, at_c);
                 let index = w.b.ins().load(types::I64, fixed(), index_at, 0);
@@ -881,11 +890,7 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         for (exit, code) in std::mem::take(&mut self.exits) {
             self.b.switch_to_block(exit);
             if let Some(done) = self.steps_done {
-                let step = self.params[1];
-                let pointer = self.b.func.dfg.value_type(step);
-                let at = offset!(StepFrame, done);
-                let done_at = self.b.ins().load(pointer, fixed(), step, at);
-                self.b.ins().store(flags(), done, done_at, 0);
+                self.write_steps_done(done);
             }
             let failed = self.b.ins().iconst(types::I32, i64::from(code));
             self.b.ins().return_(&[failed]);

@@ -69,29 +69,13 @@ impl OpenRows {
         self.open_times = Some(room(&mut log.t, rows)?);
         room(&mut probes.t, rows)?;
         for recorder in [log, probes] {
-            let columns = recorder.indices.len();
-            let data = room(&mut recorder.data, rows.checked_mul(columns)?)?;
-            if columns > 0 {
-                self.sinks.push(Sink {
-                    data,
-                    indices: recorder.indices.as_ptr(),
-                    columns: columns as u64,
-                });
-            }
+            open_sink(&mut self.sinks, &mut recorder.data, &recorder.indices, rows)?;
         }
         let mut ports = self.port_indices.iter();
         for (_, history) in histories {
             room(&mut history.t, rows)?;
-            for (width, data) in &mut history.ports {
-                let indices = ports.next()?;
-                let data = room(data, rows.checked_mul(*width)?)?;
-                if *width > 0 {
-                    self.sinks.push(Sink {
-                        data,
-                        indices: indices.as_ptr(),
-                        columns: *width as u64,
-                    });
-                }
+            for (_, data) in &mut history.ports {
+                open_sink(&mut self.sinks, data, ports.next()?, rows)?;
             }
         }
         Some(())
@@ -137,6 +121,26 @@ impl OpenRows {
         self.sinks.clear();
         self.open_times = None;
     }
+}
+
+/// Opens room for `rows` rows of `data`, a recorder's buffer of the signals `indices`: a sink
+/// into `sinks` when it has columns. `None` when it has not the room.
+fn open_sink(
+    sinks: &mut Vec<Sink>,
+    data: &mut Vec<f64>,
+    indices: &[usize],
+    rows: usize,
+) -> Option<()> {
+    let columns = indices.len();
+    let data = room(data, rows.checked_mul(columns)?)?;
+    if columns > 0 {
+        sinks.push(Sink {
+            data,
+            indices: indices.as_ptr(),
+            columns: columns as u64,
+        });
+    }
+    Some(())
 }
 
 /// The first free value of `data` when it has room for `values` more.
