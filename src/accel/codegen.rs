@@ -12,8 +12,8 @@ use std::collections::{HashMap, HashSet};
 use cranelift_codegen::control::ControlPlane;
 use cranelift_codegen::ir::condcodes::{FloatCC, IntCC};
 use cranelift_codegen::ir::{
-    AbiParam, Block as IrBlock, BlockArg, Function, InstBuilder, MemFlagsData, SigRef, Signature,
-    StackSlot, StackSlotData, StackSlotKind, UserFuncName, Value, types,
+    AbiParam, Block as IrBlock, BlockArg, Function, InstBuilder, MemFlagsData, Opcode, SigRef,
+    Signature, StackSlot, StackSlotData, StackSlotKind, UserFuncName, Value, ValueDef, types,
 };
 use cranelift_codegen::isa::OwnedTargetIsa;
 use cranelift_codegen::settings::{self, Configurable};
@@ -561,8 +561,8 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
         let two = self.b.ins().f64const(2.0);
         let mut x_end = Vec::with_capacity(n);
         for i in 0..n {
-            let b2 = self.b.ins().fmul(two, k2[i]);
-            let c2 = self.b.ins().fmul(two, k3[i]);
+            let b2 = self.b.ins().fmul(k2[i], two);
+            let c2 = self.b.ins().fmul(k3[i], two);
             let sum = self.b.ins().fadd(k1[i], b2);
             let sum = self.b.ins().fadd(sum, c2);
             let sum = self.b.ins().fadd(sum, k4[i]);
@@ -1150,9 +1150,15 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
     fn binary(&mut self, op: Binary, l: Value, r: Value) -> Value {
         let compare = |cc| Some(cc);
         let cc = match op {
-            Binary::Add => return self.b.ins().fadd(l, r),
+            Binary::Add => {
+                let (l, r) = self.constant_second(l, r);
+                return self.b.ins().fadd(l, r);
+            }
             Binary::Sub => return self.b.ins().fsub(l, r),
-            Binary::Mul => return self.b.ins().fmul(l, r),
+            Binary::Mul => {
+                let (l, r) = self.constant_second(l, r);
+                return self.b.ins().fmul(l, r);
+            }
             Binary::Div => return self.b.ins().fdiv(l, r),
             Binary::Eq => compare(FloatCC::Equal),
             Binary::Ne => compare(FloatCC::NotEqual),
@@ -1193,6 +1199,22 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
                 self.new_block();
                 result
             }
+        }
+    }
+
+    /// The operands of a sum or a product with a number written into the code second (the
+    /// same bits either way): the machine reads a second operand from memory, so the number
+    /// needs no register (a first one is moved into one through an integer register).
+    fn constant_second(&self, l: Value, r: Value) -> (Value, Value) {
+        let is_constant = |v| {
+            let dfg = &self.b.func.dfg;
+            matches!(dfg.value_def(v), ValueDef::Result(inst, _)
+                if dfg.insts[inst].opcode() == Opcode::F64const)
+        };
+        if is_constant(l) && !is_constant(r) {
+            (r, l)
+        } else {
+            (l, r)
         }
     }
 
