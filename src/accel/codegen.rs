@@ -1203,8 +1203,9 @@ impl<'b, 'a> FunctionWriter<'b, 'a> {
     }
 
     /// The operands of a sum or a product with a number written into the code second (the
-    /// same bits either way): the machine reads a second operand from memory, so the number
-    /// needs no register (a first one is moved into one through an integer register).
+    /// same bits either way, but for which of two NaNs' payloads a NaN result carries): the
+    /// machine reads a second operand from memory, so the number needs no register (a first
+    /// one is moved into one through an integer register).
     fn constant_second(&self, l: Value, r: Value) -> (Value, Value) {
         let is_constant = |v| {
             let dfg = &self.b.func.dfg;
@@ -1573,6 +1574,27 @@ mod tests {
                 }
             }
         }
+        // a number written into the code, first and second, for every operation (a sum's or a
+        // product's number is the machine's second operand wherever it stands)
+        let numbers = [2.5, -0.0, f64::INFINITY, f64::NAN];
+        for (c, &v) in numbers.iter().enumerate() {
+            ops.push(FormulaOp::Const(c));
+            let number = ops.len() - 1;
+            for &op in &Binary::ALL {
+                for &a in &special {
+                    push(
+                        &mut ops,
+                        FormulaOp::Binary(op, number, at(a)),
+                        op.apply(v, a),
+                    );
+                    push(
+                        &mut ops,
+                        FormulaOp::Binary(op, at(a), number),
+                        op.apply(a, v),
+                    );
+                }
+            }
+        }
         let choose = |c: f64, a: f64, b: f64| if c != 0.0 { a } else { b };
         for (i, &c) in operands.iter().enumerate() {
             push(
@@ -1609,7 +1631,8 @@ mod tests {
             size,
         );
         let none = Outlines::default();
-        let code = compile(&program, &[], &none, host_isa().unwrap()).unwrap();
+        let in_code = numbers.map(Some);
+        let code = compile(&program, &in_code, &none, host_isa().unwrap()).unwrap();
         let code = Code::map(&[code]).unwrap();
         let mut signals = operands.clone();
         signals.resize(size, 0.0);
