@@ -8,13 +8,16 @@
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 cd "$root"
-started=$(date +%s)
 
 if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
     apt-get update -qq
     DEBIAN_FRONTEND=noninteractive apt-get install -y -qq slurm-wlm munge >/dev/null
 fi
 cargo build --release --quiet
+# the time it prints is the cluster's, from the daemons' start to the comparison (in CI the
+# build above takes about a minute: `cargo test` built blocksim against its dependencies with
+# the features the dev-dependencies add, so the plain build compiles blocksim again)
+started=$(date +%s)
 blocksim="$root/target/release/blocksim"
 
 work="$(mktemp -d /tmp/blocksim-slurm.XXXXXX)"
