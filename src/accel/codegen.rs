@@ -1522,7 +1522,8 @@ mod tests {
         ]);
         let n = operands.len();
         // signals: the operands, then each unary of each, then each binary of each pair
-        // (a, b) = (operands[i], operands[n − 1 − i]), then a choice by each
+        // (a, b) = (operands[i], operands[n − 1 − i]), of each ordered pair of the special
+        // values, of a number in the code and each special value, then the choices
         let mut ops: Vec<FormulaOp> = (0..n).map(FormulaOp::Signal).collect();
         let mut outputs = Vec::new();
         let mut expected = Vec::new();
